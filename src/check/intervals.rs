@@ -1,0 +1,225 @@
+//! Violation intervals: consecutive violating samples of one monitor merge into one interval
+//! that keeps its start, end, peak and excess.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+/// What a monitor watches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ViolationKind {
+    /// Stroke below the usable retracted end.
+    StrokeMin,
+    /// Stroke above the usable extended end.
+    StrokeMax,
+    /// |l'| above the speed limit.
+    Speed,
+    /// |l''| above the acceleration limit.
+    Acceleration,
+    /// Base joint angle above its maximum.
+    BaseJointAngle,
+    /// Platform joint angle above its maximum.
+    PlatformJointAngle,
+    /// Scaled-Jacobian condition number above the platform's singularity limit.
+    Singularity,
+}
+
+impl ViolationKind {
+    pub fn label(self) -> &'static str {
+        match self {
+            ViolationKind::StrokeMin => "stroke_min",
+            ViolationKind::StrokeMax => "stroke_max",
+            ViolationKind::Speed => "speed",
+            ViolationKind::Acceleration => "acceleration",
+            ViolationKind::BaseJointAngle => "base_joint_angle",
+            ViolationKind::PlatformJointAngle => "platform_joint_angle",
+            ViolationKind::Singularity => "singularity",
+        }
+    }
+}
+
+/// One interval during which a limit was exceeded.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Violation {
+    pub kind: ViolationKind,
+    /// 1-based leg number; absent for pose-level monitors (singularity).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_name: Option<String>,
+    /// Time of the first violating sample (s).
+    pub start_s: f64,
+    /// Time of the last violating sample (s).
+    pub end_s: f64,
+    /// Number of violating samples.
+    pub samples: usize,
+    /// The watched value at its worst (in `unit`): stroke, |rate|, |acceleration|, joint
+    /// angle or condition number.
+    pub peak: f64,
+    /// When the peak occurred (s).
+    pub peak_time_s: f64,
+    /// The limit that was exceeded (in `unit`).
+    pub limit: f64,
+    /// How far beyond the limit the peak went (in `unit`, > 0).
+    pub excess: f64,
+    /// Unit of peak, limit and excess: m, m/s, m/s^2, deg, rad or 1.
+    pub unit: &'static str,
+    /// For stroke violations: the peak went past the mechanical end stop as well, not only
+    /// the usable-stroke margin: the pose cannot be reached at all.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beyond_mechanical_end: Option<bool>,
+}
+
+/// An interval being built.
+#[derive(Debug, Clone, Copy)]
+struct Open {
+    start: f64,
+    last: f64,
+    samples: usize,
+    peak_value: f64,
+    peak_excess: f64,
+    peak_time: f64,
+}
+
+/// Collects closed intervals, up to a cap, and counts all of them.
+#[derive(Debug, Default)]
+pub struct Sink {
+    pub kept: Vec<Violation>,
+    pub total: usize,
+    pub cap: usize,
+}
+
+impl Sink {
+    pub fn new(cap: usize) -> Self {
+        Self {
+            kept: Vec::new(),
+            total: 0,
+            cap,
+        }
+    }
+}
+
+/// The static description of a monitor's violations.
+#[derive(Debug, Clone)]
+pub struct MonitorInfo {
+    pub kind: ViolationKind,
+    pub leg: Option<usize>,
+    pub leg_name: Option<String>,
+    pub limit: f64,
+    pub unit: &'static str,
+    /// Scale from the internal value (SI, rad) to the reported unit.
+    pub scale: f64,
+    /// The mechanical end stop for stroke monitors, as an excess over `limit`.
+    pub hard_excess: Option<f64>,
+}
+
+/// One monitor's interval state.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    pub info: MonitorInfo,
+    open: Option<Open>,
+}
+
+impl Tracker {
+    pub fn new(info: MonitorInfo) -> Self {
+        Self { info, open: None }
+    }
+
+    /// Feed one sample: `excess` > 0 means the limit is exceeded by that much.
+    #[inline]
+    pub fn step(&mut self, t: f64, value: f64, excess: f64, sink: &mut Sink) {
+        if excess > 0.0 {
+            match &mut self.open {
+                Some(o) => {
+                    o.last = t;
+                    o.samples += 1;
+                    if excess > o.peak_excess {
+                        o.peak_excess = excess;
+                        o.peak_value = value;
+                        o.peak_time = t;
+                    }
+                }
+                None => {
+                    self.open = Some(Open {
+                        start: t,
+                        last: t,
+                        samples: 1,
+                        peak_value: value,
+                        peak_excess: excess,
+                        peak_time: t,
+                    })
+                }
+            }
+        } else if self.open.is_some() {
+            self.close(sink);
+        }
+    }
+
+    /// Close the open interval, if any (at a gap or at the end of the trajectory).
+    pub fn close(&mut self, sink: &mut Sink) {
+        let Some(o) = self.open.take() else { return };
+        sink.total += 1;
+        if sink.kept.len() >= sink.cap {
+            return;
+        }
+        let i = &self.info;
+        sink.kept.push(Violation {
+            kind: i.kind,
+            leg: i.leg,
+            leg_name: i.leg_name.clone(),
+            start_s: o.start,
+            end_s: o.last,
+            samples: o.samples,
+            peak: o.peak_value * i.scale,
+            peak_time_s: o.peak_time,
+            limit: i.limit * i.scale,
+            excess: o.peak_excess * i.scale,
+            unit: i.unit,
+            beyond_mechanical_end: i.hard_excess.map(|h| o.peak_excess > h),
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tracker() -> Tracker {
+        Tracker::new(MonitorInfo {
+            kind: ViolationKind::Speed,
+            leg: Some(1),
+            leg_name: Some("L1".into()),
+            limit: 1.0,
+            unit: "m/s",
+            scale: 1.0,
+            hard_excess: None,
+        })
+    }
+
+    #[test]
+    fn consecutive_samples_merge_and_gaps_split() {
+        let mut t = tracker();
+        let mut sink = Sink::new(10);
+        let values = [0.5, 1.2, 1.5, 1.1, 0.9, 1.3, 0.2];
+        for (i, v) in values.iter().enumerate() {
+            t.step(i as f64 * 0.1, *v, v - 1.0, &mut sink);
+        }
+        t.close(&mut sink);
+        assert_eq!(sink.total, 2);
+        let a = &sink.kept[0];
+        assert_eq!((a.samples, a.start_s, a.end_s, a.peak, a.peak_time_s), (3, 0.1, 0.30000000000000004, 1.5, 0.2));
+        assert!((a.excess - 0.5).abs() < 1e-15);
+        assert_eq!(sink.kept[1].samples, 1);
+    }
+
+    #[test]
+    fn cap_keeps_count() {
+        let mut t = tracker();
+        let mut sink = Sink::new(1);
+        for i in 0..10 {
+            t.step(i as f64, if i % 2 == 0 { 2.0 } else { 0.0 }, if i % 2 == 0 { 1.0 } else { -1.0 }, &mut sink);
+        }
+        t.close(&mut sink);
+        assert_eq!((sink.total, sink.kept.len()), (5, 1));
+    }
+}

@@ -1,0 +1,276 @@
+//! The envelope check: every leg's stroke, speed, acceleration and joint angles and the
+//! pose's singularity, sample by sample, with violations merged into intervals.
+//!
+//! `run` is the hot loop. It allocates only per call (the workspace) and when a violation
+//! interval closes; per sample it reuses the workspace.
+
+pub mod intervals;
+mod report;
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::conditioning::ConditionTracker;
+use crate::error::{Error, Result};
+use crate::kinematics::{self, KinematicsData};
+use crate::model::Platform;
+use crate::trajectory::{AngleUnit, Trajectory};
+
+pub use intervals::{Violation, ViolationKind};
+pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
+
+use intervals::{MonitorInfo, Sink, Tracker};
+
+/// Options of one check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CheckOptions {
+    /// Return per-sample series, every `series_every`-th sample (1 = all). Absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series_every: Option<usize>,
+    /// At most this many violation intervals are listed (all are counted). Default 1000.
+    #[serde(default = "default_max_violations")]
+    pub max_violations: usize,
+}
+
+fn default_max_violations() -> usize {
+    1000
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        Self {
+            series_every: None,
+            max_violations: default_max_violations(),
+        }
+    }
+}
+
+/// Limits a service puts on one check, besides the trajectory's own.
+#[derive(Debug, Clone, Copy)]
+pub struct RunLimits {
+    /// Abandon the check past this instant.
+    pub deadline: Option<Instant>,
+    /// Most per-sample series rows.
+    pub max_series_rows: usize,
+}
+
+impl Default for RunLimits {
+    fn default() -> Self {
+        Self {
+            deadline: None,
+            max_series_rows: 100_000,
+        }
+    }
+}
+
+/// Per-leg running extremes.
+#[derive(Debug, Clone, Copy)]
+struct LegStats {
+    stroke_min: (f64, f64),
+    stroke_max: (f64, f64),
+    speed: (f64, f64),
+    accel: (f64, f64),
+    /// Smallest cosine = largest joint angle.
+    cos_base: (f64, f64),
+    cos_platform: (f64, f64),
+}
+
+impl Default for LegStats {
+    fn default() -> Self {
+        Self {
+            stroke_min: (f64::INFINITY, 0.0),
+            stroke_max: (f64::NEG_INFINITY, 0.0),
+            speed: (-1.0, 0.0),
+            accel: (-1.0, 0.0),
+            cos_base: (2.0, 0.0),
+            cos_platform: (2.0, 0.0),
+        }
+    }
+}
+
+/// The monitors of one leg.
+struct LegMonitors {
+    stroke_min: Tracker,
+    stroke_max: Tracker,
+    speed: Tracker,
+    accel: Tracker,
+    base_angle: Option<(f64, Tracker)>,
+    platform_angle: Option<(f64, Tracker)>,
+}
+
+/// The per-call workspace of a check (Pinocchio's Data).
+pub struct CheckWorkspace {
+    kin: KinematicsData,
+    cond: ConditionTracker,
+    legs: Vec<LegMonitors>,
+    stats: Vec<LegStats>,
+    singularity: Tracker,
+    sink: Sink,
+}
+
+impl CheckWorkspace {
+    pub fn new(model: &Platform, options: &CheckOptions, unit: AngleUnit) -> Self {
+        let angle_scale = 1.0 / unit.to_rad();
+        let legs = model
+            .legs
+            .iter()
+            .enumerate()
+            .map(|(i, leg)| {
+                let info = |kind, limit, unit, scale, hard| MonitorInfo {
+                    kind,
+                    leg: Some(i + 1),
+                    leg_name: Some(leg.name.clone()),
+                    limit,
+                    unit,
+                    scale,
+                    hard_excess: hard,
+                };
+                let stroke = leg.stroke_m();
+                let usable_min = leg.usable_min_length_m - leg.min_length_m;
+                let usable_max = leg.usable_max_length_m - leg.min_length_m;
+                let angle = |max: Option<f64>, kind| {
+                    max.map(|a| (a.cos(), Tracker::new(info(kind, a, unit.label(), angle_scale, None))))
+                };
+                LegMonitors {
+                    stroke_min: Tracker::new(info(ViolationKind::StrokeMin, usable_min, "m", 1.0, Some(usable_min))),
+                    stroke_max: Tracker::new(info(ViolationKind::StrokeMax, usable_max, "m", 1.0, Some(stroke - usable_max))),
+                    speed: Tracker::new(info(ViolationKind::Speed, leg.max_speed_m_s, "m/s", 1.0, None)),
+                    accel: Tracker::new(info(ViolationKind::Acceleration, leg.max_acceleration_m_s2, "m/s^2", 1.0, None)),
+                    base_angle: angle(leg.base_joint.max_angle_rad, ViolationKind::BaseJointAngle),
+                    platform_angle: angle(leg.platform_joint.max_angle_rad, ViolationKind::PlatformJointAngle),
+                }
+            })
+            .collect();
+        Self {
+            kin: KinematicsData::new(model),
+            cond: ConditionTracker::default(),
+            legs,
+            stats: vec![LegStats::default(); model.legs.len()],
+            singularity: Tracker::new(MonitorInfo {
+                kind: ViolationKind::Singularity,
+                leg: None,
+                leg_name: None,
+                limit: model.singularity_limit,
+                unit: "1",
+                scale: 1.0,
+                hard_excess: None,
+            }),
+            sink: Sink::new(options.max_violations),
+        }
+    }
+}
+
+/// Samples between two looks at the deadline.
+const DEADLINE_STRIDE: usize = 1024;
+
+/// Check `tr` against every limit of `model`.
+pub fn run(
+    model: &Platform,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+) -> Result<Report> {
+    let mut series = report::Series::plan(model, tr, options, limits)?;
+    let mut ws = CheckWorkspace::new(model, options, unit);
+    let started = Instant::now();
+    let mut kappa_max = (0.0f64, 0.0f64);
+    for i in 0..tr.len() {
+        if i % DEADLINE_STRIDE == 0 {
+            if let Some(d) = limits.deadline {
+                if Instant::now() > d {
+                    return Err(Error::DeadlineExceeded {
+                        budget_s: (d - started).as_secs_f64().max(0.0),
+                    });
+                }
+            }
+        }
+        let t = tr.time_s[i];
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(model, &m, &mut ws.kin);
+        step_legs(model, &mut ws, t);
+        let gram = kinematics::gram(model, &m, &ws.kin);
+        let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
+        // Exact where the value may set a new maximum or break the limit; a bound elsewhere.
+        let threshold = if wants_series { 0.0 } else { kappa_max.0.min(model.singularity_limit) };
+        let (kappa, exact) = ws.cond.screen(&gram, threshold);
+        if exact && kappa > kappa_max.0 {
+            kappa_max = (kappa, t);
+        }
+        ws.singularity.step(t, kappa, kappa - model.singularity_limit, &mut ws.sink);
+        if wants_series {
+            series.as_mut().expect("planned").push(t, &ws.kin, kappa);
+        }
+    }
+    for lm in &mut ws.legs {
+        for tr in [&mut lm.stroke_min, &mut lm.stroke_max, &mut lm.speed, &mut lm.accel] {
+            tr.close(&mut ws.sink);
+        }
+        for (_, tr) in [&mut lm.base_angle, &mut lm.platform_angle].into_iter().flatten() {
+            tr.close(&mut ws.sink);
+        }
+    }
+    ws.singularity.close(&mut ws.sink);
+    Ok(report::build(model, tr, unit, ws, kappa_max, series))
+}
+
+/// Feed every leg's monitors and extremes with the current kinematic state.
+#[inline]
+fn step_legs(model: &Platform, ws: &mut CheckWorkspace, t: f64) {
+    for ((leg, s), (lm, st)) in model
+        .legs
+        .iter()
+        .zip(&ws.kin.legs)
+        .zip(ws.legs.iter_mut().zip(ws.stats.iter_mut()))
+    {
+        let stroke = s.length - leg.min_length_m;
+        let speed = s.rate.abs();
+        let accel = s.acceleration.abs();
+        if stroke < st.stroke_min.0 {
+            st.stroke_min = (stroke, t);
+        }
+        if stroke > st.stroke_max.0 {
+            st.stroke_max = (stroke, t);
+        }
+        if speed > st.speed.0 {
+            st.speed = (speed, t);
+        }
+        if accel > st.accel.0 {
+            st.accel = (accel, t);
+        }
+        if s.cos_base < st.cos_base.0 {
+            st.cos_base = (s.cos_base, t);
+        }
+        if s.cos_platform < st.cos_platform.0 {
+            st.cos_platform = (s.cos_platform, t);
+        }
+        let sink = &mut ws.sink;
+        let usable_min = lm.stroke_min.info.limit;
+        let usable_max = lm.stroke_max.info.limit;
+        lm.stroke_min.step(t, stroke, usable_min - stroke, sink);
+        lm.stroke_max.step(t, stroke, stroke - usable_max, sink);
+        lm.speed.step(t, speed, speed - leg.max_speed_m_s, sink);
+        lm.accel.step(t, accel, accel - leg.max_acceleration_m_s2, sink);
+        for (cos, (cos_max, tr)) in [
+            (s.cos_base, lm.base_angle.as_mut()),
+            (s.cos_platform, lm.platform_angle.as_mut()),
+        ]
+        .into_iter()
+        .filter_map(|(c, m)| m.map(|m| (c, m)))
+        {
+            if cos < *cos_max {
+                // Only violating samples pay for the arc cosine.
+                let angle = cos.clamp(-1.0, 1.0).acos();
+                tr.step(t, angle, angle - tr.info.limit, sink);
+            } else {
+                tr.step(t, 0.0, -1.0, sink);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,344 @@
+//! The check's report: verdict, summary line, violation intervals, per-leg extremes and
+//! margins, the singularity summary, and per-sample series when asked for.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::{CheckOptions, CheckWorkspace, RunLimits, Violation};
+use crate::conditioning;
+use crate::error::{Error, FieldError, Result};
+use crate::kinematics::KinematicsData;
+use crate::model::Platform;
+use crate::trajectory::{AngleUnit, DerivativeSource, Trajectory};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Pass,
+    Fail,
+}
+
+/// A peak of a watched value, and its distance to the limit.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Peak {
+    /// Largest value along the trajectory.
+    pub value: f64,
+    /// When it occurred (s).
+    pub time_s: f64,
+    /// The limit, when the value is limited.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limit: Option<f64>,
+    /// limit - value: negative when the limit is exceeded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+}
+
+impl Peak {
+    fn new(value: f64, time_s: f64, limit: Option<f64>) -> Self {
+        Self {
+            value,
+            time_s,
+            limit,
+            margin: limit.map(|l| l - value),
+        }
+    }
+}
+
+/// The part of the stroke a leg used (stroke = length - min_length, m).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StrokeUse {
+    pub min_m: f64,
+    pub min_time_s: f64,
+    pub max_m: f64,
+    pub max_time_s: f64,
+    /// The usable range: [stroke_margin_retracted, stroke - stroke_margin_extended] (m).
+    pub usable_min_m: f64,
+    pub usable_max_m: f64,
+    /// min_m - usable_min_m: negative when the leg went into the retracted margin.
+    pub margin_retracted_m: f64,
+    /// usable_max_m - max_m: negative when the leg went into the extended margin.
+    pub margin_extended_m: f64,
+}
+
+/// Extremes and margins of one leg.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct LegSummary {
+    /// 1-based leg number.
+    pub leg: usize,
+    pub name: String,
+    /// Driven (true) or passive (gas spring).
+    pub actuated: bool,
+    pub stroke: StrokeUse,
+    /// |l'| (m/s).
+    pub speed_m_s: Peak,
+    /// |l''| (m/s^2).
+    pub acceleration_m_s2: Peak,
+    /// Angle between the leg and the base joint's reference axis (angle unit).
+    pub base_joint_angle: Peak,
+    /// Angle between the leg and the platform joint's reference axis (angle unit).
+    pub platform_joint_angle: Peak,
+}
+
+/// The condition number along the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SingularitySummary {
+    /// Largest 2-norm condition number of the scaled Jacobian over all samples (exact; 1e12
+    /// means numerically singular).
+    pub max_condition_number: f64,
+    pub max_time_s: f64,
+    pub limit: f64,
+    /// Samples at which the exact value was computed; elsewhere a rigorous bound proved it
+    /// lower than both the limit and the running maximum.
+    pub exact_evaluations: usize,
+}
+
+/// Per-sample values, every `every`-th sample.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Series {
+    pub every: usize,
+    pub time_s: Vec<f64>,
+    /// Per row, the leg lengths (m).
+    pub length_m: Vec<Vec<f64>>,
+    /// Per row, the leg rates l' (m/s).
+    pub rate_m_s: Vec<Vec<f64>>,
+    /// Per row, the leg accelerations l'' (m/s^2).
+    pub acceleration_m_s2: Vec<Vec<f64>>,
+    /// Per row, the exact condition number.
+    pub condition_number: Vec<f64>,
+}
+
+impl Series {
+    /// A series as the options ask, or none; refuses one longer than the limit.
+    pub(super) fn plan(
+        _model: &Platform,
+        tr: &Trajectory,
+        options: &CheckOptions,
+        limits: &RunLimits,
+    ) -> Result<Option<Series>> {
+        let Some(every) = options.series_every else {
+            return Ok(None);
+        };
+        if every == 0 {
+            return Err(Error::invalid("options.series_every", "must be at least 1"));
+        }
+        let rows = tr.len().div_ceil(every);
+        if rows > limits.max_series_rows {
+            return Err(Error::TooLarge(FieldError::new(
+                "options.series_every",
+                format!(
+                    "every {every} of {} samples makes {rows} series rows, more than the limit \
+                     of {}; use series_every >= {}",
+                    tr.len(),
+                    limits.max_series_rows,
+                    tr.len().div_ceil(limits.max_series_rows)
+                ),
+            )));
+        }
+        Ok(Some(Series {
+            every,
+            time_s: Vec::with_capacity(rows),
+            length_m: Vec::with_capacity(rows),
+            rate_m_s: Vec::with_capacity(rows),
+            acceleration_m_s2: Vec::with_capacity(rows),
+            condition_number: Vec::with_capacity(rows),
+        }))
+    }
+
+    pub(super) fn wants(&self, i: usize) -> bool {
+        i % self.every == 0
+    }
+
+    pub(super) fn push(&mut self, t: f64, kin: &KinematicsData, kappa: f64) {
+        self.time_s.push(t);
+        self.length_m.push(kin.legs.iter().map(|s| s.length).collect());
+        self.rate_m_s.push(kin.legs.iter().map(|s| s.rate).collect());
+        self.acceleration_m_s2
+            .push(kin.legs.iter().map(|s| s.acceleration).collect());
+        self.condition_number.push(kappa);
+    }
+}
+
+/// The answer of a check.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Report {
+    pub verdict: Verdict,
+    /// One line for a console or a log.
+    pub summary: String,
+    pub platform: String,
+    pub samples: usize,
+    pub start_s: f64,
+    pub duration_s: f64,
+    /// How the rates and accelerations were obtained.
+    pub derivatives: DerivativeSource,
+    /// Unit of every joint angle in this report.
+    pub angle_unit: AngleUnit,
+    /// Number of violation intervals found (all of them).
+    pub violation_count: usize,
+    /// The intervals, in order of start time; at most `options.max_violations`.
+    pub violations: Vec<Violation>,
+    /// True when `violations` lists fewer intervals than `violation_count`.
+    pub violations_truncated: bool,
+    pub legs: Vec<LegSummary>,
+    pub singularity: SingularitySummary,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}
+
+pub(super) fn build(
+    model: &Platform,
+    tr: &Trajectory,
+    unit: AngleUnit,
+    ws: CheckWorkspace,
+    kappa_max: (f64, f64),
+    series: Option<Series>,
+) -> Report {
+    let angle_scale = 1.0 / unit.to_rad();
+    let mut violations = ws.sink.kept;
+    violations.sort_by(|a, b| {
+        a.start_s
+            .total_cmp(&b.start_s)
+            .then(a.leg.cmp(&b.leg))
+            .then(a.kind.cmp(&b.kind))
+    });
+    let legs: Vec<LegSummary> = model
+        .legs
+        .iter()
+        .zip(&ws.stats)
+        .enumerate()
+        .map(|(i, (leg, st))| {
+            let usable_min = leg.usable_min_length_m - leg.min_length_m;
+            let usable_max = leg.usable_max_length_m - leg.min_length_m;
+            let angle = |c: (f64, f64), max: Option<f64>| {
+                Peak::new(
+                    c.0.clamp(-1.0, 1.0).acos() * angle_scale,
+                    c.1,
+                    max.map(|a| a * angle_scale),
+                )
+            };
+            LegSummary {
+                leg: i + 1,
+                name: leg.name.clone(),
+                actuated: leg.actuated,
+                stroke: StrokeUse {
+                    min_m: st.stroke_min.0,
+                    min_time_s: st.stroke_min.1,
+                    max_m: st.stroke_max.0,
+                    max_time_s: st.stroke_max.1,
+                    usable_min_m: usable_min,
+                    usable_max_m: usable_max,
+                    margin_retracted_m: st.stroke_min.0 - usable_min,
+                    margin_extended_m: usable_max - st.stroke_max.0,
+                },
+                speed_m_s: Peak::new(st.speed.0, st.speed.1, Some(leg.max_speed_m_s)),
+                acceleration_m_s2: Peak::new(st.accel.0, st.accel.1, Some(leg.max_acceleration_m_s2)),
+                base_joint_angle: angle(st.cos_base, leg.base_joint.max_angle_rad),
+                platform_joint_angle: angle(st.cos_platform, leg.platform_joint.max_angle_rad),
+            }
+        })
+        .collect();
+    let singularity = SingularitySummary {
+        max_condition_number: kappa_max.0,
+        max_time_s: kappa_max.1,
+        limit: model.singularity_limit,
+        exact_evaluations: ws.cond.exact_evaluations,
+    };
+    let count = ws.sink.total;
+    let verdict = if count == 0 { Verdict::Pass } else { Verdict::Fail };
+    let mut report = Report {
+        verdict,
+        summary: String::new(),
+        platform: model.name.clone(),
+        samples: tr.len(),
+        start_s: tr.time_s.first().copied().unwrap_or(0.0),
+        duration_s: tr.duration_s(),
+        derivatives: tr.derivatives.unwrap_or(crate::trajectory::DerivativeSource::Given),
+        angle_unit: unit,
+        violation_count: count,
+        violations_truncated: violations.len() < count,
+        violations,
+        legs,
+        singularity,
+        series,
+    };
+    report.summary = summary_line(&report);
+    report
+}
+
+/// "PASS: ..." or "FAIL: ...", with the tightest margin or the worst violations.
+fn summary_line(r: &Report) -> String {
+    let head = format!(
+        "{} samples over {:.3} s on {}",
+        r.samples, r.duration_s, r.platform
+    );
+    if r.verdict == Verdict::Pass {
+        let tight = tightest_margin(r);
+        return format!("PASS: {head}: no limit exceeded; tightest margin {tight}");
+    }
+    let mut kinds: Vec<String> = Vec::new();
+    for v in &r.violations {
+        let who = v.leg_name.clone().unwrap_or_else(|| "pose".into());
+        let s = format!("{} on {who}", v.kind.label());
+        if !kinds.contains(&s) {
+            kinds.push(s);
+        }
+    }
+    let shown = kinds.len().min(6);
+    let more = if kinds.len() > shown {
+        format!(" and {} more", kinds.len() - shown)
+    } else {
+        String::new()
+    };
+    let first = r
+        .violations
+        .first()
+        .map(|v| format!("; first at t = {:.3} s", v.start_s))
+        .unwrap_or_default();
+    format!(
+        "FAIL: {head}: {} violation interval{} ({}{more}){first}",
+        r.violation_count,
+        if r.violation_count == 1 { "" } else { "s" },
+        kinds[..shown].join(", ")
+    )
+}
+
+/// The smallest margin relative to its limit, over every monitored quantity.
+fn tightest_margin(r: &Report) -> String {
+    let mut best: Option<(f64, String)> = None;
+    let mut consider = |frac: f64, text: String| {
+        if best.as_ref().is_none_or(|(b, _)| frac < *b) {
+            best = Some((frac, text));
+        }
+    };
+    let u = r.angle_unit.label();
+    for l in &r.legs {
+        let span = (l.stroke.usable_max_m - l.stroke.usable_min_m).max(f64::MIN_POSITIVE);
+        consider(
+            l.stroke.margin_retracted_m / span,
+            format!("{}: {:.4} m from the retracted end of the usable stroke", l.name, l.stroke.margin_retracted_m),
+        );
+        consider(
+            l.stroke.margin_extended_m / span,
+            format!("{}: {:.4} m from the extended end of the usable stroke", l.name, l.stroke.margin_extended_m),
+        );
+        for (p, what, unit) in [
+            (&l.speed_m_s, "speed", "m/s"),
+            (&l.acceleration_m_s2, "acceleration", "m/s^2"),
+            (&l.base_joint_angle, "base joint angle", u),
+            (&l.platform_joint_angle, "platform joint angle", u),
+        ] {
+            if let (Some(lim), Some(m)) = (p.limit, p.margin) {
+                consider(m / lim, format!("{}: {what} {:.3} of {:.3} {unit}", l.name, p.value, lim));
+            }
+        }
+    }
+    let s = &r.singularity;
+    consider(
+        1.0 - s.max_condition_number / s.limit,
+        format!(
+            "condition number {} of {}",
+            conditioning::format(s.max_condition_number),
+            s.limit
+        ),
+    );
+    best.map(|b| b.1).unwrap_or_default()
+}

@@ -1,0 +1,141 @@
+use super::*;
+use crate::conditioning;
+use crate::presets;
+use crate::trajectory::analytic::{AnalyticTrajectory, DofMotion, Sinusoid};
+use crate::trajectory::{TrajectoryInput, TrajectoryLimits};
+
+fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
+    let mut a = AnalyticTrajectory {
+        duration_s,
+        sample_rate_hz: 1000.0,
+        soft_start: None,
+        surge: None,
+        sway: None,
+        heave: None,
+        roll: None,
+        pitch: None,
+        yaw: None,
+    };
+    a.heave = Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid { amplitude: amplitude_m, frequency_hz: None, omega_rad_s: Some(omega), phase: 0.0 }],
+    });
+    TrajectoryInput { absolute: false, angle_unit: AngleUnit::Deg, rows: None, analytic: Some(a) }
+}
+
+fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Report {
+    let model = presets::get(preset).unwrap();
+    let tr = Trajectory::from_input(input, model, &TrajectoryLimits::default()).unwrap();
+    run(model, &tr, options, AngleUnit::Deg, &RunLimits::default()).unwrap()
+}
+
+#[test]
+fn small_motion_passes_with_margins() {
+    let r = check("hexapod-6x3", &heave(0.05, 1.0, 10.0), &CheckOptions::default());
+    assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
+    assert_eq!(r.samples, 10_001);
+    assert!(r.summary.starts_with("PASS"));
+    for l in &r.legs {
+        assert!(l.stroke.margin_retracted_m > 0.0 && l.stroke.margin_extended_m > 0.0);
+        assert!(l.speed_m_s.margin.unwrap() > 0.0);
+    }
+}
+
+/// Pure heave of a symmetric platform: the stroke peak is the analytic one,
+/// l(h) = sqrt(d^2 + h^2), and each excursion above the usable end is one interval.
+#[test]
+fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let amp = 0.8;
+    let r = check("hexapod-6x3", &heave(amp, 1.0, 4.0 * std::f64::consts::PI), &CheckOptions::default());
+    assert_eq!(r.verdict, Verdict::Fail);
+    let leg = &model.legs[0];
+    let l0 = {
+        let mut d = KinematicsData::new(model);
+        kinematics::inverse(model, &model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]), &mut d);
+        d.legs[0].length
+    };
+    let h0 = model.neutral[2];
+    let span2 = l0 * l0 - h0 * h0;
+    let top = (span2 + (h0 + amp).powi(2)).sqrt() - leg.min_length_m;
+    let maxes: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::StrokeMax && v.leg == Some(1))
+        .collect();
+    assert_eq!(maxes.len(), 2, "two crests in two periods: {maxes:?}");
+    for v in &maxes {
+        assert!((v.peak - top).abs() < 1e-6, "peak {} vs analytic {top}", v.peak);
+        assert!((v.excess - (top - (leg.usable_max_length_m - leg.min_length_m))).abs() < 1e-6);
+        assert!(v.start_s < v.peak_time_s && v.peak_time_s < v.end_s);
+        // Crest of sin(t) at pi/2 + 2 pi k.
+        assert!(((v.peak_time_s - std::f64::consts::FRAC_PI_2) % (2.0 * std::f64::consts::PI)).abs() < 2e-3);
+    }
+    assert!(r.violations.iter().any(|v| v.kind == ViolationKind::StrokeMin));
+    assert!(r.summary.starts_with("FAIL") && r.summary.contains("stroke_max on H1"), "{}", r.summary);
+}
+
+/// The screened singularity maximum equals the brute-force exact maximum.
+#[test]
+fn screened_condition_maximum_is_exact() {
+    let mut input = heave(0.3, 2.0, 8.0);
+    let a = input.analytic.as_mut().unwrap();
+    a.roll = Some(DofMotion { offset: 0.0, sinusoids: vec![Sinusoid { amplitude: 8.0, frequency_hz: Some(0.3), omega_rad_s: None, phase: 10.0 }] });
+    a.yaw = Some(DofMotion { offset: 0.0, sinusoids: vec![Sinusoid { amplitude: 15.0, frequency_hz: Some(0.7), omega_rad_s: None, phase: 0.0 }] });
+    for preset in ["flight-simulator", "hexapod-6x3"] {
+        let model = presets::get(preset).unwrap();
+        let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+        let r = run(model, &tr, &CheckOptions::default(), AngleUnit::Deg, &RunLimits::default()).unwrap();
+        let mut d = KinematicsData::new(model);
+        let mut best = (0.0, 0.0);
+        for i in 0..tr.len() {
+            let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+            kinematics::inverse(model, &m, &mut d);
+            let k = conditioning::condition_number(&kinematics::gram(model, &m, &d));
+            if k > best.0 {
+                best = (k, tr.time_s[i]);
+            }
+        }
+        assert!((r.singularity.max_condition_number - best.0).abs() < 1e-9 * best.0, "{preset}: {} vs {}", r.singularity.max_condition_number, best.0);
+        assert!(r.singularity.exact_evaluations < tr.len() / 2, "{preset}: {} exact of {}", r.singularity.exact_evaluations, tr.len());
+    }
+}
+
+#[test]
+fn a_low_singularity_limit_is_a_violation() {
+    let mut desc = presets::description("flight-simulator").unwrap();
+    let model = Platform::from_description(&desc).unwrap();
+    let k0 = model.condition_number_at(&model.neutral);
+    desc.singularity_limit = k0 * 1.001;
+    let model = Platform::from_description(&desc).unwrap();
+    let tr = Trajectory::from_input(&heave(0.3, 1.0, 7.0), &model, &TrajectoryLimits::default()).unwrap();
+    let r = run(&model, &tr, &CheckOptions::default(), AngleUnit::Deg, &RunLimits::default()).unwrap();
+    let s: Vec<_> = r.violations.iter().filter(|v| v.kind == ViolationKind::Singularity).collect();
+    assert!(!s.is_empty(), "{}", r.summary);
+    assert!(s.iter().all(|v| v.leg.is_none() && v.peak > v.limit));
+}
+
+#[test]
+fn series_is_decimated_and_capped() {
+    let opts = CheckOptions { series_every: Some(100), ..Default::default() };
+    let r = check("wood-pneumatic-0.8", &heave(0.05, 3.0, 2.0), &opts);
+    let s = r.series.unwrap();
+    assert_eq!(s.time_s.len(), 21);
+    assert_eq!(s.length_m[0].len(), 6);
+    assert!((s.time_s[1] - 0.1).abs() < 1e-12);
+    let model = presets::get("wood-pneumatic-0.8").unwrap();
+    let tr = Trajectory::from_input(&heave(0.05, 3.0, 2.0), model, &TrajectoryLimits::default()).unwrap();
+    let limits = RunLimits { max_series_rows: 10, ..Default::default() };
+    let e = run(model, &tr, &opts, AngleUnit::Deg, &limits).unwrap_err();
+    assert!(matches!(e, Error::TooLarge(_)), "{e}");
+}
+
+#[test]
+fn a_past_deadline_stops_the_check() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tr = Trajectory::from_input(&heave(0.1, 1.0, 10.0), model, &TrajectoryLimits::default()).unwrap();
+    let limits = RunLimits { deadline: Some(Instant::now()), ..Default::default() };
+    std::thread::sleep(std::time::Duration::from_millis(2));
+    let e = run(model, &tr, &CheckOptions::default(), AngleUnit::Deg, &limits).unwrap_err();
+    assert!(matches!(e, Error::DeadlineExceeded { .. }));
+}

@@ -1,0 +1,274 @@
+//! The platform description a caller sends (or a preset provides): plain data, SI units with
+//! the unit in every field name, angles in degrees. `model::Platform::from_description`
+//! validates it into the immutable model the computations use.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// A parallel platform: its legs (explicit, generated from a symmetric layout, or both),
+/// its neutral pose, an optional fixed pivot and its singularity limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformDescription {
+    /// Short identifier, e.g. `hexapod-6x3`.
+    pub name: String,
+    /// Where the numbers come from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+    /// Every assumption made where the source is silent.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub assumptions: Vec<String>,
+    /// The usual symmetric 6-leg layout; it expands to six explicit legs placed before `legs`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetric: Option<SymmetricLayout>,
+    /// Explicit legs (after the generated ones, if any).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub legs: Vec<LegDescription>,
+    /// Neutral pose, absolute in B. Default: zero attitude at the symmetric layout's
+    /// `neutral_height_m` (required when there is no symmetric layout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neutral_pose: Option<PoseDescription>,
+    /// A fixed pivot (universal or spherical joint) that removes degrees of freedom.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pivot: Option<PivotDescription>,
+    /// A pose whose scaled-Jacobian 2-norm condition number exceeds this is a singularity
+    /// violation (dimensionless, > 1). Default 100.
+    #[serde(default = "default_singularity_limit")]
+    pub singularity_limit: f64,
+    /// Length (m) that scales the Jacobian's rotational columns so that its condition number
+    /// is dimensionless. Default: the mean distance of the platform joints from P's origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub characteristic_length_m: Option<f64>,
+}
+
+pub fn default_singularity_limit() -> f64 {
+    100.0
+}
+
+/// A pose given in B: position (m) and roll, pitch, yaw (deg).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PoseDescription {
+    #[serde(default)]
+    pub x_m: f64,
+    #[serde(default)]
+    pub y_m: f64,
+    #[serde(default)]
+    pub z_m: f64,
+    #[serde(default)]
+    pub roll_deg: f64,
+    #[serde(default)]
+    pub pitch_deg: f64,
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+/// The usual description of a hexapod: joints in three pairs on a base circle and a platform
+/// circle. Base pair k is centred at `base_pair_center_deg + 120 k`, its joints
+/// `base_pair_separation_deg` apart; platform pairs are centred 60 deg further on. The legs of
+/// a base pair go to the two neighbouring platform pairs (the classic 6-6 zig-zag).
+/// Angles are measured in the joint planes from x towards y.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SymmetricLayout {
+    /// Radius of the base joint circle (m).
+    pub base_radius_m: f64,
+    /// Radius of the platform joint circle (m).
+    pub platform_radius_m: f64,
+    /// Angle between the two joints of a base pair, seen from B's origin (deg).
+    pub base_pair_separation_deg: f64,
+    /// Angle between the two joints of a platform pair, seen from P's origin (deg).
+    pub platform_pair_separation_deg: f64,
+    /// Angle of the first base pair's centre line (deg). Default 0.
+    #[serde(default)]
+    pub base_pair_center_deg: f64,
+    /// Height of P's origin above B's at the neutral pose (m).
+    pub neutral_height_m: f64,
+    /// Prefix of the generated leg names (`<prefix>1` ... `<prefix>6`). Default `L`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name_prefix: Option<String>,
+    /// Limits, joints, actuator and masses shared by the six legs; its joint positions must
+    /// be absent (the layout places them).
+    pub leg: LegDescription,
+}
+
+/// One leg: two joint centres, its length limits, rate limits, joints, actuator and masses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LegDescription {
+    /// Name used in reports. Default `L<index+1>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Base joint centre in B (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_joint_m: Option<[f64; 3]>,
+    /// Platform joint centre in P (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_joint_m: Option<[f64; 3]>,
+    /// Length between joint centres with the actuator fully retracted (m).
+    pub min_length_m: f64,
+    /// Length between joint centres with the actuator fully extended (m).
+    pub max_length_m: f64,
+    /// Part of the stroke kept free at the retracted end (m); the usable stroke starts here.
+    #[serde(default)]
+    pub stroke_margin_retracted_m: f64,
+    /// Part of the stroke kept free at the extended end (m).
+    #[serde(default)]
+    pub stroke_margin_extended_m: f64,
+    /// Largest allowed |l'| (m/s).
+    pub max_speed_m_s: f64,
+    /// Largest allowed |l''| (m/s^2).
+    pub max_acceleration_m_s2: f64,
+    /// The joint at the base end.
+    #[serde(default)]
+    pub base_joint: JointDescription,
+    /// The joint at the platform end.
+    #[serde(default)]
+    pub platform_joint: JointDescription,
+    /// The actuator; absent means an actuated leg without force data. A `gas_spring` leg is
+    /// passive: it is monitored but does not count as an actuator.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<ActuatorDescription>,
+    /// Mass properties of the two leg bodies; absent means a massless leg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<LegMassDescription>,
+}
+
+/// Kind of a leg-end joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    #[default]
+    Universal,
+    Spherical,
+}
+
+/// A leg-end joint and its angle limit.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JointDescription {
+    #[serde(default)]
+    pub kind: JointKind,
+    /// Largest allowed angle between the leg axis and the joint's reference axis (deg);
+    /// absent means not monitored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_angle_deg: Option<f64>,
+    /// Reference axis (in B for a base joint, in P for a platform joint), pointing along the
+    /// leg from base to platform. Default: the leg's direction at the neutral pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<[f64; 3]>,
+}
+
+/// The actuator block of a leg (used for forces and capacity; BRIEF section 5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ActuatorDescription {
+    /// Double-acting hydraulic cylinder.
+    Hydraulic {
+        /// Piston (bore side) area (m^2).
+        bore_area_m2: f64,
+        /// Annulus (rod side) area (m^2).
+        annulus_area_m2: f64,
+        /// Supply pressure (Pa).
+        supply_pressure_pa: f64,
+        /// Tank (return) pressure (Pa). Default 0.
+        #[serde(default)]
+        tank_pressure_pa: f64,
+        /// Valve no-load flow at full opening (m^3/s).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        no_load_flow_m3_s: Option<f64>,
+    },
+    /// Double-acting pneumatic cylinder.
+    Pneumatic {
+        /// Head-side area (m^2).
+        head_area_m2: f64,
+        /// Rod-side area (m^2).
+        rod_area_m2: f64,
+        /// Supply pressure, absolute (Pa).
+        supply_pressure_pa: f64,
+        /// Exhaust pressure, absolute (Pa). Default 101325.
+        #[serde(default = "atmosphere_pa")]
+        exhaust_pressure_pa: f64,
+    },
+    /// Electric actuator with force limits.
+    Electric {
+        /// Largest push force (N).
+        max_push_n: f64,
+        /// Largest pull force (N).
+        max_pull_n: f64,
+    },
+    /// Force limits given directly.
+    Given {
+        /// Largest push force (N).
+        max_push_n: f64,
+        /// Largest pull force (N).
+        max_pull_n: f64,
+    },
+    /// Passive gas spring on a shared reservoir (its force follows from the pose).
+    GasSpring {
+        /// Piston area (m^2).
+        area_m2: f64,
+        /// Name of the reservoir group the leg shares.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        group: Option<String>,
+    },
+}
+
+pub fn atmosphere_pa() -> f64 {
+    101_325.0
+}
+
+impl ActuatorDescription {
+    /// Whether the leg is driven (a gas spring is passive).
+    pub fn is_actuated(&self) -> bool {
+        !matches!(self, ActuatorDescription::GasSpring { .. })
+    }
+}
+
+/// The two bodies of a leg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LegMassDescription {
+    /// The cylinder, pivoting at the base joint.
+    pub cylinder: LegPartDescription,
+    /// Rod and piston, pivoting at the platform joint.
+    pub rod: LegPartDescription,
+}
+
+/// Mass properties of one leg body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LegPartDescription {
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Distance of the centre of mass from the body's own joint, along the leg (m).
+    pub com_from_joint_m: f64,
+    /// Moment of inertia about the leg axis through the centre of mass (kg m^2).
+    #[serde(default)]
+    pub inertia_axial_kg_m2: f64,
+    /// Moment of inertia about a transverse axis through the centre of mass (kg m^2).
+    #[serde(default)]
+    pub inertia_transverse_kg_m2: f64,
+}
+
+/// Kind of a fixed pivot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PivotKind {
+    /// Universal joint: first axis B's y (pitch), second axis P's x (roll), so the attitude is
+    /// Ry(pitch) Rx(roll); free DOF roll and pitch.
+    Universal,
+    /// Spherical joint: free DOF roll, pitch and yaw.
+    Spherical,
+}
+
+/// A joint that fixes one point of the platform to the base.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PivotDescription {
+    pub kind: PivotKind,
+    /// Joint centre in B (m).
+    pub center_base_m: [f64; 3],
+    /// The same point in P (m).
+    pub center_platform_m: [f64; 3],
+}

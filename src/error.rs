@@ -1,0 +1,173 @@
+//! Errors of the physics core. Every error names the field it is about (a JSON-pointer-like
+//! path such as `legs[3].min_length_m`) so that the HTTP layer and the CLI can report it as is.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+/// One problem with one input field.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FieldError {
+    /// Path of the offending field, e.g. `platform.legs[2].max_length_m`.
+    pub field: String,
+    /// What is wrong with it, in plain words.
+    pub reason: String,
+}
+
+impl FieldError {
+    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The same error with `prefix.` put in front of its field path.
+    pub fn within(mut self, prefix: &str) -> Self {
+        self.field = join_path(prefix, &self.field);
+        self
+    }
+}
+
+/// `a` + `b` as a field path (`a.b`, or `a[0]` when `b` starts with an index).
+pub fn join_path(a: &str, b: &str) -> String {
+    match (a.is_empty(), b.is_empty()) {
+        (true, _) => b.to_string(),
+        (_, true) => a.to_string(),
+        _ if b.starts_with('[') => format!("{a}{b}"),
+        _ => format!("{a}.{b}"),
+    }
+}
+
+impl std::fmt::Display for FieldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field, self.reason)
+    }
+}
+
+/// What can go wrong in a library call.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The input is well formed but not acceptable (HTTP 422, CLI exit 2).
+    #[error("invalid input: {}", list(.0))]
+    Invalid(Vec<FieldError>),
+    /// The input is larger than the configured limits (HTTP 413, CLI exit 2).
+    #[error("input too large: {0}")]
+    TooLarge(FieldError),
+    /// A named thing (a preset) does not exist (HTTP 404).
+    #[error("not found: {0}")]
+    NotFound(FieldError),
+    /// The computation ran past its deadline and was abandoned (HTTP 503).
+    #[error("the computation exceeded its time budget of {budget_s} s and was stopped")]
+    DeadlineExceeded { budget_s: f64 },
+}
+
+fn list(errors: &[FieldError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+impl Error {
+    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Invalid(vec![FieldError::new(field, reason)])
+    }
+
+    /// The same error with every field path put under `prefix`.
+    pub fn within(self, prefix: &str) -> Self {
+        match self {
+            Error::Invalid(v) => Error::Invalid(v.into_iter().map(|e| e.within(prefix)).collect()),
+            Error::TooLarge(e) => Error::TooLarge(e.within(prefix)),
+            Error::NotFound(e) => Error::NotFound(e.within(prefix)),
+            other => other,
+        }
+    }
+
+    /// The field errors this error carries (empty for a deadline).
+    pub fn field_errors(&self) -> Vec<FieldError> {
+        match self {
+            Error::Invalid(v) => v.clone(),
+            Error::TooLarge(e) | Error::NotFound(e) => vec![e.clone()],
+            Error::DeadlineExceeded { .. } => Vec::new(),
+        }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Collects field errors during validation, so that one call reports all of them.
+#[derive(Debug, Default)]
+pub struct Errors(Vec<FieldError>);
+
+impl Errors {
+    pub fn push(&mut self, field: impl Into<String>, reason: impl Into<String>) {
+        self.0.push(FieldError::new(field, reason));
+    }
+
+    /// Require `value` to be finite; returns whether it is.
+    pub fn finite(&mut self, field: &str, value: f64) -> bool {
+        if value.is_finite() {
+            true
+        } else {
+            self.push(field, format!("must be a finite number, got {value}"));
+            false
+        }
+    }
+
+    /// Require `value` finite and > 0.
+    pub fn positive(&mut self, field: &str, value: f64) -> bool {
+        if !self.finite(field, value) {
+            return false;
+        }
+        if value > 0.0 {
+            true
+        } else {
+            self.push(field, format!("must be greater than zero, got {value}"));
+            false
+        }
+    }
+
+    /// Require `value` finite and >= 0.
+    pub fn non_negative(&mut self, field: &str, value: f64) -> bool {
+        if !self.finite(field, value) {
+            return false;
+        }
+        if value >= 0.0 {
+            true
+        } else {
+            self.push(field, format!("must not be negative, got {value}"));
+            false
+        }
+    }
+
+    /// Require every component finite.
+    pub fn finite3(&mut self, field: &str, v: [f64; 3]) -> bool {
+        let ok = v.iter().all(|x| x.is_finite());
+        if !ok {
+            self.push(field, format!("every component must be finite, got {v:?}"));
+        }
+        ok
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// `Ok(value)` when nothing was pushed, else all the errors.
+    pub fn finish<T>(self, value: T) -> Result<T> {
+        if self.0.is_empty() {
+            Ok(value)
+        } else {
+            Err(Error::Invalid(self.0))
+        }
+    }
+
+    pub fn into_error(self) -> Option<Error> {
+        (!self.0.is_empty()).then_some(Error::Invalid(self.0))
+    }
+}

@@ -1,0 +1,22 @@
+//! hexguard: a safety and envelope checker for parallel motion platforms.
+//!
+//! The physics core (this library) knows nothing of HTTP: `model` validates a platform into
+//! an immutable model, `trajectory` turns caller input into sampled coordinates, `kinematics`
+//! and `conditioning` compute the legs' state, and `check` runs the monitors over a
+//! trajectory. `api` and the binary's CLI are thin shells over these calls.
+
+pub mod api;
+pub mod check;
+pub mod conditioning;
+pub mod description;
+pub mod error;
+pub mod forward;
+pub mod kinematics;
+pub mod layout;
+pub mod model;
+pub mod pose;
+pub mod presets;
+pub mod trajectory;
+
+pub use error::{Error, FieldError, Result};
+pub use model::Platform;

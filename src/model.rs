@@ -1,0 +1,622 @@
+//! The validated, immutable platform model (Pinocchio's Model). Built once from a
+//! `PlatformDescription`; every computation reads it and none changes it.
+
+use nalgebra::Vector3;
+
+use crate::conditioning;
+use crate::description::*;
+use crate::error::{Error, Errors, FieldError, Result};
+use crate::kinematics::{self, KinematicsData};
+use crate::layout;
+use crate::pose::{Coords, Motion, rotation};
+
+/// A leg-end joint, ready for the hot loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub kind: JointKind,
+    /// Unit reference axis (in B for a base joint, in P for a platform joint).
+    pub axis: Vector3<f64>,
+    /// Largest allowed angle to the reference axis (rad), if monitored.
+    pub max_angle_rad: Option<f64>,
+}
+
+/// One validated leg. Lengths are between joint centres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Leg {
+    pub name: String,
+    /// b_i in B (m).
+    pub base: Vector3<f64>,
+    /// p_i in P (m).
+    pub platform: Vector3<f64>,
+    pub min_length_m: f64,
+    pub max_length_m: f64,
+    /// min_length_m + stroke_margin_retracted_m.
+    pub usable_min_length_m: f64,
+    /// max_length_m - stroke_margin_extended_m.
+    pub usable_max_length_m: f64,
+    pub max_speed_m_s: f64,
+    pub max_acceleration_m_s2: f64,
+    pub base_joint: Joint,
+    pub platform_joint: Joint,
+    /// Driven (counts towards the DOF and the singularity check) or passive (gas spring).
+    pub actuated: bool,
+    pub actuator: Option<ActuatorDescription>,
+    pub mass: Option<LegMassDescription>,
+}
+
+impl Leg {
+    /// Full mechanical stroke (m).
+    pub fn stroke_m(&self) -> f64 {
+        self.max_length_m - self.min_length_m
+    }
+}
+
+/// How the platform may move.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Mobility {
+    /// Six degrees of freedom.
+    Free,
+    /// One platform point fixed to the base by a universal or spherical joint.
+    Pivot {
+        kind: PivotKind,
+        center_base: Vector3<f64>,
+        center_platform: Vector3<f64>,
+    },
+}
+
+/// The validated platform.
+#[derive(Debug, Clone)]
+pub struct Platform {
+    pub name: String,
+    pub legs: Vec<Leg>,
+    /// Indices of the actuated legs.
+    pub actuated: Vec<usize>,
+    /// Neutral pose, absolute generalised coordinates (m, rad).
+    pub neutral: Coords,
+    pub mobility: Mobility,
+    pub singularity_limit: f64,
+    pub characteristic_length_m: f64,
+    /// The description with every generated leg written out.
+    pub description: PlatformDescription,
+}
+
+impl Platform {
+    /// Which of the six coordinates the caller may move.
+    pub fn free_dofs(&self) -> [bool; 6] {
+        match &self.mobility {
+            Mobility::Free => [true; 6],
+            Mobility::Pivot {
+                kind: PivotKind::Universal,
+                ..
+            } => [false, false, false, true, true, false],
+            Mobility::Pivot {
+                kind: PivotKind::Spherical,
+                ..
+            } => [false, false, false, true, true, true],
+        }
+    }
+
+    /// Number of free coordinates.
+    pub fn free_count(&self) -> usize {
+        self.free_dofs().iter().filter(|f| **f).count()
+    }
+
+    /// The motion state of coordinates and derivatives; a pivot imposes the translation.
+    pub fn motion(&self, q: &Coords, qd: &Coords, qdd: &Coords) -> Motion {
+        let mut m = Motion::from_coords(q, qd, qdd);
+        if let Mobility::Pivot {
+            center_base,
+            center_platform,
+            ..
+        } = &self.mobility
+        {
+            m.pin(center_base, center_platform);
+        }
+        m
+    }
+
+    /// Unit axes (in B) spanning the pivot's angular velocities; empty for a free platform.
+    pub fn pivot_axes(&self, m: &Motion) -> Vec<Vector3<f64>> {
+        match &self.mobility {
+            Mobility::Free => Vec::new(),
+            Mobility::Pivot {
+                kind: PivotKind::Universal,
+                ..
+            } => {
+                // omega = pitch' y + roll' Ry(pitch) x: the second column of R is not it,
+                // but R x with yaw = 0 is Ry(pitch) x (Rx leaves x alone).
+                let x = m.rotation * Vector3::x();
+                vec![x, Vector3::y()]
+            }
+            Mobility::Pivot {
+                kind: PivotKind::Spherical,
+                ..
+            } => vec![Vector3::x(), Vector3::y(), Vector3::z()],
+        }
+    }
+
+    /// Scaled-Jacobian condition number at a pose at rest.
+    pub fn condition_number_at(&self, q: &Coords) -> f64 {
+        let m = self.motion(q, &[0.0; 6], &[0.0; 6]);
+        let mut d = KinematicsData::new(self);
+        kinematics::inverse(self, &m, &mut d);
+        conditioning::condition_number(&kinematics::gram(self, &m, &d))
+    }
+
+    /// Validate a description into a model; all problems are reported together.
+    pub fn from_description(desc: &PlatformDescription) -> Result<Platform> {
+        let mut errs = Errors::default();
+        if desc.name.trim().is_empty() {
+            errs.push("name", "must not be empty");
+        }
+        if desc.singularity_limit.is_finite() && desc.singularity_limit <= 1.0 {
+            errs.push(
+                "singularity_limit",
+                format!(
+                    "must be greater than 1 (a condition number is at least 1), got {}",
+                    desc.singularity_limit
+                ),
+            );
+        } else {
+            errs.finite("singularity_limit", desc.singularity_limit);
+        }
+
+        let mut leg_descs = Vec::new();
+        if let Some(layout) = &desc.symmetric {
+            if validate_layout(layout, &mut errs) {
+                leg_descs.extend(layout::expand(layout));
+            }
+        }
+        let first_explicit = leg_descs.len();
+        leg_descs.extend(desc.legs.iter().cloned());
+        if leg_descs.is_empty() {
+            errs.push("legs", "a platform needs legs: give `legs`, `symmetric`, or both");
+        }
+        let path = |i: usize| {
+            if i < first_explicit {
+                "symmetric.leg".to_string()
+            } else {
+                format!("legs[{}]", i - first_explicit)
+            }
+        };
+
+        let mobility = desc.pivot.as_ref().and_then(|p| validate_pivot(p, &mut errs));
+        let neutral = neutral_pose(desc, mobility.as_ref(), &mut errs);
+
+        let mut legs = Vec::with_capacity(leg_descs.len());
+        for (i, ld) in leg_descs.iter().enumerate() {
+            if let Some(leg) = validate_leg(ld, i, &path(i), &mut errs) {
+                legs.push(leg);
+            }
+        }
+        if !errs.is_empty() {
+            return Err(errs.into_error().expect("errors were pushed"));
+        }
+        check_duplicates(&legs, &path, &mut errs);
+
+        let mobility = mobility.unwrap_or(Mobility::Free);
+        let actuated: Vec<usize> = (0..legs.len()).filter(|&i| legs[i].actuated).collect();
+        let lc = match desc.characteristic_length_m {
+            Some(v) => {
+                errs.positive("characteristic_length_m", v);
+                v
+            }
+            None => {
+                let c = match &mobility {
+                    Mobility::Pivot {
+                        center_platform, ..
+                    } => *center_platform,
+                    Mobility::Free => Vector3::zeros(),
+                };
+                legs.iter().map(|l| (l.platform - c).norm()).sum::<f64>() / legs.len() as f64
+            }
+        };
+        if !(lc > 1e-9) {
+            errs.push(
+                "characteristic_length_m",
+                "the platform joints all sit at P's origin: give characteristic_length_m",
+            );
+        }
+        if !errs.is_empty() {
+            return Err(errs.into_error().expect("errors were pushed"));
+        }
+        let mut model = Platform {
+            name: desc.name.clone(),
+            legs,
+            actuated,
+            neutral,
+            mobility,
+            singularity_limit: desc.singularity_limit,
+            characteristic_length_m: lc,
+            description: desc.clone(),
+        };
+        model.resolve_joint_axes(&leg_descs);
+        model.check_neutral(&path)?;
+        // The canonical description lists every leg explicitly.
+        model.description.symmetric = None;
+        model.description.legs = leg_descs;
+        model.description.neutral_pose = Some(PoseDescription {
+            x_m: neutral[0],
+            y_m: neutral[1],
+            z_m: neutral[2],
+            roll_deg: neutral[3].to_degrees(),
+            pitch_deg: neutral[4].to_degrees(),
+            yaw_deg: neutral[5].to_degrees(),
+        });
+        Ok(model)
+    }
+
+    /// Joints without a given axis take the leg's direction at the neutral pose.
+    fn resolve_joint_axes(&mut self, descs: &[LegDescription]) {
+        let r0 = rotation(self.neutral[3], self.neutral[4], self.neutral[5]);
+        let t0 = self.motion(&self.neutral, &[0.0; 6], &[0.0; 6]).position;
+        for (leg, d) in self.legs.iter_mut().zip(descs) {
+            let u = (t0 + r0 * leg.platform - leg.base).normalize();
+            if d.base_joint.axis.is_none() {
+                leg.base_joint.axis = u;
+            }
+            if d.platform_joint.axis.is_none() {
+                leg.platform_joint.axis = r0.transpose() * u;
+            }
+        }
+    }
+
+    /// The neutral pose must lie inside every stroke, and be far from singular.
+    fn check_neutral(&self, path: &dyn Fn(usize) -> String) -> Result<()> {
+        let mut errs = Errors::default();
+        let m = self.motion(&self.neutral, &[0.0; 6], &[0.0; 6]);
+        let mut d = KinematicsData::new(self);
+        kinematics::inverse(self, &m, &mut d);
+        for (i, (leg, s)) in self.legs.iter().zip(&d.legs).enumerate() {
+            if !(s.length >= leg.min_length_m && s.length <= leg.max_length_m) {
+                errs.push(
+                    "neutral_pose",
+                    format!(
+                        "leg {} ({}, {}) is {:.6} m long at the neutral pose, outside its \
+                         length range [{}, {}] m",
+                        i + 1,
+                        leg.name,
+                        path(i),
+                        s.length,
+                        leg.min_length_m,
+                        leg.max_length_m
+                    ),
+                );
+            }
+        }
+        let k = self.free_count();
+        if self.actuated.len() < k {
+            errs.push(
+                "legs",
+                format!(
+                    "{} actuated legs cannot drive {} free degrees of freedom",
+                    self.actuated.len(),
+                    k
+                ),
+            );
+        } else if errs.is_empty() {
+            let kappa = conditioning::condition_number(&kinematics::gram(self, &m, &d));
+            if kappa > self.singularity_limit {
+                errs.push(
+                    "neutral_pose",
+                    format!(
+                        "the platform is singular at its neutral pose: condition number {} \
+                         exceeds the limit {} (check for parallel or coincident legs)",
+                        conditioning::format(kappa),
+                        self.singularity_limit
+                    ),
+                );
+            }
+        }
+        errs.finish(())
+    }
+}
+
+fn validate_layout(l: &SymmetricLayout, errs: &mut Errors) -> bool {
+    let mut ok = errs.positive("symmetric.base_radius_m", l.base_radius_m);
+    ok &= errs.positive("symmetric.platform_radius_m", l.platform_radius_m);
+    ok &= errs.positive("symmetric.neutral_height_m", l.neutral_height_m);
+    ok &= errs.finite("symmetric.base_pair_center_deg", l.base_pair_center_deg);
+    for (f, v) in [
+        ("symmetric.base_pair_separation_deg", l.base_pair_separation_deg),
+        (
+            "symmetric.platform_pair_separation_deg",
+            l.platform_pair_separation_deg,
+        ),
+    ] {
+        if errs.non_negative(f, v) && v >= 120.0 {
+            errs.push(f, format!("must be below 120 deg, got {v}"));
+            ok = false;
+        }
+    }
+    if l.leg.base_joint_m.is_some() || l.leg.platform_joint_m.is_some() {
+        errs.push(
+            "symmetric.leg",
+            "the layout places the joints: remove base_joint_m and platform_joint_m",
+        );
+        ok = false;
+    }
+    ok
+}
+
+fn validate_pivot(p: &PivotDescription, errs: &mut Errors) -> Option<Mobility> {
+    let ok = errs.finite3("pivot.center_base_m", p.center_base_m)
+        & errs.finite3("pivot.center_platform_m", p.center_platform_m);
+    ok.then(|| Mobility::Pivot {
+        kind: p.kind,
+        center_base: Vector3::from(p.center_base_m),
+        center_platform: Vector3::from(p.center_platform_m),
+    })
+}
+
+/// The neutral pose in absolute coordinates (m, rad).
+fn neutral_pose(desc: &PlatformDescription, pivot: Option<&Mobility>, errs: &mut Errors) -> Coords {
+    let given = desc.neutral_pose;
+    let p = match (given, &desc.symmetric) {
+        (Some(p), _) => p,
+        (None, Some(l)) => PoseDescription {
+            z_m: l.neutral_height_m,
+            ..Default::default()
+        },
+        (None, None) if desc.pivot.is_some() => PoseDescription::default(),
+        (None, None) => {
+            errs.push(
+                "neutral_pose",
+                "required when the platform has no symmetric layout",
+            );
+            PoseDescription::default()
+        }
+    };
+    let fields = [
+        ("neutral_pose.x_m", p.x_m),
+        ("neutral_pose.y_m", p.y_m),
+        ("neutral_pose.z_m", p.z_m),
+        ("neutral_pose.roll_deg", p.roll_deg),
+        ("neutral_pose.pitch_deg", p.pitch_deg),
+        ("neutral_pose.yaw_deg", p.yaw_deg),
+    ];
+    for (f, v) in fields {
+        errs.finite(f, v);
+    }
+    let mut q = [
+        p.x_m,
+        p.y_m,
+        p.z_m,
+        p.roll_deg.to_radians(),
+        p.pitch_deg.to_radians(),
+        p.yaw_deg.to_radians(),
+    ];
+    if let Some(Mobility::Pivot {
+        kind,
+        center_base,
+        center_platform,
+    }) = pivot
+    {
+        if *kind == PivotKind::Universal && q[5] != 0.0 {
+            errs.push(
+                "neutral_pose.yaw_deg",
+                "a universal pivot allows no yaw: must be 0",
+            );
+        }
+        // The pivot fixes the translation; a given one must agree with it.
+        let t = center_base - rotation(q[3], q[4], q[5]) * center_platform;
+        if given.is_some() {
+            let dt = (t - Vector3::new(q[0], q[1], q[2])).norm();
+            if (p.x_m, p.y_m, p.z_m) != (0.0, 0.0, 0.0) && dt > 1e-9 {
+                errs.push(
+                    "neutral_pose",
+                    format!(
+                        "the pivot places P's origin at [{:.6}, {:.6}, {:.6}] m; the given \
+                         position is {dt:.3e} m away (omit x_m, y_m, z_m to take the pivot's)",
+                        t.x, t.y, t.z
+                    ),
+                );
+            }
+        }
+        q[0] = t.x;
+        q[1] = t.y;
+        q[2] = t.z;
+    }
+    q
+}
+
+fn joint(d: &JointDescription, field: &str, errs: &mut Errors) -> Joint {
+    let max_angle_rad = d.max_angle_deg.and_then(|a| {
+        let f = format!("{field}.max_angle_deg");
+        if errs.positive(&f, a) && a >= 180.0 {
+            errs.push(f, format!("must be below 180 deg, got {a}"));
+        }
+        Some(a.to_radians())
+    });
+    let axis = match d.axis {
+        Some(a) => {
+            let f = format!("{field}.axis");
+            let v = Vector3::from(a);
+            if errs.finite3(&f, a) && v.norm() < 1e-12 {
+                errs.push(f, "must not be the zero vector");
+            }
+            v.normalize()
+        }
+        None => Vector3::z(),
+    };
+    Joint {
+        kind: d.kind,
+        axis,
+        max_angle_rad,
+    }
+}
+
+fn validate_leg(
+    d: &LegDescription,
+    index: usize,
+    path: &str,
+    errs: &mut Errors,
+) -> Option<Leg> {
+    let f = |name: &str| format!("{path}.{name}");
+    let before = errs.len();
+    let base = match d.base_joint_m {
+        Some(b) => {
+            errs.finite3(&f("base_joint_m"), b);
+            Vector3::from(b)
+        }
+        None => {
+            errs.push(f("base_joint_m"), "required");
+            Vector3::zeros()
+        }
+    };
+    let platform = match d.platform_joint_m {
+        Some(p) => {
+            errs.finite3(&f("platform_joint_m"), p);
+            Vector3::from(p)
+        }
+        None => {
+            errs.push(f("platform_joint_m"), "required");
+            Vector3::zeros()
+        }
+    };
+    let lengths_ok =
+        errs.positive(&f("min_length_m"), d.min_length_m) & errs.positive(&f("max_length_m"), d.max_length_m);
+    if lengths_ok && d.min_length_m >= d.max_length_m {
+        errs.push(
+            f("min_length_m"),
+            format!(
+                "must be less than max_length_m ({} m), got {} m",
+                d.max_length_m, d.min_length_m
+            ),
+        );
+    }
+    let margins_ok = errs.non_negative(&f("stroke_margin_retracted_m"), d.stroke_margin_retracted_m)
+        & errs.non_negative(&f("stroke_margin_extended_m"), d.stroke_margin_extended_m);
+    let stroke = d.max_length_m - d.min_length_m;
+    if lengths_ok && margins_ok && stroke > 0.0 {
+        let margins = d.stroke_margin_retracted_m + d.stroke_margin_extended_m;
+        if margins >= stroke {
+            errs.push(
+                f("stroke_margin_retracted_m"),
+                format!("the two margins ({margins} m) leave no usable stroke of the {stroke} m"),
+            );
+        }
+    }
+    errs.positive(&f("max_speed_m_s"), d.max_speed_m_s);
+    errs.positive(&f("max_acceleration_m_s2"), d.max_acceleration_m_s2);
+    let base_joint = joint(&d.base_joint, &f("base_joint"), errs);
+    let platform_joint = joint(&d.platform_joint, &f("platform_joint"), errs);
+    if let Some(a) = &d.actuator {
+        validate_actuator(a, &f("actuator"), errs);
+    }
+    if let Some(m) = &d.mass {
+        for (part, p) in [("cylinder", &m.cylinder), ("rod", &m.rod)] {
+            let pf = f(&format!("mass.{part}"));
+            errs.non_negative(&format!("{pf}.mass_kg"), p.mass_kg);
+            errs.non_negative(&format!("{pf}.com_from_joint_m"), p.com_from_joint_m);
+            errs.non_negative(&format!("{pf}.inertia_axial_kg_m2"), p.inertia_axial_kg_m2);
+            errs.non_negative(
+                &format!("{pf}.inertia_transverse_kg_m2"),
+                p.inertia_transverse_kg_m2,
+            );
+        }
+    }
+    if errs.len() != before {
+        return None;
+    }
+    Some(Leg {
+        name: d.name.clone().unwrap_or_else(|| format!("L{}", index + 1)),
+        base,
+        platform,
+        min_length_m: d.min_length_m,
+        max_length_m: d.max_length_m,
+        usable_min_length_m: d.min_length_m + d.stroke_margin_retracted_m,
+        usable_max_length_m: d.max_length_m - d.stroke_margin_extended_m,
+        max_speed_m_s: d.max_speed_m_s,
+        max_acceleration_m_s2: d.max_acceleration_m_s2,
+        base_joint,
+        platform_joint,
+        actuated: d.actuator.as_ref().is_none_or(ActuatorDescription::is_actuated),
+        actuator: d.actuator.clone(),
+        mass: d.mass.clone(),
+    })
+}
+
+fn validate_actuator(a: &ActuatorDescription, path: &str, errs: &mut Errors) {
+    let f = |name: &str| format!("{path}.{name}");
+    match a {
+        ActuatorDescription::Hydraulic {
+            bore_area_m2,
+            annulus_area_m2,
+            supply_pressure_pa,
+            tank_pressure_pa,
+            no_load_flow_m3_s,
+        } => {
+            errs.positive(&f("bore_area_m2"), *bore_area_m2);
+            errs.positive(&f("annulus_area_m2"), *annulus_area_m2);
+            errs.positive(&f("supply_pressure_pa"), *supply_pressure_pa);
+            errs.non_negative(&f("tank_pressure_pa"), *tank_pressure_pa);
+            if let Some(q) = no_load_flow_m3_s {
+                errs.positive(&f("no_load_flow_m3_s"), *q);
+            }
+        }
+        ActuatorDescription::Pneumatic {
+            head_area_m2,
+            rod_area_m2,
+            supply_pressure_pa,
+            exhaust_pressure_pa,
+        } => {
+            errs.positive(&f("head_area_m2"), *head_area_m2);
+            errs.positive(&f("rod_area_m2"), *rod_area_m2);
+            errs.positive(&f("supply_pressure_pa"), *supply_pressure_pa);
+            errs.non_negative(&f("exhaust_pressure_pa"), *exhaust_pressure_pa);
+        }
+        ActuatorDescription::Electric {
+            max_push_n,
+            max_pull_n,
+        }
+        | ActuatorDescription::Given {
+            max_push_n,
+            max_pull_n,
+        } => {
+            errs.non_negative(&f("max_push_n"), *max_push_n);
+            errs.non_negative(&f("max_pull_n"), *max_pull_n);
+        }
+        ActuatorDescription::GasSpring { area_m2, .. } => {
+            errs.positive(&f("area_m2"), *area_m2);
+        }
+    }
+}
+
+/// Two legs with the same two joint centres are one leg described twice; a leg whose joints
+/// coincide has no direction.
+fn check_duplicates(legs: &[Leg], path: &dyn Fn(usize) -> String, errs: &mut Errors) {
+    const TOL_M: f64 = 1e-9;
+    for i in 0..legs.len() {
+        for j in 0..i {
+            if (legs[i].base - legs[j].base).norm() < TOL_M
+                && (legs[i].platform - legs[j].platform).norm() < TOL_M
+            {
+                errs.push(
+                    format!("{}.base_joint_m", path(i)),
+                    format!(
+                        "leg {} ({}) has the same base and platform joints as leg {} ({}): \
+                         coincident legs",
+                        i + 1,
+                        legs[i].name,
+                        j + 1,
+                        legs[j].name
+                    ),
+                );
+            }
+        }
+    }
+}
+
+impl FieldError {
+    /// Convenience for tests.
+    pub fn is_about(&self, field: &str) -> bool {
+        self.field == field
+    }
+}
+
+impl From<FieldError> for Error {
+    fn from(e: FieldError) -> Self {
+        Error::Invalid(vec![e])
+    }
+}

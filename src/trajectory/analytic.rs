@@ -1,0 +1,298 @@
+//! Analytic trajectories: per DOF an offset plus a sum of sinusoids, with an optional soft
+//! start, sampled at a fixed rate with exact derivatives.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::error::{Error, Errors, FieldError, Result};
+use crate::pose::{Coords, DOF_NAMES};
+
+use super::TrajectoryLimits;
+
+/// x_k(t) = offset_k + m(t) sum_j A_j sin(w_j t + phase_j), with m the soft-start multiplier.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AnalyticTrajectory {
+    /// Length of the trajectory (s); samples run from 0 to duration_s inclusive.
+    pub duration_s: f64,
+    /// Sampling rate (Hz).
+    pub sample_rate_hz: f64,
+    /// Ramp of the sinusoids from 0 to full amplitude (the 6x3 report recommends 5 s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub soft_start: Option<SoftStart>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surge: Option<DofMotion>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sway: Option<DofMotion>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heave: Option<DofMotion>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll: Option<DofMotion>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pitch: Option<DofMotion>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw: Option<DofMotion>,
+}
+
+/// One DOF: a constant offset and sinusoids. Lengths in m; angles in the trajectory's
+/// `angle_unit` (deg by default).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DofMotion {
+    #[serde(default)]
+    pub offset: f64,
+    #[serde(default)]
+    pub sinusoids: Vec<Sinusoid>,
+}
+
+/// A sin(w t + phase); give exactly one of `frequency_hz` and `omega_rad_s`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Sinusoid {
+    /// Amplitude (m, or the angle unit).
+    pub amplitude: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_hz: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega_rad_s: Option<f64>,
+    /// Phase, in the trajectory's angle unit (deg by default).
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// Shape of the soft-start multiplier m(tau), tau = t / duration_s, m = 1 after the ramp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RampShape {
+    /// m = tau: the report's ramp. Its kinks at both ends make the acceleration jump there
+    /// (the impulses of m'' are not represented).
+    Linear,
+    /// m = 10 tau^3 - 15 tau^4 + 6 tau^5: smooth to the second derivative.
+    #[default]
+    Quintic,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SoftStart {
+    /// Ramp length (s).
+    pub duration_s: f64,
+    #[serde(default)]
+    pub shape: RampShape,
+}
+
+impl SoftStart {
+    /// (m, m', m'') at time t.
+    fn multiplier(&self, t: f64) -> (f64, f64, f64) {
+        let d = self.duration_s;
+        if t >= d {
+            return (1.0, 0.0, 0.0);
+        }
+        let x = (t / d).max(0.0);
+        match self.shape {
+            RampShape::Linear => (x, 1.0 / d, 0.0),
+            RampShape::Quintic => (
+                x * x * x * (10.0 - 15.0 * x + 6.0 * x * x),
+                30.0 * x * x * (1.0 - x) * (1.0 - x) / d,
+                60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (d * d),
+            ),
+        }
+    }
+}
+
+/// A sinusoid in SI: amplitude (m or rad), w (rad/s), phase (rad).
+#[derive(Debug, Clone, Copy)]
+struct Wave {
+    amplitude: f64,
+    omega: f64,
+    phase: f64,
+}
+
+impl AnalyticTrajectory {
+    fn dofs(&self) -> [Option<&DofMotion>; 6] {
+        [
+            self.surge.as_ref(),
+            self.sway.as_ref(),
+            self.heave.as_ref(),
+            self.roll.as_ref(),
+            self.pitch.as_ref(),
+            self.yaw.as_ref(),
+        ]
+    }
+
+    /// Number of samples this trajectory makes: floor(duration * rate) + 1.
+    pub fn sample_count(&self) -> f64 {
+        (self.duration_s * self.sample_rate_hz).floor() + 1.0
+    }
+
+    /// Validate against the limits and sample it: offsets from neutral or absolute, SI.
+    pub fn sample(
+        &self,
+        angle_scale: f64,
+        limits: &TrajectoryLimits,
+        time: &mut Vec<f64>,
+        q: &mut Vec<Coords>,
+        qd: &mut Vec<Coords>,
+        qdd: &mut Vec<Coords>,
+    ) -> Result<()> {
+        let waves = self.validate(angle_scale, limits)?;
+        let offsets: Coords = std::array::from_fn(|k| {
+            self.dofs()[k].map_or(0.0, |d| d.offset) * if k >= 3 { angle_scale } else { 1.0 }
+        });
+        let n = self.sample_count() as usize;
+        let dt = 1.0 / self.sample_rate_hz;
+        for v in [&mut *q, &mut *qd, &mut *qdd] {
+            v.clear();
+            v.reserve(n);
+        }
+        time.clear();
+        time.reserve(n);
+        for i in 0..n {
+            let t = i as f64 * dt;
+            let (m, md, mdd) = self.soft_start.map_or((1.0, 0.0, 0.0), |s| s.multiplier(t));
+            let (mut x, mut xd, mut xdd) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+            for k in 0..6 {
+                // s = sum A sin(w t + p); (m s)' = m' s + m s'; (m s)'' = m'' s + 2 m' s' + m s''.
+                let (mut s, mut sd, mut sdd) = (0.0, 0.0, 0.0);
+                for w in &waves[k] {
+                    let (sn, cs) = (w.omega * t + w.phase).sin_cos();
+                    s += w.amplitude * sn;
+                    sd += w.amplitude * w.omega * cs;
+                    sdd -= w.amplitude * w.omega * w.omega * sn;
+                }
+                x[k] = offsets[k] + m * s;
+                xd[k] = md * s + m * sd;
+                xdd[k] = mdd * s + 2.0 * md * sd + m * sdd;
+            }
+            time.push(t);
+            q.push(x);
+            qd.push(xd);
+            qdd.push(xdd);
+        }
+        Ok(())
+    }
+
+    fn validate(&self, angle_scale: f64, limits: &TrajectoryLimits) -> Result<[Vec<Wave>; 6]> {
+        let mut e = Errors::default();
+        let dur_ok = e.positive("duration_s", self.duration_s);
+        let rate_ok = e.positive("sample_rate_hz", self.sample_rate_hz);
+        if dur_ok && self.duration_s > limits.max_duration_s {
+            e.push(
+                "duration_s",
+                format!(
+                    "{} s is longer than the limit of {} s",
+                    self.duration_s, limits.max_duration_s
+                ),
+            );
+        }
+        if rate_ok && self.sample_rate_hz > limits.max_sample_rate_hz {
+            e.push(
+                "sample_rate_hz",
+                format!(
+                    "{} Hz is above the limit of {} Hz",
+                    self.sample_rate_hz, limits.max_sample_rate_hz
+                ),
+            );
+        }
+        if let Some(s) = &self.soft_start {
+            e.positive("soft_start.duration_s", s.duration_s);
+        }
+        let mut waves: [Vec<Wave>; 6] = Default::default();
+        for (k, dof) in self.dofs().iter().enumerate() {
+            let Some(dof) = dof else { continue };
+            let name = DOF_NAMES[k];
+            let scale = if k >= 3 { angle_scale } else { 1.0 };
+            e.finite(&format!("{name}.offset"), dof.offset);
+            for (j, s) in dof.sinusoids.iter().enumerate() {
+                let f = |x: &str| format!("{name}.sinusoids[{j}].{x}");
+                e.finite(&f("amplitude"), s.amplitude);
+                e.finite(&f("phase"), s.phase);
+                let omega = match (s.frequency_hz, s.omega_rad_s) {
+                    (Some(hz), None) => e.non_negative(&f("frequency_hz"), hz).then(|| 2.0 * std::f64::consts::PI * hz),
+                    (None, Some(w)) => e.non_negative(&f("omega_rad_s"), w).then_some(w),
+                    _ => {
+                        e.push(f("frequency_hz"), "give exactly one of frequency_hz and omega_rad_s");
+                        None
+                    }
+                };
+                if let Some(omega) = omega {
+                    waves[k].push(Wave {
+                        amplitude: s.amplitude * scale,
+                        omega,
+                        phase: s.phase * angle_scale,
+                    });
+                }
+            }
+        }
+        if let Some(err) = e.into_error() {
+            return Err(err);
+        }
+        let n = self.sample_count();
+        if n > limits.max_samples as f64 {
+            return Err(Error::TooLarge(FieldError::new(
+                "duration_s",
+                format!(
+                    "{} s at {} Hz makes {n} samples, more than the limit of {}",
+                    self.duration_s, self.sample_rate_hz, limits.max_samples
+                ),
+            )));
+        }
+        Ok(waves)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_dof(soft: Option<SoftStart>) -> AnalyticTrajectory {
+        AnalyticTrajectory {
+            duration_s: 4.0,
+            sample_rate_hz: 1000.0,
+            soft_start: soft,
+            surge: None,
+            sway: None,
+            heave: Some(DofMotion {
+                offset: 0.1,
+                sinusoids: vec![
+                    Sinusoid { amplitude: 0.3, frequency_hz: None, omega_rad_s: Some(1.0), phase: 30.0 },
+                    Sinusoid { amplitude: 0.05, frequency_hz: Some(1.5), omega_rad_s: None, phase: 0.0 },
+                ],
+            }),
+            roll: None,
+            pitch: None,
+            yaw: None,
+        }
+    }
+
+    /// The exact derivatives agree with central differences of the samples.
+    #[test]
+    fn derivatives_match_finite_differences() {
+        for shape in [RampShape::Quintic, RampShape::Linear] {
+            let tr = one_dof(Some(SoftStart { duration_s: 2.0, shape }));
+            let (mut t, mut q, mut qd, mut qdd) = (vec![], vec![], vec![], vec![]);
+            tr.sample(1f64.to_radians(), &TrajectoryLimits::default(), &mut t, &mut q, &mut qd, &mut qdd).unwrap();
+            assert_eq!(t.len(), 4001);
+            let h = 1e-3;
+            for i in (1..t.len() - 1).filter(|&i| i != 2000) {
+                let v = (q[i + 1][2] - q[i - 1][2]) / (2.0 * h);
+                assert!((v - qd[i][2]).abs() < 1e-5, "{shape:?} {i}: {v} vs {}", qd[i][2]);
+                let a = (qd[i + 1][2] - qd[i - 1][2]) / (2.0 * h);
+                if shape == RampShape::Quintic {
+                    assert!((a - qdd[i][2]).abs() < 1e-4, "{i}: {a} vs {}", qdd[i][2]);
+                }
+            }
+            assert!((q[0][2] - 0.1).abs() < 1e-15, "soft start begins at the offset");
+        }
+    }
+
+    #[test]
+    fn too_many_samples_is_too_large() {
+        let mut tr = one_dof(None);
+        tr.duration_s = 3000.0;
+        tr.sample_rate_hz = 5000.0;
+        let err = tr.sample(1.0, &TrajectoryLimits::default(), &mut vec![], &mut vec![], &mut vec![], &mut vec![]).unwrap_err();
+        assert!(matches!(err, Error::TooLarge(_)), "{err}");
+        assert!(err.to_string().contains("15000001"), "{err}");
+    }
+}

@@ -1,0 +1,367 @@
+//! Trajectories: sampled rows (JSON or CSV) or analytic sinusoids, validated and turned into
+//! absolute coordinates with their first and second time derivatives (SI, rad).
+
+pub mod analytic;
+pub mod csv;
+pub mod differentiate;
+pub mod rows;
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::error::{Error, FieldError, Result};
+use crate::model::Platform;
+use crate::pose::{Coords, DOF_NAMES};
+
+pub use analytic::AnalyticTrajectory;
+pub use rows::FlatRows;
+
+/// Unit of attitude angles (and their rates) in requests and reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AngleUnit {
+    #[default]
+    Deg,
+    Rad,
+}
+
+impl AngleUnit {
+    /// Radians per unit.
+    pub fn to_rad(self) -> f64 {
+        match self {
+            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+            AngleUnit::Rad => 1.0,
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            AngleUnit::Deg => "deg",
+            AngleUnit::Rad => "rad",
+        }
+    }
+}
+
+/// A trajectory as a caller sends it: `rows` or `analytic`, exactly one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryInput {
+    /// The poses are absolute in B rather than offsets from the neutral pose.
+    #[serde(default)]
+    pub absolute: bool,
+    /// Unit of roll, pitch, yaw and their rates and accelerations.
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+    /// Sampled rows `[t, surge, sway, heave, roll, pitch, yaw]` (s, m, angle unit),
+    /// optionally followed by the 6 rates and then the 6 accelerations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec<Vec<f64>>>)]
+    pub rows: Option<FlatRows>,
+    /// A sum of sinusoids per DOF.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analytic: Option<AnalyticTrajectory>,
+}
+
+/// Size limits on one trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryLimits {
+    pub max_samples: usize,
+    pub max_duration_s: f64,
+    pub max_sample_rate_hz: f64,
+}
+
+impl Default for TrajectoryLimits {
+    fn default() -> Self {
+        Self {
+            max_samples: 600_000,
+            max_duration_s: 3600.0,
+            max_sample_rate_hz: 10_000.0,
+        }
+    }
+}
+
+/// How the derivatives of a trajectory were obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DerivativeSource {
+    /// Exact, from the analytic definition.
+    Analytic,
+    /// Rates and accelerations were given.
+    Given,
+    /// Rates given, accelerations by three-point differences of the rates.
+    GivenRatesDifferencedAccelerations,
+    /// Both by three-point (uneven-grid) differences of the poses.
+    Differenced,
+}
+
+/// A validated trajectory: absolute coordinates and derivatives at strictly increasing times.
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    pub time_s: Vec<f64>,
+    pub q: Vec<Coords>,
+    pub qd: Vec<Coords>,
+    pub qdd: Vec<Coords>,
+    pub derivatives: Option<DerivativeSource>,
+}
+
+impl Trajectory {
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    pub fn duration_s(&self) -> f64 {
+        match (self.time_s.first(), self.time_s.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+
+    /// Build from a caller's input for `model`; errors name fields under `trajectory`.
+    pub fn from_input(input: &TrajectoryInput, model: &Platform, limits: &TrajectoryLimits) -> Result<Self> {
+        let scale = input.angle_unit.to_rad();
+        let mut tr = Trajectory::default();
+        match (&input.rows, &input.analytic) {
+            (Some(rows), None) => {
+                tr.fill_from_rows(rows, scale, limits)?;
+            }
+            (None, Some(a)) => {
+                a.sample(scale, limits, &mut tr.time_s, &mut tr.q, &mut tr.qd, &mut tr.qdd)
+                    .map_err(|e| e.within("analytic"))?;
+                tr.derivatives = Some(DerivativeSource::Analytic);
+            }
+            _ => {
+                return Err(Error::invalid(
+                    "",
+                    "give exactly one of `rows` (sampled) and `analytic` (sinusoids)",
+                ));
+            }
+        }
+        tr.to_absolute(model, input.absolute, input.angle_unit)?;
+        Ok(tr)
+    }
+
+    fn fill_from_rows(&mut self, rows: &FlatRows, scale: f64, limits: &TrajectoryLimits) -> Result<()> {
+        let n = rows.len();
+        if n == 0 {
+            return Err(Error::invalid("rows", "the trajectory has no samples"));
+        }
+        if n > limits.max_samples {
+            return Err(Error::TooLarge(FieldError::new(
+                "rows",
+                format!("{n} samples is more than the limit of {}", limits.max_samples),
+            )));
+        }
+        let w = rows.width;
+        if w < 19 && n < 3 {
+            return Err(Error::invalid(
+                "rows",
+                format!(
+                    "{n} samples without {} columns: at least 3 samples are needed to \
+                     differentiate",
+                    if w == 7 { "rate" } else { "acceleration" }
+                ),
+            ));
+        }
+        let conv = |r: &[f64], off: usize| -> Coords {
+            std::array::from_fn(|k| r[off + k] * if k >= 3 { scale } else { 1.0 })
+        };
+        for i in 0..n {
+            let r = rows.row(i);
+            if let Some(j) = r.iter().position(|x| !x.is_finite()) {
+                return Err(Error::invalid(
+                    format!("rows[{i}][{j}]"),
+                    format!("must be a finite number, got {}", r[j]),
+                ));
+            }
+            let t = r[0];
+            if let Some(&prev) = self.time_s.last() {
+                if !(t > prev) {
+                    return Err(Error::invalid(
+                        format!("rows[{i}][0]"),
+                        format!(
+                            "time {t} s does not come after the previous sample's {prev} s; \
+                             times must strictly increase"
+                        ),
+                    ));
+                }
+            }
+            self.time_s.push(t);
+            self.q.push(conv(r, 1));
+            if w >= 13 {
+                self.qd.push(conv(r, 7));
+            }
+            if w == 19 {
+                self.qdd.push(conv(r, 13));
+            }
+        }
+        let duration = self.duration_s();
+        if duration > limits.max_duration_s {
+            return Err(Error::TooLarge(FieldError::new(
+                "rows",
+                format!(
+                    "the samples span {duration} s, longer than the limit of {} s",
+                    limits.max_duration_s
+                ),
+            )));
+        }
+        let rate = (n as f64 - 1.0) / duration;
+        if n > 1 && rate > limits.max_sample_rate_hz {
+            return Err(Error::TooLarge(FieldError::new(
+                "rows",
+                format!(
+                    "{n} samples over {duration} s is a mean rate of {rate:.1} Hz, above the \
+                     limit of {} Hz",
+                    limits.max_sample_rate_hz
+                ),
+            )));
+        }
+        self.check_angle_jumps()?;
+        let mut tmp = Vec::new();
+        self.derivatives = Some(match w {
+            7 => {
+                differentiate::first(&self.time_s, &self.q, &mut self.qd);
+                differentiate::second(&self.time_s, &self.q, &mut self.qdd);
+                DerivativeSource::Differenced
+            }
+            13 => {
+                differentiate::first(&self.time_s, &self.qd, &mut tmp);
+                self.qdd = tmp;
+                DerivativeSource::GivenRatesDifferencedAccelerations
+            }
+            _ => DerivativeSource::Given,
+        });
+        Ok(())
+    }
+
+    /// A jump of more than half a turn between samples is a wrapped angle, not a motion.
+    fn check_angle_jumps(&self) -> Result<()> {
+        for i in 1..self.len() {
+            for k in 3..6 {
+                let d = self.q[i][k] - self.q[i - 1][k];
+                if d.abs() > std::f64::consts::PI {
+                    return Err(Error::invalid(
+                        format!("rows[{i}][{}]", k + 1),
+                        format!(
+                            "{} jumps by {:.1} deg between samples: angles must be unwrapped \
+                             (continuous)",
+                            DOF_NAMES[k],
+                            d.to_degrees()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Offsets to absolute coordinates; a pivot's blocked DOF must not move.
+    fn to_absolute(&mut self, model: &Platform, absolute: bool, unit: AngleUnit) -> Result<()> {
+        let neutral = model.neutral;
+        let free = model.free_dofs();
+        let field = |i: usize, k: usize| match self.derivatives {
+            Some(DerivativeSource::Analytic) => format!("analytic.{}", DOF_NAMES[k]),
+            _ => format!("rows[{i}][{}]", k + 1),
+        };
+        for i in 0..self.len() {
+            for k in 0..6 {
+                let base = if absolute { 0.0 } else { neutral[k] };
+                let x = self.q[i][k] + base;
+                if !free[k] {
+                    let moved = (x - neutral[k]).abs();
+                    let rate = self.qd[i][k].abs().max(self.qdd[i][k].abs());
+                    if moved > 1e-9 || rate > 1e-9 {
+                        let (amount, u) = if k >= 3 {
+                            ((moved / unit.to_rad()).max(rate / unit.to_rad()), unit.label())
+                        } else {
+                            (moved.max(rate), "m")
+                        };
+                        return Err(Error::invalid(
+                            field(i, k),
+                            format!(
+                                "{} moves (by {amount:.3e} {u}) at t = {} s, but platform '{}' \
+                                 has a pivot: its free DOF are {}",
+                                DOF_NAMES[k],
+                                self.time_s[i],
+                                model.name,
+                                free_names(&free)
+                            ),
+                        ));
+                    }
+                }
+                self.q[i][k] = x;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// "roll, pitch" for a universal pivot, and so on.
+pub fn free_names(free: &[bool; 6]) -> String {
+    (0..6)
+        .filter(|&k| free[k])
+        .map(|k| DOF_NAMES[k])
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    fn rows(data: Vec<[f64; 7]>) -> TrajectoryInput {
+        TrajectoryInput {
+            absolute: false,
+            angle_unit: AngleUnit::Deg,
+            rows: Some(FlatRows {
+                width: 7,
+                data: data.concat(),
+            }),
+            analytic: None,
+        }
+    }
+
+    fn build(input: &TrajectoryInput, preset: &str) -> Result<Trajectory> {
+        Trajectory::from_input(input, presets::get(preset).unwrap(), &TrajectoryLimits::default())
+    }
+
+    #[test]
+    fn rejects_empty_non_monotonic_and_wrapped() {
+        let p = "hexapod-6x3";
+        assert!(build(&rows(vec![]), p).unwrap_err().to_string().contains("no samples"));
+        let z = [0.0; 6];
+        let row = |t: f64, yaw: f64| [t, z[0], z[1], z[2], z[3], z[4], yaw];
+        let e = build(&rows(vec![row(0.0, 0.0), row(0.1, 0.0), row(0.1, 0.0)]), p).unwrap_err();
+        assert!(e.to_string().contains("rows[2][0]") && e.to_string().contains("strictly increase"), "{e}");
+        let e = build(&rows(vec![row(0.0, 179.0), row(0.1, -179.0), row(0.2, -178.0)]), p).unwrap_err();
+        assert!(e.to_string().contains("unwrapped"), "{e}");
+        let e = build(&rows(vec![row(0.0, 0.0), row(0.1, 0.0)]), p).unwrap_err();
+        assert!(e.to_string().contains("at least 3"), "{e}");
+        let mut bad = rows(vec![row(0.0, 0.0), row(0.1, 0.0), row(0.2, 0.0)]);
+        bad.rows.as_mut().unwrap().data[9] = f64::INFINITY;
+        let e = build(&bad, p).unwrap_err();
+        assert!(e.to_string().contains("rows[1][2]") && e.to_string().contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn pivot_platform_rejects_a_moving_blocked_dof() {
+        let r = |t: f64, surge: f64| [t, surge, 0.0, 0.0, 1.0, 0.0, 0.0];
+        let ok = build(&rows(vec![r(0.0, 0.0), r(0.1, 0.0), r(0.2, 0.0)]), "two-dof-universal");
+        assert!(ok.is_ok());
+        let e = build(&rows(vec![r(0.0, 0.0), r(0.1, 0.01), r(0.2, 0.0)]), "two-dof-universal").unwrap_err();
+        assert!(e.to_string().contains("surge moves") && e.to_string().contains("roll, pitch"), "{e}");
+    }
+
+    #[test]
+    fn offsets_are_added_to_neutral_and_degrees_converted() {
+        let tr = build(&rows(vec![[0.0, 0.1, 0.0, 0.0, 90.0, 0.0, 0.0], [1.0; 7], [2.0; 7]]), "hexapod-6x3").unwrap();
+        let n = presets::get("hexapod-6x3").unwrap().neutral;
+        assert!((tr.q[0][0] - (n[0] + 0.1)).abs() < 1e-15);
+        assert!((tr.q[0][3] - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(tr.derivatives, Some(DerivativeSource::Differenced));
+    }
+}
