@@ -5,6 +5,9 @@
 //! and `conditioning` compute the legs' state, and `check` runs the monitors over a
 //! trajectory. `api` and the binary's CLI are thin shells over these calls.
 
+// NaN must fail every limit check, so comparisons are written `!(x < limit)` on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod api;
 pub mod check;
 pub mod conditioning;
@@ -16,6 +19,8 @@ pub mod layout;
 pub mod model;
 pub mod pose;
 pub mod presets;
+pub mod requests;
+pub mod text;
 pub mod trajectory;
 
 pub use error::{Error, FieldError, Result};

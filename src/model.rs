@@ -30,10 +30,10 @@ pub struct Leg {
     pub platform: Vector3<f64>,
     pub min_length_m: f64,
     pub max_length_m: f64,
-    /// min_length_m + stroke_margin_retracted_m.
-    pub usable_min_length_m: f64,
-    /// max_length_m - stroke_margin_extended_m.
-    pub usable_max_length_m: f64,
+    /// Stroke kept free at the retracted end (m).
+    pub stroke_margin_retracted_m: f64,
+    /// Stroke kept free at the extended end (m).
+    pub stroke_margin_extended_m: f64,
     pub max_speed_m_s: f64,
     pub max_acceleration_m_s2: f64,
     pub base_joint: Joint,
@@ -48,6 +48,11 @@ impl Leg {
     /// Full mechanical stroke (m).
     pub fn stroke_m(&self) -> f64 {
         self.max_length_m - self.min_length_m
+    }
+
+    /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
+    pub fn usable_stroke_m(&self) -> (f64, f64) {
+        (self.stroke_margin_retracted_m, self.stroke_m() - self.stroke_margin_extended_m)
     }
 }
 
@@ -525,8 +530,8 @@ fn validate_leg(
         platform,
         min_length_m: d.min_length_m,
         max_length_m: d.max_length_m,
-        usable_min_length_m: d.min_length_m + d.stroke_margin_retracted_m,
-        usable_max_length_m: d.max_length_m - d.stroke_margin_extended_m,
+        stroke_margin_retracted_m: d.stroke_margin_retracted_m,
+        stroke_margin_extended_m: d.stroke_margin_extended_m,
         max_speed_m_s: d.max_speed_m_s,
         max_acceleration_m_s2: d.max_acceleration_m_s2,
         base_joint,

@@ -129,8 +129,7 @@ impl CheckWorkspace {
                     hard_excess: hard,
                 };
                 let stroke = leg.stroke_m();
-                let usable_min = leg.usable_min_length_m - leg.min_length_m;
-                let usable_max = leg.usable_max_length_m - leg.min_length_m;
+                let (usable_min, usable_max) = leg.usable_stroke_m();
                 let angle = |max: Option<f64>, kind| {
                     max.map(|a| (a.cos(), Tracker::new(info(kind, a, unit.label(), angle_scale, None))))
                 };

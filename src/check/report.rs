@@ -206,8 +206,7 @@ pub(super) fn build(
         .zip(&ws.stats)
         .enumerate()
         .map(|(i, (leg, st))| {
-            let usable_min = leg.usable_min_length_m - leg.min_length_m;
-            let usable_max = leg.usable_max_length_m - leg.min_length_m;
+            let (usable_min, usable_max) = leg.usable_stroke_m();
             let angle = |c: (f64, f64), max: Option<f64>| {
                 Peak::new(
                     c.0.clamp(-1.0, 1.0).acos() * angle_scale,

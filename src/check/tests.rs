@@ -66,7 +66,7 @@ fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
     assert_eq!(maxes.len(), 2, "two crests in two periods: {maxes:?}");
     for v in &maxes {
         assert!((v.peak - top).abs() < 1e-6, "peak {} vs analytic {top}", v.peak);
-        assert!((v.excess - (top - (leg.usable_max_length_m - leg.min_length_m))).abs() < 1e-6);
+        assert!((v.excess - (top - leg.usable_stroke_m().1)).abs() < 1e-6);
         assert!(v.start_s < v.peak_time_s && v.peak_time_s < v.end_s);
         // Crest of sin(t) at pi/2 + 2 pi k.
         assert!(((v.peak_time_s - std::f64::consts::FRAC_PI_2) % (2.0 * std::f64::consts::PI)).abs() < 2e-3);

@@ -1,0 +1,51 @@
+//! Request bodies: JSON parsed with the path of any error (`trajectory.rows[3][2]`), or CSV
+//! for trajectories.
+
+use axum::body::Bytes;
+use axum::http::{HeaderMap, header};
+use serde::de::DeserializeOwned;
+
+use super::problem::Problem;
+use crate::error::Error;
+
+/// The media type of a request, lower-cased without parameters.
+pub fn media_type(headers: &HeaderMap) -> String {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .map(|s| s.split(';').next().unwrap_or("").trim().to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// Parse a JSON body into `T`; a syntax or type error becomes a 400 naming the field.
+pub fn json<T: DeserializeOwned>(headers: &HeaderMap, bytes: &Bytes) -> Result<T, Problem> {
+    let mt = media_type(headers);
+    if !(mt == "application/json" || mt.ends_with("+json")) {
+        return Err(unsupported(&mt, "application/json"));
+    }
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let path = if path == "." { String::new() } else { path };
+        let inner = e.into_inner();
+        Problem::bad_request(&path, inner.to_string())
+    })
+}
+
+pub fn unsupported(got: &str, want: &str) -> Problem {
+    Problem::new(
+        axum::http::StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        "unsupported-media-type",
+        format!(
+            "Content-Type '{}' is not accepted here; send {want}",
+            if got.is_empty() { "(none)" } else { got }
+        ),
+        Vec::new(),
+    )
+}
+
+impl From<serde_json::Error> for Problem {
+    fn from(e: serde_json::Error) -> Self {
+        Problem::from(Error::invalid("", e.to_string()))
+    }
+}

@@ -1,0 +1,171 @@
+//! The endpoints: parse, hand the work to the CPU pool, answer. No physics here.
+
+use axum::body::Bytes;
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderMap, Uri};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use super::body::{self, media_type};
+use super::problem::Problem;
+use super::AppState;
+use crate::check::{CheckOptions, Report};
+use crate::presets;
+use crate::requests::{
+    self, CheckRequest, ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, PlatformDetail,
+    PlatformRef, PlatformSummary,
+};
+use crate::trajectory::{self, AngleUnit, TrajectoryInput};
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Health {
+    pub status: &'static str,
+    pub version: &'static str,
+}
+
+/// Liveness: the service answers.
+#[utoipa::path(get, path = "/healthz", tag = "service",
+    responses((status = 200, description = "The service is up", body = Health)))]
+pub async fn healthz() -> Json<Health> {
+    Json(Health {
+        status: "ok",
+        version: env!("CARGO_PKG_VERSION"),
+    })
+}
+
+/// The built-in platforms.
+#[utoipa::path(get, path = "/v1/platforms", tag = "platforms",
+    responses((status = 200, description = "Every preset with its key figures", body = [PlatformSummary])))]
+pub async fn list_platforms() -> Json<Vec<PlatformSummary>> {
+    Json(presets::all().iter().map(PlatformSummary::of).collect())
+}
+
+/// One built-in platform, every leg written out.
+#[utoipa::path(get, path = "/v1/platforms/{name}", tag = "platforms",
+    params(("name" = String, Path, description = "Preset name, e.g. hexapod-6x3")),
+    responses(
+        (status = 200, description = "The preset's summary and full description", body = PlatformDetail),
+        (status = 404, description = "No preset of that name", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_platform(Path(name): Path<String>) -> Response {
+    match presets::get(&name) {
+        Ok(p) => Json(PlatformDetail::of(p)).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// Query parameters of a CSV check (`Content-Type: text/csv`).
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct CsvCheckQuery {
+    /// Preset name (CSV bodies cannot carry an inline platform).
+    pub platform: Option<String>,
+    /// The CSV poses are absolute in B.
+    #[serde(default)]
+    pub absolute: bool,
+    /// deg (default) or rad.
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+    /// Per-sample series every N samples.
+    pub series_every: Option<usize>,
+    /// Most violation intervals listed.
+    pub max_violations: Option<usize>,
+}
+
+/// Check a trajectory against every limit of a platform.
+///
+/// The body is a JSON `CheckRequest`, or CSV text (`Content-Type: text/csv`) with the
+/// platform and options in the query string.
+#[utoipa::path(post, path = "/v1/check", tag = "check",
+    params(CsvCheckQuery),
+    request_body(description = "A check request (JSON), or a CSV trajectory",
+        content((CheckRequest = "application/json"), (String = "text/csv"))),
+    responses(
+        (status = 200, description = "The report (verdict pass or fail)", body = Report),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body or trajectory too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid platform, trajectory or options", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn check(State(state): State<AppState>, uri: Uri, headers: HeaderMap, bytes: Bytes) -> Response {
+    let req = match media_type(&headers).as_str() {
+        "text/csv" => csv_request(&state, &uri, &bytes),
+        _ => body::json::<CheckRequest>(&headers, &bytes),
+    };
+    let req = match req {
+        Ok(r) => r,
+        Err(p) => return p.into_response(),
+    };
+    drop(bytes);
+    let limits = state.limits;
+    let deadline = state.deadline();
+    state
+        .run_cpu(move || requests::check(&req, &limits, Some(deadline)))
+        .await
+}
+
+fn csv_request(state: &AppState, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest, Problem> {
+    let q = Query::<CsvCheckQuery>::try_from_uri(uri)
+        .map_err(|e| Problem::bad_request("query", e.body_text()))?
+        .0;
+    let platform = q
+        .platform
+        .ok_or_else(|| Problem::bad_request("query.platform", "a CSV check needs ?platform=<preset name>".into()))?;
+    let rows = trajectory::csv::parse(bytes, &state.limits.trajectory).map_err(|e| Problem::from(e.within("trajectory")))?;
+    let defaults = CheckOptions::default();
+    Ok(CheckRequest {
+        platform: PlatformRef::Preset(platform),
+        trajectory: TrajectoryInput {
+            absolute: q.absolute,
+            angle_unit: q.angle_unit,
+            rows: Some(rows),
+            analytic: None,
+        },
+        options: CheckOptions {
+            series_every: q.series_every,
+            max_violations: q.max_violations.unwrap_or(defaults.max_violations),
+        },
+    })
+}
+
+/// Inverse kinematics of one pose or a batch.
+#[utoipa::path(post, path = "/v1/kinematics/inverse", tag = "kinematics",
+    request_body(content = InverseRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "Leg lengths, rates, joint angles, Jacobian and condition number per pose", body = InverseResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
+    let req = match body::json::<InverseRequest>(&headers, &bytes) {
+        Ok(r) => r,
+        Err(p) => return p.into_response(),
+    };
+    let limits = state.limits;
+    state.run_cpu(move || requests::inverse(&req, &limits)).await
+}
+
+/// Forward kinematics (leg lengths to pose) by Newton-Raphson.
+#[utoipa::path(post, path = "/v1/kinematics/forward", tag = "kinematics",
+    request_body(content = ForwardRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "The pose per length set, with iterations and residual", body = ForwardResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid lengths, or no convergence", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
+    let req = match body::json::<ForwardRequest>(&headers, &bytes) {
+        Ok(r) => r,
+        Err(p) => return p.into_response(),
+    };
+    let limits = state.limits;
+    state.run_cpu(move || requests::forward(&req, &limits)).await
+}

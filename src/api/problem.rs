@@ -1,0 +1,110 @@
+//! RFC 9457 problem details: every error response of the service is `application/problem+json`
+//! with the HTTP status, a title, a detail sentence and the offending fields.
+
+use axum::body::Body;
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::error::{Error, FieldError};
+
+pub const CONTENT_TYPE: &str = "application/problem+json";
+
+/// An RFC 9457 problem details object.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Problem {
+    /// A URI reference naming the problem type.
+    #[serde(rename = "type")]
+    pub type_uri: String,
+    /// Short summary of the problem type.
+    pub title: String,
+    /// The HTTP status code.
+    pub status: u16,
+    /// What went wrong in this occurrence.
+    pub detail: String,
+    /// Each offending field with the reason (extension member).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldError>,
+}
+
+impl Problem {
+    pub fn new(status: StatusCode, slug: &str, detail: impl Into<String>, errors: Vec<FieldError>) -> Self {
+        Problem {
+            type_uri: format!("https://hexguard.dev/problems/{slug}"),
+            title: status.canonical_reason().unwrap_or("Error").to_string(),
+            status: status.as_u16(),
+            detail: detail.into(),
+            errors,
+        }
+    }
+
+    /// A malformed body (bad JSON, wrong type) at `field`.
+    pub fn bad_request(field: &str, reason: String) -> Self {
+        let detail = if field.is_empty() { reason.clone() } else { format!("{field}: {reason}") };
+        Problem::new(StatusCode::BAD_REQUEST, "malformed-request", detail, vec![FieldError::new(field, reason)])
+    }
+}
+
+impl From<Error> for Problem {
+    fn from(e: Error) -> Self {
+        let (status, slug) = match &e {
+            Error::Invalid(_) => (StatusCode::UNPROCESSABLE_ENTITY, "invalid-input"),
+            Error::TooLarge(_) => (StatusCode::PAYLOAD_TOO_LARGE, "too-large"),
+            Error::NotFound(_) => (StatusCode::NOT_FOUND, "not-found"),
+            Error::DeadlineExceeded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "timeout"),
+        };
+        Problem::new(status, slug, e.to_string(), e.field_errors())
+    }
+}
+
+impl IntoResponse for Problem {
+    fn into_response(self) -> Response {
+        let status = StatusCode::from_u16(self.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+        let body = serde_json::to_vec(&self).unwrap_or_default();
+        let mut res = (status, Body::from(body)).into_response();
+        res.headers_mut()
+            .insert(header::CONTENT_TYPE, HeaderValue::from_static(CONTENT_TYPE));
+        res
+    }
+}
+
+impl IntoResponse for Error {
+    fn into_response(self) -> Response {
+        Problem::from(self).into_response()
+    }
+}
+
+/// Turns the plain error responses that layers and the router produce (413 from the body
+/// limit, 503 from the timeout, 404 and 405 from routing) into problem details, so that a
+/// caller meets one error format.
+pub async fn normalize(res: Response) -> Response {
+    let status = res.status();
+    let is_problem = res
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .is_some_and(|v| v.as_bytes().starts_with(CONTENT_TYPE.as_bytes()));
+    if !(status.is_client_error() || status.is_server_error()) || is_problem {
+        return res;
+    }
+    let (parts, body) = res.into_parts();
+    let text = axum::body::to_bytes(body, 4096).await.unwrap_or_default();
+    let text = String::from_utf8_lossy(&text).trim().to_string();
+    let (slug, detail) = match status {
+        StatusCode::PAYLOAD_TOO_LARGE => ("too-large", "the request body is larger than the service's limit".to_string()),
+        StatusCode::SERVICE_UNAVAILABLE => (
+            "timeout",
+            "the request did not finish within the service's time limit; send a shorter trajectory or retry later".to_string(),
+        ),
+        StatusCode::NOT_FOUND => ("not-found", "no such endpoint".to_string()),
+        StatusCode::METHOD_NOT_ALLOWED => ("method-not-allowed", "this endpoint does not take that method".to_string()),
+        _ => ("error", if text.is_empty() { status.to_string() } else { text }),
+    };
+    let mut out = Problem::new(status, slug, detail, Vec::new()).into_response();
+    for (k, v) in parts.headers.iter() {
+        if k != header::CONTENT_TYPE && k != header::CONTENT_LENGTH {
+            out.headers_mut().insert(k.clone(), v.clone());
+        }
+    }
+    out
+}

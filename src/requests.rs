@@ -1,0 +1,461 @@
+//! What a caller asks and gets back, independent of transport: the request and response
+//! types shared by the HTTP service and the CLI, and the calls that answer them. Everything
+//! here is plain library code; `api` and the CLI only parse, dispatch and format.
+
+use std::borrow::Cow;
+use std::time::Instant;
+
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::check::{self, CheckOptions, Report, RunLimits};
+use crate::conditioning;
+use crate::description::PlatformDescription;
+use crate::error::{Error, Result};
+use crate::forward;
+use crate::kinematics::{self, KinematicsData};
+use crate::model::Platform;
+use crate::pose::{Coords, DOF_NAMES};
+use crate::presets;
+use crate::trajectory::{AngleUnit, Trajectory, TrajectoryInput, TrajectoryLimits, free_names};
+
+/// Every size limit of one call.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    pub trajectory: TrajectoryLimits,
+    pub max_series_rows: usize,
+    /// Most poses (or length sets) in one kinematics batch.
+    pub max_batch: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            trajectory: TrajectoryLimits::default(),
+            max_series_rows: 100_000,
+            max_batch: 10_000,
+        }
+    }
+}
+
+/// A platform by preset name (a string) or inline (a `PlatformDescription` object).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum PlatformRef {
+    /// Name of a built-in preset, e.g. `hexapod-6x3`.
+    Preset(String),
+    /// A full description.
+    Inline(Box<PlatformDescription>),
+}
+
+impl<'de> Deserialize<'de> for PlatformRef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = PlatformRef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a preset name or a platform description object")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<PlatformRef, E> {
+                Ok(PlatformRef::Preset(v.to_string()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> std::result::Result<PlatformRef, A::Error> {
+                // Deserialize in place so that error paths reach into the description.
+                PlatformDescription::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(|d| PlatformRef::Inline(Box::new(d)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl PlatformRef {
+    /// The preset, or the inline description validated; errors name fields under `platform`.
+    pub fn resolve(&self) -> Result<Cow<'static, Platform>> {
+        match self {
+            PlatformRef::Preset(name) => presets::get(name).map(Cow::Borrowed),
+            PlatformRef::Inline(d) => Platform::from_description(d)
+                .map(Cow::Owned)
+                .map_err(|e| e.within("platform")),
+        }
+    }
+}
+
+/// POST /v1/check.
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CheckRequest {
+    pub platform: PlatformRef,
+    pub trajectory: TrajectoryInput,
+    #[serde(default)]
+    pub options: CheckOptions,
+}
+
+/// Run a check; `deadline` stops it early.
+pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> Result<Report> {
+    let model = req.platform.resolve()?;
+    let tr = Trajectory::from_input(&req.trajectory, &model, &limits.trajectory)
+        .map_err(|e| e.within("trajectory"))?;
+    let run = RunLimits {
+        deadline,
+        max_series_rows: limits.max_series_rows,
+    };
+    check::run(&model, &tr, &req.options, req.trajectory.angle_unit, &run)
+}
+
+/// Six values named by DOF: offsets, absolute coordinates, rates or accelerations (m, m/s,
+/// m/s^2 for surge, sway, heave; the angle unit, per s, per s^2 for roll, pitch, yaw).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Dof6 {
+    #[serde(default)]
+    pub surge: f64,
+    #[serde(default)]
+    pub sway: f64,
+    #[serde(default)]
+    pub heave: f64,
+    #[serde(default)]
+    pub roll: f64,
+    #[serde(default)]
+    pub pitch: f64,
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+impl Dof6 {
+    fn to_si(self, unit: AngleUnit) -> Coords {
+        let s = unit.to_rad();
+        [self.surge, self.sway, self.heave, self.roll * s, self.pitch * s, self.yaw * s]
+    }
+
+    fn from_si(q: &Coords, unit: AngleUnit) -> Self {
+        let s = 1.0 / unit.to_rad();
+        Dof6 {
+            surge: q[0],
+            sway: q[1],
+            heave: q[2],
+            roll: q[3] * s,
+            pitch: q[4] * s,
+            yaw: q[5] * s,
+        }
+    }
+}
+
+/// A pose with optional rates and accelerations.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PoseInput {
+    #[serde(default)]
+    pub pose: Dof6,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Dof6>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<Dof6>,
+}
+
+/// POST /v1/kinematics/inverse: `pose` (one) or `poses` (a batch).
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct InverseRequest {
+    pub platform: PlatformRef,
+    /// Poses are absolute in B rather than offsets from neutral.
+    #[serde(default)]
+    pub absolute: bool,
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+    #[serde(default)]
+    pub pose: Option<PoseInput>,
+    #[serde(default)]
+    pub poses: Option<Vec<PoseInput>>,
+}
+
+/// The inverse kinematics of one leg at one pose.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct LegKinematics {
+    pub leg: usize,
+    pub name: String,
+    /// Joint-centre to joint-centre length (m).
+    pub length_m: f64,
+    /// length - min_length (m).
+    pub stroke_m: f64,
+    /// Inside [min_length, max_length].
+    pub within_stroke: bool,
+    /// Inside the usable stroke (margins kept).
+    pub within_usable_stroke: bool,
+    /// l' (m/s).
+    pub rate_m_s: f64,
+    /// l'' (m/s^2).
+    pub acceleration_m_s2: f64,
+    /// u, from base joint to platform joint, in B.
+    pub unit_vector: [f64; 3],
+    /// Angle between the leg and the base joint's reference axis (angle unit).
+    pub base_joint_angle: f64,
+    /// Angle between the leg and the platform joint's reference axis (angle unit).
+    pub platform_joint_angle: f64,
+}
+
+/// The inverse kinematics at one pose.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PoseKinematics {
+    /// The pose, absolute in B (m, angle unit).
+    pub absolute: Dof6,
+    /// The pose as offsets from neutral.
+    pub offset: Dof6,
+    pub legs: Vec<LegKinematics>,
+    /// Rows [u_i, r_i x u_i] of the leg Jacobian (l' = J [v; omega]), one per leg.
+    pub jacobian: Vec<[f64; 6]>,
+    /// 2-norm condition number of the actuated legs' scaled Jacobian over the free DOF.
+    pub condition_number: f64,
+    /// condition_number above the platform's singularity limit.
+    pub singular: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct InverseResponse {
+    pub platform: String,
+    pub angle_unit: AngleUnit,
+    pub results: Vec<PoseKinematics>,
+}
+
+/// Poses of a kinematics request, or an error naming the field.
+fn batch<T: Clone>(one: &Option<T>, many: &Option<Vec<T>>, names: (&str, &str), max: usize) -> Result<Vec<T>> {
+    let items = match (one, many) {
+        (Some(p), None) => vec![p.clone()],
+        (None, Some(v)) => v.clone(),
+        _ => {
+            return Err(Error::invalid(
+                names.0,
+                format!("give exactly one of `{}` and `{}`", names.0, names.1),
+            ));
+        }
+    };
+    if items.is_empty() {
+        return Err(Error::invalid(names.1, "the batch is empty"));
+    }
+    if items.len() > max {
+        return Err(Error::TooLarge(crate::FieldError::new(
+            names.1,
+            format!("{} items is more than the limit of {max}", items.len()),
+        )));
+    }
+    Ok(items)
+}
+
+/// Absolute coordinates of a caller's pose; blocked DOF of a pivot must stay at neutral.
+fn absolute_coords(model: &Platform, q: &Coords, absolute: bool, field: &str) -> Result<Coords> {
+    let free = model.free_dofs();
+    let mut out = *q;
+    for k in 0..6 {
+        if !q[k].is_finite() {
+            return Err(Error::invalid(format!("{field}.{}", DOF_NAMES[k]), format!("must be a finite number, got {}", q[k])));
+        }
+        if !absolute {
+            out[k] += model.neutral[k];
+        }
+        if !free[k] && (out[k] - model.neutral[k]).abs() > 1e-9 {
+            return Err(Error::invalid(
+                format!("{field}.{}", DOF_NAMES[k]),
+                format!("platform '{}' has a pivot: its free DOF are {}", model.name, free_names(&free)),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+fn rates(model: &Platform, v: &Option<Dof6>, unit: AngleUnit, field: &str) -> Result<Coords> {
+    let c = v.map_or([0.0; 6], |d| d.to_si(unit));
+    let free = model.free_dofs();
+    for k in 0..6 {
+        if !c[k].is_finite() {
+            return Err(Error::invalid(format!("{field}.{}", DOF_NAMES[k]), format!("must be a finite number, got {}", c[k])));
+        }
+        if !free[k] && c[k] != 0.0 {
+            return Err(Error::invalid(
+                format!("{field}.{}", DOF_NAMES[k]),
+                format!("platform '{}' has a pivot: its free DOF are {}", model.name, free_names(&free)),
+            ));
+        }
+    }
+    Ok(c)
+}
+
+/// Answer an inverse-kinematics request.
+pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse> {
+    let model = req.platform.resolve()?;
+    let items = batch(&req.pose, &req.poses, ("pose", "poses"), limits.max_batch)?;
+    let unit = req.angle_unit;
+    let scale = 1.0 / unit.to_rad();
+    let mut data = KinematicsData::new(&model);
+    let mut results = Vec::with_capacity(items.len());
+    for (i, p) in items.iter().enumerate() {
+        let field = if req.pose.is_some() { "pose".to_string() } else { format!("poses[{i}]") };
+        let q = absolute_coords(&model, &p.pose.to_si(unit), req.absolute, &format!("{field}.pose"))?;
+        let qd = rates(&model, &p.velocity, unit, &format!("{field}.velocity"))?;
+        let qdd = rates(&model, &p.acceleration, unit, &format!("{field}.acceleration"))?;
+        let m = model.motion(&q, &qd, &qdd);
+        kinematics::inverse(&model, &m, &mut data);
+        let kappa = conditioning::condition_number(&kinematics::gram(&model, &m, &data));
+        let legs = model
+            .legs
+            .iter()
+            .zip(&data.legs)
+            .enumerate()
+            .map(|(j, (leg, s))| LegKinematics {
+                leg: j + 1,
+                name: leg.name.clone(),
+                length_m: s.length,
+                stroke_m: s.length - leg.min_length_m,
+                within_stroke: s.length >= leg.min_length_m && s.length <= leg.max_length_m,
+                within_usable_stroke: {
+                    let (lo, hi) = leg.usable_stroke_m();
+                    let stroke = s.length - leg.min_length_m;
+                    stroke >= lo && stroke <= hi
+                },
+                rate_m_s: s.rate,
+                acceleration_m_s2: s.acceleration,
+                unit_vector: [s.unit.x, s.unit.y, s.unit.z],
+                base_joint_angle: s.cos_base.clamp(-1.0, 1.0).acos() * scale,
+                platform_joint_angle: s.cos_platform.clamp(-1.0, 1.0).acos() * scale,
+            })
+            .collect();
+        let mut abs = q;
+        abs[..3].copy_from_slice(m.position.as_slice());
+        results.push(PoseKinematics {
+            absolute: Dof6::from_si(&abs, unit),
+            offset: Dof6::from_si(&std::array::from_fn(|k| abs[k] - model.neutral[k]), unit),
+            legs,
+            jacobian: data.legs.iter().map(kinematics::jacobian_row).collect(),
+            condition_number: kappa,
+            singular: kappa > model.singularity_limit,
+        });
+    }
+    Ok(InverseResponse {
+        platform: model.name.clone(),
+        angle_unit: unit,
+        results,
+    })
+}
+
+/// POST /v1/kinematics/forward: `lengths_m` (one set) or `batch` (several).
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ForwardRequest {
+    pub platform: PlatformRef,
+    /// Leg lengths (m): one per leg, or one per actuated leg.
+    #[serde(default)]
+    pub lengths_m: Option<Vec<f64>>,
+    /// Several length sets.
+    #[serde(default)]
+    pub batch: Option<Vec<Vec<f64>>>,
+    /// Starting pose for Newton-Raphson (offsets from neutral unless `absolute`).
+    #[serde(default)]
+    pub start: Option<Dof6>,
+    #[serde(default)]
+    pub absolute: bool,
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ForwardResult {
+    /// The pose, absolute in B (m, angle unit).
+    pub absolute: Dof6,
+    /// The pose as offsets from neutral.
+    pub offset: Dof6,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Largest length residual at the solution (m).
+    pub residual_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ForwardResponse {
+    pub platform: String,
+    pub angle_unit: AngleUnit,
+    /// Convergence tolerance on the length residual (m).
+    pub tolerance_m: f64,
+    pub results: Vec<ForwardResult>,
+}
+
+/// Answer a forward-kinematics request.
+pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse> {
+    let model = req.platform.resolve()?;
+    let sets = batch(&req.lengths_m, &req.batch, ("lengths_m", "batch"), limits.max_batch)?;
+    let unit = req.angle_unit;
+    let start = match &req.start {
+        Some(s) => Some(absolute_coords(&model, &s.to_si(unit), req.absolute, "start")?),
+        None => None,
+    };
+    let mut results = Vec::with_capacity(sets.len());
+    for (i, lengths) in sets.iter().enumerate() {
+        let sol = forward::solve(&model, lengths, start).map_err(|e| {
+            if req.batch.is_some() {
+                e.within(&format!("batch[{i}]"))
+            } else {
+                e
+            }
+        })?;
+        results.push(ForwardResult {
+            absolute: Dof6::from_si(&sol.q, unit),
+            offset: Dof6::from_si(&std::array::from_fn(|k| sol.q[k] - model.neutral[k]), unit),
+            iterations: sol.iterations,
+            residual_m: sol.residual_m,
+        });
+    }
+    Ok(ForwardResponse {
+        platform: model.name.clone(),
+        angle_unit: unit,
+        tolerance_m: forward::TOLERANCE_M,
+        results,
+    })
+}
+
+/// One line of GET /v1/platforms.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PlatformSummary {
+    pub name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+    pub legs: usize,
+    pub actuated_legs: usize,
+    /// The coordinates a trajectory may move.
+    pub free_dofs: Vec<String>,
+    /// Neutral pose, absolute in B (m, deg).
+    pub neutral: Dof6,
+    /// Scaled-Jacobian condition number at the neutral pose.
+    pub condition_number_at_neutral: f64,
+    pub singularity_limit: f64,
+}
+
+impl PlatformSummary {
+    pub fn of(p: &Platform) -> Self {
+        let free = p.free_dofs();
+        PlatformSummary {
+            name: p.name.clone(),
+            source: p.description.source.clone(),
+            legs: p.legs.len(),
+            actuated_legs: p.actuated.len(),
+            free_dofs: (0..6).filter(|&k| free[k]).map(|k| DOF_NAMES[k].to_string()).collect(),
+            neutral: Dof6::from_si(&p.neutral, AngleUnit::Deg),
+            condition_number_at_neutral: p.condition_number_at(&p.neutral),
+            singularity_limit: p.singularity_limit,
+        }
+    }
+}
+
+/// GET /v1/platforms/{name}: the summary and the full description (every leg explicit).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PlatformDetail {
+    pub summary: PlatformSummary,
+    pub description: PlatformDescription,
+}
+
+impl PlatformDetail {
+    pub fn of(p: &Platform) -> Self {
+        PlatformDetail {
+            summary: PlatformSummary::of(p),
+            description: p.description.clone(),
+        }
+    }
+}

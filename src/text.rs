@@ -1,0 +1,83 @@
+//! Plain-text rendering of a report, for terminals and logs (`hexguard check --format text`).
+
+use std::fmt::Write;
+
+use crate::check::Report;
+use crate::conditioning;
+
+/// The report as a few aligned tables: summary, violations, legs, singularity.
+pub fn render(r: &Report) -> String {
+    let mut s = String::new();
+    let u = r.angle_unit.label();
+    let _ = writeln!(s, "{}", r.summary);
+    let _ = writeln!(
+        s,
+        "derivatives: {}",
+        serde_json::to_value(r.derivatives)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    );
+    if !r.violations.is_empty() {
+        let _ = writeln!(s, "\nviolations ({} of {}):", r.violations.len(), r.violation_count);
+        let _ = writeln!(
+            s,
+            "  {:<21} {:<6} {:>10} {:>10} {:>12} {:>10} {:>12} {:>12}  unit",
+            "kind", "leg", "start_s", "end_s", "peak", "peak_at_s", "limit", "excess"
+        );
+        for v in &r.violations {
+            let _ = writeln!(
+                s,
+                "  {:<21} {:<6} {:>10.3} {:>10.3} {:>12.5} {:>10.3} {:>12.5} {:>12.5}  {}{}",
+                v.kind.label(),
+                v.leg_name.as_deref().unwrap_or("-"),
+                v.start_s,
+                v.end_s,
+                v.peak,
+                v.peak_time_s,
+                v.limit,
+                v.excess,
+                v.unit,
+                if v.beyond_mechanical_end == Some(true) { "  (past the mechanical end stop)" } else { "" }
+            );
+        }
+    }
+    let _ = writeln!(s, "\nlegs:");
+    let _ = writeln!(
+        s,
+        "  {:<6} {:>21} {:>21} {:>17} {:>19} {:>19}",
+        "leg",
+        "stroke used [m]",
+        "usable [m]",
+        "speed / max [m/s]",
+        "accel / max [m/s^2]",
+        format!("joints base/top [{u}]")
+    );
+    for l in &r.legs {
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>10.4}..{:<9.4} {:>10.4}..{:<9.4} {:>8.3} / {:<6.3} {:>9.3} / {:<7.3} {:>9.2} / {:<7.2}{}",
+            l.name,
+            l.stroke.min_m,
+            l.stroke.max_m,
+            l.stroke.usable_min_m,
+            l.stroke.usable_max_m,
+            l.speed_m_s.value,
+            l.speed_m_s.limit.unwrap_or(f64::NAN),
+            l.acceleration_m_s2.value,
+            l.acceleration_m_s2.limit.unwrap_or(f64::NAN),
+            l.base_joint_angle.value,
+            l.platform_joint_angle.value,
+            if l.actuated { "" } else { "  passive" }
+        );
+    }
+    let g = &r.singularity;
+    let _ = writeln!(
+        s,
+        "\nsingularity: max condition number {} at t = {:.3} s (limit {})",
+        conditioning::format(g.max_condition_number),
+        g.max_time_s,
+        g.limit
+    );
+    s
+}

@@ -1,0 +1,336 @@
+//! The service over real HTTP: every endpoint, and every kind of bad input getting a clear
+//! problem+json answer.
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+use hexguard::api::ServiceConfig;
+use serde_json::json;
+
+#[tokio::test]
+async fn health_platforms_and_request_ids() {
+    let s = Server::default().await;
+    let res = client().get(s.url("/healthz")).send().await.unwrap();
+    assert_eq!(res.status(), 200);
+    assert!(res.headers().get("x-request-id").is_some());
+    let res = client()
+        .get(s.url("/healthz"))
+        .header("x-request-id", "abc-123")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.headers()["x-request-id"], "abc-123", "a caller's id is echoed");
+
+    let list: serde_json::Value = client().get(s.url("/v1/platforms")).send().await.unwrap().json().await.unwrap();
+    let names: Vec<&str> = list.as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, hexguard::presets::NAMES);
+    let two = list.as_array().unwrap().iter().find(|p| p["name"] == "two-dof-universal").unwrap();
+    assert_eq!(two["free_dofs"], json!(["roll", "pitch"]));
+
+    let one: serde_json::Value = client().get(s.url("/v1/platforms/hexapod-6x3")).send().await.unwrap().json().await.unwrap();
+    assert_eq!(one["description"]["legs"].as_array().unwrap().len(), 9);
+    assert!(!one["description"]["assumptions"].as_array().unwrap().is_empty());
+
+    let res = client().get(s.url("/v1/platforms/nope")).send().await.unwrap();
+    assert_eq!(res.status(), 404);
+    let body: serde_json::Value = res.json().await.unwrap();
+    assert!(body["detail"].as_str().unwrap().contains("hexapod-6x3"), "{body}");
+}
+
+#[tokio::test]
+async fn docs_and_openapi_are_served() {
+    let s = Server::default().await;
+    let spec: serde_json::Value = client().get(s.url("/openapi.json")).send().await.unwrap().json().await.unwrap();
+    assert!(spec["paths"]["/v1/check"]["post"].is_object());
+    let res = client().get(s.url("/docs/")).send().await.unwrap();
+    assert_eq!(res.status(), 200);
+    let page = res.text().await.unwrap();
+    assert!(page.contains("swagger"), "the docs page is the vendored Swagger UI");
+}
+
+#[tokio::test]
+async fn check_passes_and_fails_with_intervals() {
+    let s = Server::default().await;
+    let (st, _, body) = post(&s, "/v1/check", &heave_request("hexapod-6x3", 0.05, 10.0)).await;
+    assert_eq!(st, 200, "{body}");
+    assert_eq!(body["verdict"], "pass");
+    assert_eq!(body["samples"], 10001);
+    assert!(body.get("series").is_none(), "no series unless asked");
+
+    let (st, _, body) = post(&s, "/v1/check", &heave_request("hexapod-6x3", 0.8, 7.0)).await;
+    assert_eq!(st, 200);
+    assert_eq!(body["verdict"], "fail");
+    let v = &body["violations"][0];
+    for key in ["kind", "leg", "start_s", "end_s", "peak", "peak_time_s", "limit", "excess", "unit"] {
+        assert!(v.get(key).is_some(), "violation lacks {key}: {v}");
+    }
+    assert!(body["summary"].as_str().unwrap().starts_with("FAIL"));
+}
+
+#[tokio::test]
+async fn csv_and_json_rows_give_the_same_report() {
+    let s = Server::default().await;
+    let n = 400;
+    let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
+    let mut rows = Vec::new();
+    for i in 0..n {
+        let t = i as f64 * 0.01;
+        let row = [t, 0.1 * t.sin(), 0.0, 0.2 * (2.0 * t).sin(), 2.0 * t.sin(), 0.0, 1.0 * t.cos()];
+        csv.push_str(&row.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+        csv.push('\n');
+        rows.push(row.to_vec());
+    }
+    let (st, _, from_csv) = send(&s, "/v1/check?platform=hexapod-6x3", &csv, "text/csv").await;
+    assert_eq!(st, 200, "{from_csv}");
+    let req = json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
+    let (_, _, from_json) = post(&s, "/v1/check", &req).await;
+    assert_eq!(from_csv, from_json);
+    assert_eq!(from_csv["derivatives"], "differenced");
+
+    let (st, _, bad) = send(&s, "/v1/check", &csv, "text/csv").await;
+    assert_eq!(st, 400, "{bad}");
+    assert!(bad.to_string().contains("query.platform"));
+    let csv_nan = "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,NaN,0,0,0,0,0\n0.2,0,0,0,0,0,0\n";
+    assert_problem(&send(&s, "/v1/check?platform=hexapod-6x3", csv_nan, "text/csv").await, 422, "trajectory.rows[1][1]");
+    let csv_inf = "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,0,0,0,inf,0,0\n0.2,0,0,0,0,0,0\n";
+    assert_problem(&send(&s, "/v1/check?platform=hexapod-6x3", csv_inf, "text/csv").await, 422, "finite");
+}
+
+#[tokio::test]
+async fn series_on_request() {
+    let s = Server::default().await;
+    let mut req: serde_json::Value = serde_json::from_str(&heave_request("flight-simulator", 0.1, 2.0)).unwrap();
+    req["options"] = json!({"series_every": 50});
+    let (st, _, body) = post(&s, "/v1/check", &req.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    assert_eq!(body["series"]["time_s"].as_array().unwrap().len(), 41);
+    assert_eq!(body["series"]["length_m"][0].as_array().unwrap().len(), 6);
+}
+
+#[tokio::test]
+async fn inverse_and_forward_kinematics_round_trip() {
+    let s = Server::default().await;
+    let req = json!({"platform": "hexapod-6x3", "pose": {"pose": {"heave": 0.2, "yaw": 2.0}, "velocity": {"heave": 0.1}}});
+    let (st, _, ik) = post(&s, "/v1/kinematics/inverse", &req.to_string()).await;
+    assert_eq!(st, 200, "{ik}");
+    let r = &ik["results"][0];
+    assert_eq!(r["legs"].as_array().unwrap().len(), 9);
+    assert_eq!(r["jacobian"].as_array().unwrap().len(), 9);
+    assert!(r["condition_number"].as_f64().unwrap() > 1.0);
+    let lengths: Vec<f64> = r["legs"].as_array().unwrap().iter().map(|l| l["length_m"].as_f64().unwrap()).collect();
+
+    let (st, _, fk) = post(&s, "/v1/kinematics/forward", &json!({"platform": "hexapod-6x3", "lengths_m": lengths}).to_string()).await;
+    assert_eq!(st, 200, "{fk}");
+    let off = &fk["results"][0]["offset"];
+    assert!((off["heave"].as_f64().unwrap() - 0.2).abs() < 1e-9, "{fk}");
+    assert!((off["yaw"].as_f64().unwrap() - 2.0).abs() < 1e-7, "{fk}");
+    assert!(fk["results"][0]["residual_m"].as_f64().unwrap() <= 1e-9);
+
+    let batch = json!({"platform": "flight-simulator", "poses": [{"pose": {}}, {"pose": {"surge": 0.1}}]});
+    let (st, _, ik) = post(&s, "/v1/kinematics/inverse", &batch.to_string()).await;
+    assert_eq!(st, 200);
+    assert_eq!(ik["results"].as_array().unwrap().len(), 2);
+
+    let bad = json!({"platform": "hexapod-6x3", "lengths_m": [1.0, 2.0]});
+    assert_problem(&post(&s, "/v1/kinematics/forward", &bad.to_string()).await, 422, "lengths_m");
+    let moved = json!({"platform": "two-dof-universal", "pose": {"pose": {"surge": 0.01}}});
+    assert_problem(&post(&s, "/v1/kinematics/inverse", &moved.to_string()).await, 422, "pose.pose.surge");
+}
+
+#[tokio::test]
+async fn malformed_bodies_are_400_naming_the_field() {
+    let s = Server::default().await;
+    assert_problem(&post(&s, "/v1/check", "{not json").await, 400, "key must be a string");
+    let unknown = json!({"platform": "hexapod-6x3", "trajectory": {"rows": [[0,0,0,0,0,0,0]]}, "optoins": {}});
+    assert_problem(&post(&s, "/v1/check", &unknown.to_string()).await, 400, "optoins");
+    // serde_json refuses numbers beyond f64: a non-finite number cannot arrive as JSON.
+    let inf = r#"{"platform":"hexapod-6x3","trajectory":{"rows":[[0,1e999,0,0,0,0,0]]}}"#;
+    assert_problem(&post(&s, "/v1/check", inf).await, 400, "trajectory.rows[0][1]");
+    let width = json!({"platform": "hexapod-6x3", "trajectory": {"rows": [[0, 1, 2]]}});
+    assert_problem(&post(&s, "/v1/check", &width.to_string()).await, 400, "13 (with the 6 rates) or 19");
+    let leg = json!({"platform": {"name": "x", "legs": [{"min_length_m": "long"}]}, "trajectory": {"rows": []}});
+    assert_problem(&post(&s, "/v1/check", &leg.to_string()).await, 400, "platform.legs[0].min_length_m");
+    let res = client().post(s.url("/v1/check")).body("{}").header("content-type", "text/plain").send().await.unwrap();
+    assert_eq!(res.status(), 415);
+    let res = client().get(s.url("/v1/check")).send().await.unwrap();
+    assert_eq!(res.status(), 405);
+    assert_eq!(res.headers()["content-type"], "application/problem+json");
+}
+
+#[tokio::test]
+async fn bad_trajectories_are_422() {
+    let s = Server::default().await;
+    let req = |traj: serde_json::Value| json!({"platform": "hexapod-6x3", "trajectory": traj}).to_string();
+    assert_problem(&post(&s, "/v1/check", &req(json!({"rows": []}))).await, 422, "no samples");
+    let back = json!({"rows": [[0,0,0,0,0,0,0],[0.2,0,0,0,0,0,0],[0.1,0,0,0,0,0,0]]});
+    assert_problem(&post(&s, "/v1/check", &req(back)).await, 422, "trajectory.rows[2][0]");
+    let same = json!({"rows": [[0,0,0,0,0,0,0],[0,0,0,0,0,0,0],[0.1,0,0,0,0,0,0]]});
+    assert_problem(&post(&s, "/v1/check", &req(same)).await, 422, "strictly increase");
+    assert_problem(&post(&s, "/v1/check", &req(json!({}))).await, 422, "exactly one of");
+    let no_rate = json!({"analytic": {"duration_s": 1, "sample_rate_hz": 0}});
+    assert_problem(&post(&s, "/v1/check", &req(no_rate)).await, 422, "trajectory.analytic.sample_rate_hz");
+    let long = json!({"analytic": {"duration_s": 1e9, "sample_rate_hz": 100}});
+    assert_problem(&post(&s, "/v1/check", &req(long)).await, 422, "longer than the limit of 3600");
+    let many = json!({"analytic": {"duration_s": 3000, "sample_rate_hz": 5000}});
+    assert_problem(&post(&s, "/v1/check", &req(many)).await, 413, "15000001 samples");
+    let freq = json!({"analytic": {"duration_s": 1, "sample_rate_hz": 10, "roll": {"sinusoids": [{"amplitude": 1}]}}});
+    assert_problem(&post(&s, "/v1/check", &req(freq)).await, 422, "trajectory.analytic.roll.sinusoids[0].frequency_hz");
+    let pivot = json!({"platform": "two-dof-universal", "trajectory": {"rows": [[0,0,0,0,1,0,0],[0.1,0,0,0,1,0,2],[0.2,0,0,0,1,0,0]]}});
+    assert_problem(&post(&s, "/v1/check", &pivot.to_string()).await, 422, "yaw moves");
+    assert_problem(&post(&s, "/v1/check", &heave_request("nope", 0.1, 1.0)).await, 404, "no preset named 'nope'");
+}
+
+/// A description with six legs for tests to break.
+fn hexapod() -> serde_json::Value {
+    json!({
+        "name": "test-hexapod",
+        "symmetric": {
+            "base_radius_m": 1.0, "platform_radius_m": 0.6,
+            "base_pair_separation_deg": 20, "platform_pair_separation_deg": 20,
+            "neutral_height_m": 0.8,
+            "leg": {"min_length_m": 0.7, "max_length_m": 1.3, "max_speed_m_s": 1, "max_acceleration_m_s2": 10}
+        }
+    })
+}
+
+#[tokio::test]
+async fn bad_platforms_are_422_naming_the_field() {
+    let s = Server::default().await;
+    let req = |p: serde_json::Value| {
+        json!({"platform": p, "trajectory": {"rows": [[0,0,0,0,0,0,0],[0.1,0,0,0,0,0,0],[0.2,0,0,0,0,0,0]]}}).to_string()
+    };
+    let (st, _, ok) = post(&s, "/v1/check", &req(hexapod())).await;
+    assert_eq!(st, 200, "{ok}");
+
+    let mut p = hexapod();
+    p["symmetric"]["leg"]["min_length_m"] = json!(1.5);
+    assert_problem(&post(&s, "/v1/check", &req(p)).await, 422, "platform.symmetric.leg.min_length_m");
+
+    let mut p = hexapod();
+    p["symmetric"]["neutral_height_m"] = json!(2.0);
+    assert_problem(&post(&s, "/v1/check", &req(p)).await, 422, "outside its length range");
+
+    // Six vertical legs: every Jacobian row is [0, 0, 1, ...]; the pose is singular.
+    let legs: Vec<serde_json::Value> = (0..6)
+        .map(|i| {
+            let a = (i as f64 * 60.0f64).to_radians();
+            let (x, y) = (a.cos(), a.sin());
+            json!({"base_joint_m": [x, y, 0], "platform_joint_m": [x, y, 0], "min_length_m": 0.5, "max_length_m": 1.5,
+                   "max_speed_m_s": 1, "max_acceleration_m_s2": 10})
+        })
+        .collect();
+    let vertical = json!({"name": "vertical", "legs": legs, "neutral_pose": {"z_m": 1.0}});
+    assert_problem(&post(&s, "/v1/check", &req(vertical)).await, 422, "singular at its neutral pose");
+
+    let mut p = hexapod();
+    let leg = json!({"base_joint_m": [1, 0, 0], "platform_joint_m": [0.6, 0, 0], "min_length_m": 0.7, "max_length_m": 1.3,
+                     "max_speed_m_s": 1, "max_acceleration_m_s2": 10});
+    p["legs"] = json!([leg.clone(), leg]);
+    assert_problem(&post(&s, "/v1/check", &req(p)).await, 422, "coincident legs");
+
+    let few = json!({"name": "few", "legs": [{"base_joint_m": [1, 0, 0], "platform_joint_m": [0.5, 0, 0], "min_length_m": 0.5,
+                     "max_length_m": 1.5, "max_speed_m_s": 1, "max_acceleration_m_s2": 10}], "neutral_pose": {"z_m": 1.0}});
+    assert_problem(&post(&s, "/v1/check", &req(few)).await, 422, "1 actuated legs cannot drive 6");
+
+    let mut p = hexapod();
+    p["symmetric"]["base_radius_m"] = json!(-1);
+    p["singularity_limit"] = json!(0.5);
+    let got = post(&s, "/v1/check", &req(p)).await;
+    assert_problem(&got, 422, "platform.symmetric.base_radius_m");
+    assert_problem(&got, 422, "platform.singularity_limit");
+}
+
+#[tokio::test]
+async fn size_limits_give_413() {
+    let config = ServiceConfig {
+        max_body_bytes: 2000,
+        ..Default::default()
+    };
+    let s = Server::start(config).await;
+    let rows: Vec<[f64; 7]> = (0..200).map(|i| [i as f64 * 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).collect();
+    let big = json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
+    assert_problem(&post(&s, "/v1/check", &big).await, 413, "larger than the service's limit");
+
+    let mut config = ServiceConfig::default();
+    config.limits.trajectory.max_samples = 100;
+    let s = Server::start(config.clone()).await;
+    assert_problem(&post(&s, "/v1/check", &big).await, 413, "200 samples is more than the limit of 100");
+    config.limits.max_batch = 1;
+    let s = Server::start(config).await;
+    let batch = json!({"platform": "hexapod-6x3", "poses": [{}, {}]});
+    assert_problem(&post(&s, "/v1/kinematics/inverse", &batch.to_string()).await, 413, "limit of 1");
+}
+
+/// A check past the time budget gets a 503 problem; the server answers afterwards.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn timeout_is_503_and_the_server_lives_on() {
+    let config = ServiceConfig {
+        request_timeout: Duration::from_millis(1),
+        ..Default::default()
+    };
+    let s = Server::start(config).await;
+    let got = post(&s, "/v1/check", &heave_request("hexapod-6x3", 0.1, 500.0)).await;
+    assert_problem(&got, 503, "time limit");
+    let res = client().get(s.url("/healthz")).send().await.unwrap();
+    assert!(res.status() == 200 || res.status() == 503);
+}
+
+/// With one CPU worker busy on a long check, health checks are still answered first: the
+/// check runs off the async threads.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_long_check_does_not_stall_other_callers() {
+    let mut config = ServiceConfig {
+        cpu_workers: 1,
+        request_timeout: Duration::from_secs(600),
+        ..Default::default()
+    };
+    config.limits.trajectory.max_samples = 2_000_000;
+    let s = Server::start(config).await;
+    let url = s.url("/v1/check");
+    let long = tokio::spawn(async move {
+        client()
+            .post(url)
+            .header("content-type", "application/json")
+            .body(heave_request("hexapod-6x3", 0.1, 1500.0))
+            .send()
+            .await
+            .unwrap()
+            .status()
+    });
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    for _ in 0..5 {
+        let res = client().get(s.url("/healthz")).send().await.unwrap();
+        assert_eq!(res.status(), 200);
+    }
+    assert!(!long.is_finished(), "the health checks were answered while the check still ran");
+    assert_eq!(long.await.unwrap(), 200);
+}
+
+/// On shutdown the request in flight still gets its answer.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn graceful_shutdown_finishes_requests_in_flight() {
+    let mut s = Server::start(ServiceConfig {
+        request_timeout: Duration::from_secs(600),
+        ..Default::default()
+    })
+    .await;
+    let url = s.url("/v1/check");
+    let inflight = tokio::spawn(async move {
+        client()
+            .post(url)
+            .header("content-type", "application/json")
+            .body(heave_request("hexapod-6x3", 0.1, 500.0))
+            .send()
+            .await
+            .unwrap()
+    });
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    s.shutdown();
+    let res = inflight.await.unwrap();
+    assert_eq!(res.status(), 200);
+    let body: serde_json::Value = res.json().await.unwrap();
+    assert_eq!(body["samples"], 500_001);
+    s.handle.await.unwrap().unwrap();
+}
