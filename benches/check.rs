@@ -1,1 +1,80 @@
-fn main(){}
+//! Throughput of the kinematic check: the 6x3 preset (9 legs) over TC1, 60 s at 1 kHz
+//! (60 001 samples), in samples per second on one core. The trajectory is sampled once
+//! outside the timed loop; a second benchmark times sampling plus check, as a request does.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use hexguard::check::{self, CheckOptions, RunLimits};
+use hexguard::presets;
+use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
+
+fn tc1() -> TrajectoryInput {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let input = tc1();
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let options = CheckOptions::default();
+    let mut g = c.benchmark_group("kinematic_check_6x3_tc1_60s_1khz");
+    g.throughput(Throughput::Elements(tr.len() as u64));
+    g.sample_size(30);
+    g.bench_function("check", |b| {
+        b.iter(|| {
+            let r = check::run(model, &tr, &options, input.angle_unit, &RunLimits::default()).unwrap();
+            assert_eq!(r.samples, 60_001);
+            r
+        })
+    });
+    g.bench_function("sample_and_check", |b| {
+        b.iter(|| {
+            let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+            check::run(model, &tr, &options, input.angle_unit, &RunLimits::default()).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+
+
+/// The request path before the check: parsing the 60 001 TC1 rows as JSON and as CSV, and
+/// turning them into a trajectory (offsets to absolute, three-point derivatives).
+fn bench_parse(c: &mut Criterion) {
+    use hexguard::requests::CheckRequest;
+    let model = presets::get("hexapod-6x3").unwrap();
+    let input = tc1();
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let rows: Vec<Vec<f64>> = (0..tr.len())
+        .map(|i| {
+            let mut r = vec![tr.time_s[i]];
+            r.extend((0..6).map(|k| {
+                let off = tr.q[i][k] - model.neutral[k];
+                if k >= 3 { off.to_degrees() } else { off }
+            }));
+            r
+        })
+        .collect();
+    let json = serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
+    let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
+    for r in &rows {
+        csv.push_str(&r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+        csv.push('\n');
+    }
+    let mut g = c.benchmark_group("request_tc1_60001_rows");
+    g.throughput(Throughput::Elements(rows.len() as u64));
+    g.sample_size(20);
+    g.bench_function("parse_json", |b| b.iter(|| serde_json::from_str::<CheckRequest>(&json).unwrap()));
+    g.bench_function("parse_csv", |b| {
+        b.iter(|| hexguard::trajectory::csv::parse(csv.as_bytes(), &TrajectoryLimits::default()).unwrap())
+    });
+    let req: CheckRequest = serde_json::from_str(&json).unwrap();
+    g.bench_function("build_trajectory", |b| {
+        b.iter(|| Trajectory::from_input(&req.trajectory, model, &TrajectoryLimits::default()).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(parse, bench_parse);
+criterion_main!(benches, parse);

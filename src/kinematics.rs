@@ -3,7 +3,9 @@
 //!
 //! `KinematicsData` is the per-call workspace (Pinocchio's Data); `Platform` the model.
 
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
+
+use crate::conditioning;
 
 use crate::model::{Mobility, Platform};
 use crate::pose::Motion;
@@ -31,12 +33,15 @@ pub struct LegState {
 #[derive(Debug, Clone)]
 pub struct KinematicsData {
     pub legs: Vec<LegState>,
+    /// Scaled Jacobian rows of the actuated legs (see `scaled_rows`).
+    pub rows: Vec<Vector6<f64>>,
 }
 
 impl KinematicsData {
     pub fn new(model: &Platform) -> Self {
         Self {
             legs: vec![LegState::default(); model.legs.len()],
+            rows: vec![Vector6::zeros(); model.actuated.len()],
         }
     }
 }
@@ -48,11 +53,12 @@ pub fn inverse(model: &Platform, m: &Motion, data: &mut KinematicsData) {
         let r = m.rotation * leg.platform;
         let big_l = m.position + r - leg.base;
         let length = big_l.norm();
-        let u = big_l / length;
+        let inv_length = 1.0 / length; // one division instead of four
+        let u = big_l * inv_length;
         let v_p = m.velocity + w.cross(&r);
         let rate = u.dot(&v_p);
         let a_p = m.acceleration + m.angular_acceleration.cross(&r) + w.cross(&w.cross(&r));
-        let acceleration = u.dot(&a_p) + (v_p.norm_squared() - rate * rate) / length;
+        let acceleration = u.dot(&a_p) + (v_p.norm_squared() - rate * rate) * inv_length;
         *s = LegState {
             r,
             length,
@@ -71,49 +77,44 @@ pub fn jacobian_row(s: &LegState) -> [f64; 6] {
     [s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z]
 }
 
-/// Row of leg `s` in the Jacobian over the platform's free coordinates, made dimensionless.
+/// The actuated legs' rows of the Jacobian over the platform's free coordinates, made
+/// dimensionless, written into `data.rows` (one `Vector6` per actuated leg; only the first
+/// `model.free_count()` entries are used).
 ///
 /// Free platform: the twist [v; omega] with the rotational columns divided by the
 /// characteristic length L_c. Pivot: l' = ((R (p_i - c_p)) x u_i) . omega, with omega spanned
 /// by the joint's free axes e_j (universal: Ry(pitch) x and y; spherical: x, y, z of B), also
-/// divided by L_c. Only the first `model.free_count()` entries are used.
-pub fn scaled_row(model: &Platform, m: &Motion, s: &LegState) -> Vector6<f64> {
-    let lc = model.characteristic_length_m;
+/// divided by L_c.
+pub fn scaled_rows(model: &Platform, m: &Motion, data: &mut KinematicsData) {
+    let inv_lc = 1.0 / model.characteristic_length_m;
+    let legs = &data.legs;
     match &model.mobility {
         Mobility::Free => {
-            let c = s.r.cross(&s.unit) / lc;
-            Vector6::new(s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z)
+            for (row, &i) in data.rows.iter_mut().zip(&model.actuated) {
+                let s = &legs[i];
+                let c = s.r.cross(&s.unit) * inv_lc;
+                *row = Vector6::new(s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z);
+            }
         }
         Mobility::Pivot { center_platform, .. } => {
-            let rho = s.r - m.rotation * center_platform;
-            let c = rho.cross(&s.unit) / lc;
-            let mut row = Vector6::zeros();
-            for (j, axis) in model.pivot_axes(m).iter().enumerate() {
-                row[j] = c.dot(axis);
+            let rc = m.rotation * center_platform;
+            let axes = model.pivot_axes(m);
+            for (row, &i) in data.rows.iter_mut().zip(&model.actuated) {
+                let s = &legs[i];
+                let c = (s.r - rc).cross(&s.unit) * inv_lc;
+                *row = Vector6::zeros();
+                for (j, axis) in axes.iter().enumerate() {
+                    row[j] = c.dot(axis);
+                }
             }
-            row
         }
     }
 }
 
-/// Gram matrix M = J_s^T J_s of the actuated legs' scaled Jacobian; its eigenvalues are the
-/// squared singular values of J_s. For k < 6 free coordinates the unused diagonal is padded
-/// with trace/k, the mean eigenvalue of the k x k block, which lies between its extremes:
-/// the padded matrix has the same largest and smallest eigenvalue as the block.
-pub fn gram(model: &Platform, m: &Motion, data: &KinematicsData) -> Matrix6<f64> {
-    let mut g = Matrix6::zeros();
-    for &i in &model.actuated {
-        let row = scaled_row(model, m, &data.legs[i]);
-        g.ger(1.0, &row, &row, 1.0);
-    }
-    let k = model.free_count();
-    if k < 6 {
-        let mean = (0..k).map(|j| g[(j, j)]).sum::<f64>() / k as f64;
-        for j in k..6 {
-            g[(j, j)] = mean;
-        }
-    }
-    g
+/// The scaled-Jacobian condition number at the state `data` holds (fills `data.rows`).
+pub fn condition_number(model: &Platform, m: &Motion, data: &mut KinematicsData) -> f64 {
+    scaled_rows(model, m, data);
+    conditioning::condition_number(&data.rows, model.free_count())
 }
 
 #[cfg(test)]

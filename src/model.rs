@@ -145,7 +145,7 @@ impl Platform {
         let m = self.motion(q, &[0.0; 6], &[0.0; 6]);
         let mut d = KinematicsData::new(self);
         kinematics::inverse(self, &m, &mut d);
-        conditioning::condition_number(&kinematics::gram(self, &m, &d))
+        kinematics::condition_number(self, &m, &mut d)
     }
 
     /// Validate a description into a model; all problems are reported together.
@@ -300,7 +300,7 @@ impl Platform {
                 ),
             );
         } else if errs.is_empty() {
-            let kappa = conditioning::condition_number(&kinematics::gram(self, &m, &d));
+            let kappa = kinematics::condition_number(self, &m, &mut d);
             if kappa > self.singularity_limit {
                 errs.push(
                     "neutral_pose",

@@ -10,7 +10,6 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::check::{self, CheckOptions, Report, RunLimits};
-use crate::conditioning;
 use crate::description::PlatformDescription;
 use crate::error::{Error, Result};
 use crate::forward;
@@ -295,7 +294,7 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
         let qdd = rates(&model, &p.acceleration, unit, &format!("{field}.acceleration"))?;
         let m = model.motion(&q, &qd, &qdd);
         kinematics::inverse(&model, &m, &mut data);
-        let kappa = conditioning::condition_number(&kinematics::gram(&model, &m, &data));
+        let kappa = kinematics::condition_number(&model, &m, &mut data);
         let legs = model
             .legs
             .iter()

@@ -86,7 +86,9 @@ async fn csv_and_json_rows_give_the_same_report() {
     assert_eq!(st, 200, "{from_csv}");
     let req = json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
     let (_, _, from_json) = post(&s, "/v1/check", &req).await;
-    assert_eq!(from_csv, from_json);
+    // JSON numbers are parsed to within an ulp (serde_json's fast path), CSV numbers exactly:
+    // the reports agree to rounding, amplified at most by the 1/h^2 of the differences.
+    assert_close(&from_csv, &from_json, 1e-9);
     assert_eq!(from_csv["derivatives"], "differenced");
 
     let (st, _, bad) = send(&s, "/v1/check", &csv, "text/csv").await;
@@ -96,6 +98,26 @@ async fn csv_and_json_rows_give_the_same_report() {
     assert_problem(&send(&s, "/v1/check?platform=hexapod-6x3", csv_nan, "text/csv").await, 422, "trajectory.rows[1][1]");
     let csv_inf = "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,0,0,0,inf,0,0\n0.2,0,0,0,0,0,0\n";
     assert_problem(&send(&s, "/v1/check?platform=hexapod-6x3", csv_inf, "text/csv").await, 422, "finite");
+}
+
+/// Two JSON values equal but for numbers, which agree to `rel` (relative to max(1, |x|)).
+fn assert_close(a: &serde_json::Value, b: &serde_json::Value, rel: f64) {
+    use serde_json::Value::*;
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= rel * x.abs().max(1.0), "{x} vs {y}");
+        }
+        (Array(x), Array(y)) => {
+            assert_eq!(x.len(), y.len());
+            x.iter().zip(y).for_each(|(x, y)| assert_close(x, y, rel));
+        }
+        (Object(x), Object(y)) => {
+            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>());
+            x.iter().for_each(|(k, v)| assert_close(v, &y[k], rel));
+        }
+        _ => assert_eq!(a, b),
+    }
 }
 
 #[tokio::test]

@@ -18,17 +18,24 @@ pub fn media_type(headers: &HeaderMap) -> String {
 }
 
 /// Parse a JSON body into `T`; a syntax or type error becomes a 400 naming the field.
+///
+/// The fast parse runs without path tracking; only a body that fails is parsed again with
+/// `serde_path_to_error` to name the field.
 pub fn json<T: DeserializeOwned>(headers: &HeaderMap, bytes: &Bytes) -> Result<T, Problem> {
     let mt = media_type(headers);
     if !(mt == "application/json" || mt.ends_with("+json")) {
         return Err(unsupported(&mt, "application/json"));
     }
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let path = if path == "." { String::new() } else { path };
-        let inner = e.into_inner();
-        Problem::bad_request(&path, inner.to_string())
+    serde_json::from_slice(bytes).map_err(|_| {
+        let de = &mut serde_json::Deserializer::from_slice(bytes);
+        match serde_path_to_error::deserialize::<_, T>(de) {
+            Ok(_) => Problem::bad_request("", "the body could not be parsed".into()),
+            Err(e) => {
+                let path = e.path().to_string();
+                let path = if path == "." { String::new() } else { path };
+                Problem::bad_request(&path, e.into_inner().to_string())
+            }
+        }
     })
 }
 

@@ -14,8 +14,8 @@ use super::AppState;
 use crate::check::{CheckOptions, Report};
 use crate::presets;
 use crate::requests::{
-    self, CheckRequest, ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, PlatformDetail,
-    PlatformRef, PlatformSummary,
+    self, CheckRequest, ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, Limits,
+    PlatformDetail, PlatformRef, PlatformSummary,
 };
 use crate::trajectory::{self, AngleUnit, TrajectoryInput};
 
@@ -92,30 +92,41 @@ pub struct CsvCheckQuery {
         (status = 503, description = "Timed out", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn check(State(state): State<AppState>, uri: Uri, headers: HeaderMap, bytes: Bytes) -> Response {
-    let req = match media_type(&headers).as_str() {
-        "text/csv" => csv_request(&state, &uri, &bytes),
-        _ => body::json::<CheckRequest>(&headers, &bytes),
-    };
-    let req = match req {
-        Ok(r) => r,
-        Err(p) => return p.into_response(),
-    };
-    drop(bytes);
     let limits = state.limits;
     let deadline = state.deadline();
+    // Parsing a large body is CPU work too: it runs on the pool, not on the async threads.
     state
-        .run_cpu(move || requests::check(&req, &limits, Some(deadline)))
+        .run_cpu(move || {
+            let started = std::time::Instant::now();
+            let req = match media_type(&headers).as_str() {
+                "text/csv" => csv_request(&limits, &uri, &bytes)?,
+                _ => body::json::<CheckRequest>(&headers, &bytes)?,
+            };
+            drop(bytes);
+            let parsed = started.elapsed();
+            let report = requests::check(&req, &limits, Some(deadline))?;
+            tracing::info!(
+                platform = %report.platform,
+                samples = report.samples,
+                verdict = ?report.verdict,
+                violations = report.violation_count,
+                parse_ms = parsed.as_secs_f64() * 1e3,
+                check_ms = (started.elapsed() - parsed).as_secs_f64() * 1e3,
+                "check done"
+            );
+            Ok(report)
+        })
         .await
 }
 
-fn csv_request(state: &AppState, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest, Problem> {
+fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest, Problem> {
     let q = Query::<CsvCheckQuery>::try_from_uri(uri)
         .map_err(|e| Problem::bad_request("query", e.body_text()))?
         .0;
     let platform = q
         .platform
         .ok_or_else(|| Problem::bad_request("query.platform", "a CSV check needs ?platform=<preset name>".into()))?;
-    let rows = trajectory::csv::parse(bytes, &state.limits.trajectory).map_err(|e| Problem::from(e.within("trajectory")))?;
+    let rows = trajectory::csv::parse(bytes, &limits.trajectory).map_err(|e| Problem::from(e.within("trajectory")))?;
     let defaults = CheckOptions::default();
     Ok(CheckRequest {
         platform: PlatformRef::Preset(platform),
@@ -143,12 +154,10 @@ fn csv_request(state: &AppState, uri: &Uri, bytes: &Bytes) -> Result<CheckReques
         (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
-    let req = match body::json::<InverseRequest>(&headers, &bytes) {
-        Ok(r) => r,
-        Err(p) => return p.into_response(),
-    };
     let limits = state.limits;
-    state.run_cpu(move || requests::inverse(&req, &limits)).await
+    state
+        .run_cpu(move || Ok(requests::inverse(&body::json::<InverseRequest>(&headers, &bytes)?, &limits)?))
+        .await
 }
 
 /// Forward kinematics (leg lengths to pose) by Newton-Raphson.
@@ -162,10 +171,8 @@ pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: B
         (status = 422, description = "Invalid lengths, or no convergence", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
-    let req = match body::json::<ForwardRequest>(&headers, &bytes) {
-        Ok(r) => r,
-        Err(p) => return p.into_response(),
-    };
     let limits = state.limits;
-    state.run_cpu(move || requests::forward(&req, &limits)).await
+    state
+        .run_cpu(move || Ok(requests::forward(&body::json::<ForwardRequest>(&headers, &bytes)?, &limits)?))
+        .await
 }

@@ -26,7 +26,6 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
-use crate::error::Result;
 use crate::requests::Limits;
 use problem::Problem;
 
@@ -85,7 +84,7 @@ impl AppState {
     async fn run_cpu<T, F>(&self, f: F) -> Response
     where
         T: Serialize + Send + 'static,
-        F: FnOnce() -> Result<T> + Send + 'static,
+        F: FnOnce() -> std::result::Result<T, Problem> + Send + 'static,
     {
         let Ok(_permit) = self.cpu.acquire().await else {
             return Problem::new(StatusCode::SERVICE_UNAVAILABLE, "shutting-down", "the service is shutting down", vec![])

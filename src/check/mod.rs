@@ -12,7 +12,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::conditioning::ConditionTracker;
+use crate::conditioning::{self, ConditionTracker};
 use crate::error::{Error, Result};
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
@@ -145,7 +145,7 @@ impl CheckWorkspace {
             .collect();
         Self {
             kin: KinematicsData::new(model),
-            cond: ConditionTracker::default(),
+            cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
             legs,
             stats: vec![LegStats::default(); model.legs.len()],
             singularity: Tracker::new(MonitorInfo {
@@ -191,11 +191,15 @@ pub fn run(
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
         kinematics::inverse(model, &m, &mut ws.kin);
         step_legs(model, &mut ws, t);
-        let gram = kinematics::gram(model, &m, &ws.kin);
+        kinematics::scaled_rows(model, &m, &mut ws.kin);
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
-        // Exact where the value may set a new maximum or break the limit; a bound elsewhere.
-        let threshold = if wants_series { 0.0 } else { kappa_max.0.min(model.singularity_limit) };
-        let (kappa, exact) = ws.cond.screen(&gram, threshold);
+        // Exact where the value may break the limit or raise the maximum; a bound elsewhere.
+        let threshold = if wants_series {
+            0.0
+        } else {
+            (kappa_max.0 * (1.0 + conditioning::MAX_SLACK)).min(model.singularity_limit)
+        };
+        let (kappa, exact) = ws.cond.screen(&ws.kin.rows, threshold);
         if exact && kappa > kappa_max.0 {
             kappa_max = (kappa, t);
         }
@@ -253,20 +257,20 @@ fn step_legs(model: &Platform, ws: &mut CheckWorkspace, t: f64) {
         lm.stroke_max.step(t, stroke, stroke - usable_max, sink);
         lm.speed.step(t, speed, speed - leg.max_speed_m_s, sink);
         lm.accel.step(t, accel, accel - leg.max_acceleration_m_s2, sink);
-        for (cos, (cos_max, tr)) in [
-            (s.cos_base, lm.base_angle.as_mut()),
-            (s.cos_platform, lm.platform_angle.as_mut()),
-        ]
-        .into_iter()
-        .filter_map(|(c, m)| m.map(|m| (c, m)))
-        {
-            if cos < *cos_max {
-                // Only violating samples pay for the arc cosine.
-                let angle = cos.clamp(-1.0, 1.0).acos();
-                tr.step(t, angle, angle - tr.info.limit, sink);
-            } else {
-                tr.step(t, 0.0, -1.0, sink);
-            }
+        step_angle(&mut lm.base_angle, s.cos_base, t, sink);
+        step_angle(&mut lm.platform_angle, s.cos_platform, t, sink);
+    }
+}
+
+/// Joint-angle monitor: compares cosines, so only violating samples pay for the arc cosine.
+#[inline]
+fn step_angle(monitor: &mut Option<(f64, Tracker)>, cos: f64, t: f64, sink: &mut Sink) {
+    if let Some((cos_max, tr)) = monitor {
+        if cos < *cos_max {
+            let angle = cos.clamp(-1.0, 1.0).acos();
+            tr.step(t, angle, angle - tr.info.limit, sink);
+        } else {
+            tr.step(t, 0.0, -1.0, sink);
         }
     }
 }

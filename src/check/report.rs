@@ -82,13 +82,14 @@ pub struct LegSummary {
 /// The condition number along the trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct SingularitySummary {
-    /// Largest 2-norm condition number of the scaled Jacobian over all samples (exact; 1e12
-    /// means numerically singular).
+    /// Largest 2-norm condition number of the scaled Jacobian found (an exact value; 1e12
+    /// means numerically singular). Every other sample is proven, by a rigorous bound, to
+    /// be below 1.001 times it (or below the limit).
     pub max_condition_number: f64,
     pub max_time_s: f64,
     pub limit: f64,
     /// Samples at which the exact value was computed; elsewhere a rigorous bound proved it
-    /// lower than both the limit and the running maximum.
+    /// below the limit and below 1.001 times the running maximum.
     pub exact_evaluations: usize,
 }
 

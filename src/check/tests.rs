@@ -1,5 +1,4 @@
 use super::*;
-use crate::conditioning;
 use crate::presets;
 use crate::trajectory::analytic::{AnalyticTrajectory, DofMotion, Sinusoid};
 use crate::trajectory::{TrajectoryInput, TrajectoryLimits};
@@ -77,7 +76,7 @@ fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
 
 /// The screened singularity maximum equals the brute-force exact maximum.
 #[test]
-fn screened_condition_maximum_is_exact() {
+fn screened_condition_maximum_is_exact_and_within_the_slack() {
     let mut input = heave(0.3, 2.0, 8.0);
     let a = input.analytic.as_mut().unwrap();
     a.roll = Some(DofMotion { offset: 0.0, sinusoids: vec![Sinusoid { amplitude: 8.0, frequency_hz: Some(0.3), omega_rad_s: None, phase: 10.0 }] });
@@ -91,12 +90,19 @@ fn screened_condition_maximum_is_exact() {
         for i in 0..tr.len() {
             let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
             kinematics::inverse(model, &m, &mut d);
-            let k = conditioning::condition_number(&kinematics::gram(model, &m, &d));
+            let k = kinematics::condition_number(model, &m, &mut d);
             if k > best.0 {
                 best = (k, tr.time_s[i]);
             }
         }
-        assert!((r.singularity.max_condition_number - best.0).abs() < 1e-9 * best.0, "{preset}: {} vs {}", r.singularity.max_condition_number, best.0);
+        // The reported maximum is an exact value, and within MAX_SLACK of the true maximum.
+        let got = r.singularity.max_condition_number;
+        assert!(got <= best.0 * (1.0 + 1e-12), "{preset}: {got} above the true maximum {}", best.0);
+        assert!(got * (1.0 + crate::conditioning::MAX_SLACK) >= best.0, "{preset}: {got} vs {}", best.0);
+        let i = tr.time_s.iter().position(|&t| t == r.singularity.max_time_s).unwrap();
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(model, &m, &mut d);
+        assert!((kinematics::condition_number(model, &m, &mut d) - got).abs() < 1e-12 * got);
         assert!(r.singularity.exact_evaluations < tr.len() / 2, "{preset}: {} exact of {}", r.singularity.exact_evaluations, tr.len());
     }
 }

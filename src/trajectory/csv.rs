@@ -25,17 +25,16 @@ fn slot(name: &str) -> Option<usize> {
 
 /// Parse CSV text into rows of width 7, 13 or 19.
 pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text);
+    let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(text);
     let headers = reader
         .headers()
         .map_err(|e| Error::invalid("csv", format!("cannot read the header row: {e}")))?
         .clone();
+    let headers: Vec<String> = headers.iter().map(|h| h.trim().to_string()).collect();
     let mut map = Vec::with_capacity(headers.len());
     let mut seen = [false; 19];
     for (c, h) in headers.iter().enumerate() {
+        let h = h.as_str();
         let s = slot(h).ok_or_else(|| {
             Error::invalid(
                 format!("csv.header[{c}]"),
@@ -61,7 +60,8 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
         };
         return Err(Error::invalid("csv.header", format!("column '{name}' is missing")));
     }
-    let mut rows = FlatRows { width, data: Vec::new() };
+    // About 8 bytes a number at the least: reserve once instead of growing.
+    let mut rows = FlatRows { width, data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)) };
     let mut record = csv::StringRecord::new();
     let mut row = [0.0; 19];
     let mut n = 0usize;
@@ -86,9 +86,10 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
             )));
         }
         for (c, field) in record.iter().enumerate() {
+            let field = field.trim_ascii();
             row[map[c]] = field.parse::<f64>().map_err(|_| {
                 Error::invalid(
-                    format!("csv.line[{line}].{}", headers.get(c).unwrap_or("?")),
+                    format!("csv.line[{line}].{}", headers.get(c).map_or("?", |h| h.as_str())),
                     format!("'{field}' is not a number"),
                 )
             })?;
