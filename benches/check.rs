@@ -8,7 +8,8 @@ use hexguard::presets;
 use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
 
 fn tc1() -> TrajectoryInput {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
     serde_json::from_str(&text).unwrap()
 }
 
@@ -22,7 +23,14 @@ fn bench(c: &mut Criterion) {
     g.sample_size(30);
     g.bench_function("check", |b| {
         b.iter(|| {
-            let r = check::run(model, &tr, &options, input.angle_unit, &RunLimits::default()).unwrap();
+            let r = check::run(
+                model,
+                &tr,
+                &options,
+                input.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap();
             assert_eq!(r.samples, 60_001);
             r
         })
@@ -30,14 +38,20 @@ fn bench(c: &mut Criterion) {
     g.bench_function("sample_and_check", |b| {
         b.iter(|| {
             let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-            check::run(model, &tr, &options, input.angle_unit, &RunLimits::default()).unwrap()
+            check::run(
+                model,
+                &tr,
+                &options,
+                input.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap()
         })
     });
     g.finish();
 }
 
 criterion_group!(benches, bench);
-
 
 /// The request path before the check: parsing the 60 001 TC1 rows as JSON and as CSV, and
 /// turning them into a trajectory (offsets to absolute, three-point derivatives).
@@ -56,22 +70,34 @@ fn bench_parse(c: &mut Criterion) {
             r
         })
         .collect();
-    let json = serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
+    let json =
+        serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
     let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
     for r in &rows {
-        csv.push_str(&r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+        csv.push_str(
+            &r.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         csv.push('\n');
     }
     let mut g = c.benchmark_group("request_tc1_60001_rows");
     g.throughput(Throughput::Elements(rows.len() as u64));
     g.sample_size(20);
-    g.bench_function("parse_json", |b| b.iter(|| serde_json::from_str::<CheckRequest>(&json).unwrap()));
+    g.bench_function("parse_json", |b| {
+        b.iter(|| serde_json::from_str::<CheckRequest>(&json).unwrap())
+    });
     g.bench_function("parse_csv", |b| {
-        b.iter(|| hexguard::trajectory::csv::parse(csv.as_bytes(), &TrajectoryLimits::default()).unwrap())
+        b.iter(|| {
+            hexguard::trajectory::csv::parse(csv.as_bytes(), &TrajectoryLimits::default()).unwrap()
+        })
     });
     let req: CheckRequest = serde_json::from_str(&json).unwrap();
     g.bench_function("build_trajectory", |b| {
-        b.iter(|| Trajectory::from_input(&req.trajectory, model, &TrajectoryLimits::default()).unwrap())
+        b.iter(|| {
+            Trajectory::from_input(&req.trajectory, model, &TrajectoryLimits::default()).unwrap()
+        })
     });
     g.finish();
 }

@@ -12,7 +12,8 @@ use hexguard::presets;
 use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
 
 fn tc1_rows() -> Vec<[f64; 7]> {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
     let input: TrajectoryInput = serde_json::from_str(&text).unwrap();
     let model = presets::get("hexapod-6x3").unwrap();
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
@@ -35,12 +36,24 @@ fn percentile(sorted: &[Duration], p: f64) -> Duration {
     sorted[i]
 }
 
-async fn measure(client: &reqwest::Client, url: &str, body: &str, ct: &str, n: usize) -> (Duration, Duration, usize) {
+async fn measure(
+    client: &reqwest::Client,
+    url: &str,
+    body: &str,
+    ct: &str,
+    n: usize,
+) -> (Duration, Duration, usize) {
     let mut times = Vec::with_capacity(n);
     let mut bytes = 0;
     for i in 0..n + 3 {
         let t0 = Instant::now();
-        let res = client.post(url).header("content-type", ct).body(body.to_string()).send().await.unwrap();
+        let res = client
+            .post(url)
+            .header("content-type", ct)
+            .body(body.to_string())
+            .send()
+            .await
+            .unwrap();
         assert_eq!(res.status(), 200, "{}", res.text().await.unwrap());
         bytes = res.bytes().await.unwrap().len();
         if i >= 3 {
@@ -54,13 +67,20 @@ async fn measure(client: &reqwest::Client, url: &str, body: &str, ct: &str, n: u
 #[tokio::main(flavor = "current_thread")]
 async fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let arg = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
     let n: usize = arg("--requests").map_or(40, |s| s.parse().expect("--requests N"));
     let addr = match arg("--addr") {
         Some(a) => a,
         None => {
             if std::env::var_os("RUST_LOG").is_some() {
-                tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).init();
+                tracing_subscriber::fmt()
+                    .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+                    .init();
             }
             let (tx, rx) = std::sync::mpsc::channel();
             std::thread::spawn(move || {
@@ -68,26 +88,54 @@ async fn main() {
                 rt.block_on(async move {
                     let l = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
                     tx.send(l.local_addr().unwrap().to_string()).unwrap();
-                    api::serve_on(l, &ServiceConfig::default(), std::future::pending()).await.unwrap();
+                    api::serve_on(l, &ServiceConfig::default(), std::future::pending())
+                        .await
+                        .unwrap();
                 });
             });
             rx.recv().unwrap()
         }
     };
     let rows = tc1_rows();
-    let json = serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
+    let json =
+        serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
     let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
     for r in &rows {
-        csv.push_str(&r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+        csv.push_str(
+            &r.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         csv.push('\n');
     }
     let client = reqwest::Client::new();
-    println!("POST /v1/check, hexapod-6x3, TC1 60 s at 1 kHz ({} rows), {n} sequential requests each", rows.len());
+    println!(
+        "POST /v1/check, hexapod-6x3, TC1 60 s at 1 kHz ({} rows), {n} sequential requests each",
+        rows.len()
+    );
     let base = format!("http://{addr}/v1/check");
     let (m, p, b) = measure(&client, &base, &json, "application/json", n).await;
-    println!("json: body {:.2} MB, report {b} B: median {:.1} ms, p99 {:.1} ms", json.len() as f64 / 1e6, ms(m), ms(p));
-    let (m, p, b) = measure(&client, &format!("{base}?platform=hexapod-6x3"), &csv, "text/csv", n).await;
-    println!("csv:  body {:.2} MB, report {b} B: median {:.1} ms, p99 {:.1} ms", csv.len() as f64 / 1e6, ms(m), ms(p));
+    println!(
+        "json: body {:.2} MB, report {b} B: median {:.1} ms, p99 {:.1} ms",
+        json.len() as f64 / 1e6,
+        ms(m),
+        ms(p)
+    );
+    let (m, p, b) = measure(
+        &client,
+        &format!("{base}?platform=hexapod-6x3"),
+        &csv,
+        "text/csv",
+        n,
+    )
+    .await;
+    println!(
+        "csv:  body {:.2} MB, report {b} B: median {:.1} ms, p99 {:.1} ms",
+        csv.len() as f64 / 1e6,
+        ms(m),
+        ms(p)
+    );
 }
 
 fn ms(d: Duration) -> f64 {

@@ -66,7 +66,12 @@ pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result
     let mut data = KinematicsData::new(model);
     let residual = |q: &Coords, data: &mut KinematicsData| -> DVector<f64> {
         kinematics::inverse(model, &model.motion(q, &[0.0; 6], &[0.0; 6]), data);
-        DVector::from_iterator(legs.len(), legs.iter().zip(lengths).map(|(&i, &l)| data.legs[i].length - l))
+        DVector::from_iterator(
+            legs.len(),
+            legs.iter()
+                .zip(lengths)
+                .map(|(&i, &l)| data.legs[i].length - l),
+        )
     };
     let mut r = residual(&q, &mut data);
     for iteration in 0..=MAX_ITERATIONS {
@@ -89,7 +94,9 @@ pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result
                 format!("the Jacobian is singular at iteration {iteration}: no unique pose"),
             ));
         }
-        let step = svd.solve(&(-&r), 1e-14).map_err(|e| Error::invalid("lengths_m", e))?;
+        let step = svd
+            .solve(&(-&r), 1e-14)
+            .map_err(|e| Error::invalid("lengths_m", e))?;
         // Halve the step until the residual falls (keeps Newton from overshooting far away).
         let mut scale = 1.0;
         loop {
@@ -118,7 +125,13 @@ pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result
 }
 
 /// d l_i / d q_j for the chosen legs and free coordinates.
-fn jacobian(model: &Platform, q: &Coords, legs: &[usize], free: &[usize], data: &mut KinematicsData) -> DMatrix<f64> {
+fn jacobian(
+    model: &Platform,
+    q: &Coords,
+    legs: &[usize],
+    free: &[usize],
+    data: &mut KinematicsData,
+) -> DMatrix<f64> {
     let mut jac = DMatrix::zeros(legs.len(), free.len());
     for (k, &j) in free.iter().enumerate() {
         let mut qd = [0.0; 6];
@@ -191,7 +204,12 @@ mod tests {
         assert!(e.to_string().contains("needs 9 (every leg) or 6"), "{e}");
         let mut bad = l.clone();
         bad[0] = 100.0;
-        assert!(solve(&model, &bad, None).unwrap_err().to_string().contains("lengths_m[0]"));
+        assert!(
+            solve(&model, &bad, None)
+                .unwrap_err()
+                .to_string()
+                .contains("lengths_m[0]")
+        );
     }
 
     /// Lengths that belong to no pose (one leg too long for the others) do not converge.

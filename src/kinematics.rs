@@ -96,7 +96,9 @@ pub fn scaled_rows(model: &Platform, m: &Motion, data: &mut KinematicsData) {
                 *row = Vector6::new(s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z);
             }
         }
-        Mobility::Pivot { center_platform, .. } => {
+        Mobility::Pivot {
+            center_platform, ..
+        } => {
             let rc = m.rotation * center_platform;
             let axes = model.pivot_axes(m);
             for (row, &i) in data.rows.iter_mut().zip(&model.actuated) {
@@ -159,7 +161,7 @@ mod tests {
             preset in prop::sample::select(vec!["hexapod-6x3", "wood-pneumatic-0.8", "flight-simulator"]),
             amp in prop::array::uniform6(-1.0f64..1.0),
             w in prop::array::uniform6(0.2f64..3.0),
-            ph in prop::array::uniform6(0.0f64..6.28),
+            ph in prop::array::uniform6(0.0f64..std::f64::consts::TAU),
             t in 0.0f64..5.0,
         ) {
             let model = presets::platform(preset).unwrap();

@@ -15,7 +15,8 @@ pub fn expand(layout: &SymmetricLayout) -> Vec<LegDescription> {
             let pair_center = layout.base_pair_center_deg + 120.0 * (i / 2) as f64;
             let side = if i % 2 == 0 { -1.0 } else { 1.0 };
             let base_deg = pair_center + side * layout.base_pair_separation_deg / 2.0;
-            let platform_deg = pair_center + side * (60.0 - layout.platform_pair_separation_deg / 2.0);
+            let platform_deg =
+                pair_center + side * (60.0 - layout.platform_pair_separation_deg / 2.0);
             let mut leg = layout.leg.clone();
             leg.name = Some(format!("{prefix}{}", i + 1));
             leg.base_joint_m = Some(on_circle(layout.base_radius_m, base_deg));

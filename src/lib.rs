@@ -7,6 +7,8 @@
 
 // NaN must fail every limit check, so comparisons are written `!(x < limit)` on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Coordinates index several parallel arrays (q, q', q'', names) at once.
+#![allow(clippy::needless_range_loop)]
 
 pub mod api;
 pub mod check;

@@ -12,12 +12,18 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use hexguard::api::{self, ServiceConfig};
 use hexguard::check::{CheckOptions, Verdict};
 use hexguard::description::PlatformDescription;
-use hexguard::requests::{self, CheckRequest, Limits, PlatformDetail, PlatformRef, PlatformSummary};
+use hexguard::requests::{
+    self, CheckRequest, Limits, PlatformDetail, PlatformRef, PlatformSummary,
+};
 use hexguard::trajectory::{self, AngleUnit, TrajectoryInput, TrajectoryLimits};
-use hexguard::{presets, text, Error};
+use hexguard::{Error, presets, text};
 
 #[derive(Parser)]
-#[command(name = "hexguard", version, about = "Safety and envelope checker for parallel motion platforms")]
+#[command(
+    name = "hexguard",
+    version,
+    about = "Safety and envelope checker for parallel motion platforms"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -153,7 +159,9 @@ fn main() -> ExitCode {
 }
 
 fn openapi_json() -> String {
-    api::openapi().to_pretty_json().expect("the OpenAPI document serializes")
+    api::openapi()
+        .to_pretty_json()
+        .expect("the OpenAPI document serializes")
 }
 
 fn serve(args: ServeArgs) -> ExitCode {
@@ -208,7 +216,10 @@ fn check(args: &CheckArgs) -> ExitCode {
         Err(e) => return bad_input(&e),
     };
     match args.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report).expect("report serializes")),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).expect("report serializes")
+        ),
         Format::Text => print!("{}", text::render(&report)),
     }
     if report.verdict == Verdict::Pass {
@@ -223,7 +234,9 @@ fn read(path: &PathBuf) -> Result<Vec<u8>, Error> {
     let res = if path.as_os_str() == "-" {
         std::io::stdin().read_to_end(&mut buf).map(|_| ())
     } else {
-        std::fs::File::open(path).and_then(|mut f| f.read_to_end(&mut buf)).map(|_| ())
+        std::fs::File::open(path)
+            .and_then(|mut f| f.read_to_end(&mut buf))
+            .map(|_| ())
     };
     res.map_err(|e| Error::invalid(path.display().to_string(), format!("cannot read: {e}")))?;
     Ok(buf)
@@ -233,7 +246,11 @@ fn from_json<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result
     let de = &mut serde_json::Deserializer::from_slice(bytes);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
-        let field = if path == "." { what.to_string() } else { format!("{what}.{path}") };
+        let field = if path == "." {
+            what.to_string()
+        } else {
+            format!("{what}.{path}")
+        };
         Error::invalid(field, e.into_inner().to_string())
     })
 }
@@ -250,12 +267,18 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
     };
     let limits = args.limits.limits();
     let bytes = read(&args.trajectory)?;
-    let is_csv = args.trajectory.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let is_csv = args
+        .trajectory
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let mut trajectory: TrajectoryInput = if is_csv {
         TrajectoryInput {
             absolute: false,
             angle_unit: AngleUnit::Deg,
-            rows: Some(trajectory::csv::parse(&bytes, &limits.trajectory).map_err(|e| e.within("trajectory"))?),
+            rows: Some(
+                trajectory::csv::parse(&bytes, &limits.trajectory)
+                    .map_err(|e| e.within("trajectory"))?,
+            ),
             analytic: None,
         }
     } else {
@@ -282,7 +305,12 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
 
 fn platforms(name: Option<&str>) -> ExitCode {
     let out = match name {
-        None => serde_json::to_string_pretty(&presets::all().iter().map(PlatformSummary::of).collect::<Vec<_>>()),
+        None => serde_json::to_string_pretty(
+            &presets::all()
+                .iter()
+                .map(PlatformSummary::of)
+                .collect::<Vec<_>>(),
+        ),
         Some(n) => match presets::get(n) {
             Ok(p) => serde_json::to_string_pretty(&PlatformDetail::of(p)),
             Err(e) => return bad_input(&e),

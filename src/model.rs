@@ -52,7 +52,10 @@ impl Leg {
 
     /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
     pub fn usable_stroke_m(&self) -> (f64, f64) {
-        (self.stroke_margin_retracted_m, self.stroke_m() - self.stroke_margin_extended_m)
+        (
+            self.stroke_margin_retracted_m,
+            self.stroke_m() - self.stroke_margin_extended_m,
+        )
     }
 }
 
@@ -175,7 +178,10 @@ impl Platform {
         let first_explicit = leg_descs.len();
         leg_descs.extend(desc.legs.iter().cloned());
         if leg_descs.is_empty() {
-            errs.push("legs", "a platform needs legs: give `legs`, `symmetric`, or both");
+            errs.push(
+                "legs",
+                "a platform needs legs: give `legs`, `symmetric`, or both",
+            );
         }
         let path = |i: usize| {
             if i < first_explicit {
@@ -185,7 +191,10 @@ impl Platform {
             }
         };
 
-        let mobility = desc.pivot.as_ref().and_then(|p| validate_pivot(p, &mut errs));
+        let mobility = desc
+            .pivot
+            .as_ref()
+            .and_then(|p| validate_pivot(p, &mut errs));
         let neutral = neutral_pose(desc, mobility.as_ref(), &mut errs);
 
         let mut legs = Vec::with_capacity(leg_descs.len());
@@ -323,7 +332,10 @@ fn validate_layout(l: &SymmetricLayout, errs: &mut Errors) -> bool {
     ok &= errs.positive("symmetric.neutral_height_m", l.neutral_height_m);
     ok &= errs.finite("symmetric.base_pair_center_deg", l.base_pair_center_deg);
     for (f, v) in [
-        ("symmetric.base_pair_separation_deg", l.base_pair_separation_deg),
+        (
+            "symmetric.base_pair_separation_deg",
+            l.base_pair_separation_deg,
+        ),
         (
             "symmetric.platform_pair_separation_deg",
             l.platform_pair_separation_deg,
@@ -426,12 +438,12 @@ fn neutral_pose(desc: &PlatformDescription, pivot: Option<&Mobility>, errs: &mut
 }
 
 fn joint(d: &JointDescription, field: &str, errs: &mut Errors) -> Joint {
-    let max_angle_rad = d.max_angle_deg.and_then(|a| {
+    let max_angle_rad = d.max_angle_deg.map(|a| {
         let f = format!("{field}.max_angle_deg");
         if errs.positive(&f, a) && a >= 180.0 {
             errs.push(f, format!("must be below 180 deg, got {a}"));
         }
-        Some(a.to_radians())
+        a.to_radians()
     });
     let axis = match d.axis {
         Some(a) => {
@@ -451,12 +463,7 @@ fn joint(d: &JointDescription, field: &str, errs: &mut Errors) -> Joint {
     }
 }
 
-fn validate_leg(
-    d: &LegDescription,
-    index: usize,
-    path: &str,
-    errs: &mut Errors,
-) -> Option<Leg> {
+fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors) -> Option<Leg> {
     let f = |name: &str| format!("{path}.{name}");
     let before = errs.len();
     let base = match d.base_joint_m {
@@ -479,8 +486,8 @@ fn validate_leg(
             Vector3::zeros()
         }
     };
-    let lengths_ok =
-        errs.positive(&f("min_length_m"), d.min_length_m) & errs.positive(&f("max_length_m"), d.max_length_m);
+    let lengths_ok = errs.positive(&f("min_length_m"), d.min_length_m)
+        & errs.positive(&f("max_length_m"), d.max_length_m);
     if lengths_ok && d.min_length_m >= d.max_length_m {
         errs.push(
             f("min_length_m"),
@@ -490,7 +497,8 @@ fn validate_leg(
             ),
         );
     }
-    let margins_ok = errs.non_negative(&f("stroke_margin_retracted_m"), d.stroke_margin_retracted_m)
+    let margins_ok = errs
+        .non_negative(&f("stroke_margin_retracted_m"), d.stroke_margin_retracted_m)
         & errs.non_negative(&f("stroke_margin_extended_m"), d.stroke_margin_extended_m);
     let stroke = d.max_length_m - d.min_length_m;
     if lengths_ok && margins_ok && stroke > 0.0 {
@@ -536,7 +544,10 @@ fn validate_leg(
         max_acceleration_m_s2: d.max_acceleration_m_s2,
         base_joint,
         platform_joint,
-        actuated: d.actuator.as_ref().is_none_or(ActuatorDescription::is_actuated),
+        actuated: d
+            .actuator
+            .as_ref()
+            .is_none_or(ActuatorDescription::is_actuated),
         actuator: d.actuator.clone(),
         mass: d.mass.clone(),
     })

@@ -73,11 +73,8 @@ impl Motion {
             -ct * dth,
         );
         let de_pitch = Vector3::new(-cp * dpsi, -sp * dpsi, 0.0);
-        let alpha = e_roll * qdd[3]
-            + e_pitch * qdd[4]
-            + e_yaw * qdd[5]
-            + de_roll * dphi
-            + de_pitch * dth;
+        let alpha =
+            e_roll * qdd[3] + e_pitch * qdd[4] + e_yaw * qdd[5] + de_roll * dphi + de_pitch * dth;
         Motion {
             position: Vector3::new(q[0], q[1], q[2]),
             rotation,

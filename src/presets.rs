@@ -43,7 +43,10 @@ pub fn get(name: &str) -> Result<&'static Platform> {
     all().iter().find(|p| p.name == name).ok_or_else(|| {
         Error::NotFound(FieldError::new(
             "platform",
-            format!("no preset named '{name}'; the presets are: {}", NAMES.join(", ")),
+            format!(
+                "no preset named '{name}'; the presets are: {}",
+                NAMES.join(", ")
+            ),
         ))
     })
 }
@@ -65,7 +68,10 @@ pub fn description(name: &str) -> Option<PlatformDescription> {
 /// height for a wanted leg length is sqrt(l^2 - d^2).
 fn horizontal_span(layout: &SymmetricLayout) -> f64 {
     let legs = layout::expand(layout);
-    let (b, p) = (legs[0].base_joint_m.unwrap(), legs[0].platform_joint_m.unwrap());
+    let (b, p) = (
+        legs[0].base_joint_m.unwrap(),
+        legs[0].platform_joint_m.unwrap(),
+    );
     ((b[0] - p[0]).powi(2) + (b[1] - p[1]).powi(2)).sqrt()
 }
 
@@ -433,7 +439,7 @@ fn flight_simulator() -> PlatformDescription {
                 .into(),
             "hydraulic 120 mm bore / 80 mm rod at 207 bar; leg masses 150 kg cylinder, 60 kg \
              rod"
-                .into(),
+            .into(),
             "universal joints at both ends, 40 deg maximum angle".into(),
         ],
         symmetric: Some(layout),
@@ -453,7 +459,11 @@ mod tests {
     fn every_preset_validates() {
         assert_eq!(all().len(), NAMES.len());
         for p in all() {
-            assert!(p.condition_number_at(&p.neutral) < p.singularity_limit, "{}", p.name);
+            assert!(
+                p.condition_number_at(&p.neutral) < p.singularity_limit,
+                "{}",
+                p.name
+            );
         }
     }
 
@@ -464,7 +474,11 @@ mod tests {
         assert_eq!(p.legs.len(), 9);
         assert_eq!(p.actuated.len(), 6);
         for leg in &p.legs[..6] {
-            assert!((leg.min_length_m - 6.556).abs() < 5e-4, "{}", leg.min_length_m);
+            assert!(
+                (leg.min_length_m - 6.556).abs() < 5e-4,
+                "{}",
+                leg.min_length_m
+            );
         }
         // At the settled pose (5.5 m) every leg is at its minimum length.
         let mut q = p.neutral;

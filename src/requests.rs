@@ -59,7 +59,10 @@ impl<'de> Deserialize<'de> for PlatformRef {
             fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<PlatformRef, E> {
                 Ok(PlatformRef::Preset(v.to_string()))
             }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> std::result::Result<PlatformRef, A::Error> {
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> std::result::Result<PlatformRef, A::Error> {
                 // Deserialize in place so that error paths reach into the description.
                 PlatformDescription::deserialize(de::value::MapAccessDeserializer::new(map))
                     .map(|d| PlatformRef::Inline(Box::new(d)))
@@ -125,7 +128,14 @@ pub struct Dof6 {
 impl Dof6 {
     fn to_si(self, unit: AngleUnit) -> Coords {
         let s = unit.to_rad();
-        [self.surge, self.sway, self.heave, self.roll * s, self.pitch * s, self.yaw * s]
+        [
+            self.surge,
+            self.sway,
+            self.heave,
+            self.roll * s,
+            self.pitch * s,
+            self.yaw * s,
+        ]
     }
 
     fn from_si(q: &Coords, unit: AngleUnit) -> Self {
@@ -218,7 +228,12 @@ pub struct InverseResponse {
 }
 
 /// Poses of a kinematics request, or an error naming the field.
-fn batch<T: Clone>(one: &Option<T>, many: &Option<Vec<T>>, names: (&str, &str), max: usize) -> Result<Vec<T>> {
+fn batch<T: Clone>(
+    one: &Option<T>,
+    many: &Option<Vec<T>>,
+    names: (&str, &str),
+    max: usize,
+) -> Result<Vec<T>> {
     let items = match (one, many) {
         (Some(p), None) => vec![p.clone()],
         (None, Some(v)) => v.clone(),
@@ -247,7 +262,10 @@ fn absolute_coords(model: &Platform, q: &Coords, absolute: bool, field: &str) ->
     let mut out = *q;
     for k in 0..6 {
         if !q[k].is_finite() {
-            return Err(Error::invalid(format!("{field}.{}", DOF_NAMES[k]), format!("must be a finite number, got {}", q[k])));
+            return Err(Error::invalid(
+                format!("{field}.{}", DOF_NAMES[k]),
+                format!("must be a finite number, got {}", q[k]),
+            ));
         }
         if !absolute {
             out[k] += model.neutral[k];
@@ -255,7 +273,11 @@ fn absolute_coords(model: &Platform, q: &Coords, absolute: bool, field: &str) ->
         if !free[k] && (out[k] - model.neutral[k]).abs() > 1e-9 {
             return Err(Error::invalid(
                 format!("{field}.{}", DOF_NAMES[k]),
-                format!("platform '{}' has a pivot: its free DOF are {}", model.name, free_names(&free)),
+                format!(
+                    "platform '{}' has a pivot: its free DOF are {}",
+                    model.name,
+                    free_names(&free)
+                ),
             ));
         }
     }
@@ -267,12 +289,19 @@ fn rates(model: &Platform, v: &Option<Dof6>, unit: AngleUnit, field: &str) -> Re
     let free = model.free_dofs();
     for k in 0..6 {
         if !c[k].is_finite() {
-            return Err(Error::invalid(format!("{field}.{}", DOF_NAMES[k]), format!("must be a finite number, got {}", c[k])));
+            return Err(Error::invalid(
+                format!("{field}.{}", DOF_NAMES[k]),
+                format!("must be a finite number, got {}", c[k]),
+            ));
         }
         if !free[k] && c[k] != 0.0 {
             return Err(Error::invalid(
                 format!("{field}.{}", DOF_NAMES[k]),
-                format!("platform '{}' has a pivot: its free DOF are {}", model.name, free_names(&free)),
+                format!(
+                    "platform '{}' has a pivot: its free DOF are {}",
+                    model.name,
+                    free_names(&free)
+                ),
             ));
         }
     }
@@ -288,10 +317,24 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
     let mut data = KinematicsData::new(&model);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
-        let field = if req.pose.is_some() { "pose".to_string() } else { format!("poses[{i}]") };
-        let q = absolute_coords(&model, &p.pose.to_si(unit), req.absolute, &format!("{field}.pose"))?;
+        let field = if req.pose.is_some() {
+            "pose".to_string()
+        } else {
+            format!("poses[{i}]")
+        };
+        let q = absolute_coords(
+            &model,
+            &p.pose.to_si(unit),
+            req.absolute,
+            &format!("{field}.pose"),
+        )?;
         let qd = rates(&model, &p.velocity, unit, &format!("{field}.velocity"))?;
-        let qdd = rates(&model, &p.acceleration, unit, &format!("{field}.acceleration"))?;
+        let qdd = rates(
+            &model,
+            &p.acceleration,
+            unit,
+            &format!("{field}.acceleration"),
+        )?;
         let m = model.motion(&q, &qd, &qdd);
         kinematics::inverse(&model, &m, &mut data);
         let kappa = kinematics::condition_number(&model, &m, &mut data);
@@ -380,10 +423,20 @@ pub struct ForwardResponse {
 /// Answer a forward-kinematics request.
 pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse> {
     let model = req.platform.resolve()?;
-    let sets = batch(&req.lengths_m, &req.batch, ("lengths_m", "batch"), limits.max_batch)?;
+    let sets = batch(
+        &req.lengths_m,
+        &req.batch,
+        ("lengths_m", "batch"),
+        limits.max_batch,
+    )?;
     let unit = req.angle_unit;
     let start = match &req.start {
-        Some(s) => Some(absolute_coords(&model, &s.to_si(unit), req.absolute, "start")?),
+        Some(s) => Some(absolute_coords(
+            &model,
+            &s.to_si(unit),
+            req.absolute,
+            "start",
+        )?),
         None => None,
     };
     let mut results = Vec::with_capacity(sets.len());
@@ -435,7 +488,10 @@ impl PlatformSummary {
             source: p.description.source.clone(),
             legs: p.legs.len(),
             actuated_legs: p.actuated.len(),
-            free_dofs: (0..6).filter(|&k| free[k]).map(|k| DOF_NAMES[k].to_string()).collect(),
+            free_dofs: (0..6)
+                .filter(|&k| free[k])
+                .map(|k| DOF_NAMES[k].to_string())
+                .collect(),
             neutral: Dof6::from_si(&p.neutral, AngleUnit::Deg),
             condition_number_at_neutral: p.condition_number_at(&p.neutral),
             singularity_limit: p.singularity_limit,

@@ -19,7 +19,12 @@ pub fn render(r: &Report) -> String {
             .unwrap_or_default()
     );
     if !r.violations.is_empty() {
-        let _ = writeln!(s, "\nviolations ({} of {}):", r.violations.len(), r.violation_count);
+        let _ = writeln!(
+            s,
+            "\nviolations ({} of {}):",
+            r.violations.len(),
+            r.violation_count
+        );
         let _ = writeln!(
             s,
             "  {:<21} {:<6} {:>10} {:>10} {:>12} {:>10} {:>12} {:>12}  unit",
@@ -38,7 +43,11 @@ pub fn render(r: &Report) -> String {
                 v.limit,
                 v.excess,
                 v.unit,
-                if v.beyond_mechanical_end == Some(true) { "  (past the mechanical end stop)" } else { "" }
+                if v.beyond_mechanical_end == Some(true) {
+                    "  (past the mechanical end stop)"
+                } else {
+                    ""
+                }
             );
         }
     }

@@ -21,7 +21,13 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn passing_check_exits_0_with_text() {
-    let o = hexguard(&["check", "--platform", "hexapod-6x3", "--trajectory", "examples/tc1.json"]);
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        "examples/tc1.json",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.starts_with("PASS: 60001 samples"), "{out}");
@@ -30,11 +36,25 @@ fn passing_check_exits_0_with_text() {
 
 #[test]
 fn failing_check_exits_1_and_json_parses() {
-    let o = hexguard(&["check", "--platform", "hexapod-6x3", "--trajectory", "examples/tc2.json", "--format", "json"]);
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        "examples/tc2.json",
+        "--format",
+        "json",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     let report: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(report["verdict"], "fail");
-    assert!(report["violations"].as_array().unwrap().iter().all(|v| v["kind"] == "stroke_min"));
+    assert!(
+        report["violations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v["kind"] == "stroke_min")
+    );
 }
 
 #[test]
@@ -42,22 +62,54 @@ fn bad_input_exits_2_with_the_field() {
     let dir = std::env::temp_dir().join(format!("hexguard-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("bad.csv");
-    std::fs::write(&csv, "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n").unwrap();
-    let o = hexguard(&["check", "--platform", "hexapod-6x3", "--trajectory", csv.to_str().unwrap()]);
+    std::fs::write(
+        &csv,
+        "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("trajectory.rows[1][0]") && stderr(&o).contains("strictly increase"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("trajectory.rows[1][0]") && stderr(&o).contains("strictly increase"),
+        "{}",
+        stderr(&o)
+    );
 
-    let o = hexguard(&["check", "--platform", "nope", "--trajectory", "examples/tc1.json"]);
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "nope",
+        "--trajectory",
+        "examples/tc1.json",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no preset named 'nope'"));
 
     let json = dir.join("bad.json");
     std::fs::write(&json, r#"{"rows": [[0, 1, 2]]}"#).unwrap();
-    let o = hexguard(&["check", "--platform", "hexapod-6x3", "--trajectory", json.to_str().unwrap()]);
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        json.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("trajectory.rows"), "{}", stderr(&o));
 
-    let o = hexguard(&["check", "--platform", "hexapod-6x3", "--trajectory", "does-not-exist.json"]);
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        "does-not-exist.json",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("cannot read"));
     std::fs::remove_dir_all(dir).ok();
@@ -67,8 +119,14 @@ fn bad_input_exits_2_with_the_field() {
 fn openapi_and_platforms() {
     let o = hexguard(&["openapi"]);
     assert_eq!(o.status.code(), Some(0));
-    let file = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json")).unwrap();
-    assert_eq!(stdout(&o), file, "`hexguard openapi` prints the committed document");
+    let file =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"))
+            .unwrap();
+    assert_eq!(
+        stdout(&o),
+        file,
+        "`hexguard openapi` prints the committed document"
+    );
     let o = hexguard(&["platforms"]);
     let list: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(list.as_array().unwrap().len(), 6);

@@ -6,11 +6,19 @@ use hexguard::presets;
 use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
 
 fn run(preset: &str, file: &str) -> check::Report {
-    let text = std::fs::read_to_string(format!("{}/examples/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let text =
+        std::fs::read_to_string(format!("{}/examples/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
     let input: TrajectoryInput = serde_json::from_str(&text).unwrap();
     let model = presets::get(preset).unwrap();
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-    check::run(model, &tr, &CheckOptions::default(), input.angle_unit, &RunLimits::default()).unwrap()
+    check::run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        input.angle_unit,
+        &RunLimits::default(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -19,7 +27,10 @@ fn tc1_passes_on_the_6x3_platform() {
     assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
     // TC1 asks 0.3 m heave at 1 rad/s: the legs stay well inside 1.5 m/s and 12 m/s^2.
     for l in &r.legs {
-        assert!(l.speed_m_s.value < 0.5 && l.acceleration_m_s2.value < 0.6, "{l:?}");
+        assert!(
+            l.speed_m_s.value < 0.5 && l.acceleration_m_s2.value < 0.6,
+            "{l:?}"
+        );
     }
 }
 
@@ -29,7 +40,11 @@ fn tc1_passes_on_the_6x3_platform() {
 fn tc2_enters_the_retracted_margin_of_the_6x3_platform() {
     let r = run("hexapod-6x3", "tc2.json");
     assert_eq!(r.verdict, Verdict::Fail);
-    assert!(r.violations.iter().all(|v| v.kind == ViolationKind::StrokeMin && v.beyond_mechanical_end == Some(false)));
+    assert!(
+        r.violations
+            .iter()
+            .all(|v| v.kind == ViolationKind::StrokeMin && v.beyond_mechanical_end == Some(false))
+    );
     assert!(r.violations.iter().all(|v| v.excess < 0.02));
 }
 
@@ -39,16 +54,27 @@ fn two_dof_circle_passes() {
     assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
     // A 10 deg tilt: both actuators swing through the same stroke range.
     let (a, b) = (&r.legs[0].stroke, &r.legs[1].stroke);
-    assert!((a.max_m - a.min_m - (b.max_m - b.min_m)).abs() < 1e-4, "{a:?} {b:?}");
+    assert!(
+        (a.max_m - a.min_m - (b.max_m - b.min_m)).abs() < 1e-4,
+        "{a:?} {b:?}"
+    );
 }
 
 #[test]
 fn wood_reference_motions_exceed_the_04_m_platform() {
     let r = run("wood-pneumatic-0.4", "wood-sway-1hz.json");
     assert_eq!(r.verdict, Verdict::Fail);
-    assert!(r.violations.iter().any(|v| v.kind == ViolationKind::StrokeMax));
+    assert!(
+        r.violations
+            .iter()
+            .any(|v| v.kind == ViolationKind::StrokeMax)
+    );
     for f in ["wood-xyz-1hz.json", "wood-xyz-2hz.json"] {
         let r = run("wood-pneumatic-0.8", f);
-        assert!(r.violations.iter().any(|v| v.kind == ViolationKind::Speed), "{f}: {}", r.summary);
+        assert!(
+            r.violations.iter().any(|v| v.kind == ViolationKind::Speed),
+            "{f}: {}",
+            r.summary
+        );
     }
 }

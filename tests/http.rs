@@ -21,33 +21,83 @@ async fn health_platforms_and_request_ids() {
         .send()
         .await
         .unwrap();
-    assert_eq!(res.headers()["x-request-id"], "abc-123", "a caller's id is echoed");
+    assert_eq!(
+        res.headers()["x-request-id"],
+        "abc-123",
+        "a caller's id is echoed"
+    );
 
-    let list: serde_json::Value = client().get(s.url("/v1/platforms")).send().await.unwrap().json().await.unwrap();
-    let names: Vec<&str> = list.as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    let list: serde_json::Value = client()
+        .get(s.url("/v1/platforms"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
     assert_eq!(names, hexguard::presets::NAMES);
-    let two = list.as_array().unwrap().iter().find(|p| p["name"] == "two-dof-universal").unwrap();
+    let two = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "two-dof-universal")
+        .unwrap();
     assert_eq!(two["free_dofs"], json!(["roll", "pitch"]));
 
-    let one: serde_json::Value = client().get(s.url("/v1/platforms/hexapod-6x3")).send().await.unwrap().json().await.unwrap();
+    let one: serde_json::Value = client()
+        .get(s.url("/v1/platforms/hexapod-6x3"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
     assert_eq!(one["description"]["legs"].as_array().unwrap().len(), 9);
-    assert!(!one["description"]["assumptions"].as_array().unwrap().is_empty());
+    assert!(
+        !one["description"]["assumptions"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
 
-    let res = client().get(s.url("/v1/platforms/nope")).send().await.unwrap();
+    let res = client()
+        .get(s.url("/v1/platforms/nope"))
+        .send()
+        .await
+        .unwrap();
     assert_eq!(res.status(), 404);
     let body: serde_json::Value = res.json().await.unwrap();
-    assert!(body["detail"].as_str().unwrap().contains("hexapod-6x3"), "{body}");
+    assert!(
+        body["detail"].as_str().unwrap().contains("hexapod-6x3"),
+        "{body}"
+    );
 }
 
 #[tokio::test]
 async fn docs_and_openapi_are_served() {
     let s = Server::default().await;
-    let spec: serde_json::Value = client().get(s.url("/openapi.json")).send().await.unwrap().json().await.unwrap();
+    let spec: serde_json::Value = client()
+        .get(s.url("/openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
     assert!(spec["paths"]["/v1/check"]["post"].is_object());
     let res = client().get(s.url("/docs/")).send().await.unwrap();
     assert_eq!(res.status(), 200);
     let page = res.text().await.unwrap();
-    assert!(page.contains("swagger"), "the docs page is the vendored Swagger UI");
+    assert!(
+        page.contains("swagger"),
+        "the docs page is the vendored Swagger UI"
+    );
 }
 
 #[tokio::test]
@@ -63,7 +113,17 @@ async fn check_passes_and_fails_with_intervals() {
     assert_eq!(st, 200);
     assert_eq!(body["verdict"], "fail");
     let v = &body["violations"][0];
-    for key in ["kind", "leg", "start_s", "end_s", "peak", "peak_time_s", "limit", "excess", "unit"] {
+    for key in [
+        "kind",
+        "leg",
+        "start_s",
+        "end_s",
+        "peak",
+        "peak_time_s",
+        "limit",
+        "excess",
+        "unit",
+    ] {
         assert!(v.get(key).is_some(), "violation lacks {key}: {v}");
     }
     assert!(body["summary"].as_str().unwrap().starts_with("FAIL"));
@@ -77,8 +137,21 @@ async fn csv_and_json_rows_give_the_same_report() {
     let mut rows = Vec::new();
     for i in 0..n {
         let t = i as f64 * 0.01;
-        let row = [t, 0.1 * t.sin(), 0.0, 0.2 * (2.0 * t).sin(), 2.0 * t.sin(), 0.0, 1.0 * t.cos()];
-        csv.push_str(&row.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+        let row = [
+            t,
+            0.1 * t.sin(),
+            0.0,
+            0.2 * (2.0 * t).sin(),
+            2.0 * t.sin(),
+            0.0,
+            1.0 * t.cos(),
+        ];
+        csv.push_str(
+            &row.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         csv.push('\n');
         rows.push(row.to_vec());
     }
@@ -94,10 +167,20 @@ async fn csv_and_json_rows_give_the_same_report() {
     let (st, _, bad) = send(&s, "/v1/check", &csv, "text/csv").await;
     assert_eq!(st, 400, "{bad}");
     assert!(bad.to_string().contains("query.platform"));
-    let csv_nan = "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,NaN,0,0,0,0,0\n0.2,0,0,0,0,0,0\n";
-    assert_problem(&send(&s, "/v1/check?platform=hexapod-6x3", csv_nan, "text/csv").await, 422, "trajectory.rows[1][1]");
-    let csv_inf = "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,0,0,0,inf,0,0\n0.2,0,0,0,0,0,0\n";
-    assert_problem(&send(&s, "/v1/check?platform=hexapod-6x3", csv_inf, "text/csv").await, 422, "finite");
+    let csv_nan =
+        "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,NaN,0,0,0,0,0\n0.2,0,0,0,0,0,0\n";
+    assert_problem(
+        &send(&s, "/v1/check?platform=hexapod-6x3", csv_nan, "text/csv").await,
+        422,
+        "trajectory.rows[1][1]",
+    );
+    let csv_inf =
+        "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,0,0,0,inf,0,0\n0.2,0,0,0,0,0,0\n";
+    assert_problem(
+        &send(&s, "/v1/check?platform=hexapod-6x3", csv_inf, "text/csv").await,
+        422,
+        "finite",
+    );
 }
 
 /// Two JSON values equal but for numbers, which agree to `rel` (relative to max(1, |x|)).
@@ -123,7 +206,8 @@ fn assert_close(a: &serde_json::Value, b: &serde_json::Value, rel: f64) {
 #[tokio::test]
 async fn series_on_request() {
     let s = Server::default().await;
-    let mut req: serde_json::Value = serde_json::from_str(&heave_request("flight-simulator", 0.1, 2.0)).unwrap();
+    let mut req: serde_json::Value =
+        serde_json::from_str(&heave_request("flight-simulator", 0.1, 2.0)).unwrap();
     req["options"] = json!({"series_every": 50});
     let (st, _, body) = post(&s, "/v1/check", &req.to_string()).await;
     assert_eq!(st, 200, "{body}");
@@ -141,40 +225,85 @@ async fn inverse_and_forward_kinematics_round_trip() {
     assert_eq!(r["legs"].as_array().unwrap().len(), 9);
     assert_eq!(r["jacobian"].as_array().unwrap().len(), 9);
     assert!(r["condition_number"].as_f64().unwrap() > 1.0);
-    let lengths: Vec<f64> = r["legs"].as_array().unwrap().iter().map(|l| l["length_m"].as_f64().unwrap()).collect();
+    let lengths: Vec<f64> = r["legs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["length_m"].as_f64().unwrap())
+        .collect();
 
-    let (st, _, fk) = post(&s, "/v1/kinematics/forward", &json!({"platform": "hexapod-6x3", "lengths_m": lengths}).to_string()).await;
+    let (st, _, fk) = post(
+        &s,
+        "/v1/kinematics/forward",
+        &json!({"platform": "hexapod-6x3", "lengths_m": lengths}).to_string(),
+    )
+    .await;
     assert_eq!(st, 200, "{fk}");
     let off = &fk["results"][0]["offset"];
     assert!((off["heave"].as_f64().unwrap() - 0.2).abs() < 1e-9, "{fk}");
     assert!((off["yaw"].as_f64().unwrap() - 2.0).abs() < 1e-7, "{fk}");
     assert!(fk["results"][0]["residual_m"].as_f64().unwrap() <= 1e-9);
 
-    let batch = json!({"platform": "flight-simulator", "poses": [{"pose": {}}, {"pose": {"surge": 0.1}}]});
+    let batch =
+        json!({"platform": "flight-simulator", "poses": [{"pose": {}}, {"pose": {"surge": 0.1}}]});
     let (st, _, ik) = post(&s, "/v1/kinematics/inverse", &batch.to_string()).await;
     assert_eq!(st, 200);
     assert_eq!(ik["results"].as_array().unwrap().len(), 2);
 
     let bad = json!({"platform": "hexapod-6x3", "lengths_m": [1.0, 2.0]});
-    assert_problem(&post(&s, "/v1/kinematics/forward", &bad.to_string()).await, 422, "lengths_m");
+    assert_problem(
+        &post(&s, "/v1/kinematics/forward", &bad.to_string()).await,
+        422,
+        "lengths_m",
+    );
     let moved = json!({"platform": "two-dof-universal", "pose": {"pose": {"surge": 0.01}}});
-    assert_problem(&post(&s, "/v1/kinematics/inverse", &moved.to_string()).await, 422, "pose.pose.surge");
+    assert_problem(
+        &post(&s, "/v1/kinematics/inverse", &moved.to_string()).await,
+        422,
+        "pose.pose.surge",
+    );
 }
 
 #[tokio::test]
 async fn malformed_bodies_are_400_naming_the_field() {
     let s = Server::default().await;
-    assert_problem(&post(&s, "/v1/check", "{not json").await, 400, "key must be a string");
+    assert_problem(
+        &post(&s, "/v1/check", "{not json").await,
+        400,
+        "key must be a string",
+    );
     let unknown = json!({"platform": "hexapod-6x3", "trajectory": {"rows": [[0,0,0,0,0,0,0]]}, "optoins": {}});
-    assert_problem(&post(&s, "/v1/check", &unknown.to_string()).await, 400, "optoins");
+    assert_problem(
+        &post(&s, "/v1/check", &unknown.to_string()).await,
+        400,
+        "optoins",
+    );
     // serde_json refuses numbers beyond f64: a non-finite number cannot arrive as JSON.
     let inf = r#"{"platform":"hexapod-6x3","trajectory":{"rows":[[0,1e999,0,0,0,0,0]]}}"#;
-    assert_problem(&post(&s, "/v1/check", inf).await, 400, "trajectory.rows[0][1]");
+    assert_problem(
+        &post(&s, "/v1/check", inf).await,
+        400,
+        "trajectory.rows[0][1]",
+    );
     let width = json!({"platform": "hexapod-6x3", "trajectory": {"rows": [[0, 1, 2]]}});
-    assert_problem(&post(&s, "/v1/check", &width.to_string()).await, 400, "13 (with the 6 rates) or 19");
+    assert_problem(
+        &post(&s, "/v1/check", &width.to_string()).await,
+        400,
+        "13 (with the 6 rates) or 19",
+    );
     let leg = json!({"platform": {"name": "x", "legs": [{"min_length_m": "long"}]}, "trajectory": {"rows": []}});
-    assert_problem(&post(&s, "/v1/check", &leg.to_string()).await, 400, "platform.legs[0].min_length_m");
-    let res = client().post(s.url("/v1/check")).body("{}").header("content-type", "text/plain").send().await.unwrap();
+    assert_problem(
+        &post(&s, "/v1/check", &leg.to_string()).await,
+        400,
+        "platform.legs[0].min_length_m",
+    );
+    let res = client()
+        .post(s.url("/v1/check"))
+        .body("{}")
+        .header("content-type", "text/plain")
+        .send()
+        .await
+        .unwrap();
     assert_eq!(res.status(), 415);
     let res = client().get(s.url("/v1/check")).send().await.unwrap();
     assert_eq!(res.status(), 405);
@@ -184,24 +313,66 @@ async fn malformed_bodies_are_400_naming_the_field() {
 #[tokio::test]
 async fn bad_trajectories_are_422() {
     let s = Server::default().await;
-    let req = |traj: serde_json::Value| json!({"platform": "hexapod-6x3", "trajectory": traj}).to_string();
-    assert_problem(&post(&s, "/v1/check", &req(json!({"rows": []}))).await, 422, "no samples");
+    let req = |traj: serde_json::Value| {
+        json!({"platform": "hexapod-6x3", "trajectory": traj}).to_string()
+    };
+    assert_problem(
+        &post(&s, "/v1/check", &req(json!({"rows": []}))).await,
+        422,
+        "no samples",
+    );
     let back = json!({"rows": [[0,0,0,0,0,0,0],[0.2,0,0,0,0,0,0],[0.1,0,0,0,0,0,0]]});
-    assert_problem(&post(&s, "/v1/check", &req(back)).await, 422, "trajectory.rows[2][0]");
+    assert_problem(
+        &post(&s, "/v1/check", &req(back)).await,
+        422,
+        "trajectory.rows[2][0]",
+    );
     let same = json!({"rows": [[0,0,0,0,0,0,0],[0,0,0,0,0,0,0],[0.1,0,0,0,0,0,0]]});
-    assert_problem(&post(&s, "/v1/check", &req(same)).await, 422, "strictly increase");
-    assert_problem(&post(&s, "/v1/check", &req(json!({}))).await, 422, "exactly one of");
+    assert_problem(
+        &post(&s, "/v1/check", &req(same)).await,
+        422,
+        "strictly increase",
+    );
+    assert_problem(
+        &post(&s, "/v1/check", &req(json!({}))).await,
+        422,
+        "exactly one of",
+    );
     let no_rate = json!({"analytic": {"duration_s": 1, "sample_rate_hz": 0}});
-    assert_problem(&post(&s, "/v1/check", &req(no_rate)).await, 422, "trajectory.analytic.sample_rate_hz");
+    assert_problem(
+        &post(&s, "/v1/check", &req(no_rate)).await,
+        422,
+        "trajectory.analytic.sample_rate_hz",
+    );
     let long = json!({"analytic": {"duration_s": 1e9, "sample_rate_hz": 100}});
-    assert_problem(&post(&s, "/v1/check", &req(long)).await, 422, "longer than the limit of 3600");
+    assert_problem(
+        &post(&s, "/v1/check", &req(long)).await,
+        422,
+        "longer than the limit of 3600",
+    );
     let many = json!({"analytic": {"duration_s": 3000, "sample_rate_hz": 5000}});
-    assert_problem(&post(&s, "/v1/check", &req(many)).await, 413, "15000001 samples");
+    assert_problem(
+        &post(&s, "/v1/check", &req(many)).await,
+        413,
+        "15000001 samples",
+    );
     let freq = json!({"analytic": {"duration_s": 1, "sample_rate_hz": 10, "roll": {"sinusoids": [{"amplitude": 1}]}}});
-    assert_problem(&post(&s, "/v1/check", &req(freq)).await, 422, "trajectory.analytic.roll.sinusoids[0].frequency_hz");
+    assert_problem(
+        &post(&s, "/v1/check", &req(freq)).await,
+        422,
+        "trajectory.analytic.roll.sinusoids[0].frequency_hz",
+    );
     let pivot = json!({"platform": "two-dof-universal", "trajectory": {"rows": [[0,0,0,0,1,0,0],[0.1,0,0,0,1,0,2],[0.2,0,0,0,1,0,0]]}});
-    assert_problem(&post(&s, "/v1/check", &pivot.to_string()).await, 422, "yaw moves");
-    assert_problem(&post(&s, "/v1/check", &heave_request("nope", 0.1, 1.0)).await, 404, "no preset named 'nope'");
+    assert_problem(
+        &post(&s, "/v1/check", &pivot.to_string()).await,
+        422,
+        "yaw moves",
+    );
+    assert_problem(
+        &post(&s, "/v1/check", &heave_request("nope", 0.1, 1.0)).await,
+        404,
+        "no preset named 'nope'",
+    );
 }
 
 /// A description with six legs for tests to break.
@@ -228,11 +399,19 @@ async fn bad_platforms_are_422_naming_the_field() {
 
     let mut p = hexapod();
     p["symmetric"]["leg"]["min_length_m"] = json!(1.5);
-    assert_problem(&post(&s, "/v1/check", &req(p)).await, 422, "platform.symmetric.leg.min_length_m");
+    assert_problem(
+        &post(&s, "/v1/check", &req(p)).await,
+        422,
+        "platform.symmetric.leg.min_length_m",
+    );
 
     let mut p = hexapod();
     p["symmetric"]["neutral_height_m"] = json!(2.0);
-    assert_problem(&post(&s, "/v1/check", &req(p)).await, 422, "outside its length range");
+    assert_problem(
+        &post(&s, "/v1/check", &req(p)).await,
+        422,
+        "outside its length range",
+    );
 
     // Six vertical legs: every Jacobian row is [0, 0, 1, ...]; the pose is singular.
     let legs: Vec<serde_json::Value> = (0..6)
@@ -244,17 +423,29 @@ async fn bad_platforms_are_422_naming_the_field() {
         })
         .collect();
     let vertical = json!({"name": "vertical", "legs": legs, "neutral_pose": {"z_m": 1.0}});
-    assert_problem(&post(&s, "/v1/check", &req(vertical)).await, 422, "singular at its neutral pose");
+    assert_problem(
+        &post(&s, "/v1/check", &req(vertical)).await,
+        422,
+        "singular at its neutral pose",
+    );
 
     let mut p = hexapod();
     let leg = json!({"base_joint_m": [1, 0, 0], "platform_joint_m": [0.6, 0, 0], "min_length_m": 0.7, "max_length_m": 1.3,
                      "max_speed_m_s": 1, "max_acceleration_m_s2": 10});
     p["legs"] = json!([leg.clone(), leg]);
-    assert_problem(&post(&s, "/v1/check", &req(p)).await, 422, "coincident legs");
+    assert_problem(
+        &post(&s, "/v1/check", &req(p)).await,
+        422,
+        "coincident legs",
+    );
 
     let few = json!({"name": "few", "legs": [{"base_joint_m": [1, 0, 0], "platform_joint_m": [0.5, 0, 0], "min_length_m": 0.5,
                      "max_length_m": 1.5, "max_speed_m_s": 1, "max_acceleration_m_s2": 10}], "neutral_pose": {"z_m": 1.0}});
-    assert_problem(&post(&s, "/v1/check", &req(few)).await, 422, "1 actuated legs cannot drive 6");
+    assert_problem(
+        &post(&s, "/v1/check", &req(few)).await,
+        422,
+        "1 actuated legs cannot drive 6",
+    );
 
     let mut p = hexapod();
     p["symmetric"]["base_radius_m"] = json!(-1);
@@ -271,18 +462,32 @@ async fn size_limits_give_413() {
         ..Default::default()
     };
     let s = Server::start(config).await;
-    let rows: Vec<[f64; 7]> = (0..200).map(|i| [i as f64 * 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).collect();
+    let rows: Vec<[f64; 7]> = (0..200)
+        .map(|i| [i as f64 * 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        .collect();
     let big = json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
-    assert_problem(&post(&s, "/v1/check", &big).await, 413, "larger than the service's limit");
+    assert_problem(
+        &post(&s, "/v1/check", &big).await,
+        413,
+        "larger than the service's limit",
+    );
 
     let mut config = ServiceConfig::default();
     config.limits.trajectory.max_samples = 100;
     let s = Server::start(config.clone()).await;
-    assert_problem(&post(&s, "/v1/check", &big).await, 413, "200 samples is more than the limit of 100");
+    assert_problem(
+        &post(&s, "/v1/check", &big).await,
+        413,
+        "200 samples is more than the limit of 100",
+    );
     config.limits.max_batch = 1;
     let s = Server::start(config).await;
     let batch = json!({"platform": "hexapod-6x3", "poses": [{}, {}]});
-    assert_problem(&post(&s, "/v1/kinematics/inverse", &batch.to_string()).await, 413, "limit of 1");
+    assert_problem(
+        &post(&s, "/v1/kinematics/inverse", &batch.to_string()).await,
+        413,
+        "limit of 1",
+    );
 }
 
 /// A check past the time budget gets a 503 problem; the server answers afterwards.
@@ -326,7 +531,10 @@ async fn a_long_check_does_not_stall_other_callers() {
         let res = client().get(s.url("/healthz")).send().await.unwrap();
         assert_eq!(res.status(), 200);
     }
-    assert!(!long.is_finished(), "the health checks were answered while the check still ran");
+    assert!(
+        !long.is_finished(),
+        "the health checks were answered while the check still ran"
+    );
     assert_eq!(long.await.unwrap(), 200);
 }
 

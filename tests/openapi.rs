@@ -19,7 +19,8 @@ fn openapi_json_is_up_to_date() {
 /// Every operation documents its responses, each with a description (OpenAPI requires one).
 #[test]
 fn every_response_has_a_description() {
-    let spec: serde_json::Value = serde_json::from_str(&hexguard::api::openapi().to_json().unwrap()).unwrap();
+    let spec: serde_json::Value =
+        serde_json::from_str(&hexguard::api::openapi().to_json().unwrap()).unwrap();
     let paths = spec["paths"].as_object().unwrap();
     assert_eq!(paths.len(), 6);
     for (path, item) in paths {
@@ -32,5 +33,10 @@ fn every_response_has_a_description() {
             }
         }
     }
-    assert!(!spec["info"]["license"]["name"].as_str().unwrap_or("").is_empty());
+    assert!(
+        !spec["info"]["license"]["name"]
+            .as_str()
+            .unwrap_or("")
+            .is_empty()
+    );
 }

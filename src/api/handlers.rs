@@ -1,16 +1,16 @@
 //! The endpoints: parse, hand the work to the CPU pool, answer. No physics here.
 
+use axum::Json;
 use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderMap, Uri};
 use axum::response::{IntoResponse, Response};
-use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
+use super::AppState;
 use super::body::{self, media_type};
 use super::problem::Problem;
-use super::AppState;
 use crate::check::{CheckOptions, Report};
 use crate::presets;
 use crate::requests::{
@@ -91,7 +91,12 @@ pub struct CsvCheckQuery {
         (status = 422, description = "Invalid platform, trajectory or options", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Timed out", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn check(State(state): State<AppState>, uri: Uri, headers: HeaderMap, bytes: Bytes) -> Response {
+pub async fn check(
+    State(state): State<AppState>,
+    uri: Uri,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Response {
     let limits = state.limits;
     let deadline = state.deadline();
     // Parsing a large body is CPU work too: it runs on the pool, not on the async threads.
@@ -123,10 +128,14 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
     let q = Query::<CsvCheckQuery>::try_from_uri(uri)
         .map_err(|e| Problem::bad_request("query", e.body_text()))?
         .0;
-    let platform = q
-        .platform
-        .ok_or_else(|| Problem::bad_request("query.platform", "a CSV check needs ?platform=<preset name>".into()))?;
-    let rows = trajectory::csv::parse(bytes, &limits.trajectory).map_err(|e| Problem::from(e.within("trajectory")))?;
+    let platform = q.platform.ok_or_else(|| {
+        Problem::bad_request(
+            "query.platform",
+            "a CSV check needs ?platform=<preset name>".into(),
+        )
+    })?;
+    let rows = trajectory::csv::parse(bytes, &limits.trajectory)
+        .map_err(|e| Problem::from(e.within("trajectory")))?;
     let defaults = CheckOptions::default();
     Ok(CheckRequest {
         platform: PlatformRef::Preset(platform),
@@ -156,7 +165,12 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
 pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
     let limits = state.limits;
     state
-        .run_cpu(move || Ok(requests::inverse(&body::json::<InverseRequest>(&headers, &bytes)?, &limits)?))
+        .run_cpu(move || {
+            Ok(requests::inverse(
+                &body::json::<InverseRequest>(&headers, &bytes)?,
+                &limits,
+            )?)
+        })
         .await
 }
 
@@ -173,6 +187,11 @@ pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: B
 pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
     let limits = state.limits;
     state
-        .run_cpu(move || Ok(requests::forward(&body::json::<ForwardRequest>(&headers, &bytes)?, &limits)?))
+        .run_cpu(move || {
+            Ok(requests::forward(
+                &body::json::<ForwardRequest>(&headers, &bytes)?,
+                &limits,
+            )?)
+        })
         .await
 }

@@ -87,16 +87,26 @@ impl AppState {
         F: FnOnce() -> std::result::Result<T, Problem> + Send + 'static,
     {
         let Ok(_permit) = self.cpu.acquire().await else {
-            return Problem::new(StatusCode::SERVICE_UNAVAILABLE, "shutting-down", "the service is shutting down", vec![])
-                .into_response();
+            return Problem::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "shutting-down",
+                "the service is shutting down",
+                vec![],
+            )
+            .into_response();
         };
         match tokio::task::spawn_blocking(f).await {
             Ok(Ok(v)) => Json(v).into_response(),
             Ok(Err(e)) => e.into_response(),
             Err(join) => {
                 tracing::error!(error = %join, "computation panicked");
-                Problem::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "the computation failed unexpectedly", vec![])
-                    .into_response()
+                Problem::new(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    "internal",
+                    "the computation failed unexpectedly",
+                    vec![],
+                )
+                .into_response()
             }
         }
     }
@@ -175,7 +185,9 @@ pub async fn serve_on(
     config: &ServiceConfig,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    axum::serve(listener, app(config)).with_graceful_shutdown(shutdown).await
+    axum::serve(listener, app(config))
+        .with_graceful_shutdown(shutdown)
+        .await
 }
 
 async fn shutdown_signal() {

@@ -29,7 +29,12 @@ pub struct Problem {
 }
 
 impl Problem {
-    pub fn new(status: StatusCode, slug: &str, detail: impl Into<String>, errors: Vec<FieldError>) -> Self {
+    pub fn new(
+        status: StatusCode,
+        slug: &str,
+        detail: impl Into<String>,
+        errors: Vec<FieldError>,
+    ) -> Self {
         Problem {
             type_uri: format!("https://hexguard.dev/problems/{slug}"),
             title: status.canonical_reason().unwrap_or("Error").to_string(),
@@ -41,8 +46,17 @@ impl Problem {
 
     /// A malformed body (bad JSON, wrong type) at `field`.
     pub fn bad_request(field: &str, reason: String) -> Self {
-        let detail = if field.is_empty() { reason.clone() } else { format!("{field}: {reason}") };
-        Problem::new(StatusCode::BAD_REQUEST, "malformed-request", detail, vec![FieldError::new(field, reason)])
+        let detail = if field.is_empty() {
+            reason.clone()
+        } else {
+            format!("{field}: {reason}")
+        };
+        Problem::new(
+            StatusCode::BAD_REQUEST,
+            "malformed-request",
+            detail,
+            vec![FieldError::new(field, reason)],
+        )
     }
 }
 

@@ -207,7 +207,10 @@ mod tests {
         t.close(&mut sink);
         assert_eq!(sink.total, 2);
         let a = &sink.kept[0];
-        assert_eq!((a.samples, a.start_s, a.end_s, a.peak, a.peak_time_s), (3, 0.1, 0.30000000000000004, 1.5, 0.2));
+        assert_eq!(
+            (a.samples, a.start_s, a.end_s, a.peak, a.peak_time_s),
+            (3, 0.1, 0.30000000000000004, 1.5, 0.2)
+        );
         assert!((a.excess - 0.5).abs() < 1e-15);
         assert_eq!(sink.kept[1].samples, 1);
     }
@@ -217,7 +220,12 @@ mod tests {
         let mut t = tracker();
         let mut sink = Sink::new(1);
         for i in 0..10 {
-            t.step(i as f64, if i % 2 == 0 { 2.0 } else { 0.0 }, if i % 2 == 0 { 1.0 } else { -1.0 }, &mut sink);
+            t.step(
+                i as f64,
+                if i % 2 == 0 { 2.0 } else { 0.0 },
+                if i % 2 == 0 { 1.0 } else { -1.0 },
+                &mut sink,
+            );
         }
         t.close(&mut sink);
         assert_eq!((sink.total, sink.kept.len()), (5, 1));

@@ -131,15 +131,47 @@ impl CheckWorkspace {
                 let stroke = leg.stroke_m();
                 let (usable_min, usable_max) = leg.usable_stroke_m();
                 let angle = |max: Option<f64>, kind| {
-                    max.map(|a| (a.cos(), Tracker::new(info(kind, a, unit.label(), angle_scale, None))))
+                    max.map(|a| {
+                        (
+                            a.cos(),
+                            Tracker::new(info(kind, a, unit.label(), angle_scale, None)),
+                        )
+                    })
                 };
                 LegMonitors {
-                    stroke_min: Tracker::new(info(ViolationKind::StrokeMin, usable_min, "m", 1.0, Some(usable_min))),
-                    stroke_max: Tracker::new(info(ViolationKind::StrokeMax, usable_max, "m", 1.0, Some(stroke - usable_max))),
-                    speed: Tracker::new(info(ViolationKind::Speed, leg.max_speed_m_s, "m/s", 1.0, None)),
-                    accel: Tracker::new(info(ViolationKind::Acceleration, leg.max_acceleration_m_s2, "m/s^2", 1.0, None)),
+                    stroke_min: Tracker::new(info(
+                        ViolationKind::StrokeMin,
+                        usable_min,
+                        "m",
+                        1.0,
+                        Some(usable_min),
+                    )),
+                    stroke_max: Tracker::new(info(
+                        ViolationKind::StrokeMax,
+                        usable_max,
+                        "m",
+                        1.0,
+                        Some(stroke - usable_max),
+                    )),
+                    speed: Tracker::new(info(
+                        ViolationKind::Speed,
+                        leg.max_speed_m_s,
+                        "m/s",
+                        1.0,
+                        None,
+                    )),
+                    accel: Tracker::new(info(
+                        ViolationKind::Acceleration,
+                        leg.max_acceleration_m_s2,
+                        "m/s^2",
+                        1.0,
+                        None,
+                    )),
                     base_angle: angle(leg.base_joint.max_angle_rad, ViolationKind::BaseJointAngle),
-                    platform_angle: angle(leg.platform_joint.max_angle_rad, ViolationKind::PlatformJointAngle),
+                    platform_angle: angle(
+                        leg.platform_joint.max_angle_rad,
+                        ViolationKind::PlatformJointAngle,
+                    ),
                 }
             })
             .collect();
@@ -203,16 +235,25 @@ pub fn run(
         if exact && kappa > kappa_max.0 {
             kappa_max = (kappa, t);
         }
-        ws.singularity.step(t, kappa, kappa - model.singularity_limit, &mut ws.sink);
+        ws.singularity
+            .step(t, kappa, kappa - model.singularity_limit, &mut ws.sink);
         if wants_series {
             series.as_mut().expect("planned").push(t, &ws.kin, kappa);
         }
     }
     for lm in &mut ws.legs {
-        for tr in [&mut lm.stroke_min, &mut lm.stroke_max, &mut lm.speed, &mut lm.accel] {
+        for tr in [
+            &mut lm.stroke_min,
+            &mut lm.stroke_max,
+            &mut lm.speed,
+            &mut lm.accel,
+        ] {
             tr.close(&mut ws.sink);
         }
-        for (_, tr) in [&mut lm.base_angle, &mut lm.platform_angle].into_iter().flatten() {
+        for (_, tr) in [&mut lm.base_angle, &mut lm.platform_angle]
+            .into_iter()
+            .flatten()
+        {
             tr.close(&mut ws.sink);
         }
     }
@@ -256,7 +297,8 @@ fn step_legs(model: &Platform, ws: &mut CheckWorkspace, t: f64) {
         lm.stroke_min.step(t, stroke, usable_min - stroke, sink);
         lm.stroke_max.step(t, stroke, stroke - usable_max, sink);
         lm.speed.step(t, speed, speed - leg.max_speed_m_s, sink);
-        lm.accel.step(t, accel, accel - leg.max_acceleration_m_s2, sink);
+        lm.accel
+            .step(t, accel, accel - leg.max_acceleration_m_s2, sink);
         step_angle(&mut lm.base_angle, s.cos_base, t, sink);
         step_angle(&mut lm.platform_angle, s.cos_platform, t, sink);
     }

@@ -151,8 +151,10 @@ impl Series {
 
     pub(super) fn push(&mut self, t: f64, kin: &KinematicsData, kappa: f64) {
         self.time_s.push(t);
-        self.length_m.push(kin.legs.iter().map(|s| s.length).collect());
-        self.rate_m_s.push(kin.legs.iter().map(|s| s.rate).collect());
+        self.length_m
+            .push(kin.legs.iter().map(|s| s.length).collect());
+        self.rate_m_s
+            .push(kin.legs.iter().map(|s| s.rate).collect());
         self.acceleration_m_s2
             .push(kin.legs.iter().map(|s| s.acceleration).collect());
         self.condition_number.push(kappa);
@@ -230,7 +232,11 @@ pub(super) fn build(
                     margin_extended_m: usable_max - st.stroke_max.0,
                 },
                 speed_m_s: Peak::new(st.speed.0, st.speed.1, Some(leg.max_speed_m_s)),
-                acceleration_m_s2: Peak::new(st.accel.0, st.accel.1, Some(leg.max_acceleration_m_s2)),
+                acceleration_m_s2: Peak::new(
+                    st.accel.0,
+                    st.accel.1,
+                    Some(leg.max_acceleration_m_s2),
+                ),
                 base_joint_angle: angle(st.cos_base, leg.base_joint.max_angle_rad),
                 platform_joint_angle: angle(st.cos_platform, leg.platform_joint.max_angle_rad),
             }
@@ -243,7 +249,11 @@ pub(super) fn build(
         exact_evaluations: ws.cond.exact_evaluations,
     };
     let count = ws.sink.total;
-    let verdict = if count == 0 { Verdict::Pass } else { Verdict::Fail };
+    let verdict = if count == 0 {
+        Verdict::Pass
+    } else {
+        Verdict::Fail
+    };
     let mut report = Report {
         verdict,
         summary: String::new(),
@@ -251,7 +261,9 @@ pub(super) fn build(
         samples: tr.len(),
         start_s: tr.time_s.first().copied().unwrap_or(0.0),
         duration_s: tr.duration_s(),
-        derivatives: tr.derivatives.unwrap_or(crate::trajectory::DerivativeSource::Given),
+        derivatives: tr
+            .derivatives
+            .unwrap_or(crate::trajectory::DerivativeSource::Given),
         angle_unit: unit,
         violation_count: count,
         violations_truncated: violations.len() < count,
@@ -314,11 +326,17 @@ fn tightest_margin(r: &Report) -> String {
         let span = (l.stroke.usable_max_m - l.stroke.usable_min_m).max(f64::MIN_POSITIVE);
         consider(
             l.stroke.margin_retracted_m / span,
-            format!("{}: {:.4} m from the retracted end of the usable stroke", l.name, l.stroke.margin_retracted_m),
+            format!(
+                "{}: {:.4} m from the retracted end of the usable stroke",
+                l.name, l.stroke.margin_retracted_m
+            ),
         );
         consider(
             l.stroke.margin_extended_m / span,
-            format!("{}: {:.4} m from the extended end of the usable stroke", l.name, l.stroke.margin_extended_m),
+            format!(
+                "{}: {:.4} m from the extended end of the usable stroke",
+                l.name, l.stroke.margin_extended_m
+            ),
         );
         for (p, what, unit) in [
             (&l.speed_m_s, "speed", "m/s"),
@@ -327,7 +345,10 @@ fn tightest_margin(r: &Report) -> String {
             (&l.platform_joint_angle, "platform joint angle", u),
         ] {
             if let (Some(lim), Some(m)) = (p.limit, p.margin) {
-                consider(m / lim, format!("{}: {what} {:.3} of {:.3} {unit}", l.name, p.value, lim));
+                consider(
+                    m / lim,
+                    format!("{}: {what} {:.3} of {:.3} {unit}", l.name, p.value, lim),
+                );
             }
         }
     }

@@ -17,9 +17,19 @@ fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
     };
     a.heave = Some(DofMotion {
         offset: 0.0,
-        sinusoids: vec![Sinusoid { amplitude: amplitude_m, frequency_hz: None, omega_rad_s: Some(omega), phase: 0.0 }],
+        sinusoids: vec![Sinusoid {
+            amplitude: amplitude_m,
+            frequency_hz: None,
+            omega_rad_s: Some(omega),
+            phase: 0.0,
+        }],
     });
-    TrajectoryInput { absolute: false, angle_unit: AngleUnit::Deg, rows: None, analytic: Some(a) }
+    TrajectoryInput {
+        absolute: false,
+        angle_unit: AngleUnit::Deg,
+        rows: None,
+        analytic: Some(a),
+    }
 }
 
 fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Report {
@@ -30,7 +40,11 @@ fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Repor
 
 #[test]
 fn small_motion_passes_with_margins() {
-    let r = check("hexapod-6x3", &heave(0.05, 1.0, 10.0), &CheckOptions::default());
+    let r = check(
+        "hexapod-6x3",
+        &heave(0.05, 1.0, 10.0),
+        &CheckOptions::default(),
+    );
     assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
     assert_eq!(r.samples, 10_001);
     assert!(r.summary.starts_with("PASS"));
@@ -46,12 +60,20 @@ fn small_motion_passes_with_margins() {
 fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
     let model = presets::get("hexapod-6x3").unwrap();
     let amp = 0.8;
-    let r = check("hexapod-6x3", &heave(amp, 1.0, 4.0 * std::f64::consts::PI), &CheckOptions::default());
+    let r = check(
+        "hexapod-6x3",
+        &heave(amp, 1.0, 4.0 * std::f64::consts::PI),
+        &CheckOptions::default(),
+    );
     assert_eq!(r.verdict, Verdict::Fail);
     let leg = &model.legs[0];
     let l0 = {
         let mut d = KinematicsData::new(model);
-        kinematics::inverse(model, &model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]), &mut d);
+        kinematics::inverse(
+            model,
+            &model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]),
+            &mut d,
+        );
         d.legs[0].length
     };
     let h0 = model.neutral[2];
@@ -64,14 +86,29 @@ fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
         .collect();
     assert_eq!(maxes.len(), 2, "two crests in two periods: {maxes:?}");
     for v in &maxes {
-        assert!((v.peak - top).abs() < 1e-6, "peak {} vs analytic {top}", v.peak);
+        assert!(
+            (v.peak - top).abs() < 1e-6,
+            "peak {} vs analytic {top}",
+            v.peak
+        );
         assert!((v.excess - (top - leg.usable_stroke_m().1)).abs() < 1e-6);
         assert!(v.start_s < v.peak_time_s && v.peak_time_s < v.end_s);
         // Crest of sin(t) at pi/2 + 2 pi k.
-        assert!(((v.peak_time_s - std::f64::consts::FRAC_PI_2) % (2.0 * std::f64::consts::PI)).abs() < 2e-3);
+        assert!(
+            ((v.peak_time_s - std::f64::consts::FRAC_PI_2) % (2.0 * std::f64::consts::PI)).abs()
+                < 2e-3
+        );
     }
-    assert!(r.violations.iter().any(|v| v.kind == ViolationKind::StrokeMin));
-    assert!(r.summary.starts_with("FAIL") && r.summary.contains("stroke_max on H1"), "{}", r.summary);
+    assert!(
+        r.violations
+            .iter()
+            .any(|v| v.kind == ViolationKind::StrokeMin)
+    );
+    assert!(
+        r.summary.starts_with("FAIL") && r.summary.contains("stroke_max on H1"),
+        "{}",
+        r.summary
+    );
 }
 
 /// The screened singularity maximum equals the brute-force exact maximum.
@@ -79,12 +116,35 @@ fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
 fn screened_condition_maximum_is_exact_and_within_the_slack() {
     let mut input = heave(0.3, 2.0, 8.0);
     let a = input.analytic.as_mut().unwrap();
-    a.roll = Some(DofMotion { offset: 0.0, sinusoids: vec![Sinusoid { amplitude: 8.0, frequency_hz: Some(0.3), omega_rad_s: None, phase: 10.0 }] });
-    a.yaw = Some(DofMotion { offset: 0.0, sinusoids: vec![Sinusoid { amplitude: 15.0, frequency_hz: Some(0.7), omega_rad_s: None, phase: 0.0 }] });
+    a.roll = Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude: 8.0,
+            frequency_hz: Some(0.3),
+            omega_rad_s: None,
+            phase: 10.0,
+        }],
+    });
+    a.yaw = Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude: 15.0,
+            frequency_hz: Some(0.7),
+            omega_rad_s: None,
+            phase: 0.0,
+        }],
+    });
     for preset in ["flight-simulator", "hexapod-6x3"] {
         let model = presets::get(preset).unwrap();
         let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-        let r = run(model, &tr, &CheckOptions::default(), AngleUnit::Deg, &RunLimits::default()).unwrap();
+        let r = run(
+            model,
+            &tr,
+            &CheckOptions::default(),
+            AngleUnit::Deg,
+            &RunLimits::default(),
+        )
+        .unwrap();
         let mut d = KinematicsData::new(model);
         let mut best = (0.0, 0.0);
         for i in 0..tr.len() {
@@ -97,13 +157,30 @@ fn screened_condition_maximum_is_exact_and_within_the_slack() {
         }
         // The reported maximum is an exact value, and within MAX_SLACK of the true maximum.
         let got = r.singularity.max_condition_number;
-        assert!(got <= best.0 * (1.0 + 1e-12), "{preset}: {got} above the true maximum {}", best.0);
-        assert!(got * (1.0 + crate::conditioning::MAX_SLACK) >= best.0, "{preset}: {got} vs {}", best.0);
-        let i = tr.time_s.iter().position(|&t| t == r.singularity.max_time_s).unwrap();
+        assert!(
+            got <= best.0 * (1.0 + 1e-12),
+            "{preset}: {got} above the true maximum {}",
+            best.0
+        );
+        assert!(
+            got * (1.0 + crate::conditioning::MAX_SLACK) >= best.0,
+            "{preset}: {got} vs {}",
+            best.0
+        );
+        let i = tr
+            .time_s
+            .iter()
+            .position(|&t| t == r.singularity.max_time_s)
+            .unwrap();
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
         kinematics::inverse(model, &m, &mut d);
         assert!((kinematics::condition_number(model, &m, &mut d) - got).abs() < 1e-12 * got);
-        assert!(r.singularity.exact_evaluations < tr.len() / 2, "{preset}: {} exact of {}", r.singularity.exact_evaluations, tr.len());
+        assert!(
+            r.singularity.exact_evaluations < tr.len() / 2,
+            "{preset}: {} exact of {}",
+            r.singularity.exact_evaluations,
+            tr.len()
+        );
     }
 }
 
@@ -114,24 +191,43 @@ fn a_low_singularity_limit_is_a_violation() {
     let k0 = model.condition_number_at(&model.neutral);
     desc.singularity_limit = k0 * 1.001;
     let model = Platform::from_description(&desc).unwrap();
-    let tr = Trajectory::from_input(&heave(0.3, 1.0, 7.0), &model, &TrajectoryLimits::default()).unwrap();
-    let r = run(&model, &tr, &CheckOptions::default(), AngleUnit::Deg, &RunLimits::default()).unwrap();
-    let s: Vec<_> = r.violations.iter().filter(|v| v.kind == ViolationKind::Singularity).collect();
+    let tr = Trajectory::from_input(&heave(0.3, 1.0, 7.0), &model, &TrajectoryLimits::default())
+        .unwrap();
+    let r = run(
+        &model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let s: Vec<_> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::Singularity)
+        .collect();
     assert!(!s.is_empty(), "{}", r.summary);
     assert!(s.iter().all(|v| v.leg.is_none() && v.peak > v.limit));
 }
 
 #[test]
 fn series_is_decimated_and_capped() {
-    let opts = CheckOptions { series_every: Some(100), ..Default::default() };
+    let opts = CheckOptions {
+        series_every: Some(100),
+        ..Default::default()
+    };
     let r = check("wood-pneumatic-0.8", &heave(0.05, 3.0, 2.0), &opts);
     let s = r.series.unwrap();
     assert_eq!(s.time_s.len(), 21);
     assert_eq!(s.length_m[0].len(), 6);
     assert!((s.time_s[1] - 0.1).abs() < 1e-12);
     let model = presets::get("wood-pneumatic-0.8").unwrap();
-    let tr = Trajectory::from_input(&heave(0.05, 3.0, 2.0), model, &TrajectoryLimits::default()).unwrap();
-    let limits = RunLimits { max_series_rows: 10, ..Default::default() };
+    let tr = Trajectory::from_input(&heave(0.05, 3.0, 2.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    let limits = RunLimits {
+        max_series_rows: 10,
+        ..Default::default()
+    };
     let e = run(model, &tr, &opts, AngleUnit::Deg, &limits).unwrap_err();
     assert!(matches!(e, Error::TooLarge(_)), "{e}");
 }
@@ -139,9 +235,20 @@ fn series_is_decimated_and_capped() {
 #[test]
 fn a_past_deadline_stops_the_check() {
     let model = presets::get("hexapod-6x3").unwrap();
-    let tr = Trajectory::from_input(&heave(0.1, 1.0, 10.0), model, &TrajectoryLimits::default()).unwrap();
-    let limits = RunLimits { deadline: Some(Instant::now()), ..Default::default() };
+    let tr = Trajectory::from_input(&heave(0.1, 1.0, 10.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    let limits = RunLimits {
+        deadline: Some(Instant::now()),
+        ..Default::default()
+    };
     std::thread::sleep(std::time::Duration::from_millis(2));
-    let e = run(model, &tr, &CheckOptions::default(), AngleUnit::Deg, &limits).unwrap_err();
+    let e = run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &limits,
+    )
+    .unwrap_err();
     assert!(matches!(e, Error::DeadlineExceeded { .. }));
 }

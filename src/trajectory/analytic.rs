@@ -208,10 +208,15 @@ impl AnalyticTrajectory {
                 e.finite(&f("amplitude"), s.amplitude);
                 e.finite(&f("phase"), s.phase);
                 let omega = match (s.frequency_hz, s.omega_rad_s) {
-                    (Some(hz), None) => e.non_negative(&f("frequency_hz"), hz).then(|| 2.0 * std::f64::consts::PI * hz),
+                    (Some(hz), None) => e
+                        .non_negative(&f("frequency_hz"), hz)
+                        .then_some(2.0 * std::f64::consts::PI * hz),
                     (None, Some(w)) => e.non_negative(&f("omega_rad_s"), w).then_some(w),
                     _ => {
-                        e.push(f("frequency_hz"), "give exactly one of frequency_hz and omega_rad_s");
+                        e.push(
+                            f("frequency_hz"),
+                            "give exactly one of frequency_hz and omega_rad_s",
+                        );
                         None
                     }
                 };
@@ -255,8 +260,18 @@ mod tests {
             heave: Some(DofMotion {
                 offset: 0.1,
                 sinusoids: vec![
-                    Sinusoid { amplitude: 0.3, frequency_hz: None, omega_rad_s: Some(1.0), phase: 30.0 },
-                    Sinusoid { amplitude: 0.05, frequency_hz: Some(1.5), omega_rad_s: None, phase: 0.0 },
+                    Sinusoid {
+                        amplitude: 0.3,
+                        frequency_hz: None,
+                        omega_rad_s: Some(1.0),
+                        phase: 30.0,
+                    },
+                    Sinusoid {
+                        amplitude: 0.05,
+                        frequency_hz: Some(1.5),
+                        omega_rad_s: None,
+                        phase: 0.0,
+                    },
                 ],
             }),
             roll: None,
@@ -269,20 +284,38 @@ mod tests {
     #[test]
     fn derivatives_match_finite_differences() {
         for shape in [RampShape::Quintic, RampShape::Linear] {
-            let tr = one_dof(Some(SoftStart { duration_s: 2.0, shape }));
+            let tr = one_dof(Some(SoftStart {
+                duration_s: 2.0,
+                shape,
+            }));
             let (mut t, mut q, mut qd, mut qdd) = (vec![], vec![], vec![], vec![]);
-            tr.sample(1f64.to_radians(), &TrajectoryLimits::default(), &mut t, &mut q, &mut qd, &mut qdd).unwrap();
+            tr.sample(
+                1f64.to_radians(),
+                &TrajectoryLimits::default(),
+                &mut t,
+                &mut q,
+                &mut qd,
+                &mut qdd,
+            )
+            .unwrap();
             assert_eq!(t.len(), 4001);
             let h = 1e-3;
             for i in (1..t.len() - 1).filter(|&i| i != 2000) {
                 let v = (q[i + 1][2] - q[i - 1][2]) / (2.0 * h);
-                assert!((v - qd[i][2]).abs() < 1e-5, "{shape:?} {i}: {v} vs {}", qd[i][2]);
+                assert!(
+                    (v - qd[i][2]).abs() < 1e-5,
+                    "{shape:?} {i}: {v} vs {}",
+                    qd[i][2]
+                );
                 let a = (qd[i + 1][2] - qd[i - 1][2]) / (2.0 * h);
                 if shape == RampShape::Quintic {
                     assert!((a - qdd[i][2]).abs() < 1e-4, "{i}: {a} vs {}", qdd[i][2]);
                 }
             }
-            assert!((q[0][2] - 0.1).abs() < 1e-15, "soft start begins at the offset");
+            assert!(
+                (q[0][2] - 0.1).abs() < 1e-15,
+                "soft start begins at the offset"
+            );
         }
     }
 
@@ -291,7 +324,16 @@ mod tests {
         let mut tr = one_dof(None);
         tr.duration_s = 3000.0;
         tr.sample_rate_hz = 5000.0;
-        let err = tr.sample(1.0, &TrajectoryLimits::default(), &mut vec![], &mut vec![], &mut vec![], &mut vec![]).unwrap_err();
+        let err = tr
+            .sample(
+                1.0,
+                &TrajectoryLimits::default(),
+                &mut vec![],
+                &mut vec![],
+                &mut vec![],
+                &mut vec![],
+            )
+            .unwrap_err();
         assert!(matches!(err, Error::TooLarge(_)), "{err}");
         assert!(err.to_string().contains("15000001"), "{err}");
     }

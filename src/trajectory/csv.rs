@@ -25,7 +25,9 @@ fn slot(name: &str) -> Option<usize> {
 
 /// Parse CSV text into rows of width 7, 13 or 19.
 pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
-    let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(text);
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(text);
     let headers = reader
         .headers()
         .map_err(|e| Error::invalid("csv", format!("cannot read the header row: {e}")))?
@@ -45,12 +47,21 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
             )
         })?;
         if seen[s] {
-            return Err(Error::invalid(format!("csv.header[{c}]"), format!("column '{h}' appears twice")));
+            return Err(Error::invalid(
+                format!("csv.header[{c}]"),
+                format!("column '{h}' appears twice"),
+            ));
         }
         seen[s] = true;
         map.push(s);
     }
-    let width = if seen[13..].iter().any(|&b| b) { 19 } else if seen[7..13].iter().any(|&b| b) { 13 } else { 7 };
+    let width = if seen[13..].iter().any(|&b| b) {
+        19
+    } else if seen[7..13].iter().any(|&b| b) {
+        13
+    } else {
+        7
+    };
     if let Some(missing) = (0..width).find(|&s| !seen[s]) {
         let name = match missing {
             0 => "t".to_string(),
@@ -58,10 +69,16 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
             s if s < 13 => format!("v_{}", DOF_NAMES[s - 7]),
             s => format!("a_{}", DOF_NAMES[s - 13]),
         };
-        return Err(Error::invalid("csv.header", format!("column '{name}' is missing")));
+        return Err(Error::invalid(
+            "csv.header",
+            format!("column '{name}' is missing"),
+        ));
     }
     // About 8 bytes a number at the least: reserve once instead of growing.
-    let mut rows = FlatRows { width, data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)) };
+    let mut rows = FlatRows {
+        width,
+        data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)),
+    };
     let mut record = csv::StringRecord::new();
     let mut row = [0.0; 19];
     let mut n = 0usize;
@@ -75,7 +92,11 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
         if record.len() != map.len() {
             return Err(Error::invalid(
                 format!("csv.line[{line}]"),
-                format!("has {} fields but the header names {}", record.len(), map.len()),
+                format!(
+                    "has {} fields but the header names {}",
+                    record.len(),
+                    map.len()
+                ),
             ));
         }
         n += 1;
@@ -89,7 +110,10 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
             let field = field.trim_ascii();
             row[map[c]] = field.parse::<f64>().map_err(|_| {
                 Error::invalid(
-                    format!("csv.line[{line}].{}", headers.get(c).map_or("?", |h| h.as_str())),
+                    format!(
+                        "csv.line[{line}].{}",
+                        headers.get(c).map_or("?", |h| h.as_str())
+                    ),
                     format!("'{field}' is not a number"),
                 )
             })?;
@@ -113,11 +137,23 @@ mod tests {
 
     #[test]
     fn names_bad_fields() {
-        let e = parse(b"t,surge,sway,heave,roll,pitch,yaw\n0,1,2,x,4,5,6\n", &TrajectoryLimits::default()).unwrap_err();
+        let e = parse(
+            b"t,surge,sway,heave,roll,pitch,yaw\n0,1,2,x,4,5,6\n",
+            &TrajectoryLimits::default(),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("csv.line[2].heave"), "{e}");
-        let e = parse(b"t,surge,sway,heave,roll,pitch\n0,1,2,3,4,5\n", &TrajectoryLimits::default()).unwrap_err();
+        let e = parse(
+            b"t,surge,sway,heave,roll,pitch\n0,1,2,3,4,5\n",
+            &TrajectoryLimits::default(),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("'yaw' is missing"), "{e}");
-        let e = parse(b"t,surge,sway,heave,roll,pitch,yaw,foo\n", &TrajectoryLimits::default()).unwrap_err();
+        let e = parse(
+            b"t,surge,sway,heave,roll,pitch,yaw,foo\n",
+            &TrajectoryLimits::default(),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("unknown column 'foo'"), "{e}");
     }
 }

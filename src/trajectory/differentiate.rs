@@ -70,12 +70,19 @@ mod tests {
     #[test]
     fn exact_for_quadratics_on_uneven_grid() {
         let t = [0.0, 0.1, 0.25, 0.3, 0.7, 0.71, 1.0];
-        let f: Vec<Coords> = t.iter().map(|&x| [3.0 * x * x - x + 2.0, -x * x, x, 1.0, 0.0, 5.0 * x * x]).collect();
+        let f: Vec<Coords> = t
+            .iter()
+            .map(|&x| [3.0 * x * x - x + 2.0, -x * x, x, 1.0, 0.0, 5.0 * x * x])
+            .collect();
         let (mut d1, mut d2) = (Vec::new(), Vec::new());
         first(&t, &f, &mut d1);
         second(&t, &f, &mut d2);
         for (i, &x) in t.iter().enumerate() {
-            assert!((d1[i][0] - (6.0 * x - 1.0)).abs() < 1e-10, "{i}: {}", d1[i][0]);
+            assert!(
+                (d1[i][0] - (6.0 * x - 1.0)).abs() < 1e-10,
+                "{i}: {}",
+                d1[i][0]
+            );
             assert!((d1[i][1] + 2.0 * x).abs() < 1e-10);
             assert!((d1[i][2] - 1.0).abs() < 1e-10);
             assert!(d1[i][3].abs() < 1e-10);
@@ -89,10 +96,15 @@ mod tests {
     fn second_order_convergence() {
         let err = |n: usize| {
             let t: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
-            let f: Vec<Coords> = t.iter().map(|&x| [x.sin(), 0.0, 0.0, 0.0, 0.0, 0.0]).collect();
+            let f: Vec<Coords> = t
+                .iter()
+                .map(|&x| [x.sin(), 0.0, 0.0, 0.0, 0.0, 0.0])
+                .collect();
             let mut d = Vec::new();
             first(&t, &f, &mut d);
-            (1..n - 1).map(|i| (d[i][0] - t[i].cos()).abs()).fold(0.0, f64::max)
+            (1..n - 1)
+                .map(|i| (d[i][0] - t[i].cos()).abs())
+                .fold(0.0, f64::max)
         };
         let ratio = err(101) / err(201);
         assert!((3.5..4.5).contains(&ratio), "ratio {ratio}");

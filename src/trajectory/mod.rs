@@ -121,7 +121,11 @@ impl Trajectory {
     }
 
     /// Build from a caller's input for `model`; errors name fields under `trajectory`.
-    pub fn from_input(input: &TrajectoryInput, model: &Platform, limits: &TrajectoryLimits) -> Result<Self> {
+    pub fn from_input(
+        input: &TrajectoryInput,
+        model: &Platform,
+        limits: &TrajectoryLimits,
+    ) -> Result<Self> {
         let scale = input.angle_unit.to_rad();
         let mut tr = Trajectory::default();
         match (&input.rows, &input.analytic) {
@@ -129,8 +133,15 @@ impl Trajectory {
                 tr.fill_from_rows(rows, scale, limits)?;
             }
             (None, Some(a)) => {
-                a.sample(scale, limits, &mut tr.time_s, &mut tr.q, &mut tr.qd, &mut tr.qdd)
-                    .map_err(|e| e.within("analytic"))?;
+                a.sample(
+                    scale,
+                    limits,
+                    &mut tr.time_s,
+                    &mut tr.q,
+                    &mut tr.qd,
+                    &mut tr.qdd,
+                )
+                .map_err(|e| e.within("analytic"))?;
                 tr.derivatives = Some(DerivativeSource::Analytic);
             }
             _ => {
@@ -140,11 +151,16 @@ impl Trajectory {
                 ));
             }
         }
-        tr.to_absolute(model, input.absolute, input.angle_unit)?;
+        tr.make_absolute(model, input.absolute, input.angle_unit)?;
         Ok(tr)
     }
 
-    fn fill_from_rows(&mut self, rows: &FlatRows, scale: f64, limits: &TrajectoryLimits) -> Result<()> {
+    fn fill_from_rows(
+        &mut self,
+        rows: &FlatRows,
+        scale: f64,
+        limits: &TrajectoryLimits,
+    ) -> Result<()> {
         let n = rows.len();
         if n == 0 {
             return Err(Error::invalid("rows", "the trajectory has no samples"));
@@ -152,7 +168,10 @@ impl Trajectory {
         if n > limits.max_samples {
             return Err(Error::TooLarge(FieldError::new(
                 "rows",
-                format!("{n} samples is more than the limit of {}", limits.max_samples),
+                format!(
+                    "{n} samples is more than the limit of {}",
+                    limits.max_samples
+                ),
             )));
         }
         let w = rows.width;
@@ -259,7 +278,7 @@ impl Trajectory {
     }
 
     /// Offsets to absolute coordinates; a pivot's blocked DOF must not move.
-    fn to_absolute(&mut self, model: &Platform, absolute: bool, unit: AngleUnit) -> Result<()> {
+    fn make_absolute(&mut self, model: &Platform, absolute: bool, unit: AngleUnit) -> Result<()> {
         let neutral = model.neutral;
         let free = model.free_dofs();
         let field = |i: usize, k: usize| match self.derivatives {
@@ -275,7 +294,10 @@ impl Trajectory {
                     let rate = self.qd[i][k].abs().max(self.qdd[i][k].abs());
                     if moved > 1e-9 || rate > 1e-9 {
                         let (amount, u) = if k >= 3 {
-                            ((moved / unit.to_rad()).max(rate / unit.to_rad()), unit.label())
+                            (
+                                (moved / unit.to_rad()).max(rate / unit.to_rad()),
+                                unit.label(),
+                            )
                         } else {
                             (moved.max(rate), "m")
                         };
@@ -326,39 +348,76 @@ mod tests {
     }
 
     fn build(input: &TrajectoryInput, preset: &str) -> Result<Trajectory> {
-        Trajectory::from_input(input, presets::get(preset).unwrap(), &TrajectoryLimits::default())
+        Trajectory::from_input(
+            input,
+            presets::get(preset).unwrap(),
+            &TrajectoryLimits::default(),
+        )
     }
 
     #[test]
     fn rejects_empty_non_monotonic_and_wrapped() {
         let p = "hexapod-6x3";
-        assert!(build(&rows(vec![]), p).unwrap_err().to_string().contains("no samples"));
+        assert!(
+            build(&rows(vec![]), p)
+                .unwrap_err()
+                .to_string()
+                .contains("no samples")
+        );
         let z = [0.0; 6];
         let row = |t: f64, yaw: f64| [t, z[0], z[1], z[2], z[3], z[4], yaw];
         let e = build(&rows(vec![row(0.0, 0.0), row(0.1, 0.0), row(0.1, 0.0)]), p).unwrap_err();
-        assert!(e.to_string().contains("rows[2][0]") && e.to_string().contains("strictly increase"), "{e}");
-        let e = build(&rows(vec![row(0.0, 179.0), row(0.1, -179.0), row(0.2, -178.0)]), p).unwrap_err();
+        assert!(
+            e.to_string().contains("rows[2][0]") && e.to_string().contains("strictly increase"),
+            "{e}"
+        );
+        let e = build(
+            &rows(vec![row(0.0, 179.0), row(0.1, -179.0), row(0.2, -178.0)]),
+            p,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("unwrapped"), "{e}");
         let e = build(&rows(vec![row(0.0, 0.0), row(0.1, 0.0)]), p).unwrap_err();
         assert!(e.to_string().contains("at least 3"), "{e}");
         let mut bad = rows(vec![row(0.0, 0.0), row(0.1, 0.0), row(0.2, 0.0)]);
         bad.rows.as_mut().unwrap().data[9] = f64::INFINITY;
         let e = build(&bad, p).unwrap_err();
-        assert!(e.to_string().contains("rows[1][2]") && e.to_string().contains("finite"), "{e}");
+        assert!(
+            e.to_string().contains("rows[1][2]") && e.to_string().contains("finite"),
+            "{e}"
+        );
     }
 
     #[test]
     fn pivot_platform_rejects_a_moving_blocked_dof() {
         let r = |t: f64, surge: f64| [t, surge, 0.0, 0.0, 1.0, 0.0, 0.0];
-        let ok = build(&rows(vec![r(0.0, 0.0), r(0.1, 0.0), r(0.2, 0.0)]), "two-dof-universal");
+        let ok = build(
+            &rows(vec![r(0.0, 0.0), r(0.1, 0.0), r(0.2, 0.0)]),
+            "two-dof-universal",
+        );
         assert!(ok.is_ok());
-        let e = build(&rows(vec![r(0.0, 0.0), r(0.1, 0.01), r(0.2, 0.0)]), "two-dof-universal").unwrap_err();
-        assert!(e.to_string().contains("surge moves") && e.to_string().contains("roll, pitch"), "{e}");
+        let e = build(
+            &rows(vec![r(0.0, 0.0), r(0.1, 0.01), r(0.2, 0.0)]),
+            "two-dof-universal",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("surge moves") && e.to_string().contains("roll, pitch"),
+            "{e}"
+        );
     }
 
     #[test]
     fn offsets_are_added_to_neutral_and_degrees_converted() {
-        let tr = build(&rows(vec![[0.0, 0.1, 0.0, 0.0, 90.0, 0.0, 0.0], [1.0; 7], [2.0; 7]]), "hexapod-6x3").unwrap();
+        let tr = build(
+            &rows(vec![
+                [0.0, 0.1, 0.0, 0.0, 90.0, 0.0, 0.0],
+                [1.0; 7],
+                [2.0; 7],
+            ]),
+            "hexapod-6x3",
+        )
+        .unwrap();
         let n = presets::get("hexapod-6x3").unwrap().neutral;
         assert!((tr.q[0][0] - (n[0] + 0.1)).abs() < 1e-15);
         assert!((tr.q[0][3] - std::f64::consts::FRAC_PI_2).abs() < 1e-15);

@@ -17,11 +17,7 @@ pub struct FlatRows {
 
 impl FlatRows {
     pub fn len(&self) -> usize {
-        if self.width == 0 {
-            0
-        } else {
-            self.data.len() / self.width
-        }
+        self.data.len().checked_div(self.width).unwrap_or(0)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -126,8 +122,14 @@ mod tests {
         assert_eq!((r.width, r.len()), (7, 2));
         assert_eq!(r.row(1)[0], 1.0);
         assert!(serde_json::from_str::<FlatRows>("[[0,1,2]]").is_err());
-        assert!(serde_json::from_str::<FlatRows>("[[0,1,2,3,4,5,6],[0,1,2,3,4,5,6,7,8,9,10,11,12]]").is_err());
+        assert!(
+            serde_json::from_str::<FlatRows>("[[0,1,2,3,4,5,6],[0,1,2,3,4,5,6,7,8,9,10,11,12]]")
+                .is_err()
+        );
         let back = serde_json::to_string(&r).unwrap();
-        assert_eq!(back, "[[0.0,1.0,2.0,3.0,4.0,5.0,6.0],[1.0,1.0,2.0,3.0,4.0,5.0,6.0]]");
+        assert_eq!(
+            back,
+            "[[0.0,1.0,2.0,3.0,4.0,5.0,6.0],[1.0,1.0,2.0,3.0,4.0,5.0,6.0]]"
+        );
     }
 }

@@ -21,7 +21,11 @@ impl Server {
             })
             .await
         });
-        Server { base, stop: Some(tx), handle }
+        Server {
+            base,
+            stop: Some(tx),
+            handle,
+        }
     }
 
     pub async fn default() -> Server {
@@ -49,7 +53,12 @@ pub async fn post(server: &Server, path: &str, body: &str) -> (u16, String, serd
     send(server, path, body, "application/json").await
 }
 
-pub async fn send(server: &Server, path: &str, body: &str, content_type: &str) -> (u16, String, serde_json::Value) {
+pub async fn send(
+    server: &Server,
+    path: &str,
+    body: &str,
+    content_type: &str,
+) -> (u16, String, serde_json::Value) {
     let res = client()
         .post(server.url(path))
         .header("content-type", content_type)
