@@ -59,6 +59,7 @@ pub async fn get_platform(Path(name): Path<String>) -> Response {
 /// Query parameters of a CSV check (`Content-Type: text/csv`).
 #[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct CsvCheckQuery {
     /// Preset name (CSV bodies cannot carry an inline platform).
     pub platform: Option<String>,
