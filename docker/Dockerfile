@@ -19,7 +19,7 @@ COPY --from=build /src/target/release/hexguard /usr/local/bin/hexguard
 USER hexguard
 EXPOSE 8080
 ENV HEXGUARD_ADDR=0.0.0.0:8080
+# Probe GET /healthz from the orchestrator (the slim image carries no HTTP client).
 STOPSIGNAL SIGTERM
-HEALTHCHECK --interval=30s --timeout=3s CMD ["/usr/local/bin/hexguard", "--version"]
 ENTRYPOINT ["/usr/local/bin/hexguard"]
 CMD ["serve"]
