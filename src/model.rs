@@ -10,6 +10,9 @@ use crate::kinematics::{self, KinematicsData};
 use crate::layout;
 use crate::pose::{Coords, Motion, rotation};
 
+/// Most legs a platform may have (a 6x3 hexapod has 9; redundant machines a few more).
+pub const MAX_LEGS: usize = 64;
+
 /// A leg-end joint, ready for the hot loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
@@ -182,6 +185,16 @@ impl Platform {
                 "legs",
                 "a platform needs legs: give `legs`, `symmetric`, or both",
             );
+        }
+        if leg_descs.len() > MAX_LEGS {
+            // Validation is quadratic in the legs and the check linear: refuse before either.
+            return Err(Error::invalid(
+                "legs",
+                format!(
+                    "{} legs is more than the limit of {MAX_LEGS}",
+                    leg_descs.len()
+                ),
+            ));
         }
         let path = |i: usize| {
             if i < first_explicit {

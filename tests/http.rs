@@ -362,6 +362,15 @@ async fn bad_trajectories_are_422() {
         422,
         "trajectory.analytic.roll.sinusoids[0].frequency_hz",
     );
+    let wave = json!({"amplitude": 0.01, "frequency_hz": 1});
+    let waves: Vec<_> = (0..65).map(|_| wave.clone()).collect();
+    let absurd =
+        json!({"analytic": {"duration_s": 1, "sample_rate_hz": 10, "heave": {"sinusoids": waves}}});
+    assert_problem(
+        &post(&s, "/v1/check", &req(absurd)).await,
+        422,
+        "65 sinusoids in all is more than the limit of 64",
+    );
     let pivot = json!({"platform": "two-dof-universal", "trajectory": {"rows": [[0,0,0,0,1,0,0],[0.1,0,0,0,1,0,2],[0.2,0,0,0,1,0,0]]}});
     assert_problem(
         &post(&s, "/v1/check", &pivot.to_string()).await,
@@ -445,6 +454,20 @@ async fn bad_platforms_are_422_naming_the_field() {
         &post(&s, "/v1/check", &req(few)).await,
         422,
         "1 actuated legs cannot drive 6",
+    );
+
+    let mut p = hexapod();
+    let many: Vec<_> = (0..100_000)
+        .map(|i| {
+            json!({"base_joint_m": [1, i, 0], "platform_joint_m": [0.6, 0, 0],
+        "min_length_m": 0.7, "max_length_m": 1.3, "max_speed_m_s": 1, "max_acceleration_m_s2": 10})
+        })
+        .collect();
+    p["legs"] = json!(many);
+    assert_problem(
+        &post(&s, "/v1/check", &req(p)).await,
+        422,
+        "100006 legs is more than the limit of 64",
     );
 
     let mut p = hexapod();

@@ -9,6 +9,9 @@ use crate::pose::{Coords, DOF_NAMES};
 
 use super::TrajectoryLimits;
 
+/// Most sinusoids over all six DOF of one trajectory.
+pub const MAX_SINUSOIDS: usize = 64;
+
 /// x_k(t) = offset_k + m(t) sum_j A_j sin(w_j t + phase_j), with m the soft-start multiplier.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -196,6 +199,20 @@ impl AnalyticTrajectory {
         }
         if let Some(s) = &self.soft_start {
             e.positive("soft_start.duration_s", s.duration_s);
+        }
+        let total: usize = self
+            .dofs()
+            .iter()
+            .flatten()
+            .map(|d| d.sinusoids.len())
+            .sum();
+        if total > MAX_SINUSOIDS {
+            // Sampling costs samples x sinusoids: bound it before it starts.
+            e.push(
+                "sinusoids",
+                format!("{total} sinusoids in all is more than the limit of {MAX_SINUSOIDS}"),
+            );
+            return Err(e.into_error().expect("pushed"));
         }
         let mut waves: [Vec<Wave>; 6] = Default::default();
         for (k, dof) in self.dofs().iter().enumerate() {
