@@ -5,17 +5,14 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hexguard::check::{self, CheckOptions, RunLimits};
 use hexguard::presets;
-use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
+use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
-fn tc1() -> TrajectoryInput {
-    let text =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
-}
+#[path = "support/tc1.rs"]
+mod tc1;
 
 fn bench(c: &mut Criterion) {
     let model = presets::get("hexapod-6x3").unwrap();
-    let input = tc1();
+    let input = tc1::input();
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
     let options = CheckOptions::default();
     let mut g = c.benchmark_group("kinematic_check_6x3_tc1_60s_1khz");
@@ -58,30 +55,8 @@ criterion_group!(benches, bench);
 fn bench_parse(c: &mut Criterion) {
     use hexguard::requests::CheckRequest;
     let model = presets::get("hexapod-6x3").unwrap();
-    let input = tc1();
-    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-    let rows: Vec<Vec<f64>> = (0..tr.len())
-        .map(|i| {
-            let mut r = vec![tr.time_s[i]];
-            r.extend((0..6).map(|k| {
-                let off = tr.q[i][k] - model.neutral[k];
-                if k >= 3 { off.to_degrees() } else { off }
-            }));
-            r
-        })
-        .collect();
-    let json =
-        serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
-    let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
-    for r in &rows {
-        csv.push_str(
-            &r.iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        csv.push('\n');
-    }
+    let rows = tc1::rows();
+    let (json, csv) = tc1::bodies(&rows);
     let mut g = c.benchmark_group("request_tc1_60001_rows");
     g.throughput(Throughput::Elements(rows.len() as u64));
     g.sample_size(20);

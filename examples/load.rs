@@ -8,28 +8,9 @@
 use std::time::{Duration, Instant};
 
 use hexguard::api::{self, ServiceConfig};
-use hexguard::presets;
-use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
 
-fn tc1_rows() -> Vec<[f64; 7]> {
-    let text =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
-    let input: TrajectoryInput = serde_json::from_str(&text).unwrap();
-    let model = presets::get("hexapod-6x3").unwrap();
-    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-    (0..tr.len())
-        .map(|i| {
-            let q = tr.q[i];
-            let n = model.neutral;
-            let mut r = [tr.time_s[i], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-            for k in 0..6 {
-                let off = q[k] - n[k];
-                r[k + 1] = if k >= 3 { off.to_degrees() } else { off };
-            }
-            r
-        })
-        .collect()
-}
+#[path = "../benches/support/tc1.rs"]
+mod tc1;
 
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
     let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
@@ -96,19 +77,8 @@ async fn main() {
             rx.recv().unwrap()
         }
     };
-    let rows = tc1_rows();
-    let json =
-        serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
-    let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
-    for r in &rows {
-        csv.push_str(
-            &r.iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        csv.push('\n');
-    }
+    let rows = tc1::rows();
+    let (json, csv) = tc1::bodies(&rows);
     let client = reqwest::Client::new();
     println!(
         "POST /v1/check, hexapod-6x3, TC1 60 s at 1 kHz ({} rows), {n} sequential requests each",

@@ -258,45 +258,45 @@ fn batch<T: Clone>(
 
 /// Absolute coordinates of a caller's pose; blocked DOF of a pivot must stay at neutral.
 fn absolute_coords(model: &Platform, q: &Coords, absolute: bool, field: &str) -> Result<Coords> {
-    let free = model.free_dofs();
-    let mut out = *q;
-    for k in 0..6 {
-        if !q[k].is_finite() {
-            return Err(Error::invalid(
-                format!("{field}.{}", DOF_NAMES[k]),
-                format!("must be a finite number, got {}", q[k]),
-            ));
+    let out: Coords = std::array::from_fn(|k| {
+        if absolute {
+            q[k]
+        } else {
+            q[k] + model.neutral[k]
         }
-        if !absolute {
-            out[k] += model.neutral[k];
-        }
-        if !free[k] && (out[k] - model.neutral[k]).abs() > 1e-9 {
-            return Err(Error::invalid(
-                format!("{field}.{}", DOF_NAMES[k]),
-                format!(
-                    "platform '{}' has a pivot: its free DOF are {}",
-                    model.name,
-                    free_names(&free)
-                ),
-            ));
-        }
-    }
+    });
+    check_dofs(model, q, field, |k| {
+        (out[k] - model.neutral[k]).abs() > 1e-9
+    })?;
     Ok(out)
 }
 
+/// Rates or accelerations of a caller's pose in SI; blocked DOF must be zero.
 fn rates(model: &Platform, v: &Option<Dof6>, unit: AngleUnit, field: &str) -> Result<Coords> {
     let c = v.map_or([0.0; 6], |d| d.to_si(unit));
+    check_dofs(model, &c, field, |k| c[k] != 0.0)?;
+    Ok(c)
+}
+
+/// Every value finite, and no blocked DOF of a pivot moved (`moves(k)`).
+fn check_dofs(
+    model: &Platform,
+    values: &Coords,
+    field: &str,
+    moves: impl Fn(usize) -> bool,
+) -> Result<()> {
     let free = model.free_dofs();
     for k in 0..6 {
-        if !c[k].is_finite() {
+        let f = || format!("{field}.{}", DOF_NAMES[k]);
+        if !values[k].is_finite() {
             return Err(Error::invalid(
-                format!("{field}.{}", DOF_NAMES[k]),
-                format!("must be a finite number, got {}", c[k]),
+                f(),
+                format!("must be a finite number, got {}", values[k]),
             ));
         }
-        if !free[k] && c[k] != 0.0 {
+        if !free[k] && moves(k) {
             return Err(Error::invalid(
-                format!("{field}.{}", DOF_NAMES[k]),
+                f(),
                 format!(
                     "platform '{}' has a pivot: its free DOF are {}",
                     model.name,
@@ -305,7 +305,7 @@ fn rates(model: &Platform, v: &Option<Dof6>, unit: AngleUnit, field: &str) -> Re
             ));
         }
     }
-    Ok(c)
+    Ok(())
 }
 
 /// Answer an inverse-kinematics request.

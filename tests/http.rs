@@ -527,6 +527,20 @@ async fn timeout_is_503_and_the_server_lives_on() {
     assert!(res.status() == 200 || res.status() == 503);
 }
 
+/// POST a check in the background.
+fn spawn_check(s: &Server, body: String) -> tokio::task::JoinHandle<reqwest::Response> {
+    let url = s.url("/v1/check");
+    tokio::spawn(async move {
+        client()
+            .post(url)
+            .header("content-type", "application/json")
+            .body(body)
+            .send()
+            .await
+            .unwrap()
+    })
+}
+
 /// With one CPU worker busy on a long check, health checks are still answered first: the
 /// check runs off the async threads.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -538,17 +552,7 @@ async fn a_long_check_does_not_stall_other_callers() {
     };
     config.limits.trajectory.max_samples = 2_000_000;
     let s = Server::start(config).await;
-    let url = s.url("/v1/check");
-    let long = tokio::spawn(async move {
-        client()
-            .post(url)
-            .header("content-type", "application/json")
-            .body(heave_request("hexapod-6x3", 0.1, 1500.0))
-            .send()
-            .await
-            .unwrap()
-            .status()
-    });
+    let long = spawn_check(&s, heave_request("hexapod-6x3", 0.1, 1500.0));
     tokio::time::sleep(Duration::from_millis(50)).await;
     for _ in 0..5 {
         let res = client().get(s.url("/healthz")).send().await.unwrap();
@@ -558,7 +562,7 @@ async fn a_long_check_does_not_stall_other_callers() {
         !long.is_finished(),
         "the health checks were answered while the check still ran"
     );
-    assert_eq!(long.await.unwrap(), 200);
+    assert_eq!(long.await.unwrap().status(), 200);
 }
 
 /// On shutdown the request in flight still gets its answer.
@@ -569,16 +573,7 @@ async fn graceful_shutdown_finishes_requests_in_flight() {
         ..Default::default()
     })
     .await;
-    let url = s.url("/v1/check");
-    let inflight = tokio::spawn(async move {
-        client()
-            .post(url)
-            .header("content-type", "application/json")
-            .body(heave_request("hexapod-6x3", 0.1, 500.0))
-            .send()
-            .await
-            .unwrap()
-    });
+    let inflight = spawn_check(&s, heave_request("hexapod-6x3", 0.1, 500.0));
     tokio::time::sleep(Duration::from_millis(50)).await;
     s.shutdown();
     let res = inflight.await.unwrap();
