@@ -39,6 +39,34 @@ pub struct PlatformDescription {
     /// is dimensionless. Default: the mean distance of the platform joints from P's origin.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub characteristic_length_m: Option<f64>,
+    /// The moving platform's own mass properties (without payload); absent means massless.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<crate::dynamics::BodyDescription>,
+    /// Gas reservoirs shared by `gas_spring` legs (by `group` name).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gas_groups: Vec<GasGroupDescription>,
+}
+
+/// A gas reservoir shared by gas-spring legs: p = p_0 (V_0 / V)^n, V = V_0 + sum_k A_k s_k,
+/// with the strokes s_k measured from the retracted ends (BRIEF section 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GasGroupDescription {
+    pub name: String,
+    /// Gas volume with every leg of the group retracted, reservoir included (m^3).
+    pub volume_m3: f64,
+    /// Absolute pressure at that volume (Pa).
+    pub pressure_pa: f64,
+    /// Polytropic exponent n (1.4 adiabatic air, 1.0 isothermal). Default 1.4.
+    #[serde(default = "adiabatic")]
+    pub polytropic_exponent: f64,
+    /// Ambient pressure on the other side of the pistons (Pa). Default 101325.
+    #[serde(default = "atmosphere_pa")]
+    pub ambient_pressure_pa: f64,
+}
+
+fn adiabatic() -> f64 {
+    1.4
 }
 
 pub fn default_singularity_limit() -> f64 {
@@ -132,6 +160,28 @@ pub struct LegDescription {
     /// Mass properties of the two leg bodies; absent means a massless leg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<LegMassDescription>,
+    /// Friction in the leg, added to the force it needs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionDescription>,
+}
+
+/// Coulomb plus viscous friction, smoothed: F = coulomb tanh(l' / smoothing) + viscous l'.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionDescription {
+    /// Coulomb force (N).
+    #[serde(default)]
+    pub coulomb_n: f64,
+    /// Viscous coefficient (N s/m).
+    #[serde(default)]
+    pub viscous_n_s_m: f64,
+    /// Speed over which the Coulomb term builds up (m/s). Default 0.01.
+    #[serde(default = "default_smoothing")]
+    pub smoothing_m_s: f64,
+}
+
+fn default_smoothing() -> f64 {
+    0.01
 }
 
 /// Kind of a leg-end joint.

@@ -14,6 +14,7 @@ pub mod api;
 pub mod check;
 pub mod conditioning;
 pub mod description;
+pub mod dynamics;
 pub mod error;
 pub mod forward;
 pub mod kinematics;

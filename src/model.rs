@@ -45,6 +45,7 @@ pub struct Leg {
     pub actuated: bool,
     pub actuator: Option<ActuatorDescription>,
     pub mass: Option<LegMassDescription>,
+    pub friction: Option<FrictionDescription>,
 }
 
 impl Leg {
@@ -563,6 +564,7 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
             .is_none_or(ActuatorDescription::is_actuated),
         actuator: d.actuator.clone(),
         mass: d.mass.clone(),
+        friction: d.friction.clone(),
     })
 }
 

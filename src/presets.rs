@@ -116,6 +116,7 @@ fn leg(min_m: f64, max_m: f64, speed: f64, accel: f64) -> LegDescription {
         platform_joint: joint(JointKind::Spherical, 45.0),
         actuator: None,
         mass: None,
+        friction: None,
     }
 }
 
@@ -174,6 +175,8 @@ fn wood(stroke_m: f64) -> PlatformDescription {
         pivot: None,
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
+        body: None,
+        gas_groups: Vec::new(),
     }
 }
 
@@ -223,6 +226,8 @@ fn natural_frequency() -> PlatformDescription {
         pivot: None,
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
+        body: None,
+        gas_groups: Vec::new(),
     }
 }
 
@@ -330,6 +335,8 @@ fn hexapod_6x3() -> PlatformDescription {
         pivot: None,
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
+        body: None,
+        gas_groups: Vec::new(),
     }
 }
 
@@ -386,6 +393,8 @@ fn two_dof() -> PlatformDescription {
         }),
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
+        body: None,
+        gas_groups: Vec::new(),
     }
 }
 
@@ -448,6 +457,8 @@ fn flight_simulator() -> PlatformDescription {
         pivot: None,
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
+        body: None,
+        gas_groups: Vec::new(),
     }
 }
 

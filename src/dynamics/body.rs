@@ -1,0 +1,176 @@
+//! Rigid-body mass properties: a mass, its centre of mass and its inertia about the centre of
+//! mass, given directly or as parts combined by the parallel-axis theorem (Steiner):
+//! m = sum m_k, c = sum m_k c_k / m, I_c = sum [I_k + m_k (|d_k|^2 1 - d_k d_k^T)], d_k = c_k - c.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::error::{Errors, Result};
+
+/// A rigid body fixed to the platform (payload, or the platform's own structure), in P.
+/// Either `mass_kg` (with `com_m` and `inertia_kg_m2`) or `parts`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BodyDescription {
+    /// Mass (kg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Centre of mass in P (m). Default the origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub com_m: Option<[f64; 3]>,
+    /// Inertia tensor about the centre of mass, in P axes (kg m^2), rows of a symmetric
+    /// positive-definite 3x3 matrix. Default zero (a point mass).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_kg_m2: Option<[[f64; 3]; 3]>,
+    /// Parts, combined with the parallel-axis theorem.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<BodyDescription>,
+}
+
+/// Validated mass properties in P.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub mass_kg: f64,
+    /// Centre of mass in P (m).
+    pub com: Vector3<f64>,
+    /// Inertia about the centre of mass in P axes (kg m^2).
+    pub inertia: Matrix3<f64>,
+}
+
+impl Body {
+    pub const NONE: Body = Body {
+        mass_kg: 0.0,
+        com: Vector3::new(0.0, 0.0, 0.0),
+        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// Two bodies as one (parallel-axis theorem).
+    pub fn combine(bodies: &[Body]) -> Body {
+        let mass: f64 = bodies.iter().map(|b| b.mass_kg).sum();
+        if mass <= 0.0 {
+            return Body::NONE;
+        }
+        let com = bodies.iter().map(|b| b.com * b.mass_kg).sum::<Vector3<f64>>() / mass;
+        let inertia = bodies
+            .iter()
+            .map(|b| {
+                let d = b.com - com;
+                b.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass_kg
+            })
+            .sum();
+        Body {
+            mass_kg: mass,
+            com,
+            inertia,
+        }
+    }
+
+    /// Validate a description; errors name fields under `path`.
+    pub fn from_description(d: &BodyDescription, path: &str) -> Result<Body> {
+        let mut e = Errors::default();
+        let body = validate(d, path, &mut e);
+        e.finish(body)
+    }
+}
+
+fn validate(d: &BodyDescription, path: &str, e: &mut Errors) -> Body {
+    let f = |x: &str| if path.is_empty() { x.to_string() } else { format!("{path}.{x}") };
+    if !d.parts.is_empty() {
+        if d.mass_kg.is_some() || d.com_m.is_some() || d.inertia_kg_m2.is_some() {
+            e.push(f("parts"), "give either parts or mass_kg/com_m/inertia_kg_m2, not both");
+        }
+        let parts: Vec<Body> = d
+            .parts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| validate(p, &f(&format!("parts[{i}]")), e))
+            .collect();
+        return Body::combine(&parts);
+    }
+    let Some(mass) = d.mass_kg else {
+        e.push(f("mass_kg"), "required (or give parts)");
+        return Body::NONE;
+    };
+    e.non_negative(&f("mass_kg"), mass);
+    let com = d.com_m.unwrap_or([0.0; 3]);
+    e.finite3(&f("com_m"), com);
+    let rows = d.inertia_kg_m2.unwrap_or([[0.0; 3]; 3]);
+    let inertia = Matrix3::from_fn(|i, j| rows[i][j]);
+    check_inertia(&inertia, d.inertia_kg_m2.is_some(), &f("inertia_kg_m2"), e);
+    Body {
+        mass_kg: mass,
+        com: Vector3::from(com),
+        inertia,
+    }
+}
+
+/// Symmetric, positive definite, and physically realisable (each principal moment at most the
+/// sum of the other two).
+fn check_inertia(i: &Matrix3<f64>, given: bool, field: &str, e: &mut Errors) {
+    if !i.iter().all(|x| x.is_finite()) {
+        e.push(field, "every entry must be finite");
+        return;
+    }
+    if !given {
+        return;
+    }
+    let scale = i.abs().max().max(f64::MIN_POSITIVE);
+    if (i - i.transpose()).abs().max() > 1e-9 * scale {
+        e.push(field, "must be symmetric");
+        return;
+    }
+    let ev = i.symmetric_eigen().eigenvalues;
+    if ev.min() <= 0.0 {
+        e.push(field, format!("must be positive definite; its principal moments are {:?} kg m^2", ev.as_slice()));
+        return;
+    }
+    let (a, b, c) = (ev[0], ev[1], ev[2]);
+    if a > b + c + 1e-9 * scale || b > a + c + 1e-9 * scale || c > a + b + 1e-9 * scale {
+        e.push(
+            field,
+            format!("principal moments {:?} kg m^2 break the triangle inequality: no rigid body has them", ev.as_slice()),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(m: f64, c: [f64; 3]) -> BodyDescription {
+        BodyDescription {
+            mass_kg: Some(m),
+            com_m: Some(c),
+            ..Default::default()
+        }
+    }
+
+    /// Two point masses 2 m apart: I = m_1 m_2 / (m_1 + m_2) d^2 about transverse axes.
+    #[test]
+    fn parallel_axis_of_two_point_masses() {
+        let d = BodyDescription {
+            parts: vec![point(1.0, [0.0, 0.0, 1.0]), point(3.0, [0.0, 0.0, -1.0])],
+            ..Default::default()
+        };
+        let b = Body::from_description(&d, "payload").unwrap();
+        assert_eq!(b.mass_kg, 4.0);
+        assert!((b.com.z + 0.5).abs() < 1e-15);
+        let expected = 1.0 * 3.0 / 4.0 * 4.0;
+        assert!((b.inertia[(0, 0)] - expected).abs() < 1e-12 && (b.inertia[(1, 1)] - expected).abs() < 1e-12);
+        assert!(b.inertia[(2, 2)].abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_inertia() {
+        let mut d = point(1.0, [0.0; 3]);
+        d.inertia_kg_m2 = Some([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        assert!(Body::from_description(&d, "payload").unwrap_err().to_string().contains("payload.inertia_kg_m2: must be symmetric"));
+        d.inertia_kg_m2 = Some([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
+        assert!(Body::from_description(&d, "payload").unwrap_err().to_string().contains("positive definite"));
+        d.inertia_kg_m2 = Some([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 5.0]]);
+        assert!(Body::from_description(&d, "payload").unwrap_err().to_string().contains("triangle inequality"));
+        let bad = BodyDescription { mass_kg: Some(f64::NAN), ..Default::default() };
+        assert!(Body::from_description(&bad, "payload").unwrap_err().to_string().contains("payload.mass_kg"));
+    }
+}

@@ -1,0 +1,363 @@
+//! Inverse dynamics (BRIEF section 4): the actuator forces that realise a motion, with the
+//! platform and payload as one rigid body, each leg as two bodies (cylinder about the base
+//! joint, rod about the platform joint, no spin about the leg axis), gas-spring legs whose
+//! force follows from the pose, friction, gravity and an external wrench.
+//!
+//! Virtual power (Tsai 2000, BRIEF section 4): for every platform twist xi = [v; omega],
+//! sum_i f_i l'_i = W . xi, so J^T f = W with W the wrench the motion needs at P's origin:
+//! the platform body's Newton-Euler wrench plus, per leg, the force F_i at its platform joint
+//! whose power F_i . v_pi equals the leg bodies' inertial and gravity power. With
+//! omega_i = u x v_pi / l and u' = omega_i x u (no spin):
+//!   F_i = (1/l) (1 - u u^T) (d_1 m_1 A_1 + (l - d_2) m_2 A_2) + u (u . m_2 A_2) + (I_t / l) alpha_i x u
+//! where A_k = a_k - g are the bodies' centre-of-mass accelerations less gravity and I_t the
+//! two transverse inertias summed. Passive legs move to the right-hand side; a pivot's
+//! reactions join the unknowns (three forces, and for a universal joint the torque about
+//! its cross axis), so that the system stays square.
+
+pub mod body;
+mod gas;
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+pub use body::{Body, BodyDescription};
+pub use gas::GasGroup;
+
+use crate::description::{ActuatorDescription, PivotKind};
+use crate::error::{Error, Errors, Result};
+use crate::kinematics::KinematicsData;
+use crate::model::{Mobility, Platform};
+use crate::pose::Motion;
+
+/// Standard gravity (m/s^2), along -z of B.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// A constant wrench on the payload.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchDescription {
+    /// Force in B (N).
+    #[serde(default)]
+    pub force_n: [f64; 3],
+    /// Moment in B (N m), besides the force's own moment.
+    #[serde(default)]
+    pub moment_n_m: [f64; 3],
+    /// Point of application in P (m).
+    #[serde(default)]
+    pub point_m: [f64; 3],
+}
+
+/// Mass properties of a leg, ready for the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegInertia {
+    pub cylinder_mass_kg: f64,
+    /// Cylinder centre of mass from the base joint (m).
+    pub cylinder_com_m: f64,
+    pub rod_mass_kg: f64,
+    /// Rod centre of mass from the platform joint (m).
+    pub rod_com_m: f64,
+    /// Sum of the two transverse inertias about their centres of mass (kg m^2).
+    pub transverse_kg_m2: f64,
+}
+
+/// F = coulomb tanh(l'/smoothing) + viscous l'.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    pub coulomb_n: f64,
+    pub viscous_n_s_m: f64,
+    pub smoothing_m_s: f64,
+}
+
+impl Friction {
+    /// Friction force opposing the rate `rate` (N, positive for an extending leg).
+    pub fn force(&self, rate: f64) -> f64 {
+        self.coulomb_n * (rate / self.smoothing_m_s).tanh() + self.viscous_n_s_m * rate
+    }
+}
+
+/// What the dynamics needs besides the kinematic model: immutable, built once per call.
+#[derive(Debug, Clone)]
+pub struct DynamicsModel {
+    /// Platform and payload as one body, in P.
+    pub body: Body,
+    /// Gravity in B (m/s^2).
+    pub gravity: Vector3<f64>,
+    pub external: WrenchDescription,
+    /// Per leg; `None` for a massless leg.
+    pub legs: Vec<Option<LegInertia>>,
+    pub friction: Vec<Option<Friction>>,
+    /// Gas groups and, per leg, its group (passive legs only).
+    pub gas: Vec<GasGroup>,
+    pub gas_of_leg: Vec<Option<usize>>,
+    /// Number of unknowns: actuated legs + pivot reactions (always 6 here).
+    pub unknowns: usize,
+}
+
+impl DynamicsModel {
+    /// Build from the validated platform, an optional payload and the gravity (m/s^2).
+    pub fn new(model: &Platform, payload: Option<&Body>, gravity_m_s2: f64, external: WrenchDescription) -> Result<Self> {
+        let mut e = Errors::default();
+        e.non_negative("gravity_m_s2", gravity_m_s2);
+        let w = &external;
+        e.finite3("external_wrench.force_n", w.force_n);
+        e.finite3("external_wrench.moment_n_m", w.moment_n_m);
+        e.finite3("external_wrench.point_m", w.point_m);
+        let own = match &model.description.body {
+            Some(d) => Body::from_description(d, "platform.body")?,
+            None => Body::NONE,
+        };
+        let body = Body::combine(&[own, payload.copied().unwrap_or(Body::NONE)]);
+        let gas = model
+            .description
+            .gas_groups
+            .iter()
+            .enumerate()
+            .map(|(i, g)| GasGroup::from_description(g, &format!("platform.gas_groups[{i}]"), &mut e))
+            .collect::<Vec<_>>();
+        let mut gas_of_leg = vec![None; model.legs.len()];
+        for (i, leg) in model.legs.iter().enumerate() {
+            if let Some(ActuatorDescription::GasSpring { group, area_m2 }) = &leg.actuator {
+                let found = group.as_ref().and_then(|g| gas.iter().position(|x| &x.name == g));
+                match found {
+                    Some(k) => gas_of_leg[i] = Some(k),
+                    None => e.push(
+                        format!("platform.legs[{i}].actuator.group"),
+                        format!(
+                            "gas-spring leg {} needs the name of one of the platform's gas_groups ({})",
+                            leg.name,
+                            gas.iter().map(|g| g.name.as_str()).collect::<Vec<_>>().join(", ")
+                        ),
+                    ),
+                }
+                let _ = area_m2;
+            }
+        }
+        let legs = model
+            .legs
+            .iter()
+            .map(|l| {
+                l.mass.as_ref().map(|m| LegInertia {
+                    cylinder_mass_kg: m.cylinder.mass_kg,
+                    cylinder_com_m: m.cylinder.com_from_joint_m,
+                    rod_mass_kg: m.rod.mass_kg,
+                    rod_com_m: m.rod.com_from_joint_m,
+                    transverse_kg_m2: m.cylinder.inertia_transverse_kg_m2 + m.rod.inertia_transverse_kg_m2,
+                })
+            })
+            .collect();
+        let friction = model
+            .legs
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                l.friction.as_ref().map(|f| {
+                    let p = format!("platform.legs[{i}].friction");
+                    e.non_negative(&format!("{p}.coulomb_n"), f.coulomb_n);
+                    e.non_negative(&format!("{p}.viscous_n_s_m"), f.viscous_n_s_m);
+                    e.positive(&format!("{p}.smoothing_m_s"), f.smoothing_m_s);
+                    Friction {
+                        coulomb_n: f.coulomb_n,
+                        viscous_n_s_m: f.viscous_n_s_m,
+                        smoothing_m_s: f.smoothing_m_s,
+                    }
+                })
+            })
+            .collect();
+        let reactions = match &model.mobility {
+            Mobility::Free => 0,
+            Mobility::Pivot { kind: PivotKind::Universal, .. } => 4,
+            Mobility::Pivot { kind: PivotKind::Spherical, .. } => 3,
+        };
+        let unknowns = model.actuated.len() + reactions;
+        if unknowns != 6 {
+            e.push(
+                "platform.legs",
+                format!(
+                    "{} actuated legs and {reactions} joint reactions make {unknowns} unknowns for 6 \
+                     equations: the inverse dynamics here needs a square system (redundant \
+                     actuation needs the force-distribution solver)",
+                    model.actuated.len()
+                ),
+            );
+        }
+        e.finish(DynamicsModel {
+            body,
+            gravity: Vector3::new(0.0, 0.0, -gravity_m_s2),
+            external,
+            legs,
+            friction,
+            gas,
+            gas_of_leg,
+            unknowns,
+        })
+    }
+
+    /// Legs without mass data (named in reports).
+    pub fn massless_legs(&self) -> Vec<usize> {
+        (0..self.legs.len()).filter(|&i| self.legs[i].is_none()).collect()
+    }
+}
+
+/// Per-call workspace and per-sample result of the inverse dynamics.
+#[derive(Debug, Clone)]
+pub struct DynamicsData {
+    /// Axial force per leg (N, > 0 pushes the joints apart): required of actuated legs,
+    /// produced by passive ones.
+    pub forces: Vec<f64>,
+    /// Pivot reactions on the platform: force in B (N), and for a universal joint the torque
+    /// about its cross axis (N m).
+    pub reaction_force: Vector3<f64>,
+    pub reaction_torque: f64,
+    /// Absolute pressure per gas group (Pa).
+    pub gas_pressure: Vec<f64>,
+    /// The wrench the motion needs at P's origin (N, N m), before the legs' forces.
+    pub wrench: Vector6<f64>,
+}
+
+impl DynamicsData {
+    pub fn new(model: &Platform, dm: &DynamicsModel) -> Self {
+        Self {
+            forces: vec![0.0; model.legs.len()],
+            reaction_force: Vector3::zeros(),
+            reaction_torque: 0.0,
+            gas_pressure: vec![0.0; dm.gas.len()],
+            wrench: Vector6::zeros(),
+        }
+    }
+}
+
+/// The inverse dynamics at one motion state, with `kin` already solved for it.
+pub fn inverse(model: &Platform, dm: &DynamicsModel, m: &Motion, kin: &KinematicsData, out: &mut DynamicsData) -> Result<()> {
+    let mut w = body_wrench(dm, m);
+    // Passive legs push with a force the pose fixes.
+    gas::pressures(model, dm, kin, &mut out.gas_pressure);
+    for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
+        let v_p = m.velocity + m.angular_velocity.cross(&s.r);
+        let a_p = m.acceleration + m.angular_acceleration.cross(&s.r) + m.angular_velocity.cross(&m.angular_velocity.cross(&s.r));
+        if let Some(li) = &dm.legs[i] {
+            let f = leg_force(li, s.length, &s.unit, s.rate, s.acceleration, &v_p, &a_p, &dm.gravity);
+            w += stack(&f, &s.r.cross(&f));
+        }
+        if !leg.actuated {
+            let gas = dm.gas_of_leg[i].map_or(0.0, |k| dm.gas[k].force(out.gas_pressure[k], leg));
+            let fric = dm.friction[i].map_or(0.0, |f| f.force(s.rate));
+            out.forces[i] = gas - fric;
+            w -= stack(&s.unit, &s.r.cross(&s.unit)) * out.forces[i];
+        }
+    }
+    out.wrench = w;
+    let a = system_matrix(model, m, kin);
+    let x = a.lu().solve(&w).ok_or_else(|| {
+        Error::invalid("", "the force system is singular at this pose: no finite actuator forces exist")
+    })?;
+    for (k, &i) in model.actuated.iter().enumerate() {
+        let fric = dm.friction[i].map_or(0.0, |f| f.force(kin.legs[i].rate));
+        out.forces[i] = x[k] + fric;
+    }
+    let n = model.actuated.len();
+    out.reaction_force = if n < 6 { Vector3::new(x[n], x[n + 1], x[n + 2]) } else { Vector3::zeros() };
+    out.reaction_torque = if n + 3 < 6 { x[n + 3] } else { 0.0 };
+    Ok(())
+}
+
+fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+/// Newton-Euler wrench (at P's origin, in B) that moves the platform body, less the external
+/// wrench: F = m (a_c - g), M = I alpha + omega x I omega + (R c) x F.
+fn body_wrench(dm: &DynamicsModel, m: &Motion) -> Vector6<f64> {
+    let b = &dm.body;
+    let c = m.rotation * b.com;
+    let w = m.angular_velocity;
+    let a_c = m.acceleration + m.angular_acceleration.cross(&c) + w.cross(&w.cross(&c));
+    let inertia: Matrix3<f64> = m.rotation * b.inertia * m.rotation.transpose();
+    let force = (a_c - dm.gravity) * b.mass_kg;
+    let moment = inertia * m.angular_acceleration + w.cross(&(inertia * w)) + c.cross(&force);
+    let e = &dm.external;
+    let fe = Vector3::from(e.force_n);
+    let pe = m.rotation * Vector3::from(e.point_m);
+    stack(&(force - fe), &(moment - pe.cross(&fe) - Vector3::from(e.moment_n_m)))
+}
+
+/// The force at the platform joint whose power equals the leg bodies' inertial and gravity
+/// power (module doc).
+#[allow(clippy::too_many_arguments)]
+fn leg_force(
+    li: &LegInertia,
+    l: f64,
+    u: &Vector3<f64>,
+    rate: f64,
+    acc: f64,
+    v_p: &Vector3<f64>,
+    a_p: &Vector3<f64>,
+    g: &Vector3<f64>,
+) -> Vector3<f64> {
+    let inv_l = 1.0 / l;
+    let omega = u.cross(v_p) * inv_l;
+    let alpha = (u.cross(a_p) - omega * (2.0 * rate)) * inv_l;
+    let du = omega.cross(u);
+    let ddu = alpha.cross(u) - u * omega.norm_squared();
+    let (d1, d2) = (li.cylinder_com_m, li.rod_com_m);
+    let a1 = ddu * d1 - g;
+    let a2 = u * acc + du * (2.0 * rate) + ddu * (l - d2) - g;
+    let s = a1 * (d1 * li.cylinder_mass_kg) + a2 * ((l - d2) * li.rod_mass_kg);
+    let perp = s - u * u.dot(&s);
+    perp * inv_l + u * (li.rod_mass_kg * u.dot(&a2)) + alpha.cross(u) * (li.transverse_kg_m2 * inv_l)
+}
+
+/// Columns: the actuated legs' unit wrenches [u_i; r_i x u_i], then a pivot's reactions:
+/// unit forces at the pivot point and, for a universal joint, the unit torque about the cross
+/// axis (perpendicular to both of its axes).
+fn system_matrix(model: &Platform, m: &Motion, kin: &KinematicsData) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    for (k, &i) in model.actuated.iter().enumerate() {
+        let s = &kin.legs[i];
+        a.set_column(k, &stack(&s.unit, &s.r.cross(&s.unit)));
+    }
+    if let Mobility::Pivot { kind, center_platform, .. } = &model.mobility {
+        let n = model.actuated.len();
+        let rc = m.rotation * center_platform;
+        for (j, e) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
+            a.set_column(n + j, &stack(e, &rc.cross(e)));
+        }
+        if *kind == PivotKind::Universal {
+            let axes = model.pivot_axes(m);
+            let cross = axes[0].cross(&axes[1]).normalize();
+            a.set_column(n + 3, &stack(&Vector3::zeros(), &cross));
+        }
+    }
+    a
+}
+
+/// Kinetic and potential energy of every body (J), for the power-balance check: platform body
+/// and leg bodies from their own velocities; gas energy not included.
+pub fn mechanical_energy(model: &Platform, dm: &DynamicsModel, m: &Motion, kin: &KinematicsData) -> f64 {
+    let b = &dm.body;
+    let c = m.rotation * b.com;
+    let w = m.angular_velocity;
+    let v_c = m.velocity + w.cross(&c);
+    let inertia = m.rotation * b.inertia * m.rotation.transpose();
+    let x_c = m.position + c;
+    let mut e = 0.5 * b.mass_kg * v_c.norm_squared() + 0.5 * w.dot(&(inertia * w)) - b.mass_kg * dm.gravity.dot(&x_c);
+    for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
+        let Some(li) = &dm.legs[i] else { continue };
+        let v_p = m.velocity + w.cross(&s.r);
+        let du = (v_p - s.unit * s.rate) / s.length;
+        let omega = s.unit.cross(&du);
+        let (d1, d2) = (li.cylinder_com_m, li.rod_com_m);
+        let v1 = du * d1;
+        let v2 = s.unit * s.rate + du * (s.length - d2);
+        let x1 = leg.base + s.unit * d1;
+        let x2 = leg.base + s.unit * (s.length - d2);
+        e += 0.5 * li.cylinder_mass_kg * v1.norm_squared() + 0.5 * li.rod_mass_kg * v2.norm_squared()
+            + 0.5 * li.transverse_kg_m2 * omega.norm_squared()
+            - li.cylinder_mass_kg * dm.gravity.dot(&x1)
+            - li.rod_mass_kg * dm.gravity.dot(&x2);
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests;

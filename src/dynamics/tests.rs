@@ -1,0 +1,248 @@
+use super::*;
+use crate::kinematics;
+use crate::pose::Coords;
+use crate::presets;
+use proptest::prelude::*;
+
+fn payload(mass: f64, com: [f64; 3], diag: [f64; 3]) -> Body {
+    Body {
+        mass_kg: mass,
+        com: Vector3::from(com),
+        inertia: Matrix3::from_diagonal(&Vector3::from(diag)),
+    }
+}
+
+fn model_with_gas(name: &str) -> Platform {
+    let mut d = presets::description(name).unwrap();
+    if name == "hexapod-6x3" && d.gas_groups.is_empty() {
+        d.gas_groups.push(crate::description::GasGroupDescription {
+            name: "reservoir".into(),
+            volume_m3: 1.5,
+            pressure_pa: 14.01325e5,
+            polytropic_exponent: 1.4,
+            ambient_pressure_pa: 101_325.0,
+        });
+    }
+    Platform::from_description(&d).unwrap()
+}
+
+/// q(t) = q0 + a sin(w t + p) with exact derivatives.
+fn smooth(q0: &Coords, a: &Coords, w: &Coords, p: &Coords, t: f64) -> (Coords, Coords, Coords) {
+    let mut q = [0.0; 6];
+    let mut qd = [0.0; 6];
+    let mut qdd = [0.0; 6];
+    for i in 0..6 {
+        let x = w[i] * t + p[i];
+        q[i] = q0[i] + a[i] * x.sin();
+        qd[i] = a[i] * w[i] * x.cos();
+        qdd[i] = -a[i] * w[i] * w[i] * x.sin();
+    }
+    (q, qd, qdd)
+}
+
+struct Eval {
+    forces: Vec<f64>,
+    rates: Vec<f64>,
+    energy: f64,
+}
+
+fn eval(model: &Platform, dm: &DynamicsModel, q: &Coords, qd: &Coords, qdd: &Coords) -> Eval {
+    let m = model.motion(q, qd, qdd);
+    let mut kin = KinematicsData::new(model);
+    kinematics::inverse(model, &m, &mut kin);
+    let mut out = DynamicsData::new(model, dm);
+    inverse(model, dm, &m, &kin, &mut out).unwrap();
+    Eval {
+        forces: out.forces.clone(),
+        rates: kin.legs.iter().map(|s| s.rate).collect(),
+        energy: mechanical_energy(model, dm, &m, &kin),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+    /// Power balance: with friction off, sum_i f_i l'_i (actuators and gas springs) equals
+    /// dE/dt of every body, E from the bodies' own velocities and heights, differentiated
+    /// numerically (fourth-order central differences).
+    #[test]
+    fn power_balance(
+        preset in prop::sample::select(vec!["hexapod-6x3", "flight-simulator", "hydraulic-natural-frequency"]),
+        amp in prop::array::uniform6(-1.0f64..1.0),
+        w in prop::array::uniform6(0.3f64..4.0),
+        ph in prop::array::uniform6(0.0f64..std::f64::consts::TAU),
+        t in 0.0f64..3.0,
+    ) {
+        let model = model_with_gas(preset);
+        let stroke = model.legs[0].stroke_m();
+        let scale = [0.08 * stroke, 0.08 * stroke, 0.08 * stroke, 0.06, 0.06, 0.06];
+        let a: Coords = std::array::from_fn(|i| amp[i] * scale[i]);
+        let body = payload(2000.0, [0.1, -0.2, 0.8], [900.0, 1100.0, 700.0]);
+        let dm = DynamicsModel::new(&model, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let (q, qd, qdd) = smooth(&model.neutral, &a, &w, &ph, t);
+        let now = eval(&model, &dm, &q, &qd, &qdd);
+        let power: f64 = now.forces.iter().zip(&now.rates).map(|(f, r)| f * r).sum();
+        let h = 1e-3;
+        let e = |dt: f64| {
+            let (q, qd, qdd) = smooth(&model.neutral, &a, &w, &ph, t + dt);
+            eval(&model, &dm, &q, &qd, &qdd).energy
+        };
+        let de = (-e(2.0 * h) + 8.0 * e(h) - 8.0 * e(-h) + e(-2.0 * h)) / (12.0 * h);
+        let scale: f64 = now.forces.iter().zip(&now.rates).map(|(f, r)| (f * r).abs()).sum::<f64>() + 1.0;
+        prop_assert!((power - de).abs() <= 1e-6 * scale, "{preset}: power {power} vs dE/dt {de} (scale {scale})");
+    }
+}
+
+/// At rest the legs carry the weight: sum f_i u_i = m g up, and the moments balance about
+/// the centre of mass.
+#[test]
+fn static_pose_carries_the_weight() {
+    let model = presets::platform("flight-simulator").unwrap();
+    let mut d = presets::description("flight-simulator").unwrap();
+    for l in d.symmetric.as_mut().unwrap().leg.mass.iter_mut() {
+        l.cylinder.mass_kg = 0.0;
+        l.rod.mass_kg = 0.0;
+        l.cylinder.inertia_transverse_kg_m2 = 0.0;
+        l.rod.inertia_transverse_kg_m2 = 0.0;
+    }
+    let massless = Platform::from_description(&d).unwrap();
+    let body = payload(14_000.0, [0.3, 0.1, 1.2], [2e4, 3e4, 2.5e4]);
+    for (p, legs_have_mass) in [(&massless, false), (&model, true)] {
+        let dm = DynamicsModel::new(p, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let mut q = p.neutral;
+        q[3] = 4f64.to_radians();
+        q[5] = -7f64.to_radians();
+        let m = p.motion(&q, &[0.0; 6], &[0.0; 6]);
+        let mut kin = KinematicsData::new(p);
+        kinematics::inverse(p, &m, &mut kin);
+        let mut out = DynamicsData::new(p, &dm);
+        inverse(p, &dm, &m, &kin, &mut out).unwrap();
+        let total: Vector3<f64> = kin.legs.iter().zip(&out.forces).map(|(s, f)| s.unit * *f).sum();
+        if !legs_have_mass {
+            let c = m.rotation * body.com;
+            assert!((total - Vector3::new(0.0, 0.0, 14_000.0 * STANDARD_GRAVITY)).norm() < 1e-6);
+            let moment: Vector3<f64> = kin.legs.iter().zip(&out.forces).map(|(s, f)| (s.r - c).cross(&s.unit) * *f).sum();
+            assert!(moment.norm() < 1e-6, "{moment}");
+        } else {
+            // The legs' own weight is partly carried by the base joints: the legs push less
+            // than the payload plus legs weigh, more than the payload alone.
+            assert!(total.z > 14_000.0 * STANDARD_GRAVITY && total.z < (14_000.0 + 6.0 * 210.0) * STANDARD_GRAVITY, "{total}");
+        }
+    }
+}
+
+/// Two-body legs with vanishing masses give the massless forces.
+#[test]
+fn vanishing_leg_masses_give_massless_forces() {
+    let with = |scale: f64| {
+        let mut d = presets::description("hydraulic-natural-frequency").unwrap();
+        if let Some(m) = d.symmetric.as_mut().unwrap().leg.mass.as_mut() {
+            for p in [&mut m.cylinder, &mut m.rod] {
+                p.mass_kg *= scale;
+                p.inertia_transverse_kg_m2 *= scale;
+            }
+        }
+        if scale == 0.0 {
+            d.symmetric.as_mut().unwrap().leg.mass = None;
+        }
+        Platform::from_description(&d).unwrap()
+    };
+    let body = payload(500.0, [0.0, 0.0, 0.4], [60.0, 60.0, 90.0]);
+    let q0 = with(0.0).neutral;
+    let (q, qd, qdd) = smooth(&q0, &[0.1, 0.05, 0.1, 0.05, 0.03, 0.04], &[2.0, 1.0, 3.0, 2.5, 1.5, 1.0], &[0.3; 6], 0.7);
+    let reference = {
+        let m = with(0.0);
+        let dm = DynamicsModel::new(&m, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        assert_eq!(dm.massless_legs().len(), 6);
+        eval(&m, &dm, &q, &qd, &qdd).forces
+    };
+    // The forces are linear in the leg masses: the gap to massless shrinks with them.
+    let gap = |scale: f64| {
+        let m = with(scale);
+        let dm = DynamicsModel::new(&m, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let f = eval(&m, &dm, &q, &qd, &qdd).forces;
+        f.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    };
+    let full = gap(1.0);
+    assert!(full > 100.0, "550 kg legs matter: {full}");
+    for scale in [1e-3, 1e-6, 1e-9] {
+        let g = gap(scale);
+        assert!((g / full - scale).abs() < 1e-6 * scale + 1e-12, "scale {scale}: {g} vs {full}");
+    }
+}
+
+/// The two-DOF platform: the moment balance about the fixed pivot, from the angular momentum
+/// about it (the paper's eqs. 7-9), holds at every sample of the reference circle.
+#[test]
+fn two_dof_moment_balance_about_the_pivot() {
+    let model = presets::platform("two-dof-universal").unwrap();
+    // Platform 4.52 kg at 260 mm above the cross, load 17.32 kg at 421.1 mm (Table 1), in P
+    // whose origin is 207.9 mm above the cross.
+    let platform = payload(4.52, [0.0, 0.0, 0.260 - 0.2079], [75.7e-3, 75.7e-3, 16.9e-3]);
+    let load = payload(17.32, [0.0, 0.0, 0.4211 - 0.2079], [53.6e-3, 53.6e-3, 45.8e-3]);
+    let body = Body::combine(&[platform, load]);
+    let dm = DynamicsModel::new(&model, Some(&body), 9.81, WrenchDescription::default()).unwrap();
+    let Mobility::Pivot { center_base, center_platform, .. } = model.mobility.clone() else { panic!() };
+    let theta = 10f64.to_radians();
+    for i in 0..200 {
+        let t = i as f64 * 0.01;
+        // alpha, beta of the tilt circle and their derivatives by central differences.
+        let ab = |t: f64| {
+            let phi = std::f64::consts::PI * (1.0 + t);
+            let a = (theta.sin() * phi.cos()).asin();
+            (a, (theta.sin() * phi.sin() / a.cos()).asin())
+        };
+        let h = 1e-4;
+        let (a, b) = ab(t);
+        let (ap, bp) = ab(t + h);
+        let (am, bm) = ab(t - h);
+        let q = [0.0, 0.0, model.neutral[2], a, b, 0.0];
+        let qd = [0.0, 0.0, 0.0, (ap - am) / (2.0 * h), (bp - bm) / (2.0 * h), 0.0];
+        let qdd = [0.0, 0.0, 0.0, (ap - 2.0 * a + am) / (h * h), (bp - 2.0 * b + bm) / (h * h), 0.0];
+        let m = model.motion(&q, &qd, &qdd);
+        let mut kin = KinematicsData::new(&model);
+        kinematics::inverse(&model, &m, &mut kin);
+        let mut out = DynamicsData::new(&model, &dm);
+        inverse(&model, &dm, &m, &kin, &mut out).unwrap();
+        // dH_O/dt = I_O alpha + omega x I_O omega, I_O about the pivot (parallel axis).
+        let d = m.rotation * (body.com - center_platform);
+        let i_c = m.rotation * body.inertia * m.rotation.transpose();
+        let i_o = i_c + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * body.mass_kg;
+        let w = m.angular_velocity;
+        let dh = i_o * m.angular_acceleration + w.cross(&(i_o * w));
+        let pivot = center_base;
+        let mut moment = d.cross(&(dm.gravity * body.mass_kg));
+        for (leg, (s, f)) in model.legs.iter().zip(kin.legs.iter().zip(&out.forces)) {
+            let joint = m.position + s.r;
+            let _ = leg;
+            moment += (joint - pivot).cross(&(s.unit * *f));
+        }
+        let axes = model.pivot_axes(&m);
+        moment += axes[0].cross(&axes[1]).normalize() * out.reaction_torque;
+        assert!((moment - dh).norm() < 1e-9 * (1.0 + dh.norm()), "t = {t}: {moment} vs {dh}");
+        // And the forces: the pivot takes what the actuators do not.
+        let total: Vector3<f64> = kin.legs.iter().zip(&out.forces).map(|(s, f)| s.unit * *f).sum::<Vector3<f64>>() + out.reaction_force;
+        let a_c = m.angular_acceleration.cross(&d) + w.cross(&w.cross(&d));
+        assert!((total - (a_c - dm.gravity) * body.mass_kg).norm() < 1e-9 * body.mass_kg * 10.0);
+    }
+}
+
+#[test]
+fn friction_adds_to_the_actuator_force() {
+    let mut d = presets::description("flight-simulator").unwrap();
+    d.symmetric.as_mut().unwrap().leg.friction = Some(crate::description::FrictionDescription {
+        coulomb_n: 500.0,
+        viscous_n_s_m: 2000.0,
+        smoothing_m_s: 0.01,
+    });
+    let with = Platform::from_description(&d).unwrap();
+    let without = presets::platform("flight-simulator").unwrap();
+    let body = payload(10_000.0, [0.0, 0.0, 1.0], [1e4, 1e4, 1e4]);
+    let (q, qd, qdd) = smooth(&without.neutral, &[0.0, 0.0, 0.2, 0.0, 0.0, 0.0], &[1.0; 6], &[0.0; 6], 0.0);
+    let f1 = eval(&with, &DynamicsModel::new(&with, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap(), &q, &qd, &qdd);
+    let f0 = eval(&without, &DynamicsModel::new(&without, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap(), &q, &qd, &qdd);
+    for i in 0..6 {
+        let r = f1.rates[i];
+        let expected = 500.0 * (r / 0.01).tanh() + 2000.0 * r;
+        assert!((f1.forces[i] - f0.forces[i] - expected).abs() < 1e-6, "{i}");
+    }
+}
