@@ -13,7 +13,8 @@ use hexguard::api::{self, ServiceConfig};
 use hexguard::check::{CheckOptions, Verdict};
 use hexguard::description::PlatformDescription;
 use hexguard::requests::{
-    self, CheckRequest, Limits, PlatformDetail, PlatformRef, PlatformSummary,
+    self, CheckRequest, DynamicsInput, Limits, PayloadRef, PlatformDetail, PlatformRef,
+    PlatformSummary,
 };
 use hexguard::trajectory::{self, AngleUnit, TrajectoryInput, TrajectoryLimits};
 use hexguard::{Error, presets, text};
@@ -133,6 +134,12 @@ struct CheckArgs {
     /// Most violation intervals listed.
     #[arg(long, default_value_t = CheckOptions::default().max_violations)]
     max_violations: usize,
+    /// Payload: a preset name or a body description file (.json); adds forces to the report.
+    #[arg(long)]
+    payload: Option<String>,
+    /// Gravity (m/s^2), default 9.80665.
+    #[arg(long)]
+    gravity_m_s2: Option<f64>,
     #[command(flatten)]
     limits: LimitArgs,
 }
@@ -299,6 +306,18 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
         options: CheckOptions {
             series_every: args.series_every,
             max_violations: args.max_violations,
+        },
+        dynamics: DynamicsInput {
+            payload: match &args.payload {
+                Some(p) if p.ends_with(".json") => Some(PayloadRef::Inline(from_json(
+                    &read(&PathBuf::from(p))?,
+                    "payload",
+                )?)),
+                Some(p) => Some(PayloadRef::Preset(p.clone())),
+                None => None,
+            },
+            gravity_m_s2: args.gravity_m_s2,
+            external_wrench: None,
         },
     })
 }

@@ -54,6 +54,43 @@ impl Leg {
         self.max_length_m - self.min_length_m
     }
 
+    /// Push and pull capacity (N) of the actuator block (BRIEF section 5), when it has one:
+    /// hydraulic F_push = p_s A_bore - p_t A_annulus, F_pull = p_s A_annulus - p_t A_bore;
+    /// pneumatic likewise with head and rod areas and the exhaust pressure; electric and given
+    /// directly. Gas springs have none (their force follows from the pose).
+    pub fn capacity_n(&self) -> Option<(f64, f64)> {
+        match self.actuator.as_ref()? {
+            ActuatorDescription::Hydraulic {
+                bore_area_m2,
+                annulus_area_m2,
+                supply_pressure_pa,
+                tank_pressure_pa,
+                ..
+            } => Some((
+                supply_pressure_pa * bore_area_m2 - tank_pressure_pa * annulus_area_m2,
+                supply_pressure_pa * annulus_area_m2 - tank_pressure_pa * bore_area_m2,
+            )),
+            ActuatorDescription::Pneumatic {
+                head_area_m2,
+                rod_area_m2,
+                supply_pressure_pa,
+                exhaust_pressure_pa,
+            } => Some((
+                supply_pressure_pa * head_area_m2 - exhaust_pressure_pa * rod_area_m2,
+                supply_pressure_pa * rod_area_m2 - exhaust_pressure_pa * head_area_m2,
+            )),
+            ActuatorDescription::Electric {
+                max_push_n,
+                max_pull_n,
+            }
+            | ActuatorDescription::Given {
+                max_push_n,
+                max_pull_n,
+            } => Some((*max_push_n, *max_pull_n)),
+            ActuatorDescription::GasSpring { .. } => None,
+        }
+    }
+
     /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
     pub fn usable_stroke_m(&self) -> (f64, f64) {
         (

@@ -270,9 +270,10 @@ fn hexapod_6x3() -> PlatformDescription {
     layout.leg.min_length_m = settled;
     layout.leg.max_length_m = settled + STROKE_M;
 
-    // Pneumatic legs: base joints on 3.9 m at 0/120/240 deg, platform joints on 2.75 m
-    // at 60/180/300 deg.
-    let pneu_base = |k: usize| layout::on_circle(3.9, 120.0 * k as f64);
+    // Pneumatic legs: radial, base joints on 3.9 m and platform joints on 2.75 m, both at
+    // 60/180/300 deg (between the hydraulic platform pairs).
+    const PNEUMATIC_STROKE_M: f64 = 1.6;
+    let pneu_base = |k: usize| layout::on_circle(3.9, 60.0 + 120.0 * k as f64);
     let pneu_top = |k: usize| layout::on_circle(2.75, 60.0 + 120.0 * k as f64);
     let b0 = pneu_base(0);
     let p0 = pneu_top(0);
@@ -280,7 +281,7 @@ fn hexapod_6x3() -> PlatformDescription {
     let pneu_min = (span2 + SETTLED_HEIGHT_M.powi(2)).sqrt();
     let pneumatic: Vec<LegDescription> = (0..3)
         .map(|k| {
-            let mut l = leg(pneu_min, pneu_min + STROKE_M, 1.5, 12.0);
+            let mut l = leg(pneu_min, pneu_min + PNEUMATIC_STROKE_M, 1.5, 12.0);
             l.name = Some(format!("P{}", k + 1));
             l.base_joint_m = Some(pneu_base(k));
             l.platform_joint_m = Some(pneu_top(k));
@@ -319,14 +320,20 @@ fn hexapod_6x3() -> PlatformDescription {
              the neutral pose is the initial position, 6.2 m"
                 .into(),
             "useful stroke 1.2 of 1.4 m: 0.1 m margin kept at each end".into(),
-            "pneumatic legs: base joints at 0/120/240 deg on 3.9 m, platform joints at \
-             60/180/300 deg on 2.75 m (inclined like the hydraulic legs); stroke 1.4 m like the \
-             hydraulics, minimum length at the settled pose; the same speed and acceleration \
-             limits as the hydraulic legs; passive (gas springs)"
+            "pneumatic legs radial, base joints on 3.9 m and platform joints on 2.75 m both at \
+             60/180/300 deg: a radial leg adds no yaw moment, which the report's small static \
+             hydraulic loads require; minimum length at the settled pose; stroke 1.6 m so that \
+             they never bound the hydraulic workspace (they need 1.58 m at the top; the report's \
+             100 l over 829 cm^2 would be 1.21 m, too short for its own TC2); the same speed and \
+             acceleration limits as the hydraulic legs; passive (gas springs)"
                 .into(),
             "all joints universal (clevis), 30 deg maximum angle (not in the report)".into(),
             "annulus area from an assumed 100 mm rod; tank pressure 0 (gauge)".into(),
             "upper leg (rod) centres of mass 1.0 m from the platform joint (not in the report)"
+                .into(),
+            "pneumatics: one reservoir of 1500 l at the settled pose (rods retracted) at 13 bar \
+             read as gauge (14.01 bar absolute), adiabatic n = 1.4, 829 cm^2 pistons; the top \
+             assembly is the payload preset 6x3-top-assembly"
                 .into(),
         ],
         symmetric: Some(layout),
@@ -336,7 +343,14 @@ fn hexapod_6x3() -> PlatformDescription {
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
         body: None,
-        gas_groups: Vec::new(),
+        gas_groups: vec![GasGroupDescription {
+            name: "reservoir".into(),
+            volume_m3: 1.5,
+            // 13 bar read as gauge: 13e5 Pa + one atmosphere, absolute.
+            pressure_pa: 13e5 + atmosphere_pa(),
+            polytropic_exponent: 1.4,
+            ambient_pressure_pa: atmosphere_pa(),
+        }],
     }
 }
 
@@ -393,7 +407,17 @@ fn two_dof() -> PlatformDescription {
         }),
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
-        body: None,
+        // Table 1: m_P = 4.52 kg at l_P = 260 mm above the cross, I_1P, I_3P.
+        body: Some(crate::dynamics::BodyDescription {
+            mass_kg: Some(4.52),
+            com_m: Some([0.0, 0.0, 0.260 - PLATFORM_RISE_M]),
+            inertia_kg_m2: Some([
+                [75.7e-3, 0.0, 0.0],
+                [0.0, 75.7e-3, 0.0],
+                [0.0, 0.0, 16.9e-3],
+            ]),
+            parts: Vec::new(),
+        }),
         gas_groups: Vec::new(),
     }
 }

@@ -11,6 +11,10 @@ use utoipa::ToSchema;
 
 use crate::check::{self, CheckOptions, Report, RunLimits};
 use crate::description::PlatformDescription;
+use crate::dynamics::{
+    self, Body, BodyDescription, DynamicsData, DynamicsModel, STANDARD_GRAVITY, WrenchDescription,
+    payloads,
+};
 use crate::error::{Error, Result};
 use crate::forward;
 use crate::kinematics::{self, KinematicsData};
@@ -50,25 +54,120 @@ pub enum PlatformRef {
 
 impl<'de> Deserialize<'de> for PlatformRef {
     fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = PlatformRef;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a preset name or a platform description object")
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<PlatformRef, E> {
-                Ok(PlatformRef::Preset(v.to_string()))
-            }
-            fn visit_map<A: MapAccess<'de>>(
-                self,
-                map: A,
-            ) -> std::result::Result<PlatformRef, A::Error> {
-                // Deserialize in place so that error paths reach into the description.
-                PlatformDescription::deserialize(de::value::MapAccessDeserializer::new(map))
-                    .map(|d| PlatformRef::Inline(Box::new(d)))
-            }
+        name_or_object(d, "a preset name or a platform description object")
+            .map(|e| e.either(PlatformRef::Preset, |x| PlatformRef::Inline(Box::new(x))))
+    }
+}
+
+/// A value that is a preset name (string) or an inline object of type `T`.
+enum NameOr<T> {
+    Name(String),
+    Object(T),
+}
+
+impl<T> NameOr<T> {
+    fn either<R>(self, name: impl FnOnce(String) -> R, object: impl FnOnce(T) -> R) -> R {
+        match self {
+            NameOr::Name(n) => name(n),
+            NameOr::Object(o) => object(o),
         }
-        d.deserialize_any(V)
+    }
+}
+
+/// Deserialize a string as a name or a map as `T`, in place, so that error paths reach into
+/// the object (an untagged enum would lose them).
+fn name_or_object<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+    expecting: &'static str,
+) -> std::result::Result<NameOr<T>, D::Error> {
+    struct V<T>(&'static str, std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+        type Value = NameOr<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str(self.0)
+        }
+        fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<NameOr<T>, E> {
+            Ok(NameOr::Name(v.to_string()))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> std::result::Result<NameOr<T>, A::Error> {
+            T::deserialize(de::value::MapAccessDeserializer::new(map)).map(NameOr::Object)
+        }
+    }
+    d.deserialize_any(V(expecting, std::marker::PhantomData))
+}
+
+/// A payload by preset name (a string) or inline (a `BodyDescription` object).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum PayloadRef {
+    /// Name of a payload preset, e.g. `6x3-top-assembly`.
+    Preset(String),
+    /// Mass properties in P.
+    Inline(BodyDescription),
+}
+
+impl<'de> Deserialize<'de> for PayloadRef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        name_or_object(d, "a payload preset name or a body description object")
+            .map(|e| e.either(PayloadRef::Preset, PayloadRef::Inline))
+    }
+}
+
+impl PayloadRef {
+    pub fn resolve(&self) -> Result<Body> {
+        match self {
+            PayloadRef::Preset(name) => {
+                let p = payloads::get(name).ok_or_else(|| {
+                    Error::NotFound(crate::FieldError::new(
+                        "payload",
+                        format!(
+                            "no payload preset named '{name}'; the payload presets are: {}",
+                            payloads::NAMES.join(", ")
+                        ),
+                    ))
+                })?;
+                Body::from_description(&p.body, "payload")
+            }
+            PayloadRef::Inline(d) => Body::from_description(d, "payload"),
+        }
+    }
+}
+
+/// The dynamic inputs a request may add: payload, gravity and an external wrench.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicsInput {
+    /// The payload on the platform; with it (or with a platform `body`) the check computes
+    /// forces.
+    #[serde(default)]
+    pub payload: Option<PayloadRef>,
+    /// Gravity (m/s^2) along -z of B. Default 9.80665.
+    #[serde(default)]
+    pub gravity_m_s2: Option<f64>,
+    /// A constant wrench on the payload (e.g. a machining force).
+    #[serde(default)]
+    pub external_wrench: Option<WrenchDescription>,
+}
+
+impl DynamicsInput {
+    /// The dynamics model, or none when there is nothing to move (no payload, no body).
+    pub fn model(&self, platform: &Platform) -> Result<Option<DynamicsModel>> {
+        if self.payload.is_none() && platform.description.body.is_none() {
+            return Ok(None);
+        }
+        let payload = self
+            .payload
+            .as_ref()
+            .map(PayloadRef::resolve)
+            .transpose()
+            .map_err(|e| e.within("dynamics"))?;
+        DynamicsModel::new(
+            platform,
+            payload.as_ref(),
+            self.gravity_m_s2.unwrap_or(STANDARD_GRAVITY),
+            self.external_wrench.unwrap_or_default(),
+        )
+        .map(Some)
     }
 }
 
@@ -92,6 +191,9 @@ pub struct CheckRequest {
     pub trajectory: TrajectoryInput,
     #[serde(default)]
     pub options: CheckOptions,
+    /// Payload, gravity and external wrench: with a payload the report has forces.
+    #[serde(default)]
+    pub dynamics: DynamicsInput,
 }
 
 /// Run a check; `deadline` stops it early.
@@ -103,7 +205,15 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
         deadline,
         max_series_rows: limits.max_series_rows,
     };
-    check::run(&model, &tr, &req.options, req.trajectory.angle_unit, &run)
+    let dm = req.dynamics.model(&model)?;
+    check::run_with(
+        &model,
+        dm.as_ref(),
+        &tr,
+        &req.options,
+        req.trajectory.angle_unit,
+        &run,
+    )
 }
 
 /// Six values named by DOF: offsets, absolute coordinates, rates or accelerations (m, m/s,
@@ -459,6 +569,147 @@ pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse>
         platform: model.name.clone(),
         angle_unit: unit,
         tolerance_m: forward::TOLERANCE_M,
+        results,
+    })
+}
+
+/// POST /v1/dynamics/inverse: the forces for one motion state (`state`) or a batch (`states`).
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicsRequest {
+    pub platform: PlatformRef,
+    #[serde(default)]
+    pub dynamics: DynamicsInput,
+    /// Poses are absolute in B rather than offsets from neutral.
+    #[serde(default)]
+    pub absolute: bool,
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+    #[serde(default)]
+    pub state: Option<PoseInput>,
+    #[serde(default)]
+    pub states: Option<Vec<PoseInput>>,
+}
+
+/// The axial force of one leg.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct LegForce {
+    pub leg: usize,
+    pub name: String,
+    /// Driven (force required) or passive (gas spring, force produced).
+    pub actuated: bool,
+    /// Axial force (N), > 0 pushes the joints apart.
+    pub force_n: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capacity_push_n: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capacity_pull_n: Option<f64>,
+    /// -capacity_pull <= force <= capacity_push, when the capacity is known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub within_capacity: Option<bool>,
+}
+
+/// The inverse dynamics at one state.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StateForces {
+    pub legs: Vec<LegForce>,
+    /// Pivot reaction force on the platform, in B (N); zero without a pivot.
+    pub reaction_force_n: [f64; 3],
+    /// Universal pivot's torque about its cross axis (N m).
+    pub reaction_torque_n_m: f64,
+    /// Absolute pressure of each gas group (Pa), in the platform's order.
+    pub gas_pressure_pa: Vec<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct DynamicsResponse {
+    pub platform: String,
+    /// Mass of platform and payload together (kg).
+    pub moving_mass_kg: f64,
+    /// Legs without mass data, treated as massless.
+    pub massless_legs: Vec<String>,
+    pub results: Vec<StateForces>,
+}
+
+/// Answer an inverse-dynamics request.
+pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<DynamicsResponse> {
+    let model = req.platform.resolve()?;
+    let dm = req.dynamics.model(&model)?;
+    let dm = match dm {
+        Some(dm) => dm,
+        None => DynamicsModel::new(
+            &model,
+            None,
+            req.dynamics.gravity_m_s2.unwrap_or(STANDARD_GRAVITY),
+            req.dynamics.external_wrench.unwrap_or_default(),
+        )?,
+    };
+    let items = batch(
+        &req.state,
+        &req.states,
+        ("state", "states"),
+        limits.max_batch,
+    )?;
+    let unit = req.angle_unit;
+    let mut kin = KinematicsData::new(&model);
+    let mut out = DynamicsData::new(&model, &dm);
+    let mut results = Vec::with_capacity(items.len());
+    for (i, p) in items.iter().enumerate() {
+        let field = if req.state.is_some() {
+            "state".to_string()
+        } else {
+            format!("states[{i}]")
+        };
+        let q = absolute_coords(
+            &model,
+            &p.pose.to_si(unit),
+            req.absolute,
+            &format!("{field}.pose"),
+        )?;
+        let qd = rates(&model, &p.velocity, unit, &format!("{field}.velocity"))?;
+        let qdd = rates(
+            &model,
+            &p.acceleration,
+            unit,
+            &format!("{field}.acceleration"),
+        )?;
+        let m = model.motion(&q, &qd, &qdd);
+        kinematics::inverse(&model, &m, &mut kin);
+        dynamics::inverse(&model, &dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
+        let legs = model
+            .legs
+            .iter()
+            .zip(&out.forces)
+            .enumerate()
+            .map(|(j, (leg, &f))| {
+                let cap = leg.capacity_n().filter(|_| leg.actuated);
+                LegForce {
+                    leg: j + 1,
+                    name: leg.name.clone(),
+                    actuated: leg.actuated,
+                    force_n: f,
+                    capacity_push_n: cap.map(|c| c.0),
+                    capacity_pull_n: cap.map(|c| c.1),
+                    within_capacity: cap.map(|c| f <= c.0 && -f <= c.1),
+                }
+            })
+            .collect();
+        let r = out.reaction_force;
+        results.push(StateForces {
+            legs,
+            reaction_force_n: [r.x, r.y, r.z],
+            reaction_torque_n_m: out.reaction_torque,
+            gas_pressure_pa: out.gas_pressure.clone(),
+        });
+    }
+    Ok(DynamicsResponse {
+        platform: model.name.clone(),
+        moving_mass_kg: dm.body.mass_kg,
+        massless_legs: dm
+            .massless_legs()
+            .iter()
+            .map(|&i| model.legs[i].name.clone())
+            .collect(),
         results,
     })
 }

@@ -80,6 +80,51 @@ pub fn render(r: &Report) -> String {
             if l.actuated { "" } else { "  passive" }
         );
     }
+    if let Some(d) = &r.dynamics {
+        let _ = writeln!(s, "\nforces (moving mass {:.1} kg):", d.moving_mass_kg);
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>14} {:>10} {:>14} {:>10} {:>14} {:>14}",
+            "leg",
+            "max push [N]",
+            "at [s]",
+            "max pull [N]",
+            "at [s]",
+            "push cap [N]",
+            "pull cap [N]"
+        );
+        for l in &d.legs {
+            let cap = |c: Option<f64>| c.map_or("-".to_string(), |c| format!("{c:.0}"));
+            let _ = writeln!(
+                s,
+                "  {:<6} {:>14.1} {:>10.3} {:>14.1} {:>10.3} {:>14} {:>14}{}",
+                l.name,
+                l.max_push_n,
+                l.max_push_time_s,
+                l.max_pull_n,
+                l.max_pull_time_s,
+                cap(l.capacity_push_n),
+                cap(l.capacity_pull_n),
+                if l.actuated { "" } else { "  passive" }
+            );
+        }
+        for g in &d.gas {
+            let _ = writeln!(
+                s,
+                "  gas {}: {:.3} to {:.3} bar absolute",
+                g.group,
+                g.min_pressure_pa / 1e5,
+                g.max_pressure_pa / 1e5
+            );
+        }
+        if !d.massless_legs.is_empty() {
+            let _ = writeln!(
+                s,
+                "  massless legs (no mass data): {}",
+                d.massless_legs.join(", ")
+            );
+        }
+    }
     let g = &r.singularity;
     let _ = writeln!(
         s,

@@ -582,3 +582,75 @@ async fn graceful_shutdown_finishes_requests_in_flight() {
     assert_eq!(body["samples"], 500_001);
     s.handle.await.unwrap().unwrap();
 }
+
+#[tokio::test]
+async fn dynamics_endpoint_and_check_with_payload() {
+    let s = Server::default().await;
+    // Static, neutral: the 6x3 with its top assembly; the gas springs carry most of the weight.
+    let req = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}, "state": {}});
+    let (st, _, body) = post(&s, "/v1/dynamics/inverse", &req.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    let legs = body["results"][0]["legs"].as_array().unwrap();
+    assert_eq!(legs.len(), 9);
+    let up: f64 = legs.iter().map(|l| l["force_n"].as_f64().unwrap()).sum();
+    assert!(up > 0.0);
+    assert_eq!(
+        body["results"][0]["gas_pressure_pa"]
+            .as_array()
+            .unwrap()
+            .len(),
+        1
+    );
+    assert!(body["massless_legs"].as_array().unwrap().is_empty());
+
+    // The two-DOF platform: two actuators and the joint's reactions.
+    let req = json!({"platform": "two-dof-universal", "dynamics": {"payload": "two-dof-load", "gravity_m_s2": 9.81},
+                     "state": {"pose": {"roll": 5}}});
+    let (st, _, body) = post(&s, "/v1/dynamics/inverse", &req.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    assert!(
+        body["results"][0]["reaction_force_n"][2].as_f64().unwrap() > 100.0,
+        "{body}"
+    );
+    assert_eq!(body["massless_legs"], json!(["A1", "A2"]));
+
+    // A check with a payload reports forces; with a tiny capacity the forces are violations.
+    let mut req: serde_json::Value =
+        serde_json::from_str(&heave_request("flight-simulator", 0.2, 7.0)).unwrap();
+    req["dynamics"] = json!({"payload": {"mass_kg": 14000, "com_m": [0, 0, 1.0],
+        "inertia_kg_m2": [[20000, 0, 0], [0, 30000, 0], [0, 0, 25000]]}});
+    let (st, _, body) = post(&s, "/v1/check", &req.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    assert_eq!(body["dynamics"]["moving_mass_kg"], 14000.0);
+    assert!(
+        body["dynamics"]["legs"][0]["max_push_n"].as_f64().unwrap() > 14000.0 * 9.8 / 6.0 * 0.9
+    );
+    let mut weak = req.clone();
+    weak["platform"] =
+        serde_json::to_value(hexguard::presets::description("flight-simulator").unwrap()).unwrap();
+    weak["platform"]["symmetric"]["leg"]["actuator"] =
+        json!({"kind": "given", "max_push_n": 1000, "max_pull_n": 1000});
+    let (st, _, body) = post(&s, "/v1/check", &weak.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    assert!(
+        body["violations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|v| v["kind"] == "force_push" && v["unit"] == "N"),
+        "{body}"
+    );
+
+    let bad = json!({"platform": "hexapod-6x3", "dynamics": {"payload": {"mass_kg": 10, "inertia_kg_m2": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}}, "state": {}});
+    assert_problem(
+        &post(&s, "/v1/dynamics/inverse", &bad.to_string()).await,
+        422,
+        "dynamics.payload.inertia_kg_m2",
+    );
+    let unknown = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "piano"}, "state": {}});
+    assert_problem(
+        &post(&s, "/v1/dynamics/inverse", &unknown.to_string()).await,
+        404,
+        "6x3-top-assembly",
+    );
+}

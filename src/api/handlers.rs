@@ -14,8 +14,9 @@ use super::problem::Problem;
 use crate::check::{CheckOptions, Report};
 use crate::presets;
 use crate::requests::{
-    self, CheckRequest, ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, Limits,
-    PlatformDetail, PlatformRef, PlatformSummary,
+    self, CheckRequest, DynamicsInput, DynamicsRequest, DynamicsResponse, ForwardRequest,
+    ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
+    PlatformRef, PlatformSummary,
 };
 use crate::trajectory::{self, AngleUnit, TrajectoryInput};
 
@@ -73,6 +74,10 @@ pub struct CsvCheckQuery {
     pub series_every: Option<usize>,
     /// Most violation intervals listed.
     pub max_violations: Option<usize>,
+    /// Payload preset name: with it the report has forces.
+    pub payload: Option<String>,
+    /// Gravity (m/s^2). Default 9.80665.
+    pub gravity_m_s2: Option<f64>,
 }
 
 /// Check a trajectory against every limit of a platform.
@@ -150,6 +155,11 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
             series_every: q.series_every,
             max_violations: q.max_violations.unwrap_or(defaults.max_violations),
         },
+        dynamics: DynamicsInput {
+            payload: q.payload.map(PayloadRef::Preset),
+            gravity_m_s2: q.gravity_m_s2,
+            external_wrench: None,
+        },
     })
 }
 
@@ -191,6 +201,32 @@ pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: B
         .run_cpu(move || {
             Ok(requests::forward(
                 &body::json::<ForwardRequest>(&headers, &bytes)?,
+                &limits,
+            )?)
+        })
+        .await
+}
+
+/// Inverse dynamics: the leg forces for one motion state or a batch.
+#[utoipa::path(post, path = "/v1/dynamics/inverse", tag = "dynamics",
+    request_body(content = DynamicsRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "Leg forces, capacities, pivot reactions and gas pressures per state", body = DynamicsResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input, or a singular force system", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn inverse_dynamics(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Response {
+    let limits = state.limits;
+    state
+        .run_cpu(move || {
+            Ok(requests::inverse_dynamics(
+                &body::json::<DynamicsRequest>(&headers, &bytes)?,
                 &limits,
             )?)
         })

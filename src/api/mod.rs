@@ -116,10 +116,11 @@ impl AppState {
 #[openapi(
     info(title = "hexguard", description = "Safety and envelope checks for parallel motion platforms: \
         inverse and forward kinematics, stroke, speed, acceleration, joint-angle and singularity \
-        limits along a trajectory. SI units; attitude angles in degrees unless angle_unit is rad."),
+        limits along a trajectory, and the actuator forces the motion needs. SI units; attitude angles in degrees unless angle_unit is rad."),
     tags(
         (name = "check", description = "Trajectory envelope checks"),
         (name = "kinematics", description = "Inverse and forward kinematics"),
+        (name = "dynamics", description = "Inverse dynamics: actuator forces"),
         (name = "platforms", description = "Built-in reference platforms"),
         (name = "service", description = "Service health"),
     ),
@@ -136,6 +137,7 @@ fn routes(state: AppState) -> (Router, utoipa::openapi::OpenApi) {
         .routes(routes!(handlers::check))
         .routes(routes!(handlers::inverse))
         .routes(routes!(handlers::forward))
+        .routes(routes!(handlers::inverse_dynamics))
         .with_state(state)
         .split_for_parts();
     (router, api)

@@ -22,6 +22,10 @@ pub enum ViolationKind {
     PlatformJointAngle,
     /// Scaled-Jacobian condition number above the platform's singularity limit.
     Singularity,
+    /// Required push force above the actuator's push capacity.
+    ForcePush,
+    /// Required pull force above the actuator's pull capacity.
+    ForcePull,
 }
 
 impl ViolationKind {
@@ -34,6 +38,8 @@ impl ViolationKind {
             ViolationKind::BaseJointAngle => "base_joint_angle",
             ViolationKind::PlatformJointAngle => "platform_joint_angle",
             ViolationKind::Singularity => "singularity",
+            ViolationKind::ForcePush => "force_push",
+            ViolationKind::ForcePull => "force_pull",
         }
     }
 }
@@ -62,7 +68,7 @@ pub struct Violation {
     pub limit: f64,
     /// How far beyond the limit the peak went (in `unit`, > 0).
     pub excess: f64,
-    /// Unit of peak, limit and excess: m, m/s, m/s^2, deg, rad or 1.
+    /// Unit of peak, limit and excess: m, m/s, m/s^2, deg, rad, N or 1.
     pub unit: &'static str,
     /// For stroke violations: the peak went past the mechanical end stop as well, not only
     /// the usable-stroke margin: the pose cannot be reached at all.

@@ -4,6 +4,7 @@
 //! `run` is the hot loop. It allocates only per call (the workspace) and when a violation
 //! interval closes; per sample it reuses the workspace.
 
+mod forces;
 pub mod intervals;
 mod report;
 
@@ -13,11 +14,13 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::conditioning::{self, ConditionTracker};
+use crate::dynamics::DynamicsModel;
 use crate::error::{Error, Result};
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
 use crate::trajectory::{AngleUnit, Trajectory};
 
+pub use forces::{DynamicsSummary, GasRange, LegForces};
 pub use intervals::{Violation, ViolationKind};
 pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
 
@@ -205,8 +208,22 @@ pub fn run(
     unit: AngleUnit,
     limits: &RunLimits,
 ) -> Result<Report> {
+    run_with(model, None, tr, options, unit, limits)
+}
+
+/// `run`, plus the inverse dynamics at every sample when `dynamics` is given: force peaks,
+/// capacity violations, gas pressures.
+pub fn run_with(
+    model: &Platform,
+    dynamics: Option<&DynamicsModel>,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+) -> Result<Report> {
     let mut series = report::Series::plan(model, tr, options, limits)?;
     let mut ws = CheckWorkspace::new(model, options, unit);
+    let mut forces = dynamics.map(|dm| forces::ForceMonitors::new(model, dm));
     let started = Instant::now();
     let mut kappa_max = (0.0f64, 0.0f64);
     for i in 0..tr.len() {
@@ -237,8 +254,16 @@ pub fn run(
         }
         ws.singularity
             .step(t, kappa, kappa - model.singularity_limit, &mut ws.sink);
+        let solved = match forces.as_mut() {
+            Some(f) => f.step(model, &m, &ws.kin, t, &mut ws.sink),
+            None => false,
+        };
         if wants_series {
-            series.as_mut().expect("planned").push(t, &ws.kin, kappa);
+            let f = forces
+                .as_ref()
+                .filter(|_| solved)
+                .map(|f| f.data.forces.as_slice());
+            series.as_mut().expect("planned").push(t, &ws.kin, kappa, f);
         }
     }
     for lm in &mut ws.legs {
@@ -258,7 +283,13 @@ pub fn run(
         }
     }
     ws.singularity.close(&mut ws.sink);
-    Ok(report::build(model, tr, unit, ws, kappa_max, series))
+    let dynamics = forces.as_mut().map(|f| {
+        f.close(&mut ws.sink);
+        f.summary(model)
+    });
+    Ok(report::build(
+        model, tr, unit, ws, kappa_max, series, dynamics,
+    ))
 }
 
 /// Feed every leg's monitors and extremes with the current kinematic state.

@@ -106,6 +106,10 @@ pub struct Series {
     pub acceleration_m_s2: Vec<Vec<f64>>,
     /// Per row, the exact condition number.
     pub condition_number: Vec<f64>,
+    /// Per row, the leg forces (N) when the check has dynamics (empty rows where the force
+    /// system was singular).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub force_n: Vec<Vec<f64>>,
 }
 
 impl Series {
@@ -142,6 +146,7 @@ impl Series {
             rate_m_s: Vec::with_capacity(rows),
             acceleration_m_s2: Vec::with_capacity(rows),
             condition_number: Vec::with_capacity(rows),
+            force_n: Vec::new(),
         }))
     }
 
@@ -149,7 +154,17 @@ impl Series {
         i % self.every == 0
     }
 
-    pub(super) fn push(&mut self, t: f64, kin: &KinematicsData, kappa: f64) {
+    pub(super) fn push(
+        &mut self,
+        t: f64,
+        kin: &KinematicsData,
+        kappa: f64,
+        forces: Option<&[f64]>,
+    ) {
+        if let Some(f) = forces {
+            self.force_n.resize(self.time_s.len(), Vec::new());
+            self.force_n.push(f.to_vec());
+        }
         self.time_s.push(t);
         self.length_m
             .push(kin.legs.iter().map(|s| s.length).collect());
@@ -183,6 +198,9 @@ pub struct Report {
     pub violations_truncated: bool,
     pub legs: Vec<LegSummary>,
     pub singularity: SingularitySummary,
+    /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<super::DynamicsSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
@@ -194,6 +212,7 @@ pub(super) fn build(
     ws: CheckWorkspace,
     kappa_max: (f64, f64),
     series: Option<Series>,
+    dynamics: Option<super::DynamicsSummary>,
 ) -> Report {
     let angle_scale = 1.0 / unit.to_rad();
     let mut violations = ws.sink.kept;
@@ -270,6 +289,7 @@ pub(super) fn build(
         violations,
         legs,
         singularity,
+        dynamics,
         series,
     };
     report.summary = summary_line(&report);

@@ -25,6 +25,7 @@ pub struct BodyDescription {
     pub inertia_kg_m2: Option<[[f64; 3]; 3]>,
     /// Parts, combined with the parallel-axis theorem.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schema(no_recursion)]
     pub parts: Vec<BodyDescription>,
 }
 
@@ -51,7 +52,11 @@ impl Body {
         if mass <= 0.0 {
             return Body::NONE;
         }
-        let com = bodies.iter().map(|b| b.com * b.mass_kg).sum::<Vector3<f64>>() / mass;
+        let com = bodies
+            .iter()
+            .map(|b| b.com * b.mass_kg)
+            .sum::<Vector3<f64>>()
+            / mass;
         let inertia = bodies
             .iter()
             .map(|b| {
@@ -75,10 +80,19 @@ impl Body {
 }
 
 fn validate(d: &BodyDescription, path: &str, e: &mut Errors) -> Body {
-    let f = |x: &str| if path.is_empty() { x.to_string() } else { format!("{path}.{x}") };
+    let f = |x: &str| {
+        if path.is_empty() {
+            x.to_string()
+        } else {
+            format!("{path}.{x}")
+        }
+    };
     if !d.parts.is_empty() {
         if d.mass_kg.is_some() || d.com_m.is_some() || d.inertia_kg_m2.is_some() {
-            e.push(f("parts"), "give either parts or mass_kg/com_m/inertia_kg_m2, not both");
+            e.push(
+                f("parts"),
+                "give either parts or mass_kg/com_m/inertia_kg_m2, not both",
+            );
         }
         let parts: Vec<Body> = d
             .parts
@@ -122,7 +136,13 @@ fn check_inertia(i: &Matrix3<f64>, given: bool, field: &str, e: &mut Errors) {
     }
     let ev = i.symmetric_eigen().eigenvalues;
     if ev.min() <= 0.0 {
-        e.push(field, format!("must be positive definite; its principal moments are {:?} kg m^2", ev.as_slice()));
+        e.push(
+            field,
+            format!(
+                "must be positive definite; its principal moments are {:?} kg m^2",
+                ev.as_slice()
+            ),
+        );
         return;
     }
     let (a, b, c) = (ev[0], ev[1], ev[2]);
@@ -157,7 +177,10 @@ mod tests {
         assert_eq!(b.mass_kg, 4.0);
         assert!((b.com.z + 0.5).abs() < 1e-15);
         let expected = 1.0 * 3.0 / 4.0 * 4.0;
-        assert!((b.inertia[(0, 0)] - expected).abs() < 1e-12 && (b.inertia[(1, 1)] - expected).abs() < 1e-12);
+        assert!(
+            (b.inertia[(0, 0)] - expected).abs() < 1e-12
+                && (b.inertia[(1, 1)] - expected).abs() < 1e-12
+        );
         assert!(b.inertia[(2, 2)].abs() < 1e-12);
     }
 
@@ -165,12 +188,35 @@ mod tests {
     fn rejects_bad_inertia() {
         let mut d = point(1.0, [0.0; 3]);
         d.inertia_kg_m2 = Some([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
-        assert!(Body::from_description(&d, "payload").unwrap_err().to_string().contains("payload.inertia_kg_m2: must be symmetric"));
+        assert!(
+            Body::from_description(&d, "payload")
+                .unwrap_err()
+                .to_string()
+                .contains("payload.inertia_kg_m2: must be symmetric")
+        );
         d.inertia_kg_m2 = Some([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
-        assert!(Body::from_description(&d, "payload").unwrap_err().to_string().contains("positive definite"));
+        assert!(
+            Body::from_description(&d, "payload")
+                .unwrap_err()
+                .to_string()
+                .contains("positive definite")
+        );
         d.inertia_kg_m2 = Some([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 5.0]]);
-        assert!(Body::from_description(&d, "payload").unwrap_err().to_string().contains("triangle inequality"));
-        let bad = BodyDescription { mass_kg: Some(f64::NAN), ..Default::default() };
-        assert!(Body::from_description(&bad, "payload").unwrap_err().to_string().contains("payload.mass_kg"));
+        assert!(
+            Body::from_description(&d, "payload")
+                .unwrap_err()
+                .to_string()
+                .contains("triangle inequality")
+        );
+        let bad = BodyDescription {
+            mass_kg: Some(f64::NAN),
+            ..Default::default()
+        };
+        assert!(
+            Body::from_description(&bad, "payload")
+                .unwrap_err()
+                .to_string()
+                .contains("payload.mass_kg")
+        );
     }
 }

@@ -22,8 +22,14 @@ impl GasGroup {
     pub fn from_description(d: &GasGroupDescription, path: &str, e: &mut Errors) -> GasGroup {
         e.positive(&format!("{path}.volume_m3"), d.volume_m3);
         e.positive(&format!("{path}.pressure_pa"), d.pressure_pa);
-        e.positive(&format!("{path}.polytropic_exponent"), d.polytropic_exponent);
-        e.non_negative(&format!("{path}.ambient_pressure_pa"), d.ambient_pressure_pa);
+        e.positive(
+            &format!("{path}.polytropic_exponent"),
+            d.polytropic_exponent,
+        );
+        e.non_negative(
+            &format!("{path}.ambient_pressure_pa"),
+            d.ambient_pressure_pa,
+        );
         GasGroup {
             name: d.name.clone(),
             volume_m3: d.volume_m3,

@@ -16,6 +16,7 @@
 
 pub mod body;
 mod gas;
+pub mod payloads;
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -96,13 +97,18 @@ pub struct DynamicsModel {
 
 impl DynamicsModel {
     /// Build from the validated platform, an optional payload and the gravity (m/s^2).
-    pub fn new(model: &Platform, payload: Option<&Body>, gravity_m_s2: f64, external: WrenchDescription) -> Result<Self> {
+    pub fn new(
+        model: &Platform,
+        payload: Option<&Body>,
+        gravity_m_s2: f64,
+        external: WrenchDescription,
+    ) -> Result<Self> {
         let mut e = Errors::default();
-        e.non_negative("gravity_m_s2", gravity_m_s2);
+        e.non_negative("dynamics.gravity_m_s2", gravity_m_s2);
         let w = &external;
-        e.finite3("external_wrench.force_n", w.force_n);
-        e.finite3("external_wrench.moment_n_m", w.moment_n_m);
-        e.finite3("external_wrench.point_m", w.point_m);
+        e.finite3("dynamics.external_wrench.force_n", w.force_n);
+        e.finite3("dynamics.external_wrench.moment_n_m", w.moment_n_m);
+        e.finite3("dynamics.external_wrench.point_m", w.point_m);
         let own = match &model.description.body {
             Some(d) => Body::from_description(d, "platform.body")?,
             None => Body::NONE,
@@ -113,12 +119,16 @@ impl DynamicsModel {
             .gas_groups
             .iter()
             .enumerate()
-            .map(|(i, g)| GasGroup::from_description(g, &format!("platform.gas_groups[{i}]"), &mut e))
+            .map(|(i, g)| {
+                GasGroup::from_description(g, &format!("platform.gas_groups[{i}]"), &mut e)
+            })
             .collect::<Vec<_>>();
         let mut gas_of_leg = vec![None; model.legs.len()];
         for (i, leg) in model.legs.iter().enumerate() {
             if let Some(ActuatorDescription::GasSpring { group, area_m2 }) = &leg.actuator {
-                let found = group.as_ref().and_then(|g| gas.iter().position(|x| &x.name == g));
+                let found = group
+                    .as_ref()
+                    .and_then(|g| gas.iter().position(|x| &x.name == g));
                 match found {
                     Some(k) => gas_of_leg[i] = Some(k),
                     None => e.push(
@@ -142,7 +152,8 @@ impl DynamicsModel {
                     cylinder_com_m: m.cylinder.com_from_joint_m,
                     rod_mass_kg: m.rod.mass_kg,
                     rod_com_m: m.rod.com_from_joint_m,
-                    transverse_kg_m2: m.cylinder.inertia_transverse_kg_m2 + m.rod.inertia_transverse_kg_m2,
+                    transverse_kg_m2: m.cylinder.inertia_transverse_kg_m2
+                        + m.rod.inertia_transverse_kg_m2,
                 })
             })
             .collect();
@@ -166,8 +177,14 @@ impl DynamicsModel {
             .collect();
         let reactions = match &model.mobility {
             Mobility::Free => 0,
-            Mobility::Pivot { kind: PivotKind::Universal, .. } => 4,
-            Mobility::Pivot { kind: PivotKind::Spherical, .. } => 3,
+            Mobility::Pivot {
+                kind: PivotKind::Universal,
+                ..
+            } => 4,
+            Mobility::Pivot {
+                kind: PivotKind::Spherical,
+                ..
+            } => 3,
         };
         let unknowns = model.actuated.len() + reactions;
         if unknowns != 6 {
@@ -195,7 +212,9 @@ impl DynamicsModel {
 
     /// Legs without mass data (named in reports).
     pub fn massless_legs(&self) -> Vec<usize> {
-        (0..self.legs.len()).filter(|&i| self.legs[i].is_none()).collect()
+        (0..self.legs.len())
+            .filter(|&i| self.legs[i].is_none())
+            .collect()
     }
 }
 
@@ -228,15 +247,32 @@ impl DynamicsData {
 }
 
 /// The inverse dynamics at one motion state, with `kin` already solved for it.
-pub fn inverse(model: &Platform, dm: &DynamicsModel, m: &Motion, kin: &KinematicsData, out: &mut DynamicsData) -> Result<()> {
+pub fn inverse(
+    model: &Platform,
+    dm: &DynamicsModel,
+    m: &Motion,
+    kin: &KinematicsData,
+    out: &mut DynamicsData,
+) -> Result<()> {
     let mut w = body_wrench(dm, m);
     // Passive legs push with a force the pose fixes.
     gas::pressures(model, dm, kin, &mut out.gas_pressure);
     for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
         let v_p = m.velocity + m.angular_velocity.cross(&s.r);
-        let a_p = m.acceleration + m.angular_acceleration.cross(&s.r) + m.angular_velocity.cross(&m.angular_velocity.cross(&s.r));
+        let a_p = m.acceleration
+            + m.angular_acceleration.cross(&s.r)
+            + m.angular_velocity.cross(&m.angular_velocity.cross(&s.r));
         if let Some(li) = &dm.legs[i] {
-            let f = leg_force(li, s.length, &s.unit, s.rate, s.acceleration, &v_p, &a_p, &dm.gravity);
+            let f = leg_force(
+                li,
+                s.length,
+                &s.unit,
+                s.rate,
+                s.acceleration,
+                &v_p,
+                &a_p,
+                &dm.gravity,
+            );
             w += stack(&f, &s.r.cross(&f));
         }
         if !leg.actuated {
@@ -249,14 +285,21 @@ pub fn inverse(model: &Platform, dm: &DynamicsModel, m: &Motion, kin: &Kinematic
     out.wrench = w;
     let a = system_matrix(model, m, kin);
     let x = a.lu().solve(&w).ok_or_else(|| {
-        Error::invalid("", "the force system is singular at this pose: no finite actuator forces exist")
+        Error::invalid(
+            "",
+            "the force system is singular at this pose: no finite actuator forces exist",
+        )
     })?;
     for (k, &i) in model.actuated.iter().enumerate() {
         let fric = dm.friction[i].map_or(0.0, |f| f.force(kin.legs[i].rate));
         out.forces[i] = x[k] + fric;
     }
     let n = model.actuated.len();
-    out.reaction_force = if n < 6 { Vector3::new(x[n], x[n + 1], x[n + 2]) } else { Vector3::zeros() };
+    out.reaction_force = if n < 6 {
+        Vector3::new(x[n], x[n + 1], x[n + 2])
+    } else {
+        Vector3::zeros()
+    };
     out.reaction_torque = if n + 3 < 6 { x[n + 3] } else { 0.0 };
     Ok(())
 }
@@ -278,7 +321,10 @@ fn body_wrench(dm: &DynamicsModel, m: &Motion) -> Vector6<f64> {
     let e = &dm.external;
     let fe = Vector3::from(e.force_n);
     let pe = m.rotation * Vector3::from(e.point_m);
-    stack(&(force - fe), &(moment - pe.cross(&fe) - Vector3::from(e.moment_n_m)))
+    stack(
+        &(force - fe),
+        &(moment - pe.cross(&fe) - Vector3::from(e.moment_n_m)),
+    )
 }
 
 /// The force at the platform joint whose power equals the leg bodies' inertial and gravity
@@ -304,7 +350,9 @@ fn leg_force(
     let a2 = u * acc + du * (2.0 * rate) + ddu * (l - d2) - g;
     let s = a1 * (d1 * li.cylinder_mass_kg) + a2 * ((l - d2) * li.rod_mass_kg);
     let perp = s - u * u.dot(&s);
-    perp * inv_l + u * (li.rod_mass_kg * u.dot(&a2)) + alpha.cross(u) * (li.transverse_kg_m2 * inv_l)
+    perp * inv_l
+        + u * (li.rod_mass_kg * u.dot(&a2))
+        + alpha.cross(u) * (li.transverse_kg_m2 * inv_l)
 }
 
 /// Columns: the actuated legs' unit wrenches [u_i; r_i x u_i], then a pivot's reactions:
@@ -316,10 +364,18 @@ fn system_matrix(model: &Platform, m: &Motion, kin: &KinematicsData) -> Matrix6<
         let s = &kin.legs[i];
         a.set_column(k, &stack(&s.unit, &s.r.cross(&s.unit)));
     }
-    if let Mobility::Pivot { kind, center_platform, .. } = &model.mobility {
+    if let Mobility::Pivot {
+        kind,
+        center_platform,
+        ..
+    } = &model.mobility
+    {
         let n = model.actuated.len();
         let rc = m.rotation * center_platform;
-        for (j, e) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
+        for (j, e) in [Vector3::x(), Vector3::y(), Vector3::z()]
+            .iter()
+            .enumerate()
+        {
             a.set_column(n + j, &stack(e, &rc.cross(e)));
         }
         if *kind == PivotKind::Universal {
@@ -333,14 +389,20 @@ fn system_matrix(model: &Platform, m: &Motion, kin: &KinematicsData) -> Matrix6<
 
 /// Kinetic and potential energy of every body (J), for the power-balance check: platform body
 /// and leg bodies from their own velocities; gas energy not included.
-pub fn mechanical_energy(model: &Platform, dm: &DynamicsModel, m: &Motion, kin: &KinematicsData) -> f64 {
+pub fn mechanical_energy(
+    model: &Platform,
+    dm: &DynamicsModel,
+    m: &Motion,
+    kin: &KinematicsData,
+) -> f64 {
     let b = &dm.body;
     let c = m.rotation * b.com;
     let w = m.angular_velocity;
     let v_c = m.velocity + w.cross(&c);
     let inertia = m.rotation * b.inertia * m.rotation.transpose();
     let x_c = m.position + c;
-    let mut e = 0.5 * b.mass_kg * v_c.norm_squared() + 0.5 * w.dot(&(inertia * w)) - b.mass_kg * dm.gravity.dot(&x_c);
+    let mut e = 0.5 * b.mass_kg * v_c.norm_squared() + 0.5 * w.dot(&(inertia * w))
+        - b.mass_kg * dm.gravity.dot(&x_c);
     for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
         let Some(li) = &dm.legs[i] else { continue };
         let v_p = m.velocity + w.cross(&s.r);
@@ -351,7 +413,8 @@ pub fn mechanical_energy(model: &Platform, dm: &DynamicsModel, m: &Motion, kin: 
         let v2 = s.unit * s.rate + du * (s.length - d2);
         let x1 = leg.base + s.unit * d1;
         let x2 = leg.base + s.unit * (s.length - d2);
-        e += 0.5 * li.cylinder_mass_kg * v1.norm_squared() + 0.5 * li.rod_mass_kg * v2.norm_squared()
+        e += 0.5 * li.cylinder_mass_kg * v1.norm_squared()
+            + 0.5 * li.rod_mass_kg * v2.norm_squared()
             + 0.5 * li.transverse_kg_m2 * omega.norm_squared()
             - li.cylinder_mass_kg * dm.gravity.dot(&x1)
             - li.rod_mass_kg * dm.gravity.dot(&x2);

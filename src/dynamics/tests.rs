@@ -107,7 +107,13 @@ fn static_pose_carries_the_weight() {
     let massless = Platform::from_description(&d).unwrap();
     let body = payload(14_000.0, [0.3, 0.1, 1.2], [2e4, 3e4, 2.5e4]);
     for (p, legs_have_mass) in [(&massless, false), (&model, true)] {
-        let dm = DynamicsModel::new(p, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let dm = DynamicsModel::new(
+            p,
+            Some(&body),
+            STANDARD_GRAVITY,
+            WrenchDescription::default(),
+        )
+        .unwrap();
         let mut q = p.neutral;
         q[3] = 4f64.to_radians();
         q[5] = -7f64.to_radians();
@@ -116,16 +122,30 @@ fn static_pose_carries_the_weight() {
         kinematics::inverse(p, &m, &mut kin);
         let mut out = DynamicsData::new(p, &dm);
         inverse(p, &dm, &m, &kin, &mut out).unwrap();
-        let total: Vector3<f64> = kin.legs.iter().zip(&out.forces).map(|(s, f)| s.unit * *f).sum();
+        let total: Vector3<f64> = kin
+            .legs
+            .iter()
+            .zip(&out.forces)
+            .map(|(s, f)| s.unit * *f)
+            .sum();
         if !legs_have_mass {
             let c = m.rotation * body.com;
             assert!((total - Vector3::new(0.0, 0.0, 14_000.0 * STANDARD_GRAVITY)).norm() < 1e-6);
-            let moment: Vector3<f64> = kin.legs.iter().zip(&out.forces).map(|(s, f)| (s.r - c).cross(&s.unit) * *f).sum();
+            let moment: Vector3<f64> = kin
+                .legs
+                .iter()
+                .zip(&out.forces)
+                .map(|(s, f)| (s.r - c).cross(&s.unit) * *f)
+                .sum();
             assert!(moment.norm() < 1e-6, "{moment}");
         } else {
             // The legs' own weight is partly carried by the base joints: the legs push less
             // than the payload plus legs weigh, more than the payload alone.
-            assert!(total.z > 14_000.0 * STANDARD_GRAVITY && total.z < (14_000.0 + 6.0 * 210.0) * STANDARD_GRAVITY, "{total}");
+            assert!(
+                total.z > 14_000.0 * STANDARD_GRAVITY
+                    && total.z < (14_000.0 + 6.0 * 210.0) * STANDARD_GRAVITY,
+                "{total}"
+            );
         }
     }
 }
@@ -148,25 +168,49 @@ fn vanishing_leg_masses_give_massless_forces() {
     };
     let body = payload(500.0, [0.0, 0.0, 0.4], [60.0, 60.0, 90.0]);
     let q0 = with(0.0).neutral;
-    let (q, qd, qdd) = smooth(&q0, &[0.1, 0.05, 0.1, 0.05, 0.03, 0.04], &[2.0, 1.0, 3.0, 2.5, 1.5, 1.0], &[0.3; 6], 0.7);
+    let (q, qd, qdd) = smooth(
+        &q0,
+        &[0.1, 0.05, 0.1, 0.05, 0.03, 0.04],
+        &[2.0, 1.0, 3.0, 2.5, 1.5, 1.0],
+        &[0.3; 6],
+        0.7,
+    );
     let reference = {
         let m = with(0.0);
-        let dm = DynamicsModel::new(&m, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let dm = DynamicsModel::new(
+            &m,
+            Some(&body),
+            STANDARD_GRAVITY,
+            WrenchDescription::default(),
+        )
+        .unwrap();
         assert_eq!(dm.massless_legs().len(), 6);
         eval(&m, &dm, &q, &qd, &qdd).forces
     };
     // The forces are linear in the leg masses: the gap to massless shrinks with them.
     let gap = |scale: f64| {
         let m = with(scale);
-        let dm = DynamicsModel::new(&m, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let dm = DynamicsModel::new(
+            &m,
+            Some(&body),
+            STANDARD_GRAVITY,
+            WrenchDescription::default(),
+        )
+        .unwrap();
         let f = eval(&m, &dm, &q, &qd, &qdd).forces;
-        f.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+        f.iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     };
     let full = gap(1.0);
     assert!(full > 100.0, "550 kg legs matter: {full}");
     for scale in [1e-3, 1e-6, 1e-9] {
         let g = gap(scale);
-        assert!((g / full - scale).abs() < 1e-6 * scale + 1e-12, "scale {scale}: {g} vs {full}");
+        assert!(
+            (g / full - scale).abs() < 1e-6 * scale + 1e-12,
+            "scale {scale}: {g} vs {full}"
+        );
     }
 }
 
@@ -177,11 +221,20 @@ fn two_dof_moment_balance_about_the_pivot() {
     let model = presets::platform("two-dof-universal").unwrap();
     // Platform 4.52 kg at 260 mm above the cross, load 17.32 kg at 421.1 mm (Table 1), in P
     // whose origin is 207.9 mm above the cross.
-    let platform = payload(4.52, [0.0, 0.0, 0.260 - 0.2079], [75.7e-3, 75.7e-3, 16.9e-3]);
-    let load = payload(17.32, [0.0, 0.0, 0.4211 - 0.2079], [53.6e-3, 53.6e-3, 45.8e-3]);
-    let body = Body::combine(&[platform, load]);
-    let dm = DynamicsModel::new(&model, Some(&body), 9.81, WrenchDescription::default()).unwrap();
-    let Mobility::Pivot { center_base, center_platform, .. } = model.mobility.clone() else { panic!() };
+    // The preset carries the platform (4.52 kg); the load is the payload preset.
+    let load =
+        Body::from_description(&payloads::get("two-dof-load").unwrap().body, "payload").unwrap();
+    let dm = DynamicsModel::new(&model, Some(&load), 9.81, WrenchDescription::default()).unwrap();
+    let body = dm.body;
+    assert!((body.mass_kg - (4.52 + 17.32)).abs() < 1e-12);
+    let Mobility::Pivot {
+        center_base,
+        center_platform,
+        ..
+    } = model.mobility.clone()
+    else {
+        panic!()
+    };
     let theta = 10f64.to_radians();
     for i in 0..200 {
         let t = i as f64 * 0.01;
@@ -196,8 +249,22 @@ fn two_dof_moment_balance_about_the_pivot() {
         let (ap, bp) = ab(t + h);
         let (am, bm) = ab(t - h);
         let q = [0.0, 0.0, model.neutral[2], a, b, 0.0];
-        let qd = [0.0, 0.0, 0.0, (ap - am) / (2.0 * h), (bp - bm) / (2.0 * h), 0.0];
-        let qdd = [0.0, 0.0, 0.0, (ap - 2.0 * a + am) / (h * h), (bp - 2.0 * b + bm) / (h * h), 0.0];
+        let qd = [
+            0.0,
+            0.0,
+            0.0,
+            (ap - am) / (2.0 * h),
+            (bp - bm) / (2.0 * h),
+            0.0,
+        ];
+        let qdd = [
+            0.0,
+            0.0,
+            0.0,
+            (ap - 2.0 * a + am) / (h * h),
+            (bp - 2.0 * b + bm) / (h * h),
+            0.0,
+        ];
         let m = model.motion(&q, &qd, &qdd);
         let mut kin = KinematicsData::new(&model);
         kinematics::inverse(&model, &m, &mut kin);
@@ -218,9 +285,18 @@ fn two_dof_moment_balance_about_the_pivot() {
         }
         let axes = model.pivot_axes(&m);
         moment += axes[0].cross(&axes[1]).normalize() * out.reaction_torque;
-        assert!((moment - dh).norm() < 1e-9 * (1.0 + dh.norm()), "t = {t}: {moment} vs {dh}");
+        assert!(
+            (moment - dh).norm() < 1e-9 * (1.0 + dh.norm()),
+            "t = {t}: {moment} vs {dh}"
+        );
         // And the forces: the pivot takes what the actuators do not.
-        let total: Vector3<f64> = kin.legs.iter().zip(&out.forces).map(|(s, f)| s.unit * *f).sum::<Vector3<f64>>() + out.reaction_force;
+        let total: Vector3<f64> = kin
+            .legs
+            .iter()
+            .zip(&out.forces)
+            .map(|(s, f)| s.unit * *f)
+            .sum::<Vector3<f64>>()
+            + out.reaction_force;
         let a_c = m.angular_acceleration.cross(&d) + w.cross(&w.cross(&d));
         assert!((total - (a_c - dm.gravity) * body.mass_kg).norm() < 1e-9 * body.mass_kg * 10.0);
     }
@@ -237,9 +313,27 @@ fn friction_adds_to_the_actuator_force() {
     let with = Platform::from_description(&d).unwrap();
     let without = presets::platform("flight-simulator").unwrap();
     let body = payload(10_000.0, [0.0, 0.0, 1.0], [1e4, 1e4, 1e4]);
-    let (q, qd, qdd) = smooth(&without.neutral, &[0.0, 0.0, 0.2, 0.0, 0.0, 0.0], &[1.0; 6], &[0.0; 6], 0.0);
-    let f1 = eval(&with, &DynamicsModel::new(&with, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap(), &q, &qd, &qdd);
-    let f0 = eval(&without, &DynamicsModel::new(&without, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap(), &q, &qd, &qdd);
+    let (q, qd, qdd) = smooth(
+        &without.neutral,
+        &[0.0, 0.0, 0.2, 0.0, 0.0, 0.0],
+        &[1.0; 6],
+        &[0.0; 6],
+        0.0,
+    );
+    let f1 = eval(
+        &with,
+        &DynamicsModel::new(&with, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap(),
+        &q,
+        &qd,
+        &qdd,
+    );
+    let f0 = eval(
+        &without,
+        &DynamicsModel::new(&without, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap(),
+        &q,
+        &qd,
+        &qdd,
+    );
     for i in 0..6 {
         let r = f1.rates[i];
         let expected = 500.0 * (r / 0.01).tanh() + 2000.0 * r;
