@@ -46,6 +46,42 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    // The dynamic check: two-body legs, three gas springs on one reservoir, the 33 870 kg
+    // top assembly; per sample the 6x6 force system is solved.
+    let body = hexguard::dynamics::Body::from_description(
+        &hexguard::dynamics::payloads::get("6x3-top-assembly")
+            .unwrap()
+            .body,
+        "payload",
+    )
+    .unwrap();
+    let dm = hexguard::dynamics::DynamicsModel::new(
+        model,
+        Some(&body),
+        hexguard::dynamics::STANDARD_GRAVITY,
+        Default::default(),
+    )
+    .unwrap();
+    let mut g = c.benchmark_group("dynamic_check_6x3_tc1_60s_1khz");
+    g.throughput(Throughput::Elements(tr.len() as u64));
+    g.sample_size(30);
+    g.bench_function("check_with_forces", |b| {
+        b.iter(|| {
+            let r = check::run_with(
+                model,
+                Some(&dm),
+                &tr,
+                &options,
+                input.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap();
+            assert!(r.dynamics.is_some());
+            r
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench);
