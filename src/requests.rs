@@ -628,6 +628,9 @@ pub struct DynamicsResponse {
     pub moving_mass_kg: f64,
     /// Legs without mass data, treated as massless.
     pub massless_legs: Vec<String>,
+    /// Per gas group, the reservoir pressure that leaves the least static load on the
+    /// actuated legs at the neutral pose, for this payload.
+    pub precharge: Vec<dynamics::Precharge>,
     pub results: Vec<StateForces>,
 }
 
@@ -709,6 +712,9 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
             .massless_legs()
             .iter()
             .map(|&i| model.legs[i].name.clone())
+            .collect(),
+        precharge: (0..dm.gas.len())
+            .filter_map(|k| dynamics::precharge(&model, &dm, k))
             .collect(),
         results,
     })

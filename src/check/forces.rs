@@ -56,6 +56,9 @@ pub struct DynamicsSummary {
     /// Samples where the force system was singular (no finite forces); those samples are
     /// left out of the force peaks and are singularity violations.
     pub singular_samples: usize,
+    /// Advice: per gas group, the reservoir pressure that would leave the least static load
+    /// on the actuated legs at the neutral pose with this payload.
+    pub precharge: Vec<crate::dynamics::Precharge>,
 }
 
 pub(super) struct ForceMonitors<'a> {
@@ -191,6 +194,9 @@ impl<'a> ForceMonitors<'a> {
                 })
                 .collect(),
             singular_samples: self.singular,
+            precharge: (0..self.dm.gas.len())
+                .filter_map(|k| dynamics::precharge(model, self.dm, k))
+                .collect(),
         }
     }
 }

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 pub use body::{Body, BodyDescription};
-pub use gas::GasGroup;
+pub use gas::{GasGroup, Precharge, precharge};
 
 use crate::description::{ActuatorDescription, PivotKind};
 use crate::error::{Error, Errors, Result};

@@ -340,3 +340,36 @@ fn friction_adds_to_the_actuator_force() {
         assert!((f1.forces[i] - f0.forces[i] - expected).abs() < 1e-6, "{i}");
     }
 }
+
+/// The pre-charge zeroes the static load on the six hydraulic legs of the 6x3 platform
+/// (radial gas springs and a centred payload leave one common force to cancel), and it grows
+/// with the payload as Figure 21 of the report does.
+#[test]
+fn precharge_cancels_the_static_hydraulic_load() {
+    let model = presets::platform("hexapod-6x3").unwrap();
+    let at = |mass: f64| {
+        let body = payload(mass, [0.0, 0.0, -1.8175], [3.6773e6, 3.6748e6, 5.5416e6]);
+        let dm = DynamicsModel::new(
+            &model,
+            Some(&body),
+            STANDARD_GRAVITY,
+            WrenchDescription::default(),
+        )
+        .unwrap();
+        let p = precharge(&model, &dm, 0).unwrap();
+        let mut trial = dm.clone();
+        trial.gas[0].pressure_pa = p.pressure_pa;
+        let m = model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]);
+        let mut kin = KinematicsData::new(&model);
+        kinematics::inverse(&model, &m, &mut kin);
+        let mut out = DynamicsData::new(&model, &trial);
+        inverse(&model, &trial, &m, &kin, &mut out).unwrap();
+        for &i in &model.actuated {
+            assert!(out.forces[i].abs() < 1e-6, "leg {i}: {}", out.forces[i]);
+        }
+        assert!(p.residual_force_n < 1e-6);
+        p.pressure_pa
+    };
+    let (light, heavy) = (at(25_000.0), at(40_000.0));
+    assert!(heavy > light * 1.3, "{light} {heavy}");
+}
