@@ -59,6 +59,10 @@ impl Leg {
     /// pneumatic likewise with head and rod areas and the exhaust pressure; electric and given
     /// directly. Gas springs have none (their force follows from the pose).
     pub fn capacity_n(&self) -> Option<(f64, f64)> {
+        // Supply on the push (pull) side, return on the other: p_s A_1 - p_r A_2 and back.
+        let two_chamber = |p_s: f64, a_push: f64, p_r: f64, a_pull: f64| {
+            Some((p_s * a_push - p_r * a_pull, p_s * a_pull - p_r * a_push))
+        };
         match self.actuator.as_ref()? {
             ActuatorDescription::Hydraulic {
                 bore_area_m2,
@@ -66,19 +70,23 @@ impl Leg {
                 supply_pressure_pa,
                 tank_pressure_pa,
                 ..
-            } => Some((
-                supply_pressure_pa * bore_area_m2 - tank_pressure_pa * annulus_area_m2,
-                supply_pressure_pa * annulus_area_m2 - tank_pressure_pa * bore_area_m2,
-            )),
+            } => two_chamber(
+                *supply_pressure_pa,
+                *bore_area_m2,
+                *tank_pressure_pa,
+                *annulus_area_m2,
+            ),
             ActuatorDescription::Pneumatic {
                 head_area_m2,
                 rod_area_m2,
                 supply_pressure_pa,
                 exhaust_pressure_pa,
-            } => Some((
-                supply_pressure_pa * head_area_m2 - exhaust_pressure_pa * rod_area_m2,
-                supply_pressure_pa * rod_area_m2 - exhaust_pressure_pa * head_area_m2,
-            )),
+            } => two_chamber(
+                *supply_pressure_pa,
+                *head_area_m2,
+                *exhaust_pressure_pa,
+                *rod_area_m2,
+            ),
             ActuatorDescription::Electric {
                 max_push_n,
                 max_pull_n,

@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::forward;
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
-use crate::pose::{Coords, DOF_NAMES};
+use crate::pose::{Coords, DOF_NAMES, Motion};
 use crate::presets;
 use crate::trajectory::{AngleUnit, Trajectory, TrajectoryInput, TrajectoryLimits, free_names};
 
@@ -418,6 +418,39 @@ fn check_dofs(
     Ok(())
 }
 
+/// The field path of item `i`: `one` for a single item, `many[i]` in a batch.
+fn item_field(single: bool, one: &str, many: &str, i: usize) -> String {
+    if single {
+        one.to_string()
+    } else {
+        format!("{many}[{i}]")
+    }
+}
+
+/// The absolute coordinates and motion state of a caller's pose, rates and accelerations.
+fn motion_of(
+    model: &Platform,
+    p: &PoseInput,
+    absolute: bool,
+    unit: AngleUnit,
+    field: &str,
+) -> Result<(Coords, Motion)> {
+    let q = absolute_coords(
+        model,
+        &p.pose.to_si(unit),
+        absolute,
+        &format!("{field}.pose"),
+    )?;
+    let qd = rates(model, &p.velocity, unit, &format!("{field}.velocity"))?;
+    let qdd = rates(
+        model,
+        &p.acceleration,
+        unit,
+        &format!("{field}.acceleration"),
+    )?;
+    Ok((q, model.motion(&q, &qd, &qdd)))
+}
+
 /// Answer an inverse-kinematics request.
 pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse> {
     let model = req.platform.resolve()?;
@@ -427,25 +460,8 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
     let mut data = KinematicsData::new(&model);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
-        let field = if req.pose.is_some() {
-            "pose".to_string()
-        } else {
-            format!("poses[{i}]")
-        };
-        let q = absolute_coords(
-            &model,
-            &p.pose.to_si(unit),
-            req.absolute,
-            &format!("{field}.pose"),
-        )?;
-        let qd = rates(&model, &p.velocity, unit, &format!("{field}.velocity"))?;
-        let qdd = rates(
-            &model,
-            &p.acceleration,
-            unit,
-            &format!("{field}.acceleration"),
-        )?;
-        let m = model.motion(&q, &qd, &qdd);
+        let field = item_field(req.pose.is_some(), "pose", "poses", i);
+        let (q, m) = motion_of(&model, p, req.absolute, unit, &field)?;
         kinematics::inverse(&model, &m, &mut data);
         let kappa = kinematics::condition_number(&model, &m, &mut data);
         let legs = model
@@ -658,25 +674,8 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
     let mut out = DynamicsData::new(&model, &dm);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
-        let field = if req.state.is_some() {
-            "state".to_string()
-        } else {
-            format!("states[{i}]")
-        };
-        let q = absolute_coords(
-            &model,
-            &p.pose.to_si(unit),
-            req.absolute,
-            &format!("{field}.pose"),
-        )?;
-        let qd = rates(&model, &p.velocity, unit, &format!("{field}.velocity"))?;
-        let qdd = rates(
-            &model,
-            &p.acceleration,
-            unit,
-            &format!("{field}.acceleration"),
-        )?;
-        let m = model.motion(&q, &qd, &qdd);
+        let field = item_field(req.state.is_some(), "state", "states", i);
+        let (_, m) = motion_of(&model, p, req.absolute, unit, &field)?;
         kinematics::inverse(&model, &m, &mut kin);
         dynamics::inverse(&model, &dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
         let legs = model
