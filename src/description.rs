@@ -45,6 +45,29 @@ pub struct PlatformDescription {
     /// Gas reservoirs shared by `gas_spring` legs (by `group` name).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub gas_groups: Vec<GasGroupDescription>,
+    /// The hydraulic supply of the hydraulic legs: pumps and accumulators on a ring main.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydraulic_supply: Option<HydraulicSupplyDescription>,
+}
+
+/// Pumps and accumulators feeding the hydraulic legs (the 6x3 report's ring main). The demand
+/// is sum_i A_i |l'_i| (bore area when extending, annulus when retracting); what the pumps do
+/// not deliver comes out of the accumulators, whose gas (isothermal, p V = p_0 V_0) sets the
+/// supply pressure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HydraulicSupplyDescription {
+    /// Pump delivery (m^3/s), taken as constant at the supply pressure.
+    pub pump_flow_m3_s: f64,
+    /// Pressure the accumulators are charged to, and start at (Pa).
+    pub supply_pressure_pa: f64,
+    /// Total accumulator volume (m^3).
+    pub accumulator_volume_m3: f64,
+    /// Accumulator gas pre-charge (Pa): below it they are empty.
+    pub precharge_pa: f64,
+    /// Lowest acceptable supply pressure (Pa); default the pre-charge (accumulators empty).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_pressure_pa: Option<f64>,
 }
 
 /// A gas reservoir shared by gas-spring legs: p = p_0 (V_0 / V)^n, V = V_0 + sum_k A_k s_k,

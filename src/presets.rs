@@ -177,6 +177,7 @@ fn wood(stroke_m: f64) -> PlatformDescription {
         characteristic_length_m: None,
         body: None,
         gas_groups: Vec::new(),
+        hydraulic_supply: None,
     }
 }
 
@@ -228,6 +229,7 @@ fn natural_frequency() -> PlatformDescription {
         characteristic_length_m: None,
         body: None,
         gas_groups: Vec::new(),
+        hydraulic_supply: None,
     }
 }
 
@@ -331,6 +333,10 @@ fn hexapod_6x3() -> PlatformDescription {
             "annulus area from an assumed 100 mm rod; tank pressure 0 (gauge)".into(),
             "upper leg (rod) centres of mass 1.0 m from the platform joint (not in the report)"
                 .into(),
+            "supply: the pumps' 5550 l/min taken as constant (the report gives it at 72 bar, \
+             the corner of its curve); accumulators isothermal from 80 bar; the valves' no-load \
+             flow is not in the report, so the valve envelope is not checked"
+                .into(),
             "pneumatics: one reservoir of 1500 l at the settled pose (rods retracted) at 13 bar \
              read as gauge (14.01 bar absolute), adiabatic n = 1.4, 829 cm^2 pistons; the top \
              assembly is the payload preset 6x3-top-assembly"
@@ -351,6 +357,14 @@ fn hexapod_6x3() -> PlatformDescription {
             polytropic_exponent: 1.4,
             ambient_pressure_pa: atmosphere_pa(),
         }],
+        // 15 pumps: 5550 l/min at 72 bar; 12 accumulators of 51 l pre-charged to 45 bar.
+        hydraulic_supply: Some(HydraulicSupplyDescription {
+            pump_flow_m3_s: 5.55 / 60.0,
+            supply_pressure_pa: 80e5,
+            accumulator_volume_m3: 12.0 * 0.051,
+            precharge_pa: 45e5,
+            min_pressure_pa: None,
+        }),
     }
 }
 
@@ -419,6 +433,7 @@ fn two_dof() -> PlatformDescription {
             parts: Vec::new(),
         }),
         gas_groups: Vec::new(),
+        hydraulic_supply: None,
     }
 }
 
@@ -483,6 +498,7 @@ fn flight_simulator() -> PlatformDescription {
         characteristic_length_m: None,
         body: None,
         gas_groups: Vec::new(),
+        hydraulic_supply: None,
     }
 }
 

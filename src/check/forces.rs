@@ -6,6 +6,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
+use crate::description::ActuatorDescription;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::kinematics::KinematicsData;
 use crate::model::Platform;
@@ -36,6 +37,33 @@ pub struct LegForces {
     pub margin_pull_n: Option<f64>,
 }
 
+/// The valve envelope of one hydraulic leg: the largest ratio of the flow its motion needs to
+/// what the fully open valve passes at the load, Q = K_q sqrt(1 - P_L / P_s).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ValveUse {
+    pub leg: usize,
+    pub name: String,
+    /// Largest flow ratio (1 = on the valve parabola).
+    pub max_flow_ratio: f64,
+    pub max_time_s: f64,
+}
+
+/// The hydraulic supply along the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SupplyUse {
+    /// Largest total flow the hydraulic legs need (m^3/s), and when.
+    pub peak_demand_m3_s: f64,
+    pub peak_demand_time_s: f64,
+    /// Pump delivery (m^3/s).
+    pub pump_flow_m3_s: f64,
+    /// Lowest supply pressure (Pa; 0 once the accumulators are empty), and when.
+    pub min_pressure_pa: f64,
+    pub min_pressure_time_s: f64,
+    /// Least oil left in the accumulators (m^3) of the usable volume at supply pressure.
+    pub min_oil_m3: f64,
+    pub usable_oil_m3: f64,
+}
+
 /// Pressure range of a gas group (Pa, absolute).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct GasRange {
@@ -59,6 +87,58 @@ pub struct DynamicsSummary {
     /// Advice: per gas group, the reservoir pressure that would leave the least static load
     /// on the actuated legs at the neutral pose with this payload.
     pub precharge: Vec<crate::dynamics::Precharge>,
+    /// Hydraulic legs whose valve no-load flow is known.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub valves: Vec<ValveUse>,
+    /// The platform's hydraulic supply, when described.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub supply: Option<SupplyUse>,
+}
+
+/// Areas and pressures of a hydraulic leg's valve.
+#[derive(Debug, Clone, Copy)]
+struct Valve {
+    bore_m2: f64,
+    annulus_m2: f64,
+    supply_pa: f64,
+    no_load_flow_m3_s: f64,
+}
+
+impl Valve {
+    /// Flow needed over flow available at this force and rate (f > 0 pushes, l' > 0 extends).
+    fn ratio(&self, force: f64, rate: f64) -> f64 {
+        // Extending: oil into the bore side against P_L = f / A_bore; retracting: into the
+        // annulus against P_L = -f / A_annulus.
+        let (area, load) = if rate >= 0.0 {
+            (self.bore_m2, force / self.bore_m2)
+        } else {
+            (self.annulus_m2, -force / self.annulus_m2)
+        };
+        let need = area * rate.abs();
+        let room = 1.0 - load / self.supply_pa;
+        if need == 0.0 {
+            return 0.0;
+        }
+        if room <= 0.0 {
+            return crate::conditioning::SINGULAR; // no flow at all against this load
+        }
+        need / (self.no_load_flow_m3_s * room.sqrt())
+    }
+}
+
+/// A leg's valve, its interval tracker, and its peak ratio with time.
+type ValveMonitor = (Valve, Tracker, (f64, f64));
+
+/// Oil bookkeeping of pumps and accumulators.
+struct Supply {
+    pump: f64,
+    p0: f64,
+    volume: f64,
+    oil_max: f64,
+    oil: f64,
+    last_t: Option<f64>,
+    tracker: Tracker,
+    use_: SupplyUse,
 }
 
 pub(super) struct ForceMonitors<'a> {
@@ -69,6 +149,8 @@ pub(super) struct ForceMonitors<'a> {
     peaks: Vec<[(f64, f64); 2]>,
     gas: Vec<(f64, f64)>,
     singular: usize,
+    valves: Vec<Option<ValveMonitor>>,
+    supply: Option<Supply>,
 }
 
 impl<'a> ForceMonitors<'a> {
@@ -103,7 +185,108 @@ impl<'a> ForceMonitors<'a> {
             peaks: vec![[(0.0, 0.0); 2]; model.legs.len()],
             gas: vec![(f64::INFINITY, f64::NEG_INFINITY); dm.gas.len()],
             singular: 0,
+            valves: model
+                .legs
+                .iter()
+                .enumerate()
+                .map(|(i, l)| match &l.actuator {
+                    Some(ActuatorDescription::Hydraulic {
+                        bore_area_m2,
+                        annulus_area_m2,
+                        supply_pressure_pa,
+                        no_load_flow_m3_s: Some(q),
+                        ..
+                    }) if l.actuated => {
+                        let v = Valve {
+                            bore_m2: *bore_area_m2,
+                            annulus_m2: *annulus_area_m2,
+                            supply_pa: *supply_pressure_pa,
+                            no_load_flow_m3_s: *q,
+                        };
+                        tracker(i, ViolationKind::ValveFlow, Some(1.0)).map(|mut t| {
+                            t.info.unit = "1";
+                            (v, t, (0.0, 0.0))
+                        })
+                    }
+                    _ => None,
+                })
+                .collect(),
+            supply: model.description.hydraulic_supply.as_ref().map(|h| {
+                let oil_max = h.accumulator_volume_m3
+                    * (1.0 - h.precharge_pa / h.supply_pressure_pa).max(0.0);
+                let min_p = h.min_pressure_pa.unwrap_or(h.precharge_pa);
+                Supply {
+                    pump: h.pump_flow_m3_s,
+                    p0: h.precharge_pa,
+                    volume: h.accumulator_volume_m3,
+                    oil_max,
+                    oil: oil_max,
+                    last_t: None,
+                    tracker: Tracker::new(MonitorInfo {
+                        kind: ViolationKind::SupplyPressure,
+                        leg: None,
+                        leg_name: None,
+                        limit: min_p,
+                        unit: "Pa",
+                        scale: 1.0,
+                        hard_excess: None,
+                    }),
+                    use_: SupplyUse {
+                        peak_demand_m3_s: 0.0,
+                        peak_demand_time_s: 0.0,
+                        pump_flow_m3_s: h.pump_flow_m3_s,
+                        min_pressure_pa: h.supply_pressure_pa,
+                        min_pressure_time_s: 0.0,
+                        min_oil_m3: oil_max,
+                        usable_oil_m3: oil_max,
+                    },
+                }
+            }),
         }
+    }
+
+    /// Flow demand of the hydraulic legs, and the accumulators' answer to it.
+    fn step_supply(&mut self, model: &Platform, kin: &KinematicsData, t: f64, sink: &mut Sink) {
+        let Some(sup) = &mut self.supply else { return };
+        let demand: f64 = model
+            .legs
+            .iter()
+            .zip(&kin.legs)
+            .filter_map(|(l, s)| match &l.actuator {
+                Some(ActuatorDescription::Hydraulic {
+                    bore_area_m2,
+                    annulus_area_m2,
+                    ..
+                }) if l.actuated => Some(if s.rate >= 0.0 {
+                    bore_area_m2 * s.rate
+                } else {
+                    -annulus_area_m2 * s.rate
+                }),
+                _ => None,
+            })
+            .sum();
+        let dt = sup.last_t.map_or(0.0, |last| t - last);
+        sup.last_t = Some(t);
+        // Pumps fill up to the relief at supply pressure; the legs draw what they need.
+        sup.oil = (sup.oil + (sup.pump - demand) * dt).min(sup.oil_max);
+        let pressure = if sup.oil >= 0.0 {
+            sup.p0 * sup.volume / (sup.volume - sup.oil)
+        } else {
+            0.0
+        };
+        let u = &mut sup.use_;
+        if demand > u.peak_demand_m3_s {
+            u.peak_demand_m3_s = demand;
+            u.peak_demand_time_s = t;
+        }
+        if pressure < u.min_pressure_pa {
+            u.min_pressure_pa = pressure;
+            u.min_pressure_time_s = t;
+        }
+        u.min_oil_m3 = u.min_oil_m3.min(sup.oil.max(0.0));
+        let limit = sup.tracker.info.limit;
+        sup.tracker.step(t, pressure, limit - pressure, sink);
+        sup.oil = sup.oil.max(0.0);
     }
 
     /// Solve the forces of this sample and feed the monitors; false if the system was singular.
@@ -141,12 +324,28 @@ impl<'a> ForceMonitors<'a> {
             g.0 = g.0.min(p);
             g.1 = g.1.max(p);
         }
+        for (i, v) in self.valves.iter_mut().enumerate() {
+            if let Some((valve, tr, peak)) = v {
+                let r = valve.ratio(self.data.forces[i], kin.legs[i].rate);
+                if r > peak.0 {
+                    *peak = (r, t);
+                }
+                tr.step(t, r, r - 1.0, sink);
+            }
+        }
+        self.step_supply(model, kin, t, sink);
         true
     }
 
     pub fn close(&mut self, sink: &mut Sink) {
         for tr in self.push.iter_mut().chain(self.pull.iter_mut()).flatten() {
             tr.close(sink);
+        }
+        for (_, tr, _) in self.valves.iter_mut().flatten() {
+            tr.close(sink);
+        }
+        if let Some(s) = &mut self.supply {
+            s.tracker.close(sink);
         }
     }
 
@@ -197,6 +396,20 @@ impl<'a> ForceMonitors<'a> {
             precharge: (0..self.dm.gas.len())
                 .filter_map(|k| dynamics::precharge(model, self.dm, k))
                 .collect(),
+            valves: self
+                .valves
+                .iter()
+                .enumerate()
+                .filter_map(|(i, v)| {
+                    v.as_ref().map(|(_, _, peak)| ValveUse {
+                        leg: i + 1,
+                        name: model.legs[i].name.clone(),
+                        max_flow_ratio: peak.0,
+                        max_time_s: peak.1,
+                    })
+                })
+                .collect(),
+            supply: self.supply.as_ref().map(|s| s.use_.clone()),
         }
     }
 }

@@ -26,6 +26,11 @@ pub enum ViolationKind {
     ForcePush,
     /// Required pull force above the actuator's pull capacity.
     ForcePull,
+    /// Flow the leg needs over what its valve passes at that load (ratio > 1): the load
+    /// locus outside the valve parabola Q = K_q sqrt(1 - P_L / P_s).
+    ValveFlow,
+    /// Hydraulic supply pressure below its minimum: pumps and accumulators cannot keep up.
+    SupplyPressure,
 }
 
 impl ViolationKind {
@@ -40,6 +45,8 @@ impl ViolationKind {
             ViolationKind::Singularity => "singularity",
             ViolationKind::ForcePush => "force_push",
             ViolationKind::ForcePull => "force_pull",
+            ViolationKind::ValveFlow => "valve_flow",
+            ViolationKind::SupplyPressure => "supply_pressure",
         }
     }
 }
@@ -68,7 +75,7 @@ pub struct Violation {
     pub limit: f64,
     /// How far beyond the limit the peak went (in `unit`, > 0).
     pub excess: f64,
-    /// Unit of peak, limit and excess: m, m/s, m/s^2, deg, rad, N or 1.
+    /// Unit of peak, limit and excess: m, m/s, m/s^2, deg, rad, N, Pa or 1.
     pub unit: &'static str,
     /// For stroke violations: the peak went past the mechanical end stop as well, not only
     /// the usable-stroke margin: the pose cannot be reached at all.

@@ -20,7 +20,7 @@ use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
 use crate::trajectory::{AngleUnit, Trajectory};
 
-pub use forces::{DynamicsSummary, GasRange, LegForces};
+pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
 pub use intervals::{Violation, ViolationKind};
 pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
 

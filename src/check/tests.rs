@@ -1,4 +1,5 @@
 use super::*;
+use crate::kinematics::KinematicsData;
 use crate::presets;
 use crate::trajectory::analytic::{AnalyticTrajectory, DofMotion, Sinusoid};
 use crate::trajectory::{TrajectoryInput, TrajectoryLimits};
@@ -251,4 +252,164 @@ fn a_past_deadline_stops_the_check() {
     )
     .unwrap_err();
     assert!(matches!(e, Error::DeadlineExceeded { .. }));
+}
+
+/// With the pumps off, the accumulators give up exactly the oil the hydraulic legs swept:
+/// sum_i A_bore,i (l_i(end) - l_i(start)) for a pure extension; the pressure follows
+/// p = p_0 V / (V - V_oil), and running dry is a supply_pressure violation.
+#[test]
+fn accumulators_give_the_swept_oil() {
+    let mut d = crate::presets::description("flight-simulator").unwrap();
+    d.hydraulic_supply = Some(crate::description::HydraulicSupplyDescription {
+        pump_flow_m3_s: 0.0,
+        supply_pressure_pa: 207e5,
+        accumulator_volume_m3: 0.2,
+        precharge_pa: 100e5,
+        min_pressure_pa: None,
+    });
+    let model = Platform::from_description(&d).unwrap();
+    // Heave up at constant speed 0.1 m/s for 2 s (rows with exact rates).
+    let rows: Vec<f64> = (0..=200)
+        .flat_map(|i| {
+            let t = i as f64 * 0.01;
+            let mut r = vec![t, 0.0, 0.0, 0.1 * t, 0.0, 0.0, 0.0];
+            r.extend([0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
+            r.extend([0.0; 6]);
+            r
+        })
+        .collect();
+    let input = TrajectoryInput {
+        absolute: false,
+        angle_unit: AngleUnit::Deg,
+        rows: Some(crate::trajectory::FlatRows {
+            width: 19,
+            data: rows,
+        }),
+        analytic: None,
+    };
+    let tr = Trajectory::from_input(&input, &model, &TrajectoryLimits::default()).unwrap();
+    let body = crate::dynamics::Body {
+        mass_kg: 1000.0,
+        com: Default::default(),
+        inertia: nalgebra::Matrix3::identity() * 100.0,
+    };
+    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&body), 9.80665, Default::default())
+        .unwrap();
+    let r = run_with(
+        &model,
+        Some(&dm),
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let s = r.dynamics.as_ref().unwrap().supply.clone().unwrap();
+    let bore = 0.0113;
+    let l = |q: &crate::pose::Coords| {
+        let mut k = KinematicsData::new(&model);
+        kinematics::inverse(&model, &model.motion(q, &[0.0; 6], &[0.0; 6]), &mut k);
+        k.legs.iter().map(|s| s.length).collect::<Vec<_>>()
+    };
+    let swept: f64 = l(&tr.q[200])
+        .iter()
+        .zip(l(&tr.q[0]))
+        .map(|(a, b)| bore * (a - b))
+        .sum();
+    // Trapezoid-free bookkeeping: the rectangle rule over 200 steps of the (nearly constant) rate.
+    assert!(
+        (s.usable_oil_m3 - s.min_oil_m3 - swept).abs() < 2e-3 * swept,
+        "{} vs {swept}",
+        s.usable_oil_m3 - s.min_oil_m3
+    );
+    let oil = s.min_oil_m3;
+    assert!(
+        (s.min_pressure_pa - 100e5 * 0.2 / (0.2 - oil)).abs() < 1.0,
+        "{}",
+        s.min_pressure_pa
+    );
+    assert!(
+        r.violations
+            .iter()
+            .all(|v| v.kind != ViolationKind::SupplyPressure)
+    );
+
+    // A smaller accumulator runs dry: the supply fails from then on.
+    d.hydraulic_supply.as_mut().unwrap().accumulator_volume_m3 = 0.005;
+    let model = Platform::from_description(&d).unwrap();
+    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&body), 9.80665, Default::default())
+        .unwrap();
+    let r = run_with(
+        &model,
+        Some(&dm),
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let v: Vec<_> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::SupplyPressure)
+        .collect();
+    assert_eq!(v.len(), 1, "{}", r.summary);
+    assert!(v[0].end_s == 2.0 && v[0].peak == 0.0 && v[0].unit == "Pa");
+}
+
+/// The valve parabola: needed flow over K_q sqrt(1 - P_L/P_s).
+#[test]
+fn valve_flow_ratio_follows_the_parabola() {
+    let mut d = crate::presets::description("flight-simulator").unwrap();
+    if let Some(crate::description::ActuatorDescription::Hydraulic {
+        no_load_flow_m3_s, ..
+    }) = d.symmetric.as_mut().unwrap().leg.actuator.as_mut()
+    {
+        *no_load_flow_m3_s = Some(0.01);
+    }
+    let model = Platform::from_description(&d).unwrap();
+    let tr = Trajectory::from_input(&heave(0.3, 2.0, 4.0), &model, &TrajectoryLimits::default())
+        .unwrap();
+    let heavy = crate::dynamics::Body {
+        mass_kg: 20_000.0,
+        com: Default::default(),
+        inertia: nalgebra::Matrix3::identity() * 1e4,
+    };
+    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&heavy), 9.80665, Default::default())
+        .unwrap();
+    let r = run_with(
+        &model,
+        Some(&dm),
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let dynamics = r.dynamics.unwrap();
+    let valve = &dynamics.valves[0];
+    // Recompute the ratio at its peak from the leg's own force and rate.
+    let i = tr
+        .time_s
+        .iter()
+        .position(|&t| t == valve.max_time_s)
+        .unwrap();
+    let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+    let mut kin = KinematicsData::new(&model);
+    kinematics::inverse(&model, &m, &mut kin);
+    let mut out = crate::dynamics::DynamicsData::new(&model, &dm);
+    crate::dynamics::inverse(&model, &dm, &m, &kin, &mut out).unwrap();
+    let (f, rate) = (out.forces[0], kin.legs[0].rate);
+    let (area, load) = if rate >= 0.0 {
+        (0.0113, f / 0.0113)
+    } else {
+        (0.0063, -f / 0.0063)
+    };
+    let expected = area * rate.abs() / (0.01 * (1.0 - load / 207e5).sqrt());
+    assert!(
+        (valve.max_flow_ratio - expected).abs() < 1e-12 * expected,
+        "{} vs {expected}",
+        valve.max_flow_ratio
+    );
+    assert!(valve.max_flow_ratio > 0.1);
 }
