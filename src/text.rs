@@ -18,6 +18,9 @@ pub fn render(r: &Report) -> String {
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default()
     );
+    for w in &r.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
     if !r.violations.is_empty() {
         let _ = writeln!(
             s,

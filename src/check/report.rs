@@ -198,6 +198,9 @@ pub struct Report {
     pub violations_truncated: bool,
     pub legs: Vec<LegSummary>,
     pub singularity: SingularitySummary,
+    /// Things to know that are not limit violations (e.g. a trajectory that starts moving).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<super::DynamicsSummary>,
@@ -289,6 +292,7 @@ pub(super) fn build(
         violations,
         legs,
         singularity,
+        warnings: start_warnings(tr),
         dynamics,
         series,
     };
@@ -382,4 +386,31 @@ fn tightest_margin(r: &Report) -> String {
         ),
     );
     best.map(|b| b.1).unwrap_or_default()
+}
+
+/// A trajectory whose first sample already moves asks a platform at rest for a step in
+/// velocity (an unbounded acceleration): the 6x3 report's start-up transient. Say so.
+fn start_warnings(tr: &Trajectory) -> Vec<String> {
+    let Some(v0) = tr.qd.first() else {
+        return Vec::new();
+    };
+    let moving: Vec<String> = (0..6)
+        .filter(|&k| v0[k].abs() > 1e-9)
+        .map(|k| {
+            let (v, unit) = if k >= 3 {
+                (v0[k].to_degrees(), "deg/s")
+            } else {
+                (v0[k], "m/s")
+            };
+            format!("{} {v:.4} {unit}", crate::pose::DOF_NAMES[k])
+        })
+        .collect();
+    if moving.is_empty() {
+        return Vec::new();
+    }
+    vec![format!(
+        "the trajectory starts moving ({}): from rest that is a step in velocity, an unbounded \
+         acceleration the check cannot see; start from rest or add a soft start",
+        moving.join(", ")
+    )]
 }

@@ -40,6 +40,32 @@ fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Repor
 }
 
 #[test]
+fn a_trajectory_that_starts_moving_is_warned_about() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let mut input = heave(0.05, 1.0, 2.0);
+    let r = check("hexapod-6x3", &input, &CheckOptions::default());
+    assert!(
+        r.warnings[0].contains("heave 0.0500 m/s"),
+        "{:?}",
+        r.warnings
+    );
+    input.analytic.as_mut().unwrap().soft_start = Some(crate::trajectory::analytic::SoftStart {
+        duration_s: 1.0,
+        shape: crate::trajectory::analytic::RampShape::Quintic,
+    });
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let r = run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+}
+
+#[test]
 fn small_motion_passes_with_margins() {
     let r = check(
         "hexapod-6x3",
