@@ -124,27 +124,8 @@ mod tests {
     use super::*;
     use crate::pose::Coords;
     use crate::presets;
+    use crate::test_support::smooth;
     use proptest::prelude::*;
-
-    /// A smooth trajectory q(t) = q0 + a sin(w t + p), with exact derivatives.
-    fn smooth(
-        q0: &Coords,
-        amp: &Coords,
-        w: &Coords,
-        ph: &Coords,
-        t: f64,
-    ) -> (Coords, Coords, Coords) {
-        let mut q = [0.0; 6];
-        let mut qd = [0.0; 6];
-        let mut qdd = [0.0; 6];
-        for i in 0..6 {
-            let x = w[i] * t + ph[i];
-            q[i] = q0[i] + amp[i] * x.sin();
-            qd[i] = amp[i] * w[i] * x.cos();
-            qdd[i] = -amp[i] * w[i] * w[i] * x.sin();
-        }
-        (q, qd, qdd)
-    }
 
     fn lengths(model: &Platform, q: &Coords, qd: &Coords, qdd: &Coords) -> KinematicsData {
         let mut d = KinematicsData::new(model);

@@ -23,6 +23,8 @@ pub mod model;
 pub mod pose;
 pub mod presets;
 pub mod requests;
+#[cfg(test)]
+mod test_support;
 pub mod text;
 pub mod trajectory;
 

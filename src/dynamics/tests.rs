@@ -2,6 +2,7 @@ use super::*;
 use crate::kinematics;
 use crate::pose::Coords;
 use crate::presets;
+use crate::test_support::smooth;
 use proptest::prelude::*;
 
 fn payload(mass: f64, com: [f64; 3], diag: [f64; 3]) -> Body {
@@ -24,20 +25,6 @@ fn model_with_gas(name: &str) -> Platform {
         });
     }
     Platform::from_description(&d).unwrap()
-}
-
-/// q(t) = q0 + a sin(w t + p) with exact derivatives.
-fn smooth(q0: &Coords, a: &Coords, w: &Coords, p: &Coords, t: f64) -> (Coords, Coords, Coords) {
-    let mut q = [0.0; 6];
-    let mut qd = [0.0; 6];
-    let mut qdd = [0.0; 6];
-    for i in 0..6 {
-        let x = w[i] * t + p[i];
-        q[i] = q0[i] + a[i] * x.sin();
-        qd[i] = a[i] * w[i] * x.cos();
-        qdd[i] = -a[i] * w[i] * w[i] * x.sin();
-    }
-    (q, qd, qdd)
 }
 
 struct Eval {
