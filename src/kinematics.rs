@@ -100,12 +100,12 @@ pub fn scaled_rows(model: &Platform, m: &Motion, data: &mut KinematicsData) {
             center_platform, ..
         } => {
             let rc = m.rotation * center_platform;
-            let axes = model.pivot_axes(m);
+            let (axes, n) = model.pivot_axes(m);
             for (row, &i) in data.rows.iter_mut().zip(&model.actuated) {
                 let s = &legs[i];
                 let c = (s.r - rc).cross(&s.unit) * inv_lc;
                 *row = Vector6::zeros();
-                for (j, axis) in axes.iter().enumerate() {
+                for (j, axis) in axes[..n].iter().enumerate() {
                     row[j] = c.dot(axis);
                 }
             }

@@ -172,10 +172,11 @@ impl Platform {
         m
     }
 
-    /// Unit axes (in B) spanning the pivot's angular velocities; empty for a free platform.
-    pub fn pivot_axes(&self, m: &Motion) -> Vec<Vector3<f64>> {
+    /// Unit axes (in B) spanning the pivot's angular velocities, and how many there are (none
+    /// for a free platform). An array, not a vector: the hot loop calls this per sample.
+    pub fn pivot_axes(&self, m: &Motion) -> ([Vector3<f64>; 3], usize) {
         match &self.mobility {
-            Mobility::Free => Vec::new(),
+            Mobility::Free => ([Vector3::zeros(); 3], 0),
             Mobility::Pivot {
                 kind: PivotKind::Universal,
                 ..
@@ -183,12 +184,12 @@ impl Platform {
                 // omega = pitch' y + roll' Ry(pitch) x: the second column of R is not it,
                 // but R x with yaw = 0 is Ry(pitch) x (Rx leaves x alone).
                 let x = m.rotation * Vector3::x();
-                vec![x, Vector3::y()]
+                ([x, Vector3::y(), Vector3::zeros()], 2)
             }
             Mobility::Pivot {
                 kind: PivotKind::Spherical,
                 ..
-            } => vec![Vector3::x(), Vector3::y(), Vector3::z()],
+            } => ([Vector3::x(), Vector3::y(), Vector3::z()], 3),
         }
     }
 

@@ -379,7 +379,7 @@ fn system_matrix(model: &Platform, m: &Motion, kin: &KinematicsData) -> Matrix6<
             a.set_column(n + j, &stack(e, &rc.cross(e)));
         }
         if *kind == PivotKind::Universal {
-            let axes = model.pivot_axes(m);
+            let (axes, _) = model.pivot_axes(m);
             let cross = axes[0].cross(&axes[1]).normalize();
             a.set_column(n + 3, &stack(&Vector3::zeros(), &cross));
         }

@@ -270,7 +270,7 @@ fn two_dof_moment_balance_about_the_pivot() {
             let _ = leg;
             moment += (joint - pivot).cross(&(s.unit * *f));
         }
-        let axes = model.pivot_axes(&m);
+        let (axes, _) = model.pivot_axes(&m);
         moment += axes[0].cross(&axes[1]).normalize() * out.reaction_torque;
         assert!(
             (moment - dh).norm() < 1e-9 * (1.0 + dh.norm()),
