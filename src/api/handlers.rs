@@ -174,15 +174,7 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
         (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
-    let limits = state.limits;
-    state
-        .run_cpu(move || {
-            Ok(requests::inverse(
-                &body::json::<InverseRequest>(&headers, &bytes)?,
-                &limits,
-            )?)
-        })
-        .await
+    state.run_json(headers, bytes, requests::inverse).await
 }
 
 /// Forward kinematics (leg lengths to pose) by Newton-Raphson.
@@ -196,15 +188,7 @@ pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: B
         (status = 422, description = "Invalid lengths, or no convergence", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
-    let limits = state.limits;
-    state
-        .run_cpu(move || {
-            Ok(requests::forward(
-                &body::json::<ForwardRequest>(&headers, &bytes)?,
-                &limits,
-            )?)
-        })
-        .await
+    state.run_json(headers, bytes, requests::forward).await
 }
 
 /// Inverse dynamics: the leg forces for one motion state or a batch.
@@ -222,13 +206,7 @@ pub async fn inverse_dynamics(
     headers: HeaderMap,
     bytes: Bytes,
 ) -> Response {
-    let limits = state.limits;
     state
-        .run_cpu(move || {
-            Ok(requests::inverse_dynamics(
-                &body::json::<DynamicsRequest>(&headers, &bytes)?,
-                &limits,
-            )?)
-        })
+        .run_json(headers, bytes, requests::inverse_dynamics)
         .await
 }

@@ -9,11 +9,13 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use axum::body::Bytes;
 use axum::extract::DefaultBodyLimit;
-use axum::http::{Request, StatusCode};
+use axum::http::{HeaderMap, Request, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::{Json, Router};
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 use tokio::sync::Semaphore;
 use tower::limit::GlobalConcurrencyLimitLayer;
 use tower_http::limit::RequestBodyLimitLayer;
@@ -26,6 +28,7 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
+use crate::error::Result;
 use crate::requests::Limits;
 use problem::Problem;
 
@@ -77,6 +80,22 @@ impl AppState {
     /// When a computation started now must give up.
     fn deadline(&self) -> Instant {
         Instant::now() + self.timeout
+    }
+
+    /// Parse a JSON body into `R` and answer it with `call`, both on the CPU pool.
+    async fn run_json<R, T>(
+        &self,
+        headers: HeaderMap,
+        bytes: Bytes,
+        call: fn(&R, &Limits) -> Result<T>,
+    ) -> Response
+    where
+        R: DeserializeOwned + 'static,
+        T: Serialize + Send + 'static,
+    {
+        let limits = self.limits;
+        self.run_cpu(move || Ok(call(&body::json::<R>(&headers, &bytes)?, &limits)?))
+            .await
     }
 
     /// Run `f` on the blocking pool, at most `cpu_workers` at once, so that long checks

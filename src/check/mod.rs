@@ -221,7 +221,7 @@ pub fn run_with(
     unit: AngleUnit,
     limits: &RunLimits,
 ) -> Result<Report> {
-    let mut series = report::Series::plan(model, tr, options, limits)?;
+    let mut series = report::Series::plan(tr, options, limits)?;
     let mut ws = CheckWorkspace::new(model, options, unit);
     let mut forces = dynamics.map(|dm| forces::ForceMonitors::new(model, dm));
     let started = Instant::now();

@@ -115,7 +115,6 @@ pub struct Series {
 impl Series {
     /// A series as the options ask, or none; refuses one longer than the limit.
     pub(super) fn plan(
-        _model: &Platform,
         tr: &Trajectory,
         options: &CheckOptions,
         limits: &RunLimits,

@@ -125,7 +125,7 @@ impl DynamicsModel {
             .collect::<Vec<_>>();
         let mut gas_of_leg = vec![None; model.legs.len()];
         for (i, leg) in model.legs.iter().enumerate() {
-            if let Some(ActuatorDescription::GasSpring { group, area_m2 }) = &leg.actuator {
+            if let Some(ActuatorDescription::GasSpring { group, .. }) = &leg.actuator {
                 let found = group
                     .as_ref()
                     .and_then(|g| gas.iter().position(|x| &x.name == g));
@@ -140,7 +140,6 @@ impl DynamicsModel {
                         ),
                     ),
                 }
-                let _ = area_m2;
             }
         }
         let legs = model
