@@ -66,21 +66,30 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("dynamic_check_6x3_tc1_60s_1khz");
     g.throughput(Throughput::Elements(tr.len() as u64));
     g.sample_size(30);
-    g.bench_function("check_with_forces", |b| {
-        b.iter(|| {
-            let r = check::run_with(
-                model,
-                Some(&dm),
-                &tr,
-                &options,
-                input.angle_unit,
-                &RunLimits::default(),
-            )
-            .unwrap();
-            assert!(r.dynamics.is_some());
-            r
-        })
-    });
+    let forces_only = CheckOptions {
+        feasibility: false,
+        ..CheckOptions::default()
+    };
+    for (name, opts) in [
+        ("check_with_forces", &forces_only),
+        ("check_with_feasibility", &options),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let r = check::run_with(
+                    model,
+                    Some((&dm, None)),
+                    &tr,
+                    opts,
+                    input.angle_unit,
+                    &RunLimits::default(),
+                )
+                .unwrap();
+                assert!(r.dynamics.is_some());
+                r
+            })
+        });
+    }
     g.finish();
 }
 

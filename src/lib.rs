@@ -16,7 +16,9 @@ pub mod conditioning;
 pub mod description;
 pub mod dynamics;
 pub mod error;
+pub mod feasibility;
 pub mod forward;
+pub mod hinges;
 pub mod kinematics;
 pub mod layout;
 pub mod model;
@@ -26,6 +28,7 @@ pub mod requests;
 #[cfg(test)]
 mod test_support;
 pub mod text;
+pub mod tipover;
 pub mod trajectory;
 
 pub use error::{Error, FieldError, Result};

@@ -95,6 +95,7 @@ struct LimitArgs {
 impl LimitArgs {
     fn limits(&self) -> Limits {
         Limits {
+            deadline: None,
             trajectory: TrajectoryLimits {
                 max_samples: self.max_samples,
                 max_duration_s: self.max_duration_s,
@@ -306,6 +307,7 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
         options: CheckOptions {
             series_every: args.series_every,
             max_violations: args.max_violations,
+            ..CheckOptions::default()
         },
         dynamics: DynamicsInput {
             payload: match &args.payload {
@@ -318,6 +320,7 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
             },
             gravity_m_s2: args.gravity_m_s2,
             external_wrench: None,
+            ..DynamicsInput::default()
         },
     })
 }

@@ -17,6 +17,9 @@ use crate::dynamics::{
 };
 use crate::error::{Error, Result};
 use crate::forward;
+use crate::feasibility::Status;
+use crate::hinges::{self, HingeData, HingeDescription, HingeModel};
+use crate::tipover::{self, TipoverOptions, TipoverReport};
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
 use crate::pose::{Coords, DOF_NAMES, Motion};
@@ -30,6 +33,8 @@ pub struct Limits {
     pub max_series_rows: usize,
     /// Most poses (or length sets) in one kinematics batch.
     pub max_batch: usize,
+    /// Abandon a long computation (tip-over sweep) past this instant.
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Limits {
@@ -38,6 +43,7 @@ impl Default for Limits {
             trajectory: TrajectoryLimits::default(),
             max_series_rows: 100_000,
             max_batch: 10_000,
+            deadline: None,
         }
     }
 }
@@ -147,6 +153,11 @@ pub struct DynamicsInput {
     /// A constant wrench on the payload (e.g. a machining force).
     #[serde(default)]
     pub external_wrench: Option<WrenchDescription>,
+    /// Hinges that hold the payload on the platform (3 to 16); absent: the payload is part
+    /// of the platform. With them the check reports hinge reactions, the lift-off margin
+    /// and the force-angle stability, and tip-over limits include the hinges.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hinges: Vec<HingeDescription>,
 }
 
 impl DynamicsInput {
@@ -168,6 +179,15 @@ impl DynamicsInput {
             self.external_wrench.unwrap_or_default(),
         )
         .map(Some)
+    }
+
+    /// The payload's hinge model, when hinges are given.
+    pub fn hinge_model(&self, dm: Option<&DynamicsModel>) -> Result<Option<HingeModel>> {
+        if self.hinges.is_empty() {
+            return Ok(None);
+        }
+        let payload = dm.map_or(Body::NONE, |d| d.payload);
+        HingeModel::new(&self.hinges, &payload, "dynamics.hinges").map(Some)
     }
 }
 
@@ -206,14 +226,29 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
         max_series_rows: limits.max_series_rows,
     };
     let dm = req.dynamics.model(&model)?;
-    check::run_with(
+    let hm = req.dynamics.hinge_model(dm.as_ref())?;
+    let mut report = check::run_with(
         &model,
-        dm.as_ref(),
+        dm.as_ref().map(|d| (d, hm.as_ref())),
         &tr,
         &req.options,
         req.trajectory.angle_unit,
         &run,
-    )
+    )?;
+    if let Some(dm) = dm.as_ref().filter(|_| req.options.tipover) {
+        let options = TipoverOptions {
+            yaw_deg: model.neutral[5].to_degrees(),
+            ..TipoverOptions::default()
+        };
+        report.tipover = Some(tipover::limits(
+            &model,
+            dm,
+            hm.as_ref(),
+            &options,
+            deadline,
+        )?);
+    }
+    Ok(report)
 }
 
 /// Six values named by DOF: offsets, absolute coordinates, rates or accelerations (m, m/s,
@@ -653,56 +688,22 @@ pub struct DynamicsResponse {
 /// Answer an inverse-dynamics request.
 pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<DynamicsResponse> {
     let model = req.platform.resolve()?;
-    let dm = req.dynamics.model(&model)?;
-    let dm = match dm {
-        Some(dm) => dm,
-        None => DynamicsModel::new(
-            &model,
-            None,
-            req.dynamics.gravity_m_s2.unwrap_or(STANDARD_GRAVITY),
-            req.dynamics.external_wrench.unwrap_or_default(),
-        )?,
-    };
+    let (dm, _) = dynamics_models(req, &model)?;
     let items = batch(
         &req.state,
         &req.states,
         ("state", "states"),
         limits.max_batch,
     )?;
-    let unit = req.angle_unit;
     let mut kin = KinematicsData::new(&model);
     let mut out = DynamicsData::new(&model, &dm);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let (_, m) = motion_of(&model, p, req.absolute, unit, &field)?;
+        let (_, m) = motion_of(&model, p, req.absolute, req.angle_unit, &field)?;
         kinematics::inverse(&model, &m, &mut kin);
         dynamics::inverse(&model, &dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
-        let legs = model
-            .legs
-            .iter()
-            .zip(&out.forces)
-            .enumerate()
-            .map(|(j, (leg, &f))| {
-                let cap = leg.capacity_n().filter(|_| leg.actuated);
-                LegForce {
-                    leg: j + 1,
-                    name: leg.name.clone(),
-                    actuated: leg.actuated,
-                    force_n: f,
-                    capacity_push_n: cap.map(|c| c.0),
-                    capacity_pull_n: cap.map(|c| c.1),
-                    within_capacity: cap.map(|c| f <= c.0 && -f <= c.1),
-                }
-            })
-            .collect();
-        let r = out.reaction_force;
-        results.push(StateForces {
-            legs,
-            reaction_force_n: [r.x, r.y, r.z],
-            reaction_torque_n_m: out.reaction_torque,
-            gas_pressure_pa: out.gas_pressure.clone(),
-        });
+        results.push(state_forces(&model, &out));
     }
     Ok(DynamicsResponse {
         platform: model.name.clone(),
@@ -716,6 +717,294 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
             .filter_map(|k| dynamics::precharge(&model, &dm, k))
             .collect(),
         results,
+    })
+}
+
+/// The capacity margin of one state along one wrench axis.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StateMargin {
+    /// `fx`..`mz`, with `sign` +1 or -1.
+    pub axis: &'static str,
+    pub sign: i8,
+    pub unit: &'static str,
+    /// Extra wrench the actuators could still add (least-squares direction); absent when
+    /// unbounded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+}
+
+/// One hinge's reaction at a state.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HingeReaction {
+    pub name: String,
+    /// Force of the platform on the payload, in P axes (N).
+    pub force_p_n: [f64; 3],
+    /// Along the hinge normal (N; < 0 pulls) and across it.
+    pub normal_n: f64,
+    pub tangential_n: f64,
+}
+
+/// The payload hinges at one state.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HingeState {
+    pub status: Status,
+    pub feasible: bool,
+    /// Least widening of the hinge limits that would make the balance feasible (N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub excess_n: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub binding: Option<String>,
+    pub reactions: Vec<HingeReaction>,
+    /// Least normal reaction over the resting hinges (N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lift_off_margin_n: Option<f64>,
+    /// Force-angle stability measure (deg), with a support polygon.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_angle_deg: Option<f64>,
+}
+
+/// The force distribution at one state.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StateFeasibility {
+    /// How the program came out (direct, least_squares, solved, infeasible, ...).
+    pub status: Status,
+    /// A distribution within every capacity exists.
+    pub feasible: bool,
+    /// For infeasible states: the least widening of every capacity that would make one
+    /// exist (N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub excess_n: Option<f64>,
+    /// The constraint with the largest excess.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub binding: Option<String>,
+    /// Every constraint at its widened bound (infeasible states).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub active: Vec<String>,
+    pub solver_iterations: u32,
+    /// The distributed forces (the constrained optimum where one exists, else the least-excess
+    /// forces).
+    pub forces: StateForces,
+    pub capacity_margin: Vec<StateMargin>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hinges: Option<HingeState>,
+}
+
+/// POST /v1/feasibility.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FeasibilityResponse {
+    pub platform: String,
+    /// Unknowns of the actuator program (actuated legs and pivot reactions).
+    pub unknowns: usize,
+    pub solver: &'static str,
+    pub results: Vec<StateFeasibility>,
+}
+
+/// The resolved models of a dynamics request.
+fn dynamics_models(
+    req: &DynamicsRequest,
+    model: &Platform,
+) -> Result<(DynamicsModel, Option<HingeModel>)> {
+    let dm = match req.dynamics.model(model)? {
+        Some(dm) => dm,
+        None => DynamicsModel::new(
+            model,
+            None,
+            req.dynamics.gravity_m_s2.unwrap_or(STANDARD_GRAVITY),
+            req.dynamics.external_wrench.unwrap_or_default(),
+        )?,
+    };
+    let hm = req.dynamics.hinge_model(Some(&dm))?;
+    Ok((dm, hm))
+}
+
+fn state_forces(model: &Platform, out: &DynamicsData) -> StateForces {
+    let legs = model
+        .legs
+        .iter()
+        .zip(&out.forces)
+        .enumerate()
+        .map(|(j, (leg, &f))| {
+            let cap = leg.capacity_n().filter(|_| leg.actuated);
+            LegForce {
+                leg: j + 1,
+                name: leg.name.clone(),
+                actuated: leg.actuated,
+                force_n: f,
+                capacity_push_n: cap.map(|c| c.0),
+                capacity_pull_n: cap.map(|c| c.1),
+                within_capacity: cap.map(|c| f <= c.0 * (1.0 + 1e-9) && -f <= c.1 * (1.0 + 1e-9)),
+            }
+        })
+        .collect();
+    let r = out.reaction_force;
+    StateForces {
+        legs,
+        reaction_force_n: [r.x, r.y, r.z],
+        reaction_torque_n_m: out.reaction_torque,
+        gas_pressure_pa: out.gas_pressure.clone(),
+    }
+}
+
+/// Answer a feasibility request: per state the force distribution within the capacities,
+/// its margins and, with hinges, the hinge balance.
+pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<FeasibilityResponse> {
+    let model = req.platform.resolve()?;
+    let (dm, hm) = dynamics_models(req, &model)?;
+    let items = batch(
+        &req.state,
+        &req.states,
+        ("state", "states"),
+        limits.max_batch,
+    )?;
+    let mut kin = KinematicsData::new(&model);
+    let mut out = DynamicsData::new(&model, &dm);
+    let mut hd = hm.as_ref().map(HingeData::new);
+    let mut resp = vec![0.0; 6 * dm.program.len()];
+    let mut results = Vec::with_capacity(items.len());
+    for (i, p) in items.iter().enumerate() {
+        let field = item_field(req.state.is_some(), "state", "states", i);
+        let (_, m) = motion_of(&model, p, req.absolute, req.angle_unit, &field)?;
+        kinematics::inverse(&model, &m, &mut kin);
+        dynamics::inverse(&model, &dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
+        let o = dynamics::distribute(&model, &dm, &kin, &mut out);
+        out.program.responses(&dm.program, &mut resp);
+        let capacity_margin = margins(&dm.program, &out.program, &resp, o.status.feasible());
+        let hinges = match (hm.as_ref(), hd.as_mut()) {
+            (Some(hm), Some(hd)) => Some(hinge_state(hm, &dm, &m, hd)),
+            _ => None,
+        };
+        results.push(StateFeasibility {
+            status: o.status,
+            feasible: o.status.feasible(),
+            excess_n: o.status.infeasible().then_some(o.excess),
+            binding: o.binding.map(|c| dm.program.describe(c)),
+            active: out
+                .program
+                .active
+                .iter()
+                .map(|&c| dm.program.describe(c))
+                .collect(),
+            solver_iterations: o.iterations,
+            forces: state_forces(&model, &out),
+            capacity_margin,
+            hinges,
+        });
+    }
+    Ok(FeasibilityResponse {
+        platform: model.name.clone(),
+        unknowns: dm.program.len(),
+        solver: check::SOLVER_SETTINGS,
+        results,
+    })
+}
+
+/// Per axis and sign, the largest extra wrench the least-squares response keeps in bounds.
+fn margins(
+    p: &crate::feasibility::ForceProgram,
+    d: &crate::feasibility::ForceData,
+    resp: &[f64],
+    feasible: bool,
+) -> Vec<StateMargin> {
+    const AXES: [(&str, &str); 6] = [
+        ("fx", "N"),
+        ("fy", "N"),
+        ("fz", "N"),
+        ("mx", "N m"),
+        ("my", "N m"),
+        ("mz", "N m"),
+    ];
+    let mut out = Vec::with_capacity(12);
+    for (k, (axis, unit)) in AXES.iter().enumerate() {
+        for sign in [1i8, -1] {
+            let mut m = f64::INFINITY;
+            for i in 0..p.len() {
+                let r = resp[6 * i + k] * f64::from(sign);
+                let room = if r > 0.0 {
+                    (d.hi[i] - d.x[i]).max(0.0) / r
+                } else if r < 0.0 {
+                    (d.x[i] - d.lo[i]).max(0.0) / -r
+                } else {
+                    f64::INFINITY
+                };
+                m = m.min(room);
+            }
+            if !feasible {
+                m = m.min(0.0);
+            }
+            out.push(StateMargin {
+                axis,
+                sign,
+                unit,
+                margin: m.is_finite().then_some(m),
+            });
+        }
+    }
+    out
+}
+
+fn hinge_state(hm: &HingeModel, dm: &DynamicsModel, m: &Motion, hd: &mut HingeData) -> HingeState {
+    let o = hinges::reactions(hm, &dm.gravity, &dm.external, m, hd);
+    let mut lift_off: Option<f64> = None;
+    let reactions = hm
+        .hinges
+        .iter()
+        .zip(&hd.reactions)
+        .map(|(h, r)| {
+            let (normal_n, tangential_n) = hinges::split(h, r);
+            if matches!(h.kind, crate::hinges::HingeKind::Resting { .. }) {
+                lift_off = Some(lift_off.map_or(normal_n, |l| l.min(normal_n)));
+            }
+            HingeReaction {
+                name: h.name.clone(),
+                force_p_n: [r.x, r.y, r.z],
+                normal_n,
+                tangential_n,
+            }
+        })
+        .collect();
+    HingeState {
+        status: o.status,
+        feasible: o.status.feasible(),
+        excess_n: o.status.infeasible().then_some(o.excess),
+        binding: o.binding.map(|c| hinges::describe(hm, c, &hd.program.x)),
+        reactions,
+        lift_off_margin_n: lift_off,
+        force_angle_deg: hd.stability_rad.map(f64::to_degrees),
+    }
+}
+
+/// POST /v1/tipover.
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TipoverRequest {
+    pub platform: PlatformRef,
+    /// Payload (required), hinges, gravity, external wrench.
+    pub dynamics: DynamicsInput,
+    #[serde(default)]
+    pub tipover: TipoverOptions,
+}
+
+/// The tip-over limits with the platform's name.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct TipoverResponse {
+    pub platform: String,
+    #[serde(flatten)]
+    pub limits: TipoverReport,
+}
+
+/// Answer a tip-over request.
+pub fn tipover_limits(req: &TipoverRequest, limits: &Limits) -> Result<TipoverResponse> {
+    let model = req.platform.resolve()?;
+    let dm = req.dynamics.model(&model)?.ok_or_else(|| {
+        Error::invalid(
+            "dynamics.payload",
+            "tip-over limits need a payload (or a platform body with mass)",
+        )
+    })?;
+    let hm = req.dynamics.hinge_model(Some(&dm))?;
+    Ok(TipoverResponse {
+        platform: model.name.clone(),
+        limits: tipover::limits(&model, &dm, hm.as_ref(), &req.tipover, limits.deadline)?,
     })
 }
 

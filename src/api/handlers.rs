@@ -16,7 +16,7 @@ use crate::presets;
 use crate::requests::{
     self, CheckRequest, DynamicsInput, DynamicsRequest, DynamicsResponse, ForwardRequest,
     ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
-    PlatformRef, PlatformSummary,
+    PlatformRef, PlatformSummary, FeasibilityResponse, TipoverRequest, TipoverResponse,
 };
 use crate::trajectory::{self, AngleUnit, TrajectoryInput};
 
@@ -154,11 +154,13 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
         options: CheckOptions {
             series_every: q.series_every,
             max_violations: q.max_violations.unwrap_or(defaults.max_violations),
+            ..defaults
         },
         dynamics: DynamicsInput {
             payload: q.payload.map(PayloadRef::Preset),
             gravity_m_s2: q.gravity_m_s2,
             external_wrench: None,
+            ..DynamicsInput::default()
         },
     })
 }
@@ -208,5 +210,43 @@ pub async fn inverse_dynamics(
 ) -> Response {
     state
         .run_json(headers, bytes, requests::inverse_dynamics)
+        .await
+}
+
+/// Force distribution within the capacities for one state or a batch.
+#[utoipa::path(post, path = "/v1/feasibility", tag = "dynamics",
+    request_body(content = DynamicsRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "Per state: the solver status, the distributed forces, the least excess when infeasible, capacity margins, hinge reactions", body = FeasibilityResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input, or a singular force system", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn feasibility(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Response {
+    state
+        .run_json(headers, bytes, requests::feasibility)
+        .await
+}
+
+/// Tip-over limit angles of a payload: roll and pitch each sign and a sweep of directions.
+#[utoipa::path(post, path = "/v1/tipover", tag = "dynamics",
+    request_body(content = TipoverRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "Per direction the largest feasible tilt, its binding constraint and the pair reaction angles", body = TipoverResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input (no payload, bad hinges or options)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Deadline exceeded", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn tipover(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
+    state
+        .run_json(headers, bytes, |r, limits| {
+            requests::tipover_limits(r, limits)
+        })
         .await
 }

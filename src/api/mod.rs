@@ -93,7 +93,10 @@ impl AppState {
         R: DeserializeOwned + 'static,
         T: Serialize + Send + 'static,
     {
-        let limits = self.limits;
+        let limits = Limits {
+            deadline: Some(self.deadline()),
+            ..self.limits
+        };
         self.run_cpu(move || Ok(call(&body::json::<R>(&headers, &bytes)?, &limits)?))
             .await
     }
@@ -157,6 +160,8 @@ fn routes(state: AppState) -> (Router, utoipa::openapi::OpenApi) {
         .routes(routes!(handlers::inverse))
         .routes(routes!(handlers::forward))
         .routes(routes!(handlers::inverse_dynamics))
+        .routes(routes!(handlers::feasibility))
+        .routes(routes!(handlers::tipover))
         .with_state(state)
         .split_for_parts();
     (router, api)

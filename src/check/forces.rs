@@ -5,9 +5,11 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::feasible::{FeasibilityMonitor, FeasibilitySummary, HingeMonitor, HingeSummary};
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
 use crate::description::ActuatorDescription;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
+use crate::hinges::HingeModel;
 use crate::kinematics::KinematicsData;
 use crate::model::Platform;
 use crate::pose::Motion;
@@ -93,6 +95,14 @@ pub struct DynamicsSummary {
     /// The platform's hydraulic supply, when described.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub supply: Option<SupplyUse>,
+    /// The force distribution within the capacities (absent when `options.feasibility` is
+    /// false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasibility: Option<FeasibilitySummary>,
+    /// Payload hinge reactions, lift-off margin and force-angle stability, when the payload
+    /// has hinges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hinges: Option<HingeSummary>,
 }
 
 /// Areas and pressures of a hydraulic leg's valve.
@@ -151,10 +161,17 @@ pub(super) struct ForceMonitors<'a> {
     singular: usize,
     valves: Vec<Option<ValveMonitor>>,
     supply: Option<Supply>,
+    feasibility: Option<FeasibilityMonitor>,
+    hinges: Option<HingeMonitor<'a>>,
 }
 
 impl<'a> ForceMonitors<'a> {
-    pub fn new(model: &Platform, dm: &'a DynamicsModel) -> Self {
+    pub fn new(
+        model: &Platform,
+        dm: &'a DynamicsModel,
+        hinges: Option<&'a HingeModel>,
+        feasibility: bool,
+    ) -> Self {
         let tracker = |i: usize, kind, limit: Option<f64>| {
             limit.map(|limit| {
                 Tracker::new(MonitorInfo {
@@ -165,6 +182,7 @@ impl<'a> ForceMonitors<'a> {
                     unit: "N",
                     scale: 1.0,
                     hard_excess: None,
+                    binding_names: None,
                 })
             })
         };
@@ -230,6 +248,7 @@ impl<'a> ForceMonitors<'a> {
                         unit: "Pa",
                         scale: 1.0,
                         hard_excess: None,
+                        binding_names: None,
                     }),
                     use_: SupplyUse {
                         peak_demand_m3_s: 0.0,
@@ -242,6 +261,9 @@ impl<'a> ForceMonitors<'a> {
                     },
                 }
             }),
+            feasibility: feasibility
+                .then(|| FeasibilityMonitor::new(&dm.program, ViolationKind::ForceDistribution)),
+            hinges: hinges.map(HingeMonitor::new),
         }
     }
 
@@ -303,6 +325,14 @@ impl<'a> ForceMonitors<'a> {
             self.singular += 1;
             return false;
         }
+        if let Some(fm) = &mut self.feasibility {
+            let o = dynamics::distribute(model, self.dm, kin, &mut self.data);
+            fm.step(&self.dm.program, &o, t, sink);
+            fm.margins(&self.dm.program, &self.data.program, o.status.feasible(), t);
+        }
+        if let Some(h) = &mut self.hinges {
+            h.step(self.dm, m, t, sink);
+        }
         for (i, &f) in self.data.forces.iter().enumerate() {
             let pk = &mut self.peaks[i];
             if f > pk[0].0 {
@@ -346,6 +376,12 @@ impl<'a> ForceMonitors<'a> {
         }
         if let Some(s) = &mut self.supply {
             s.tracker.close(sink);
+        }
+        if let Some(f) = &mut self.feasibility {
+            f.close(sink);
+        }
+        if let Some(h) = &mut self.hinges {
+            h.close(sink);
         }
     }
 
@@ -410,6 +446,11 @@ impl<'a> ForceMonitors<'a> {
                 })
                 .collect(),
             supply: self.supply.as_ref().map(|s| s.use_.clone()),
+            feasibility: self
+                .feasibility
+                .as_ref()
+                .map(|f| f.summary(&self.dm.program)),
+            hinges: self.hinges.as_ref().map(HingeMonitor::summary),
         }
     }
 }

@@ -31,6 +31,14 @@ pub enum ViolationKind {
     ValveFlow,
     /// Hydraulic supply pressure below its minimum: pumps and accumulators cannot keep up.
     SupplyPressure,
+    /// No actuator force distribution within the capacities exists (BRIEF section 6); the
+    /// excess is the least widening of every bound that would make one exist (N).
+    ForceDistribution,
+    /// No payload hinge reactions within their sign, friction and capacity limits exist: the
+    /// payload lifts off, slides or overloads a hinge; excess in N.
+    PayloadHinges,
+    /// The force solver could not decide (iteration or time limit, numerical trouble).
+    SolverUndecided,
 }
 
 impl ViolationKind {
@@ -47,6 +55,9 @@ impl ViolationKind {
             ViolationKind::ForcePull => "force_pull",
             ViolationKind::ValveFlow => "valve_flow",
             ViolationKind::SupplyPressure => "supply_pressure",
+            ViolationKind::ForceDistribution => "force_distribution",
+            ViolationKind::PayloadHinges => "payload_hinges",
+            ViolationKind::SolverUndecided => "solver_undecided",
         }
     }
 }
@@ -81,6 +92,10 @@ pub struct Violation {
     /// the usable-stroke margin: the pose cannot be reached at all.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beyond_mechanical_end: Option<bool>,
+    /// For force-distribution and hinge violations: the constraint with the largest excess
+    /// at the peak, e.g. `leg 3 (B1) upper bound` or `hinge 2 friction cone`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub binding: Option<String>,
 }
 
 /// An interval being built.
@@ -92,6 +107,7 @@ struct Open {
     peak_value: f64,
     peak_excess: f64,
     peak_time: f64,
+    peak_code: usize,
 }
 
 /// Collects closed intervals, up to a cap, and counts all of them.
@@ -124,6 +140,8 @@ pub struct MonitorInfo {
     pub scale: f64,
     /// The mechanical end stop for stroke monitors, as an excess over `limit`.
     pub hard_excess: Option<f64>,
+    /// Names of the constraints a `step_with` code refers to.
+    pub binding_names: Option<std::sync::Arc<[String]>>,
 }
 
 /// One monitor's interval state.
@@ -141,6 +159,12 @@ impl Tracker {
     /// Feed one sample: `excess` > 0 means the limit is exceeded by that much.
     #[inline]
     pub fn step(&mut self, t: f64, value: f64, excess: f64, sink: &mut Sink) {
+        self.step_with(t, value, excess, usize::MAX, sink);
+    }
+
+    /// `step`, remembering `code` (an index into `info.binding_names`) at the peak.
+    #[inline]
+    pub fn step_with(&mut self, t: f64, value: f64, excess: f64, code: usize, sink: &mut Sink) {
         if excess > 0.0 {
             match &mut self.open {
                 Some(o) => {
@@ -150,6 +174,7 @@ impl Tracker {
                         o.peak_excess = excess;
                         o.peak_value = value;
                         o.peak_time = t;
+                        o.peak_code = code;
                     }
                 }
                 None => {
@@ -160,6 +185,7 @@ impl Tracker {
                         peak_value: value,
                         peak_excess: excess,
                         peak_time: t,
+                        peak_code: code,
                     })
                 }
             }
@@ -189,6 +215,11 @@ impl Tracker {
             excess: o.peak_excess * i.scale,
             unit: i.unit,
             beyond_mechanical_end: i.hard_excess.map(|h| o.peak_excess > h),
+            binding: i
+                .binding_names
+                .as_ref()
+                .and_then(|n| n.get(o.peak_code))
+                .cloned(),
         });
     }
 }
@@ -206,6 +237,7 @@ mod tests {
             unit: "m/s",
             scale: 1.0,
             hard_excess: None,
+            binding_names: None,
         })
     }
 

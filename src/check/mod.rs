@@ -4,6 +4,7 @@
 //! `run` is the hot loop. It allocates only per call (the workspace) and when a violation
 //! interval closes; per sample it reuses the workspace.
 
+mod feasible;
 mod forces;
 pub mod intervals;
 mod report;
@@ -16,10 +17,12 @@ use utoipa::ToSchema;
 use crate::conditioning::{self, ConditionTracker};
 use crate::dynamics::DynamicsModel;
 use crate::error::{Error, Result};
+use crate::hinges::HingeModel;
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
 use crate::trajectory::{AngleUnit, Trajectory};
 
+pub use feasible::{SOLVER_SETTINGS, AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, StatusCounts};
 pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
 pub use intervals::{Violation, ViolationKind};
 pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
@@ -36,6 +39,19 @@ pub struct CheckOptions {
     /// At most this many violation intervals are listed (all are counted). Default 1000.
     #[serde(default = "default_max_violations")]
     pub max_violations: usize,
+    /// With dynamics: enforce the actuator capacities on the force distribution at every
+    /// sample (BRIEF section 6) and report its outcome and capacity margins. Default true;
+    /// false gives the least-squares forces alone.
+    #[serde(default = "default_true")]
+    pub feasibility: bool,
+    /// With dynamics: add the tip-over limit angles at the neutral pose (72 directions).
+    /// Default true.
+    #[serde(default = "default_true")]
+    pub tipover: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_max_violations() -> usize {
@@ -47,6 +63,8 @@ impl Default for CheckOptions {
         Self {
             series_every: None,
             max_violations: default_max_violations(),
+            feasibility: true,
+            tipover: true,
         }
     }
 }
@@ -130,6 +148,7 @@ impl CheckWorkspace {
                     unit,
                     scale,
                     hard_excess: hard,
+                    binding_names: None,
                 };
                 let stroke = leg.stroke_m();
                 let (usable_min, usable_max) = leg.usable_stroke_m();
@@ -191,6 +210,7 @@ impl CheckWorkspace {
                 unit: "1",
                 scale: 1.0,
                 hard_excess: None,
+                binding_names: None,
             }),
             sink: Sink::new(options.max_violations),
         }
@@ -215,7 +235,7 @@ pub fn run(
 /// capacity violations, gas pressures.
 pub fn run_with(
     model: &Platform,
-    dynamics: Option<&DynamicsModel>,
+    dynamics: Option<(&DynamicsModel, Option<&HingeModel>)>,
     tr: &Trajectory,
     options: &CheckOptions,
     unit: AngleUnit,
@@ -223,7 +243,8 @@ pub fn run_with(
 ) -> Result<Report> {
     let mut series = report::Series::plan(tr, options, limits)?;
     let mut ws = CheckWorkspace::new(model, options, unit);
-    let mut forces = dynamics.map(|dm| forces::ForceMonitors::new(model, dm));
+    let mut forces =
+        dynamics.map(|(dm, h)| forces::ForceMonitors::new(model, dm, h, options.feasibility));
     let started = Instant::now();
     let mut kappa_max = (0.0f64, 0.0f64);
     for i in 0..tr.len() {

@@ -203,6 +203,10 @@ pub struct Report {
     /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<super::DynamicsSummary>,
+    /// Tip-over limit angles at the neutral pose with this payload (with dynamics, unless
+    /// `options.tipover` is false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tipover: Option<crate::tipover::TipoverReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
@@ -293,6 +297,7 @@ pub(super) fn build(
         singularity,
         warnings: start_warnings(tr),
         dynamics,
+        tipover: None,
         series,
     };
     report.summary = summary_line(&report);

@@ -12,13 +12,15 @@
 //! where A_k = a_k - g are the bodies' centre-of-mass accelerations less gravity and I_t the
 //! two transverse inertias summed. Passive legs move to the right-hand side; a pivot's
 //! reactions join the unknowns (three forces, and for a universal joint the torque about
-//! its cross axis), so that the system stays square.
+//! its cross axis). The unknowns (actuated legs and reactions, n >= 6) form a
+//! `feasibility::ForceProgram`: a square system is solved directly, a redundant one by the
+//! capacity-weighted least squares, and `distribute` enforces the capacities (BRIEF section 6).
 
 pub mod body;
 mod gas;
 pub mod payloads;
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -27,6 +29,7 @@ pub use gas::{GasGroup, Precharge, precharge};
 
 use crate::description::{ActuatorDescription, PivotKind};
 use crate::error::{Error, Errors, Result};
+use crate::feasibility::{ForceData, ForceProgram, Outcome, Unknown};
 use crate::kinematics::KinematicsData;
 use crate::model::{Mobility, Platform};
 use crate::pose::Motion;
@@ -82,6 +85,8 @@ impl Friction {
 pub struct DynamicsModel {
     /// Platform and payload as one body, in P.
     pub body: Body,
+    /// The payload alone (what its hinges hold), in P.
+    pub payload: Body,
     /// Gravity in B (m/s^2).
     pub gravity: Vector3<f64>,
     pub external: WrenchDescription,
@@ -91,8 +96,8 @@ pub struct DynamicsModel {
     /// Gas groups and, per leg, its group (passive legs only).
     pub gas: Vec<GasGroup>,
     pub gas_of_leg: Vec<Option<usize>>,
-    /// Number of unknowns: actuated legs + pivot reactions (always 6 here).
-    pub unknowns: usize,
+    /// Unknowns: actuated legs (capacity boxes), then pivot reactions (free).
+    pub program: ForceProgram,
 }
 
 impl DynamicsModel {
@@ -186,26 +191,27 @@ impl DynamicsModel {
             } => 3,
         };
         let unknowns = model.actuated.len() + reactions;
-        if unknowns != 6 {
+        if unknowns < 6 {
             e.push(
                 "platform.legs",
                 format!(
                     "{} actuated legs and {reactions} joint reactions make {unknowns} unknowns for 6 \
-                     equations: the inverse dynamics here needs a square system (redundant \
-                     actuation needs the force-distribution solver)",
+                     equations: too few to balance an arbitrary wrench",
                     model.actuated.len()
                 ),
             );
         }
+        let program = actuator_program(model, reactions);
         e.finish(DynamicsModel {
             body,
+            payload: payload.copied().unwrap_or(Body::NONE),
             gravity: Vector3::new(0.0, 0.0, -gravity_m_s2),
             external,
             legs,
             friction,
             gas,
             gas_of_leg,
-            unknowns,
+            program,
         })
     }
 
@@ -218,7 +224,7 @@ impl DynamicsModel {
 }
 
 /// Per-call workspace and per-sample result of the inverse dynamics.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct DynamicsData {
     /// Axial force per leg (N, > 0 pushes the joints apart): required of actuated legs,
     /// produced by passive ones.
@@ -231,6 +237,8 @@ pub struct DynamicsData {
     pub gas_pressure: Vec<f64>,
     /// The wrench the motion needs at P's origin (N, N m), before the legs' forces.
     pub wrench: Vector6<f64>,
+    /// The force program's workspace: A, w, bounds less friction, solution.
+    pub program: ForceData,
 }
 
 impl DynamicsData {
@@ -241,7 +249,58 @@ impl DynamicsData {
             reaction_torque: 0.0,
             gas_pressure: vec![0.0; dm.gas.len()],
             wrench: Vector6::zeros(),
+            program: ForceData::new(&dm.program),
         }
+    }
+}
+
+/// The actuator program: per actuated leg its force with the capacity box (weight: the
+/// larger capacity), then the pivot's reactions (free; weight: a force scale, and for the
+/// torque that scale times the characteristic length).
+fn actuator_program(model: &Platform, reactions: usize) -> ForceProgram {
+    let caps: Vec<Option<(f64, f64)>> = model
+        .actuated
+        .iter()
+        .map(|&i| model.legs[i].capacity_n())
+        .collect();
+    let scale = caps
+        .iter()
+        .flatten()
+        .map(|c| c.0.max(c.1))
+        .fold(0.0, f64::max);
+    let scale = if scale > 0.0 { scale } else { 1e4 };
+    let l = model.characteristic_length_m;
+    let mut unknowns: Vec<Unknown> = model
+        .actuated
+        .iter()
+        .zip(&caps)
+        .map(|(&i, cap)| {
+            let (hi, lo) = cap.map_or((f64::INFINITY, f64::NEG_INFINITY), |c| (c.0, -c.1));
+            Unknown {
+                name: format!("leg {} ({})", i + 1, model.legs[i].name),
+                lo,
+                hi,
+                weight: cap.map_or(scale, |c| c.0.max(c.1)).max(1e-9 * scale),
+            }
+        })
+        .collect();
+    for (j, axis) in ["x", "y", "z", "cross-axis torque"]
+        .iter()
+        .take(reactions)
+        .enumerate()
+    {
+        unknowns.push(Unknown {
+            name: format!("pivot reaction {axis}"),
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+            weight: if j == 3 { scale * l } else { scale },
+        });
+    }
+    ForceProgram {
+        unknowns,
+        cones: Vec::new(),
+        cone_names: Vec::new(),
+        length_m: l,
     }
 }
 
@@ -282,25 +341,50 @@ pub fn inverse(
         }
     }
     out.wrench = w;
-    let a = system_matrix(model, m, kin);
-    let x = a.lu().solve(&w).ok_or_else(|| {
+    set_columns(model, m, kin, &mut out.program);
+    out.program.w = w;
+    for (k, &i) in model.actuated.iter().enumerate() {
+        let fric = dm.friction[i].map_or(0.0, |f| f.force(kin.legs[i].rate));
+        out.program.shift_bounds(&dm.program, k, fric);
+    }
+    out.program.least_squares(&dm.program).map_err(|_| {
         Error::invalid(
             "",
             "the force system is singular at this pose: no finite actuator forces exist",
         )
     })?;
+    read_forces(model, dm, kin, out);
+    Ok(())
+}
+
+/// Enforce the capacities on the forces `inverse` found (call it after `inverse`): where
+/// the least-squares forces break a bound, the constrained optimum (redundant actuation) or
+/// the least excess.
+pub fn distribute(
+    model: &Platform,
+    dm: &DynamicsModel,
+    kin: &KinematicsData,
+    out: &mut DynamicsData,
+) -> Outcome {
+    let o = out.program.enforce(&dm.program);
+    if !o.status.feasible() && !o.status.infeasible() {
+        return o;
+    }
+    read_forces(model, dm, kin, out);
+    o
+}
+
+/// Leg forces (program unknowns plus friction) and pivot reactions from the program's x.
+fn read_forces(model: &Platform, dm: &DynamicsModel, kin: &KinematicsData, out: &mut DynamicsData) {
+    let x = &out.program.x;
     for (k, &i) in model.actuated.iter().enumerate() {
         let fric = dm.friction[i].map_or(0.0, |f| f.force(kin.legs[i].rate));
         out.forces[i] = x[k] + fric;
     }
     let n = model.actuated.len();
-    out.reaction_force = if n < 6 {
-        Vector3::new(x[n], x[n + 1], x[n + 2])
-    } else {
-        Vector3::zeros()
-    };
-    out.reaction_torque = if n + 3 < 6 { x[n + 3] } else { 0.0 };
-    Ok(())
+    let r = |j: usize| x.get(n + j).copied().unwrap_or(0.0);
+    out.reaction_force = Vector3::new(r(0), r(1), r(2));
+    out.reaction_torque = r(3);
 }
 
 fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
@@ -357,8 +441,7 @@ fn leg_force(
 /// Columns: the actuated legs' unit wrenches [u_i; r_i x u_i], then a pivot's reactions:
 /// unit forces at the pivot point and, for a universal joint, the unit torque about the cross
 /// axis (perpendicular to both of its axes).
-fn system_matrix(model: &Platform, m: &Motion, kin: &KinematicsData) -> Matrix6<f64> {
-    let mut a = Matrix6::zeros();
+fn set_columns(model: &Platform, m: &Motion, kin: &KinematicsData, a: &mut ForceData) {
     for (k, &i) in model.actuated.iter().enumerate() {
         let s = &kin.legs[i];
         a.set_column(k, &stack(&s.unit, &s.r.cross(&s.unit)));
@@ -383,7 +466,6 @@ fn system_matrix(model: &Platform, m: &Motion, kin: &KinematicsData) -> Matrix6<
             a.set_column(n + 3, &stack(&Vector3::zeros(), &cross));
         }
     }
-    a
 }
 
 /// Kinetic and potential energy of every body (J), for the power-balance check: platform body

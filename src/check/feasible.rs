@@ -1,0 +1,346 @@
+//! Feasibility monitors of a check (BRIEF section 6): per sample the outcome of the force
+//! program (how it was solved, or why no distribution exists), intervals where none exists,
+//! and the capacity margin per wrench axis.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
+use crate::dynamics::DynamicsModel;
+use crate::feasibility::{ForceData, ForceProgram, Outcome, Status};
+use crate::hinges::{self, HingeData, HingeKind, HingeModel};
+use crate::pose::Motion;
+
+/// clarabel's fixed settings, as the report states them.
+pub const SOLVER_SETTINGS: &str = "clarabel 0.11, presolve off, at most 100 iterations and \
+     50 ms per solve, default tolerances (1e-8); called only where the least-squares forces \
+     break a bound of a redundant system";
+
+/// Samples per outcome of the force program.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, ToSchema)]
+pub struct StatusCounts {
+    /// Square system: unique forces within every limit.
+    pub direct: usize,
+    /// Redundant: the weighted least-squares forces are within every limit (the optimum).
+    pub least_squares: usize,
+    /// Redundant: clarabel found the constrained optimum.
+    pub solved: usize,
+    pub almost_solved: usize,
+    /// No distribution within the limits exists.
+    pub infeasible: usize,
+    pub almost_infeasible: usize,
+    /// Undecided: iteration limit, time limit, numerical error.
+    pub max_iterations: usize,
+    pub max_time: usize,
+    pub numerical_error: usize,
+    /// Singular force equations.
+    pub singular: usize,
+}
+
+impl StatusCounts {
+    fn from_array(c: &[usize; 10]) -> Self {
+        Self {
+            direct: c[0],
+            least_squares: c[1],
+            solved: c[2],
+            almost_solved: c[3],
+            infeasible: c[4],
+            almost_infeasible: c[5],
+            max_iterations: c[6],
+            max_time: c[7],
+            numerical_error: c[8],
+            singular: c[9],
+        }
+    }
+
+    /// Samples the program could not decide.
+    pub fn undecided(&self) -> usize {
+        self.max_iterations + self.max_time + self.numerical_error
+    }
+}
+
+/// The least capacity margin along one wrench axis, and when.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct AxisMargin {
+    /// `fx`, `fy`, `fz` (forces at P's origin, in B) or `mx`, `my`, `mz` (moments about it).
+    pub axis: &'static str,
+    /// +1: extra wrench along +axis; -1: along -axis.
+    pub sign: i8,
+    /// N for forces, N m for moments.
+    pub unit: &'static str,
+    /// Smallest extra wrench the actuators could still add along the trajectory; absent
+    /// when no bound limits it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+    pub time_s: f64,
+}
+
+/// The feasibility part of a report.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FeasibilitySummary {
+    /// Unknowns of the force program: actuated legs and pivot reactions.
+    pub unknowns: usize,
+    pub samples: StatusCounts,
+    /// Samples that needed clarabel.
+    pub solver_calls: usize,
+    /// Per axis and sign: the least extra wrench the actuators could still add.
+    pub capacity_margin: Vec<AxisMargin>,
+    /// How the margin is computed.
+    pub margin_method: &'static str,
+    pub solver: &'static str,
+}
+
+const AXES: [(&str, &str); 6] = [
+    ("fx", "N"),
+    ("fy", "N"),
+    ("fz", "N"),
+    ("mx", "N m"),
+    ("my", "N m"),
+    ("mz", "N m"),
+];
+
+/// Feeds on every solved sample of a program.
+pub(super) struct FeasibilityMonitor {
+    counts: [usize; 10],
+    solver_calls: usize,
+    infeasible: Tracker,
+    undecided: Tracker,
+    /// Per axis k: (min, time) for +k at 2k, -k at 2k + 1.
+    margins: [(f64, f64); 12],
+    response: Vec<f64>,
+}
+
+impl FeasibilityMonitor {
+    pub fn new(p: &ForceProgram, kind: ViolationKind) -> Self {
+        let info = |kind| MonitorInfo {
+            kind,
+            leg: None,
+            leg_name: None,
+            limit: 0.0,
+            unit: "N",
+            scale: 1.0,
+            hard_excess: None,
+            binding_names: Some(Arc::from(p.code_names())),
+        };
+        Self {
+            counts: [0; 10],
+            solver_calls: 0,
+            infeasible: Tracker::new(info(kind)),
+            undecided: Tracker::new(info(ViolationKind::SolverUndecided)),
+            margins: [(f64::INFINITY, 0.0); 12],
+            response: vec![0.0; 6 * p.len()],
+        }
+    }
+
+    /// Record one sample's outcome.
+    #[inline]
+    pub fn step(&mut self, p: &ForceProgram, o: &Outcome, t: f64, sink: &mut Sink) {
+        self.counts[o.status.index()] += 1;
+        if o.iterations > 0 {
+            self.solver_calls += 1;
+        }
+        let code = o.binding.map_or(usize::MAX, |c| p.code(c));
+        let excess = if o.status.infeasible() { o.excess } else { -1.0 };
+        self.infeasible.step_with(t, excess, excess, code, sink);
+        let undecided = !o.status.feasible() && !o.status.infeasible() && o.status != Status::Singular;
+        let u = if undecided { 1.0 } else { -1.0 };
+        self.undecided.step(t, u, u, sink);
+    }
+
+    /// The capacity margin of this sample along each axis, from the least-squares response
+    /// d_k of the unknowns to a unit wrench: the largest s with lo <= x + s d_k <= hi. Exact
+    /// for a square system; for a redundant one a lower bound (the optimum may redistribute).
+    pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) {
+        d.responses(p, &mut self.response);
+        let mut m = [f64::INFINITY; 12];
+        for i in 0..p.len() {
+            let room_hi = (d.hi[i] - d.x[i]).max(0.0);
+            let room_lo = (d.x[i] - d.lo[i]).max(0.0);
+            if room_hi.is_infinite() && room_lo.is_infinite() {
+                continue;
+            }
+            for k in 0..6 {
+                let r = self.response[6 * i + k];
+                let (up, down) = if r > 0.0 {
+                    (room_hi / r, room_lo / r)
+                } else if r < 0.0 {
+                    (room_lo / -r, room_hi / -r)
+                } else {
+                    continue;
+                };
+                m[2 * k] = m[2 * k].min(up);
+                m[2 * k + 1] = m[2 * k + 1].min(down);
+            }
+        }
+        for (j, &v) in m.iter().enumerate() {
+            let v = if feasible { v } else { v.min(0.0) };
+            if v < self.margins[j].0 {
+                self.margins[j] = (v, t);
+            }
+        }
+    }
+
+    pub fn close(&mut self, sink: &mut Sink) {
+        self.infeasible.close(sink);
+        self.undecided.close(sink);
+    }
+
+    pub fn summary(&self, p: &ForceProgram) -> FeasibilitySummary {
+        FeasibilitySummary {
+            unknowns: p.len(),
+            samples: StatusCounts::from_array(&self.counts),
+            solver_calls: self.solver_calls,
+            capacity_margin: (0..12)
+                .map(|j| {
+                    let (axis, unit) = AXES[j / 2];
+                    let (min, time_s) = self.margins[j];
+                    AxisMargin {
+                        axis,
+                        sign: if j % 2 == 0 { 1 } else { -1 },
+                        unit,
+                        min: min.is_finite().then_some(min),
+                        time_s,
+                    }
+                })
+                .collect(),
+            margin_method: "largest extra wrench along each axis that the least-squares \
+                            distribution keeps within every bound: exact for a square system, \
+                            a lower bound for a redundant one",
+            solver: SOLVER_SETTINGS,
+        }
+    }
+}
+
+/// One hinge along the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HingeUse {
+    pub name: String,
+    /// `bolted`, `resting` or `bipod`.
+    pub kind: &'static str,
+    /// Largest reaction magnitude (N), and when.
+    pub max_reaction_n: f64,
+    pub max_reaction_time_s: f64,
+    /// Least normal reaction (N; < 0: the hinge pulls), and when.
+    pub min_normal_n: f64,
+    pub min_normal_time_s: f64,
+    /// Resting hinges: largest |tangential| / (mu normal) (1 = on the friction cone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_friction_use: Option<f64>,
+}
+
+/// The payload hinges along the trajectory (BRIEF section 7).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HingeSummary {
+    pub hinges: Vec<HingeUse>,
+    /// Least normal reaction over the resting hinges (N), and when: the lift-off margin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lift_off_margin_n: Option<f64>,
+    pub lift_off_margin_time_s: f64,
+    /// Least force-angle stability measure (deg; Papadopoulos and Rey) over the resting
+    /// hinges' support polygon, and when; <= 0 means tipping.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_force_angle_deg: Option<f64>,
+    pub min_force_angle_time_s: f64,
+    pub samples: StatusCounts,
+    pub solver_calls: usize,
+}
+
+/// Hinge reactions at every sample.
+pub(super) struct HingeMonitor<'a> {
+    hm: &'a HingeModel,
+    data: HingeData,
+    feasibility: FeasibilityMonitor,
+    uses: Vec<HingeUse>,
+    lift_off: (f64, f64),
+    angle: (f64, f64),
+}
+
+impl<'a> HingeMonitor<'a> {
+    pub fn new(hm: &'a HingeModel) -> Self {
+        let uses = hm
+            .hinges
+            .iter()
+            .map(|h| HingeUse {
+                name: h.name.clone(),
+                kind: match h.kind {
+                    HingeKind::Bolted => "bolted",
+                    HingeKind::Resting { .. } => "resting",
+                    HingeKind::Bipod { .. } => "bipod",
+                },
+                max_reaction_n: 0.0,
+                max_reaction_time_s: 0.0,
+                min_normal_n: f64::INFINITY,
+                min_normal_time_s: 0.0,
+                max_friction_use: matches!(h.kind, HingeKind::Resting { .. }).then_some(0.0),
+            })
+            .collect();
+        Self {
+            hm,
+            data: HingeData::new(hm),
+            feasibility: FeasibilityMonitor::new(&hm.program, ViolationKind::PayloadHinges),
+            uses,
+            lift_off: (f64::INFINITY, 0.0),
+            angle: (f64::INFINITY, 0.0),
+        }
+    }
+
+    #[inline]
+    pub fn step(&mut self, dm: &DynamicsModel, m: &Motion, t: f64, sink: &mut Sink) {
+        let o = hinges::reactions(self.hm, &dm.gravity, &dm.external, m, &mut self.data);
+        self.feasibility.step(&self.hm.program, &o, t, sink);
+        for ((h, r), u) in self
+            .hm
+            .hinges
+            .iter()
+            .zip(&self.data.reactions)
+            .zip(self.uses.iter_mut())
+        {
+            let mag = r.norm();
+            if mag > u.max_reaction_n {
+                u.max_reaction_n = mag;
+                u.max_reaction_time_s = t;
+            }
+            let (n, tang) = hinges::split(h, r);
+            if n < u.min_normal_n {
+                u.min_normal_n = n;
+                u.min_normal_time_s = t;
+            }
+            if let HingeKind::Resting {
+                friction_coefficient: mu,
+            } = h.kind
+            {
+                if n < self.lift_off.0 {
+                    self.lift_off = (n, t);
+                }
+                let use_ = if n > 0.0 { tang / (mu * n) } else { f64::INFINITY };
+                if let Some(f) = &mut u.max_friction_use {
+                    *f = f.max(use_.min(crate::conditioning::SINGULAR));
+                }
+            }
+        }
+        if let Some(a) = self.data.stability_rad {
+            if a < self.angle.0 {
+                self.angle = (a, t);
+            }
+        }
+    }
+
+    pub fn close(&mut self, sink: &mut Sink) {
+        self.feasibility.close(sink);
+    }
+
+    pub fn summary(&self) -> HingeSummary {
+        let f = self.feasibility.summary(&self.hm.program);
+        HingeSummary {
+            hinges: self.uses.clone(),
+            lift_off_margin_n: self.lift_off.0.is_finite().then_some(self.lift_off.0),
+            lift_off_margin_time_s: self.lift_off.1,
+            min_force_angle_deg: self.angle.0.is_finite().then(|| self.angle.0.to_degrees()),
+            min_force_angle_time_s: self.angle.1,
+            samples: f.samples,
+            solver_calls: f.solver_calls,
+        }
+    }
+}

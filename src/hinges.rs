@@ -1,0 +1,514 @@
+//! Payload hinge reactions and the force-angle stability measure (BRIEF section 7).
+//!
+//! Kinetostatics (d'Alembert): at each sample the payload needs the wrench
+//! W = [m (a_c - g) - F_ext; I alpha + omega x I omega + c x m (a_c - g) - M_ext] at P's origin,
+//! and its m >= 3 hinges must supply it: sum_j [r_j; h_j x r_j] = W with r_j the force the
+//! platform puts on the payload at hinge j (position h_j). Each hinge is
+//! - bolted: any direction, |r_j| <= capacity when given;
+//! - resting: unilateral along its normal n_j with Coulomb friction, |r_t| <= mu r_n
+//!   (a second-order cone), |r_j| <= capacity when given;
+//! - bipod: in the plane of its two struts (normal given), |r_j| <= capacity when given.
+//!
+//! The reactions are the `feasibility` program's least-norm answer; the solver is only
+//! called where a cone binds. With three resting hinges in a plane the normal reactions are
+//! statically determinate (three equations: F_n, and the two tilting moments), so the lift-off
+//! margin does not depend on the objective.
+//!
+//! Force-angle stability (Papadopoulos and Rey 1996): over the support polygon of the resting
+//! hinges, for each edge axis a_i with l_i the normal from the centre of mass to the edge,
+//! f_i* = (1 - a a^T) f_r + (l_i^ x (a a^T) n_r) / |l_i| and theta_i = sigma_i
+//! acos(f_i*^ . l_i^), sigma_i = +1 when (l_i^ x f_i*^) . a_i > 0 (f points inside). The
+//! measure is min_i theta_i: zero at the onset of tip-over, negative beyond.
+
+use nalgebra::{Matrix3, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::dynamics::{Body, WrenchDescription};
+use crate::error::{Errors, Result};
+use crate::feasibility::{Cone, Constraint, ForceData, ForceProgram, Outcome, Unknown};
+use crate::pose::Motion;
+
+/// Most hinges of one payload.
+pub const MAX_HINGES: usize = 16;
+
+/// How a hinge holds the payload (validated).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HingeKind {
+    /// Takes a force in any direction.
+    Bolted,
+    /// Pushes only, along its normal, with Coulomb friction mu across it.
+    Resting { friction_coefficient: f64 },
+    /// Takes a force in the plane of its two struts only (plane normal in P).
+    Bipod { plane_normal_p: [f64; 3] },
+}
+
+/// The kind of a hinge, as a caller names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum HingeType {
+    /// Takes a force in any direction (up to `capacity_n`).
+    Bolted,
+    /// Pushes only, along `normal_p`, with friction `friction_coefficient` across it.
+    Resting,
+    /// Takes a force in the plane of its two struts only (`plane_normal_p`).
+    Bipod,
+}
+
+/// One hinge between the platform and the payload.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HingeDescription {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Hinge point in P (m).
+    pub position_m: [f64; 3],
+    pub kind: HingeType,
+    /// Static friction coefficient (> 0) of a resting hinge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_coefficient: Option<f64>,
+    /// Normal of a bipod's strut plane, in P.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plane_normal_p: Option<[f64; 3]>,
+    /// Support normal in P, pointing into the payload (the direction the platform pushes).
+    /// Default +z of P.
+    #[serde(default = "up")]
+    pub normal_p: [f64; 3],
+    /// Largest reaction magnitude (N); absent: unlimited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capacity_n: Option<f64>,
+}
+
+impl HingeDescription {
+    /// A hinge of a validated kind at `position_m` (for presets and tests).
+    pub fn new(position_m: [f64; 3], kind: HingeKind) -> Self {
+        let (t, mu, plane) = match kind {
+            HingeKind::Bolted => (HingeType::Bolted, None, None),
+            HingeKind::Resting {
+                friction_coefficient,
+            } => (HingeType::Resting, Some(friction_coefficient), None),
+            HingeKind::Bipod { plane_normal_p } => (HingeType::Bipod, None, Some(plane_normal_p)),
+        };
+        Self {
+            name: None,
+            position_m,
+            kind: t,
+            friction_coefficient: mu,
+            plane_normal_p: plane,
+            normal_p: up(),
+            capacity_n: None,
+        }
+    }
+
+    fn kind(&self, f: &str, e: &mut Errors) -> HingeKind {
+        let mut forbid = |present: bool, name: &str, kind: &str| {
+            if present {
+                e.push(format!("{f}.{name}"), format!("a {kind} hinge takes no {name}"));
+            }
+        };
+        match self.kind {
+            HingeType::Bolted => {
+                forbid(self.friction_coefficient.is_some(), "friction_coefficient", "bolted");
+                forbid(self.plane_normal_p.is_some(), "plane_normal_p", "bolted");
+                HingeKind::Bolted
+            }
+            HingeType::Resting => {
+                forbid(self.plane_normal_p.is_some(), "plane_normal_p", "resting");
+                let mu = self.friction_coefficient.unwrap_or(f64::NAN);
+                HingeKind::Resting {
+                    friction_coefficient: mu,
+                }
+            }
+            HingeType::Bipod => {
+                forbid(self.friction_coefficient.is_some(), "friction_coefficient", "bipod");
+                let Some(plane_normal_p) = self.plane_normal_p else {
+                    e.push(
+                        format!("{f}.plane_normal_p"),
+                        "a bipod hinge needs the normal of its strut plane",
+                    );
+                    return HingeKind::Bipod {
+                        plane_normal_p: [0.0, 0.0, 0.0],
+                    };
+                };
+                HingeKind::Bipod { plane_normal_p }
+            }
+        }
+    }
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// One validated hinge.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hinge {
+    pub name: String,
+    pub position: Vector3<f64>,
+    pub kind: HingeKind,
+    pub normal: Vector3<f64>,
+    /// Unit directions (in P) of the hinge's unknowns: (t1, t2, n) for bolted and resting,
+    /// two in-plane directions for a bipod.
+    pub basis: Vec<Vector3<f64>>,
+    /// Index of its first unknown.
+    pub first: usize,
+}
+
+/// The hinges of a payload, validated, with their force program (the Model).
+#[derive(Debug, Clone)]
+pub struct HingeModel {
+    pub payload: Body,
+    pub hinges: Vec<Hinge>,
+    pub program: ForceProgram,
+    /// Support polygon of the resting hinges, counter-clockwise about `support_normal`, in P.
+    pub support: Vec<Vector3<f64>>,
+    pub support_normal: Vector3<f64>,
+}
+
+/// Two unit vectors completing `n` to a right-handed frame (t1, t2, n).
+fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let helper = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let t1 = n.cross(&helper).normalize();
+    (t1, n.cross(&t1))
+}
+
+impl HingeModel {
+    /// Validate hinges for `payload`; `field` is the request path of the hinge list.
+    pub fn new(desc: &[HingeDescription], payload: &Body, field: &str) -> Result<Self> {
+        let mut e = Errors::default();
+        if desc.len() < 3 || desc.len() > MAX_HINGES {
+            e.push(
+                field,
+                format!(
+                    "a payload needs 3 to {MAX_HINGES} hinges, not {}",
+                    desc.len()
+                ),
+            );
+        }
+        if payload.mass_kg <= 0.0 {
+            e.push(
+                field,
+                "hinges hold a payload: give a payload with a positive mass".to_string(),
+            );
+        }
+        let mut hinges = Vec::new();
+        let mut unknowns = Vec::new();
+        let mut cones = Vec::new();
+        let mut cone_names = Vec::new();
+        let weight = (payload.mass_kg * crate::dynamics::STANDARD_GRAVITY).max(1.0);
+        for (j, d) in desc.iter().enumerate() {
+            let f = format!("{field}[{j}]");
+            e.finite3(&format!("{f}.position_m"), d.position_m);
+            e.finite3(&format!("{f}.normal_p"), d.normal_p);
+            let normal = Vector3::from(d.normal_p);
+            if !(normal.norm() > 1e-9) {
+                e.push(format!("{f}.normal_p"), "must be a non-zero vector".to_string());
+                continue;
+            }
+            let normal = normal.normalize();
+            if let Some(c) = d.capacity_n {
+                e.positive(&format!("{f}.capacity_n"), c);
+            }
+            let name = d.name.clone().unwrap_or_else(|| format!("hinge {}", j + 1));
+            let (t1, t2) = tangents(&normal);
+            let kind = d.kind(&f, &mut e);
+            let basis = match kind {
+                HingeKind::Bolted => vec![t1, t2, normal],
+                HingeKind::Resting {
+                    friction_coefficient: mu,
+                } => {
+                    if !(mu.is_finite() && mu > 0.0) {
+                        e.push(
+                            format!("{f}.friction_coefficient"),
+                            "a resting hinge needs a finite friction coefficient > 0: a \
+                             frictionless one cannot hold any lateral load"
+                                .to_string(),
+                        );
+                    }
+                    vec![t1, t2, normal]
+                }
+                HingeKind::Bipod { plane_normal_p } => {
+                    e.finite3(&format!("{f}.plane_normal_p"), plane_normal_p);
+                    let pn = Vector3::from(plane_normal_p);
+                    if !(pn.norm() > 1e-9) {
+                        e.push(
+                            format!("{f}.plane_normal_p"),
+                            "must be a non-zero vector".to_string(),
+                        );
+                        continue;
+                    }
+                    let pn = pn.normalize();
+                    let (a, b) = tangents(&pn);
+                    vec![a, b]
+                }
+            };
+            let first = unknowns.len();
+            for k in 0..basis.len() {
+                unknowns.push(Unknown {
+                    name: format!("{name} component {}", k + 1),
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                    weight,
+                });
+            }
+            if let HingeKind::Resting {
+                friction_coefficient,
+            } = kind
+            {
+                cones.push(Cone::Friction {
+                    normal: first + 2,
+                    tangents: [first, first + 1],
+                    mu: friction_coefficient.max(1e-12),
+                });
+                cone_names.push(name.clone());
+            }
+            if let Some(cap) = d.capacity_n {
+                cones.push(Cone::Norm {
+                    first,
+                    len: basis.len(),
+                    cap,
+                });
+                cone_names.push(name.clone());
+            }
+            hinges.push(Hinge {
+                name,
+                position: Vector3::from(d.position_m),
+                kind,
+                normal,
+                basis,
+                first,
+            });
+        }
+        let spread = hinges
+            .iter()
+            .map(|h| (h.position - payload.com).norm())
+            .fold(0.0, f64::max)
+            .max(1e-3);
+        let (support, support_normal) = support_polygon(&hinges);
+        let program = ForceProgram {
+            unknowns,
+            cones,
+            cone_names,
+            length_m: spread,
+        };
+        let model = HingeModel {
+            payload: *payload,
+            hinges,
+            program,
+            support,
+            support_normal,
+        };
+        if e.is_empty() && model.is_degenerate() {
+            e.push(
+                field,
+                "the hinges cannot hold the payload against every wrench (all on one line, or \
+                 bipods and resting hinges that leave a direction free)"
+                    .to_string(),
+            );
+        }
+        e.finish(model)
+    }
+
+    /// The hinge columns span fewer than six wrench directions at the neutral attitude.
+    fn is_degenerate(&self) -> bool {
+        let mut d = ForceData::new(&self.program);
+        self.set_columns(&Matrix3::identity(), &mut d);
+        d.w = Vector6::repeat(1.0);
+        d.least_squares(&self.program).is_err()
+    }
+
+    /// Columns of the hinge unknowns at attitude R: [R d; (R h) x (R d)].
+    fn set_columns(&self, r: &Matrix3<f64>, d: &mut ForceData) {
+        for h in &self.hinges {
+            let p = r * h.position;
+            for (k, dir) in h.basis.iter().enumerate() {
+                let u = r * dir;
+                let c = p.cross(&u);
+                d.set_column(h.first + k, &Vector6::new(u.x, u.y, u.z, c.x, c.y, c.z));
+            }
+        }
+    }
+}
+
+/// Resting hinges' convex hull in the plane across their mean normal, counter-clockwise
+/// about it (monotone chain); empty with fewer than three.
+fn support_polygon(hinges: &[Hinge]) -> (Vec<Vector3<f64>>, Vector3<f64>) {
+    let resting: Vec<&Hinge> = hinges
+        .iter()
+        .filter(|h| matches!(h.kind, HingeKind::Resting { .. }))
+        .collect();
+    let n = resting
+        .iter()
+        .map(|h| h.normal)
+        .sum::<Vector3<f64>>()
+        .try_normalize(1e-9)
+        .unwrap_or_else(Vector3::z);
+    if resting.len() < 3 {
+        return (Vec::new(), n);
+    }
+    let (e1, e2) = tangents(&n);
+    let mut pts: Vec<(f64, f64, Vector3<f64>)> = resting
+        .iter()
+        .map(|h| (h.position.dot(&e1), h.position.dot(&e2), h.position))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let cross = |o: &(f64, f64, _), a: &(f64, f64, _), b: &(f64, f64, _)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64, Vector3<f64>)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64, Vector3<f64>)>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for p in iter {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*p);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        return (Vec::new(), n);
+    }
+    (hull.into_iter().map(|p| p.2).collect(), n)
+}
+
+/// Per-call workspace and per-sample result of the hinge balance (the Data).
+#[derive(Debug)]
+pub struct HingeData {
+    pub program: ForceData,
+    /// Reaction on the payload per hinge, in P (N).
+    pub reactions: Vec<Vector3<f64>>,
+    /// Force-angle stability measure (rad; < 0: tipping), when a support polygon exists.
+    pub stability_rad: Option<f64>,
+}
+
+impl HingeData {
+    pub fn new(hm: &HingeModel) -> Self {
+        Self {
+            program: ForceData::new(&hm.program),
+            reactions: vec![Vector3::zeros(); hm.hinges.len()],
+            stability_rad: None,
+        }
+    }
+}
+
+/// The wrench (at P's origin, in B) a rigid body needs to follow motion `m` under gravity
+/// `g` and the external wrench `ext` on it: F = m (a_c - g) - F_ext,
+/// M = I alpha + omega x I omega + c x m (a_c - g) - p_ext x F_ext - M_ext.
+pub fn needed_wrench(
+    b: &Body,
+    gravity: &Vector3<f64>,
+    ext: &WrenchDescription,
+    m: &Motion,
+) -> Vector6<f64> {
+    let c = m.rotation * b.com;
+    let w = m.angular_velocity;
+    let a_c = m.acceleration + m.angular_acceleration.cross(&c) + w.cross(&w.cross(&c));
+    let inertia: Matrix3<f64> = m.rotation * b.inertia * m.rotation.transpose();
+    let force = (a_c - gravity) * b.mass_kg;
+    let moment = inertia * m.angular_acceleration + w.cross(&(inertia * w)) + c.cross(&force);
+    let fe = Vector3::from(ext.force_n);
+    let pe = m.rotation * Vector3::from(ext.point_m);
+    let f = force - fe;
+    let mm = moment - pe.cross(&fe) - Vector3::from(ext.moment_n_m);
+    Vector6::new(f.x, f.y, f.z, mm.x, mm.y, mm.z)
+}
+
+/// Solve the hinge reactions at motion `m`; also the force-angle measure.
+pub fn reactions(
+    hm: &HingeModel,
+    gravity: &Vector3<f64>,
+    ext: &WrenchDescription,
+    m: &Motion,
+    out: &mut HingeData,
+) -> Outcome {
+    hm.set_columns(&m.rotation, &mut out.program);
+    let w = needed_wrench(&hm.payload, gravity, ext, m);
+    out.program.w = w;
+    let o = out.program.solve(&hm.program);
+    for (h, r) in hm.hinges.iter().zip(out.reactions.iter_mut()) {
+        *r = h
+            .basis
+            .iter()
+            .enumerate()
+            .map(|(k, d)| d * out.program.x[h.first + k])
+            .sum();
+    }
+    out.stability_rad = force_angle(hm, &w, &m.rotation);
+    o
+}
+
+/// Normal and tangential parts of hinge j's reaction (N).
+pub fn split(h: &Hinge, r: &Vector3<f64>) -> (f64, f64) {
+    let n = r.dot(&h.normal);
+    (n, (r - h.normal * n).norm())
+}
+
+/// Papadopoulos-Rey force-angle measure (rad) of the needed wrench `w` (in B) at attitude R.
+fn force_angle(hm: &HingeModel, w: &Vector6<f64>, r: &Matrix3<f64>) -> Option<f64> {
+    let k = hm.support.len();
+    if k < 3 {
+        return None;
+    }
+    // Non-support forces on the payload = minus what the supports must supply; into P.
+    let rt = r.transpose();
+    let f_r = -(rt * Vector3::new(w[0], w[1], w[2]));
+    let m_o = -(rt * Vector3::new(w[3], w[4], w[5]));
+    let c = hm.payload.com;
+    let n_r = m_o - c.cross(&f_r);
+    let mut best = f64::INFINITY;
+    for i in 0..k {
+        let (p, q) = (hm.support[i], hm.support[(i + 1) % k]);
+        let a = (q - p).normalize();
+        let rel = q - c;
+        let l = rel - a * a.dot(&rel);
+        let ln = l.norm();
+        if ln < 1e-12 {
+            return Some(0.0);
+        }
+        let f = f_r - a * a.dot(&f_r);
+        let ni = a * a.dot(&n_r);
+        let fs = f + l.cross(&ni) / (ln * ln);
+        let fn_ = fs.norm();
+        if fn_ < 1e-12 {
+            return Some(0.0);
+        }
+        let (lh, fh) = (l / ln, fs / fn_);
+        let sigma = if lh.cross(&fh).dot(&a) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        best = best.min(sigma * fh.dot(&lh).clamp(-1.0, 1.0).acos());
+    }
+    Some(best)
+}
+
+/// Describe what a hinge constraint means physically: lift-off, slip or overload.
+pub fn describe(hm: &HingeModel, c: Constraint, x: &[f64]) -> String {
+    match c {
+        Constraint::Cone(k) => {
+            let name = &hm.program.cone_names[k];
+            match hm.program.cones[k] {
+                Cone::Friction { normal, .. } if x[normal] <= 0.0 => format!("{name} lifts off"),
+                Cone::Friction { .. } => format!("{name} slides (friction cone)"),
+                Cone::Norm { .. } => format!("{name} over its capacity"),
+            }
+        }
+        other => hm.program.describe(other),
+    }
+}
+
+#[cfg(test)]
+mod tests;
