@@ -282,7 +282,12 @@ impl ForceProgram {
                     mu,
                 } => x[tangents[0]].hypot(x[tangents[1]]) / mu - x[normal],
                 Cone::Norm { first, len, cap } => {
-                    x[first..first + len].iter().map(|v| v * v).sum::<f64>().sqrt() - cap
+                    x[first..first + len]
+                        .iter()
+                        .map(|v| v * v)
+                        .sum::<f64>()
+                        .sqrt()
+                        - cap
                 }
             },
         }
@@ -674,14 +679,7 @@ impl Solver {
     }
 
     /// Copy this sample's M and right-hand side into the solver.
-    fn update(
-        &mut self,
-        p: &ForceProgram,
-        a: &[f64],
-        ws: &Vector6<f64>,
-        lo: &[f64],
-        hi: &[f64],
-    ) {
+    fn update(&mut self, p: &ForceProgram, a: &[f64], ws: &Vector6<f64>, lo: &[f64], hi: &[f64]) {
         let n = p.len();
         for i in 0..n {
             let start = self.colptr[i];

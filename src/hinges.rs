@@ -103,12 +103,19 @@ impl HingeDescription {
     fn kind(&self, f: &str, e: &mut Errors) -> HingeKind {
         let mut forbid = |present: bool, name: &str, kind: &str| {
             if present {
-                e.push(format!("{f}.{name}"), format!("a {kind} hinge takes no {name}"));
+                e.push(
+                    format!("{f}.{name}"),
+                    format!("a {kind} hinge takes no {name}"),
+                );
             }
         };
         match self.kind {
             HingeType::Bolted => {
-                forbid(self.friction_coefficient.is_some(), "friction_coefficient", "bolted");
+                forbid(
+                    self.friction_coefficient.is_some(),
+                    "friction_coefficient",
+                    "bolted",
+                );
                 forbid(self.plane_normal_p.is_some(), "plane_normal_p", "bolted");
                 HingeKind::Bolted
             }
@@ -120,7 +127,11 @@ impl HingeDescription {
                 }
             }
             HingeType::Bipod => {
-                forbid(self.friction_coefficient.is_some(), "friction_coefficient", "bipod");
+                forbid(
+                    self.friction_coefficient.is_some(),
+                    "friction_coefficient",
+                    "bipod",
+                );
                 let Some(plane_normal_p) = self.plane_normal_p else {
                     e.push(
                         format!("{f}.plane_normal_p"),
@@ -206,7 +217,10 @@ impl HingeModel {
             e.finite3(&format!("{f}.normal_p"), d.normal_p);
             let normal = Vector3::from(d.normal_p);
             if !(normal.norm() > 1e-9) {
-                e.push(format!("{f}.normal_p"), "must be a non-zero vector".to_string());
+                e.push(
+                    format!("{f}.normal_p"),
+                    "must be a non-zero vector".to_string(),
+                );
                 continue;
             }
             let normal = normal.normalize();

@@ -10,6 +10,7 @@
 // Coordinates index several parallel arrays (q, q', q'', names) at once.
 #![allow(clippy::needless_range_loop)]
 
+pub mod advice;
 pub mod api;
 pub mod check;
 pub mod conditioning;

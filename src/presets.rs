@@ -10,11 +10,12 @@ use crate::layout;
 use crate::model::Platform;
 
 /// Names of the built-in platforms, in listing order.
-pub const NAMES: [&str; 6] = [
+pub const NAMES: [&str; 7] = [
     "wood-pneumatic-0.4",
     "wood-pneumatic-0.8",
     "hydraulic-natural-frequency",
     "hexapod-6x3",
+    "hexapod-6x3-driven-pneumatics",
     "two-dof-universal",
     "flight-simulator",
 ];
@@ -58,6 +59,7 @@ pub fn description(name: &str) -> Option<PlatformDescription> {
         "wood-pneumatic-0.8" => wood(0.8),
         "hydraulic-natural-frequency" => natural_frequency(),
         "hexapod-6x3" => hexapod_6x3(),
+        "hexapod-6x3-driven-pneumatics" => hexapod_6x3_driven_pneumatics(),
         "two-dof-universal" => two_dof(),
         "flight-simulator" => flight_simulator(),
         _ => return None,
@@ -234,6 +236,33 @@ fn natural_frequency() -> PlatformDescription {
 }
 
 /// 6 hydraulic + 3 pneumatic legs (papers/hydraulic-pneumatic-6x3-platform-control-report.md).
+/// The 6x3 platform with its three pneumatic legs driven by valves instead of sharing a
+/// passive reservoir: nine actuators for six DOF, a redundant force distribution.
+fn hexapod_6x3_driven_pneumatics() -> PlatformDescription {
+    const ROD_M: f64 = 0.1;
+    const SUPPLY_PA: f64 = 13e5 + 101_325.0;
+    let mut d = hexapod_6x3();
+    d.name = "hexapod-6x3-driven-pneumatics".into();
+    for l in &mut d.legs {
+        if let Some(ActuatorDescription::GasSpring { area_m2, .. }) = l.actuator {
+            l.actuator = Some(ActuatorDescription::Pneumatic {
+                head_area_m2: area_m2,
+                rod_area_m2: area_m2 - std::f64::consts::PI * (ROD_M / 2.0).powi(2),
+                supply_pressure_pa: SUPPLY_PA,
+                exhaust_pressure_pa: 101_325.0,
+            });
+        }
+    }
+    d.gas_groups.clear();
+    d.assumptions.push(
+        "this variant: the three pneumatic legs are driven (servo valves on a 13 bar gauge \
+         supply, exhaust to atmosphere, an assumed 100 mm rod) instead of sharing the passive \
+         reservoir, so nine actuators share six DOF: the force distribution is redundant"
+            .into(),
+    );
+    d
+}
+
 fn hexapod_6x3() -> PlatformDescription {
     const SETTLED_HEIGHT_M: f64 = 5.5;
     const INITIAL_HEIGHT_M: f64 = 6.2;

@@ -9,6 +9,7 @@ use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::advice;
 use crate::check::{self, CheckOptions, Report, RunLimits};
 use crate::description::PlatformDescription;
 use crate::dynamics::{
@@ -16,14 +17,14 @@ use crate::dynamics::{
     payloads,
 };
 use crate::error::{Error, Result};
-use crate::forward;
 use crate::feasibility::Status;
+use crate::forward;
 use crate::hinges::{self, HingeData, HingeDescription, HingeModel};
-use crate::tipover::{self, TipoverOptions, TipoverReport};
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
 use crate::pose::{Coords, DOF_NAMES, Motion};
 use crate::presets;
+use crate::tipover::{self, TipoverOptions, TipoverReport};
 use crate::trajectory::{AngleUnit, Trajectory, TrajectoryInput, TrajectoryLimits, free_names};
 
 /// Every size limit of one call.
@@ -153,9 +154,10 @@ pub struct DynamicsInput {
     /// A constant wrench on the payload (e.g. a machining force).
     #[serde(default)]
     pub external_wrench: Option<WrenchDescription>,
-    /// Hinges that hold the payload on the platform (3 to 16); absent: the payload is part
-    /// of the platform. With them the check reports hinge reactions, the lift-off margin
-    /// and the force-angle stability, and tip-over limits include the hinges.
+    /// Hinges that hold the payload on the platform (3 to 16). Absent: the payload preset's
+    /// own hinges if it has any, else the payload is rigidly part of the platform. With
+    /// hinges the check reports their reactions, the lift-off margin and the force-angle
+    /// stability, and the tip-over limits include them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hinges: Vec<HingeDescription>,
 }
@@ -183,11 +185,18 @@ impl DynamicsInput {
 
     /// The payload's hinge model, when hinges are given.
     pub fn hinge_model(&self, dm: Option<&DynamicsModel>) -> Result<Option<HingeModel>> {
-        if self.hinges.is_empty() {
-            return Ok(None);
-        }
         let payload = dm.map_or(Body::NONE, |d| d.payload);
-        HingeModel::new(&self.hinges, &payload, "dynamics.hinges").map(Some)
+        if !self.hinges.is_empty() {
+            return HingeModel::new(&self.hinges, &payload, "dynamics.hinges").map(Some);
+        }
+        let preset = match &self.payload {
+            Some(PayloadRef::Preset(name)) => payloads::get(name).map(|p| p.hinges),
+            _ => None,
+        };
+        match preset {
+            Some(h) if !h.is_empty() => HingeModel::new(&h, &payload, "payload").map(Some),
+            _ => Ok(None),
+        }
     }
 }
 
@@ -218,6 +227,13 @@ pub struct CheckRequest {
 
 /// Run a check; `deadline` stops it early.
 pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> Result<Report> {
+    let s = req.options.soft_start_s;
+    if !(s.is_finite() && s >= 0.0) {
+        return Err(Error::invalid(
+            "options.soft_start_s",
+            format!("must be a finite number of seconds >= 0, got {s}"),
+        ));
+    }
     let model = req.platform.resolve()?;
     let tr = Trajectory::from_input(&req.trajectory, &model, &limits.trajectory)
         .map_err(|e| e.within("trajectory"))?;
@@ -227,14 +243,20 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
     };
     let dm = req.dynamics.model(&model)?;
     let hm = req.dynamics.hinge_model(dm.as_ref())?;
-    let mut report = check::run_with(
-        &model,
-        dm.as_ref().map(|d| (d, hm.as_ref())),
-        &tr,
-        &req.options,
-        req.trajectory.angle_unit,
-        &run,
-    )?;
+    let dynamics = dm.as_ref().map(|d| (d, hm.as_ref()));
+    let unit = req.trajectory.angle_unit;
+    let mut report = check::run_with(&model, dynamics, &tr, &req.options, unit, &run)?;
+    if report.verdict == check::Verdict::Fail && req.options.advice {
+        report.advice = Some(advice::advise(
+            &model,
+            dynamics,
+            &tr,
+            &report,
+            &req.options,
+            unit,
+            &run,
+        )?);
+    }
     if let Some(dm) = dm.as_ref().filter(|_| req.options.tipover) {
         let options = TipoverOptions {
             yaw_deg: model.neutral[5].to_degrees(),

@@ -2,8 +2,9 @@
 
 use std::fmt::Write;
 
-use crate::check::Report;
+use crate::check::{FeasibilitySummary, HingeSummary, Report, StatusCounts};
 use crate::conditioning;
+use crate::tipover::{LimitStatus, TipoverReport};
 
 /// The report as a few aligned tables: summary, violations, legs, singularity.
 pub fn render(r: &Report) -> String {
@@ -47,9 +48,11 @@ pub fn render(r: &Report) -> String {
                 v.excess,
                 v.unit,
                 if v.beyond_mechanical_end == Some(true) {
-                    "  (past the mechanical end stop)"
+                    "  (past the mechanical end stop)".to_string()
                 } else {
-                    ""
+                    v.binding
+                        .as_deref()
+                        .map_or(String::new(), |b| format!("  ({b})"))
                 }
             );
         }
@@ -128,6 +131,12 @@ pub fn render(r: &Report) -> String {
             );
         }
     }
+    if let Some(f) = r.dynamics.as_ref().and_then(|d| d.feasibility.as_ref()) {
+        feasibility(&mut s, f);
+    }
+    if let Some(h) = r.dynamics.as_ref().and_then(|d| d.hinges.as_ref()) {
+        hinges(&mut s, h);
+    }
     let g = &r.singularity;
     let _ = writeln!(
         s,
@@ -136,5 +145,130 @@ pub fn render(r: &Report) -> String {
         g.max_time_s,
         g.limit
     );
+    if let Some(t) = &r.tipover {
+        tipover(&mut s, t);
+    }
+    if let Some(a) = &r.advice {
+        let _ = writeln!(s, "\nadvice: {}", a.summary);
+    }
     s
+}
+
+fn counts(c: &StatusCounts) -> String {
+    let v = serde_json::to_value(c).unwrap_or_default();
+    v.as_object()
+        .map(|o| {
+            o.iter()
+                .filter(|(_, n)| n.as_u64().unwrap_or(0) > 0)
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .unwrap_or_default()
+}
+
+fn feasibility(s: &mut String, f: &FeasibilitySummary) {
+    let _ = writeln!(
+        s,
+        "\nforce distribution ({} unknowns): {}; solver calls {}",
+        f.unknowns,
+        counts(&f.samples),
+        f.solver_calls
+    );
+    let margins: Vec<String> = f
+        .capacity_margin
+        .iter()
+        .map(|m| {
+            let sign = if m.sign > 0 { "+" } else { "-" };
+            match m.min {
+                Some(v) => format!("{sign}{} {v:.0} {} at {:.3} s", m.axis, m.unit, m.time_s),
+                None => format!("{sign}{} unbounded", m.axis),
+            }
+        })
+        .collect();
+    let _ = writeln!(s, "  least capacity margin: {}", margins.join("; "));
+}
+
+fn hinges(s: &mut String, h: &HingeSummary) {
+    let _ = writeln!(s, "\npayload hinges: {}", counts(&h.samples));
+    let _ = writeln!(
+        s,
+        "  {:<12} {:<8} {:>16} {:>10} {:>16} {:>10} {:>14}",
+        "hinge", "kind", "max force [N]", "at [s]", "min normal [N]", "at [s]", "friction use"
+    );
+    for u in &h.hinges {
+        let _ = writeln!(
+            s,
+            "  {:<12} {:<8} {:>16.1} {:>10.3} {:>16.1} {:>10.3} {:>14}",
+            u.name,
+            u.kind,
+            u.max_reaction_n,
+            u.max_reaction_time_s,
+            u.min_normal_n,
+            u.min_normal_time_s,
+            u.max_friction_use
+                .map_or("-".to_string(), |f| format!("{f:.3}"))
+        );
+    }
+    if let Some(m) = h.lift_off_margin_n {
+        let _ = writeln!(
+            s,
+            "  lift-off margin {m:.1} N at t = {:.3} s",
+            h.lift_off_margin_time_s
+        );
+    }
+    if let Some(a) = h.min_force_angle_deg {
+        let _ = writeln!(
+            s,
+            "  least force-angle stability {a:.3} deg at t = {:.3} s",
+            h.min_force_angle_time_s
+        );
+    }
+}
+
+/// The tip-over limits, and the paper's operator message in plain words when it applies.
+pub fn tipover(s: &mut String, t: &TipoverReport) {
+    let _ = writeln!(
+        s,
+        "\ntip-over limits at yaw {:.1} deg (searched to {:.0} deg):",
+        t.yaw_deg, t.max_tilt_deg
+    );
+    for (name, d) in [
+        ("roll +", &t.roll_positive),
+        ("roll -", &t.roll_negative),
+        ("pitch +", &t.pitch_positive),
+        ("pitch -", &t.pitch_negative),
+    ] {
+        let what = match (d.status, d.limit_deg) {
+            (LimitStatus::Limited, Some(l)) => format!("{l:.2} deg"),
+            (LimitStatus::NotReached, _) => format!("beyond {:.0} deg", t.max_tilt_deg),
+            _ => "infeasible at level".to_string(),
+        };
+        let _ = writeln!(
+            s,
+            "  {name:<8} {what:<22} {}",
+            d.binding.as_deref().unwrap_or("")
+        );
+    }
+    if let (Some(l), Some(dir)) = (t.least_limit_deg, t.least_limit_direction_deg) {
+        let _ = writeln!(
+            s,
+            "  least over {} directions: {l:.2} deg towards {dir:.0} deg",
+            t.sweep.len()
+        );
+    }
+    if let Some(m) = &t.operator_message {
+        let _ = writeln!(s, "  {m}");
+    } else if let Some(l) = t.least_limit_deg {
+        let first = t
+            .sweep
+            .iter()
+            .find(|d| d.limit_deg == Some(l))
+            .and_then(|d| d.binding.as_deref())
+            .unwrap_or("a limit");
+        let _ = writeln!(
+            s,
+            "  Keep the tilt below {l:.2} deg in every direction; beyond it: {first}."
+        );
+    }
 }

@@ -232,9 +232,7 @@ impl<'a> Tipover<'a> {
             let o = hinges::reactions(hm, &self.dm.gravity, &self.dm.external, &m, hd);
             if !o.status.feasible() {
                 return Some(match o.binding {
-                    Some(c) if o.status.infeasible() => {
-                        hinges::describe(hm, c, &hd.program.x)
-                    }
+                    Some(c) if o.status.infeasible() => hinges::describe(hm, c, &hd.program.x),
                     _ => format!("hinge solver {}", o.status.label()),
                 });
             }
@@ -328,8 +326,12 @@ impl<'a> Tipover<'a> {
         }
         let r = self.rotation(phi, theta);
         let n = r * Vector3::z();
-        let centroid =
-            model.actuated.iter().map(|&i| model.legs[i].platform).sum::<Vector3<f64>>() / 6.0;
+        let centroid = model
+            .actuated
+            .iter()
+            .map(|&i| model.legs[i].platform)
+            .sum::<Vector3<f64>>()
+            / 6.0;
         let mut angles = Vec::with_capacity(3);
         for (a, b) in pairs(model) {
             let f = self.kin.legs[a].unit * self.dyn_data.forces[a]
@@ -353,7 +355,11 @@ impl<'a> Tipover<'a> {
 
     /// The whole report; stops with `DeadlineExceeded` past `deadline` (checked per
     /// direction).
-    pub fn run(&mut self, options: &TipoverOptions, deadline: Option<Instant>) -> Result<TipoverReport> {
+    pub fn run(
+        &mut self,
+        options: &TipoverOptions,
+        deadline: Option<Instant>,
+    ) -> Result<TipoverReport> {
         self.deadline = deadline;
         let level = self.evaluate(0.0, 0.0);
         let max_tilt = options.max_tilt_deg.to_radians();

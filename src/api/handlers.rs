@@ -14,9 +14,9 @@ use super::problem::Problem;
 use crate::check::{CheckOptions, Report};
 use crate::presets;
 use crate::requests::{
-    self, CheckRequest, DynamicsInput, DynamicsRequest, DynamicsResponse, ForwardRequest,
-    ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
-    PlatformRef, PlatformSummary, FeasibilityResponse, TipoverRequest, TipoverResponse,
+    self, CheckRequest, DynamicsInput, DynamicsRequest, DynamicsResponse, FeasibilityResponse,
+    ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef,
+    PlatformDetail, PlatformRef, PlatformSummary, TipoverRequest, TipoverResponse,
 };
 use crate::trajectory::{self, AngleUnit, TrajectoryInput};
 
@@ -228,9 +228,7 @@ pub async fn feasibility(
     headers: HeaderMap,
     bytes: Bytes,
 ) -> Response {
-    state
-        .run_json(headers, bytes, requests::feasibility)
-        .await
+    state.run_json(headers, bytes, requests::feasibility).await
 }
 
 /// Tip-over limit angles of a payload: roll and pitch each sign and a sweep of directions.

@@ -142,9 +142,14 @@ impl FeasibilityMonitor {
             self.solver_calls += 1;
         }
         let code = o.binding.map_or(usize::MAX, |c| p.code(c));
-        let excess = if o.status.infeasible() { o.excess } else { -1.0 };
+        let excess = if o.status.infeasible() {
+            o.excess
+        } else {
+            -1.0
+        };
         self.infeasible.step_with(t, excess, excess, code, sink);
-        let undecided = !o.status.feasible() && !o.status.infeasible() && o.status != Status::Singular;
+        let undecided =
+            !o.status.feasible() && !o.status.infeasible() && o.status != Status::Singular;
         let u = if undecided { 1.0 } else { -1.0 };
         self.undecided.step(t, u, u, sink);
     }
@@ -314,7 +319,11 @@ impl<'a> HingeMonitor<'a> {
                 if n < self.lift_off.0 {
                     self.lift_off = (n, t);
                 }
-                let use_ = if n > 0.0 { tang / (mu * n) } else { f64::INFINITY };
+                let use_ = if n > 0.0 {
+                    tang / (mu * n)
+                } else {
+                    f64::INFINITY
+                };
                 if let Some(f) = &mut u.max_friction_use {
                     *f = f.max(use_.min(crate::conditioning::SINGULAR));
                 }

@@ -22,7 +22,9 @@ use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
 use crate::trajectory::{AngleUnit, Trajectory};
 
-pub use feasible::{SOLVER_SETTINGS, AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, StatusCounts};
+pub use feasible::{
+    AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, SOLVER_SETTINGS, StatusCounts,
+};
 pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
 pub use intervals::{Violation, ViolationKind};
 pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
@@ -48,6 +50,18 @@ pub struct CheckOptions {
     /// Default true.
     #[serde(default = "default_true")]
     pub tipover: bool,
+    /// For a failing trajectory: the largest amplitude scale and the smallest time stretch
+    /// that pass, and whether a soft start removes the start-up violations (re-runs the
+    /// whole check by bisection, about 20 times). Default true.
+    #[serde(default = "default_true")]
+    pub advice: bool,
+    /// Soft-start length the advice tries (s). Default 5, the 6x3 report's.
+    #[serde(default = "default_soft_start")]
+    pub soft_start_s: f64,
+}
+
+fn default_soft_start() -> f64 {
+    5.0
 }
 
 fn default_true() -> bool {
@@ -65,6 +79,8 @@ impl Default for CheckOptions {
             max_violations: default_max_violations(),
             feasibility: true,
             tipover: true,
+            advice: true,
+            soft_start_s: default_soft_start(),
         }
     }
 }

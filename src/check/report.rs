@@ -207,6 +207,9 @@ pub struct Report {
     /// `options.tipover` is false).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tipover: Option<crate::tipover::TipoverReport>,
+    /// How to make a failing trajectory pass (unless `options.advice` is false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub advice: Option<crate::advice::Advice>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
@@ -298,6 +301,7 @@ pub(super) fn build(
         warnings: start_warnings(tr),
         dynamics,
         tipover: None,
+        advice: None,
         series,
     };
     report.summary = summary_line(&report);

@@ -1,9 +1,15 @@
 //! Payload presets: the papers' payloads, with their sources and assumptions.
 
 use super::body::BodyDescription;
+use crate::hinges::{HingeDescription, HingeKind};
 
 /// Names of the payload presets.
-pub const NAMES: [&str; 3] = ["6x3-top-assembly", "two-dof-load", "wood-plate-50kg"];
+pub const NAMES: [&str; 4] = [
+    "6x3-top-assembly",
+    "two-dof-load",
+    "wood-plate-50kg",
+    "flight-simulator-cabin",
+];
 
 /// A payload preset: its description, source and assumptions.
 pub struct PayloadPreset {
@@ -11,6 +17,8 @@ pub struct PayloadPreset {
     pub source: &'static str,
     pub assumptions: &'static [&'static str],
     pub body: BodyDescription,
+    /// How the payload is mounted, when the preset says (used when a request gives none).
+    pub hinges: Vec<HingeDescription>,
 }
 
 fn body(mass_kg: f64, com_m: [f64; 3], diag: [f64; 3]) -> BodyDescription {
@@ -43,6 +51,7 @@ pub fn get(name: &str) -> Option<PayloadPreset> {
                 [0.0, 0.0, -1.8175],
                 [3.6773e6, 3.6748e6, 5.5416e6],
             ),
+            hinges: Vec::new(),
         },
         "two-dof-load" => PayloadPreset {
             name: "two-dof-load",
@@ -57,6 +66,7 @@ pub fn get(name: &str) -> Option<PayloadPreset> {
                 [0.0, 0.0, 0.4211 - 0.2079],
                 [53.6e-3, 53.6e-3, 45.8e-3],
             ),
+            hinges: Vec::new(),
         },
         "wood-plate-50kg" => PayloadPreset {
             name: "wood-plate-50kg",
@@ -66,6 +76,35 @@ pub fn get(name: &str) -> Option<PayloadPreset> {
                             I = m r^2 / 4 transverse, m r^2 / 2 axial",
             ],
             body: body(50.0, [0.0; 3], [2.0, 2.0, 4.0]),
+            hinges: Vec::new(),
+        },
+        "flight-simulator-cabin" => PayloadPreset {
+            name: "flight-simulator-cabin",
+            source: "flight-simulator-stable-equilibrium: a cabin hinged to the moving platform \
+                     at three upper hinges on an equilateral triangle, each above one actuator \
+                     pair; the paper gives no masses or dimensions",
+            assumptions: &[
+                "a typical full-flight-simulator cabin: 12 000 kg, centre of mass 1.5 m above \
+                 P's origin, inertia of a 4 x 4 x 3 m box (25 000, 25 000, 32 000 kg m^2)",
+                "three resting hinges (the cabin sits on them, friction coefficient 0.5) on the \
+                 flight-simulator preset's platform pairs: radius 1.6 m at 60, 180 and 300 deg",
+            ],
+            body: body(12_000.0, [0.0, 0.0, 1.5], [25_000.0, 25_000.0, 32_000.0]),
+            hinges: [60.0f64, 180.0, 300.0]
+                .iter()
+                .enumerate()
+                .map(|(k, deg)| {
+                    let (s, c) = deg.to_radians().sin_cos();
+                    let mut h = HingeDescription::new(
+                        [1.6 * c, 1.6 * s, 0.0],
+                        HingeKind::Resting {
+                            friction_coefficient: 0.5,
+                        },
+                    );
+                    h.name = Some(format!("U{}", k + 1));
+                    h
+                })
+                .collect(),
         },
         _ => return None,
     })

@@ -53,7 +53,7 @@ proptest! {
     /// numerically (fourth-order central differences).
     #[test]
     fn power_balance(
-        preset in prop::sample::select(vec!["hexapod-6x3", "flight-simulator", "hydraulic-natural-frequency"]),
+        preset in prop::sample::select(vec!["hexapod-6x3", "hexapod-6x3-driven-pneumatics", "flight-simulator", "hydraulic-natural-frequency"]),
         amp in prop::array::uniform6(-1.0f64..1.0),
         w in prop::array::uniform6(0.3f64..4.0),
         ph in prop::array::uniform6(0.0f64..std::f64::consts::TAU),
@@ -359,4 +359,109 @@ fn precharge_cancels_the_static_hydraulic_load() {
     };
     let (light, heavy) = (at(25_000.0), at(40_000.0));
     assert!(heavy > light * 1.3, "{light} {heavy}");
+}
+
+/// The real programs: the two-DOF platform's square system (2 actuators + 4 pivot reactions)
+/// and the 6x3 platform with driven pneumatics (9 actuators) give the same forces by their
+/// direct or least-squares path as by clarabel, along a smooth motion.
+#[test]
+fn direct_and_least_squares_forces_agree_with_clarabel_on_the_presets() {
+    for (name, payload_mass, unknowns) in [
+        ("two-dof-universal", 4.52, 6),
+        ("hexapod-6x3-driven-pneumatics", 33_870.0, 9),
+    ] {
+        let model = presets::platform(name).unwrap();
+        let body = payload(payload_mass, [0.0, 0.0, 0.05], [0.01, 0.01, 0.01]);
+        let dm = DynamicsModel::new(
+            &model,
+            Some(&body),
+            STANDARD_GRAVITY,
+            WrenchDescription::default(),
+        )
+        .unwrap();
+        assert_eq!(dm.program.len(), unknowns);
+        let stroke = model.legs[0].stroke_m();
+        let free = model.free_dofs();
+        let a: Coords = std::array::from_fn(|i| {
+            let s = if i < 3 { 0.05 * stroke } else { 0.05 };
+            if free[i] { s } else { 0.0 }
+        });
+        let mut kin = KinematicsData::new(&model);
+        let mut out = DynamicsData::new(&model, &dm);
+        for k in 0..20 {
+            let (q, qd, qdd) = smooth(
+                &model.neutral,
+                &a,
+                &[1.0, 1.3, 0.7, 1.1, 0.9, 1.7],
+                &[0.0; 6],
+                0.1 * k as f64,
+            );
+            let m = model.motion(&q, &qd, &qdd);
+            kinematics::inverse(&model, &m, &mut kin);
+            inverse(&model, &dm, &m, &kin, &mut out).unwrap();
+            let o = distribute(&model, &dm, &kin, &mut out);
+            let expected = if unknowns == 6 {
+                crate::feasibility::Status::Direct
+            } else {
+                crate::feasibility::Status::LeastSquares
+            };
+            assert_eq!(o.status, expected, "{name} at {k}");
+            let direct = out.program.x.clone();
+            let o = out.program.solve_constrained(&dm.program);
+            assert_eq!(
+                o.status,
+                crate::feasibility::Status::Solved,
+                "{name} at {k}"
+            );
+            let scale = direct.iter().fold(1.0f64, |a, b| a.max(b.abs()));
+            for (x, y) in direct.iter().zip(&out.program.x) {
+                assert!((x - y).abs() < 1e-6 * scale, "{name} at {k}: {x} vs {y}");
+            }
+        }
+    }
+}
+
+/// With capacities that the least-squares split breaks but a redistribution meets, the
+/// redundant platform's forces come from clarabel, stay within every capacity and still
+/// balance the wrench.
+#[test]
+fn redundant_platform_redistributes_within_capacity() {
+    let mut d = presets::description("hexapod-6x3-driven-pneumatics").unwrap();
+    // Hydraulic legs weakened so that they need the pneumatic legs' help.
+    if let Some(ActuatorDescription::Hydraulic {
+        supply_pressure_pa, ..
+    }) = d.symmetric.as_mut().unwrap().leg.actuator.as_mut()
+    {
+        *supply_pressure_pa = 12e5;
+    }
+    let model = Platform::from_description(&d).unwrap();
+    let body = payload(33_870.0, [0.0, 0.0, -1.8175], [1e5, 1e5, 1e5]);
+    let dm = DynamicsModel::new(
+        &model,
+        Some(&body),
+        STANDARD_GRAVITY,
+        WrenchDescription::default(),
+    )
+    .unwrap();
+    let m = model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]);
+    let mut kin = KinematicsData::new(&model);
+    kinematics::inverse(&model, &m, &mut kin);
+    let mut out = DynamicsData::new(&model, &dm);
+    inverse(&model, &dm, &m, &kin, &mut out).unwrap();
+    let ls = out.forces.clone();
+    let caps: Vec<(f64, f64)> = model.legs.iter().map(|l| l.capacity_n().unwrap()).collect();
+    assert!(
+        ls.iter().zip(&caps).any(|(f, c)| *f > c.0),
+        "the least-squares split must break a capacity for this test: {ls:?}"
+    );
+    let o = distribute(&model, &dm, &kin, &mut out);
+    assert!(o.status.feasible(), "{o:?}");
+    assert!(o.iterations > 0);
+    let mut wrench = Vector6::zeros();
+    for (k, &i) in model.actuated.iter().enumerate() {
+        let f = out.forces[i];
+        assert!(f <= caps[i].0 * (1.0 + 1e-6) && -f <= caps[i].1 * (1.0 + 1e-6));
+        wrench += out.program.column(k) * f;
+    }
+    assert!((wrench - out.wrench).norm() < 1e-4 * out.wrench.norm());
 }

@@ -71,7 +71,11 @@ fn resting_payload_tips_over_the_edge_at_atan_r_over_h() {
         }
         // Force-angle measure: atan(r/h) - tilt for a point over the edge.
         let theta = d.stability_rad.unwrap().to_degrees();
-        assert!((theta - (limit - deg)).abs() < 1e-9, "{theta} vs {}", limit - deg);
+        assert!(
+            (theta - (limit - deg)).abs() < 1e-9,
+            "{theta} vs {}",
+            limit - deg
+        );
     }
 }
 
@@ -175,7 +179,9 @@ fn paper_force_balance_matches_the_general_program() {
     );
     let p_acs = a33.lu().solve(&Vector3::new(0.0, -p, 0.0)).unwrap();
     // Eq. 19 by Cramer's rule.
-    let m = Matrix3::new(d1[0], d2[0], d3[0], d1[1], d2[1], d3[1], d1[2], d2[2], d3[2]);
+    let m = Matrix3::new(
+        d1[0], d2[0], d3[0], d1[1], d2[1], d3[1], d1[2], d2[2], d3[2],
+    );
     let rhs = -p_acs;
     let det = m.determinant();
     let cramer: Vec<f64> = (0..3)

@@ -8,9 +8,8 @@ const H: f64 = 1.0;
 
 /// A hexapod with long strokes, free joints and no force limits: only the hinges bind.
 fn roomy(capacity: Option<f64>) -> Platform {
-    let actuator = capacity.map(|c| {
-        serde_json::json!({"kind": "given", "max_push_n": c, "max_pull_n": c})
-    });
+    let actuator =
+        capacity.map(|c| serde_json::json!({"kind": "given", "max_push_n": c, "max_pull_n": c}));
     let mut leg = serde_json::json!({
         "min_length_m": 1.0, "max_length_m": 6.0,
         "max_speed_m_s": 1.0, "max_acceleration_m_s2": 10.0
@@ -68,8 +67,14 @@ fn static_limits_are_the_analytic_tipping_angles() {
     let cases = [
         (&r.pitch_negative, (R_IN / H).atan()),
         (&r.pitch_positive, (2.0 * R_IN / H).atan()),
-        (&r.roll_positive, (R_IN / (H * 30f64.to_radians().cos())).atan()),
-        (&r.roll_negative, (R_IN / (H * 30f64.to_radians().cos())).atan()),
+        (
+            &r.roll_positive,
+            (R_IN / (H * 30f64.to_radians().cos())).atan(),
+        ),
+        (
+            &r.roll_negative,
+            (R_IN / (H * 30f64.to_radians().cos())).atan(),
+        ),
     ];
     for (d, expect) in cases {
         assert_eq!(d.status, LimitStatus::Limited, "{d:?}");
@@ -156,8 +161,15 @@ fn bad_options_are_named() {
         yaw_deg: f64::NAN,
         ..TipoverOptions::default()
     };
-    let e = format!("{:?}", limits(&model, &dm, None, &options, None).unwrap_err());
-    for f in ["tipover.directions", "tipover.max_tilt_deg", "tipover.yaw_deg"] {
+    let e = format!(
+        "{:?}",
+        limits(&model, &dm, None, &options, None).unwrap_err()
+    );
+    for f in [
+        "tipover.directions",
+        "tipover.max_tilt_deg",
+        "tipover.yaw_deg",
+    ] {
         assert!(e.contains(f), "{f} missing: {e}");
     }
 }

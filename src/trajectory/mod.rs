@@ -5,6 +5,7 @@ pub mod analytic;
 pub mod csv;
 pub mod differentiate;
 pub mod rows;
+mod transform;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
