@@ -70,26 +70,22 @@ fn bench(c: &mut Criterion) {
         feasibility: false,
         ..CheckOptions::default()
     };
-    for (name, opts) in [
-        ("check_with_forces", &forces_only),
-        ("check_with_feasibility", &options),
-    ] {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                let r = check::run_with(
-                    model,
-                    Some((&dm, None)),
-                    &tr,
-                    opts,
-                    input.angle_unit,
-                    &RunLimits::default(),
-                )
-                .unwrap();
-                assert!(r.dynamics.is_some());
-                r
-            })
-        });
-    }
+    // Forces only; with capacities enforced it is `benches/feasibility.rs`.
+    g.bench_function("check_with_forces", |b| {
+        b.iter(|| {
+            let r = check::run_with(
+                model,
+                Some(hexguard::check::Dynamics::of(&dm)),
+                &tr,
+                &forces_only,
+                input.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap();
+            assert!(r.dynamics.is_some());
+            r
+        })
+    });
     g.finish();
 }
 

@@ -7,10 +7,8 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::check::{self, CheckOptions, Report, RunLimits, Verdict};
-use crate::dynamics::DynamicsModel;
+use crate::check::{self, CheckOptions, Dynamics, Report, RunLimits, Verdict};
 use crate::error::Result;
-use crate::hinges::HingeModel;
 use crate::model::Platform;
 use crate::trajectory::{AngleUnit, Trajectory};
 
@@ -55,7 +53,7 @@ pub struct Advice {
 
 struct Runner<'a> {
     model: &'a Platform,
-    dynamics: Option<(&'a DynamicsModel, Option<&'a HingeModel>)>,
+    dynamics: Option<Dynamics<'a>>,
     options: CheckOptions,
     unit: AngleUnit,
     limits: RunLimits,
@@ -84,7 +82,7 @@ impl Runner<'_> {
 #[allow(clippy::too_many_arguments)]
 pub fn advise(
     model: &Platform,
-    dynamics: Option<(&DynamicsModel, Option<&HingeModel>)>,
+    dynamics: Option<Dynamics>,
     tr: &Trajectory,
     failed: &Report,
     options: &CheckOptions,

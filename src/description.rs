@@ -48,6 +48,22 @@ pub struct PlatformDescription {
     /// The hydraulic supply of the hydraulic legs: pumps and accumulators on a ring main.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hydraulic_supply: Option<HydraulicSupplyDescription>,
+    /// The machine standing on the floor: the base's mass and its feet. With it (and
+    /// dynamics), the check and the tip-over limits include the machine tipping or sliding
+    /// on the floor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_supports: Option<BaseSupportsDescription>,
+}
+
+/// The base frame and the feet it stands on, in B.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSupportsDescription {
+    /// Mass properties of the fixed base (in B): frame, ballast, the pumps on it.
+    pub base: crate::dynamics::BodyDescription,
+    /// The feet (3 to 16), positions in B; usually `resting` with the floor's friction,
+    /// or `bolted` to a foundation.
+    pub feet: Vec<crate::hinges::HingeDescription>,
 }
 
 /// Pumps and accumulators feeding the hydraulic legs (the 6x3 report's ring main). The demand

@@ -96,6 +96,9 @@ pub enum Status {
     /// Redundant system: the unconstrained weighted least-squares optimum meets every
     /// constraint, so it is the program's optimum; no solver call was needed.
     LeastSquares,
+    /// A point within every limit was found (reweighted least squares), not optimised: a
+    /// yes/no answer (`decide`, used by the tip-over search).
+    Feasible,
     /// clarabel found the constrained optimum.
     Solved,
     /// clarabel found it to reduced accuracy.
@@ -120,7 +123,11 @@ impl Status {
     pub fn feasible(self) -> bool {
         matches!(
             self,
-            Status::Direct | Status::LeastSquares | Status::Solved | Status::AlmostSolved
+            Status::Direct
+                | Status::LeastSquares
+                | Status::Feasible
+                | Status::Solved
+                | Status::AlmostSolved
         )
     }
 
@@ -130,9 +137,10 @@ impl Status {
     }
 
     /// Every status, in the order of `index`.
-    pub const ALL: [Status; 10] = [
+    pub const ALL: [Status; 11] = [
         Status::Direct,
         Status::LeastSquares,
+        Status::Feasible,
         Status::Solved,
         Status::AlmostSolved,
         Status::Infeasible,
@@ -151,6 +159,7 @@ impl Status {
         match self {
             Status::Direct => "direct",
             Status::LeastSquares => "least_squares",
+            Status::Feasible => "feasible",
             Status::Solved => "solved",
             Status::AlmostSolved => "almost_solved",
             Status::Infeasible => "infeasible",
@@ -215,6 +224,9 @@ pub struct ForceData {
     pub x: Vec<f64>,
     /// LU (square) or Cholesky of M M^T (redundant) of the last least-squares solve.
     factor: Factor,
+    /// Weights of the last least-squares solve, and its M (column-major).
+    weights: Vec<f64>,
+    mcols: Vec<f64>,
     qp: Option<Solver>,
     relaxed: Option<Solver>,
     /// Every constraint the last infeasible solve found at its relaxed bound.
@@ -235,7 +247,74 @@ impl std::fmt::Debug for ForceData {
 enum Factor {
     None,
     Lu(nalgebra::LU<f64, nalgebra::U6, nalgebra::U6>),
-    Chol(nalgebra::Cholesky<f64, nalgebra::U6>),
+    Chol(Chol6),
+}
+
+/// Cholesky factor G = L L^T of a 6x6 symmetric positive-definite matrix, by hand: the
+/// hot loop solves with it several times per sample, and fixed loops beat the generic solver.
+#[derive(Debug, Clone, Copy)]
+struct Chol6 {
+    /// Row-major lower triangle.
+    l: [[f64; 6]; 6],
+}
+
+impl Chol6 {
+    fn new(g: &Matrix6<f64>) -> Option<Self> {
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..6 {
+            let mut d = g[(j, j)];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            let ljj = d.sqrt();
+            l[j][j] = ljj;
+            for i in j + 1..6 {
+                let mut v = g[(i, j)];
+                for k in 0..j {
+                    v -= l[i][k] * l[j][k];
+                }
+                l[i][j] = v / ljj;
+            }
+        }
+        Some(Self { l })
+    }
+
+    /// L^-1 b.
+    #[inline]
+    fn forward(&self, b: &[f64; 6]) -> [f64; 6] {
+        let mut x = [0.0; 6];
+        for i in 0..6 {
+            let mut v = b[i];
+            for k in 0..i {
+                v -= self.l[i][k] * x[k];
+            }
+            x[i] = v / self.l[i][i];
+        }
+        x
+    }
+
+    /// L^-T b.
+    #[inline]
+    fn backward(&self, b: &[f64; 6]) -> [f64; 6] {
+        let mut x = [0.0; 6];
+        for i in (0..6).rev() {
+            let mut v = b[i];
+            for k in i + 1..6 {
+                v -= self.l[k][i] * x[k];
+            }
+            x[i] = v / self.l[i][i];
+        }
+        x
+    }
+
+    /// G^-1 b.
+    #[inline]
+    fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        self.backward(&self.forward(b))
+    }
 }
 
 impl ForceProgram {
@@ -356,6 +435,8 @@ impl ForceData {
             hi: p.unknowns.iter().map(|u| u.hi).collect(),
             x: vec![0.0; n],
             factor: Factor::None,
+            weights: p.unknowns.iter().map(|u| u.weight).collect(),
+            mcols: vec![0.0; 6 * n],
             qp: None,
             relaxed: None,
             active: Vec::with_capacity(n + p.cones.len()),
@@ -381,12 +462,6 @@ impl ForceData {
         self.hi[i] = p.unknowns[i].hi - shift;
     }
 
-    /// M[r][i] = A[r][i] c_i / s_r.
-    #[inline]
-    fn m(&self, p: &ForceProgram, r: usize, i: usize) -> f64 {
-        self.a[6 * i + r] * p.unknowns[i].weight / p.row_scale(r)
-    }
-
     fn scaled_w(&self, p: &ForceProgram, w: &Vector6<f64>) -> Vector6<f64> {
         Vector6::from_fn(|r, _| w[r] / p.row_scale(r))
     }
@@ -394,32 +469,46 @@ impl ForceData {
     /// The weighted least-squares forces into `x` (unique for a square system). Err when
     /// the equations are singular.
     pub fn least_squares(&mut self, p: &ForceProgram) -> Result<(), Status> {
+        for (c, u) in self.weights.iter_mut().zip(&p.unknowns) {
+            *c = u.weight;
+        }
+        self.solve_weighted(p)
+    }
+
+    /// Least squares with the weights in `self.weights`: M = S^-1 A C is cached in `mcols`
+    /// (column i at 6 i) for `responses`.
+    fn solve_weighted(&mut self, p: &ForceProgram) -> Result<(), Status> {
         let n = self.n;
         let ws = self.scaled_w(p, &self.w);
+        let s_inv = Vector6::from_fn(|r, _| 1.0 / p.row_scale(r));
+        for i in 0..n {
+            let c = self.weights[i];
+            for r in 0..6 {
+                self.mcols[6 * i + r] = self.a[6 * i + r] * c * s_inv[r];
+            }
+        }
         if n == 6 {
-            let m = Matrix6::from_fn(|r, i| self.m(p, r, i));
+            let m = Matrix6::from_column_slice(&self.mcols);
             let lu = m.lu();
             let y = lu.solve(&ws).ok_or(Status::Singular)?;
             for i in 0..6 {
-                self.x[i] = y[i] * p.unknowns[i].weight;
+                self.x[i] = y[i] * self.weights[i];
             }
             self.factor = Factor::Lu(lu);
         } else if n > 6 {
             let mut g = Matrix6::zeros();
             for i in 0..n {
-                let c = p.unknowns[i].weight;
-                let col = Vector6::from_fn(|r, _| self.a[6 * i + r] * c / p.row_scale(r));
+                let col = Vector6::from_column_slice(&self.mcols[6 * i..6 * i + 6]);
                 g.ger(1.0, &col, &col, 1.0);
             }
-            let chol = g.cholesky().ok_or(Status::Singular)?;
-            let z = chol.solve(&ws);
+            let chol = Chol6::new(&g).ok_or(Status::Singular)?;
+            let z = Vector6::from(chol.solve(&ws.into()));
             if !z.iter().all(|v| v.is_finite()) {
                 return Err(Status::Singular);
             }
             for i in 0..n {
-                let c = p.unknowns[i].weight;
-                let y: f64 = (0..6).map(|r| self.m(p, r, i) * z[r]).sum();
-                self.x[i] = y * c;
+                let col = Vector6::from_column_slice(&self.mcols[6 * i..6 * i + 6]);
+                self.x[i] = col.dot(&z) * self.weights[i];
             }
             self.factor = Factor::Chol(chol);
         } else {
@@ -437,24 +526,106 @@ impl ForceData {
             Factor::Lu(lu) => {
                 let y = lu.solve(&s_inv).unwrap_or_else(Matrix6::zeros);
                 for i in 0..6 {
-                    let c = p.unknowns[i].weight;
+                    let c = self.weights[i];
                     for k in 0..6 {
                         out[6 * i + k] = y[(i, k)] * c;
                     }
                 }
             }
             Factor::Chol(chol) => {
-                let z = chol.solve(&s_inv);
+                // Row i of C M^T G^-1 S^-1 = c_i (L^-1 m_i)^T (L^-1 S^-1): with B = L^-1 S^-1
+                // lower triangular, row_k = sum_{j >= k} q_j B[j][k].
+                let mut b = [[0.0; 6]; 6];
+                for k in 0..6 {
+                    let mut e = [0.0; 6];
+                    e[k] = s_inv[(k, k)];
+                    let col = chol.forward(&e);
+                    for j in 0..6 {
+                        b[j][k] = col[j];
+                    }
+                }
                 for i in 0..self.n {
-                    let c = p.unknowns[i].weight;
-                    let mi = Vector6::from_fn(|r, _| self.m(p, r, i));
-                    let row = z.tr_mul(&mi);
+                    let c = self.weights[i];
+                    let mut mi = [0.0; 6];
+                    mi.copy_from_slice(&self.mcols[6 * i..6 * i + 6]);
+                    let q = chol.forward(&mi);
                     for k in 0..6 {
-                        out[6 * i + k] = row[k] * c;
+                        let mut v = 0.0;
+                        for j in k..6 {
+                            v += q[j] * b[j][k];
+                        }
+                        out[6 * i + k] = v * c;
                     }
                 }
             }
             Factor::None => out.iter_mut().for_each(|o| *o = 0.0),
+        }
+    }
+
+    /// Whether a distribution within every limit exists, as cheaply as possible: the
+    /// least-squares point; then, with friction cones, least squares reweighted by each
+    /// contact's friction capacity mu n (spreading the tangential load where it fits; any
+    /// point within the limits proves feasibility); then clarabel's verdict, without the
+    /// least-excess program. `x` is a feasible point (not the optimum) when feasible.
+    pub fn decide(&mut self, p: &ForceProgram) -> Status {
+        if let Err(s) = self.least_squares(p) {
+            return s;
+        }
+        let tol = TOL * p.force_scale();
+        if p.worst(&self.x, &self.lo, &self.hi).0 <= tol {
+            return if self.n == 6 {
+                Status::Direct
+            } else {
+                Status::LeastSquares
+            };
+        }
+        if self.n == 6 {
+            return Status::Infeasible;
+        }
+        if p.cones.iter().any(|c| matches!(c, Cone::Friction { .. })) {
+            for _ in 0..3 {
+                self.reweight(p);
+                if self.solve_weighted(p).is_err() {
+                    break;
+                }
+                if p.worst(&self.x, &self.lo, &self.hi).0 <= tol {
+                    return Status::Feasible;
+                }
+            }
+        }
+        let ws = self.scaled_w(p, &self.w);
+        let solver = self.qp.get_or_insert_with(|| Solver::build(p, false));
+        solver.update(p, &self.a, &ws, &self.lo, &self.hi);
+        solver.inner.solve();
+        let sol = &solver.inner.solution;
+        let status = Status::from_clarabel(sol.status);
+        if status.feasible() {
+            for i in 0..self.n {
+                self.x[i] = sol.x[i] * p.unknowns[i].weight;
+            }
+        }
+        status
+    }
+
+    /// Weights for the next reweighted pass, from the current point: least squares puts
+    /// x_i in proportion to c_i^2, so c = sqrt(F mu n) on a contact's tangents (and
+    /// sqrt(F n) on its normal) spreads the tangential load in proportion to each contact's
+    /// friction capacity mu n, with F the program's force scale.
+    fn reweight(&mut self, p: &ForceProgram) {
+        let f = p.force_scale();
+        let floor = 1e-6 * f;
+        for c in &p.cones {
+            if let Cone::Friction {
+                normal,
+                tangents,
+                mu,
+            } = *c
+            {
+                let n = self.x[normal].max(floor);
+                self.weights[normal] = (f * n).sqrt();
+                self.weights[tangents[0]] = (f * mu * n).sqrt();
+                self.weights[tangents[1]] = (f * mu * n).sqrt();
+            }
         }
     }
 

@@ -174,6 +174,9 @@ pub struct HingeModel {
     /// Support polygon of the resting hinges, counter-clockwise about `support_normal`, in P.
     pub support: Vec<Vector3<f64>>,
     pub support_normal: Vector3<f64>,
+    /// Every hinge resting on one plane with one normal: the largest friction coefficient,
+    /// for the quick infeasibility certificates of `decide`.
+    pub planar_mu: Option<f64>,
 }
 
 /// Two unit vectors completing `n` to a right-handed frame (t1, t2, n).
@@ -190,12 +193,22 @@ fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 impl HingeModel {
     /// Validate hinges for `payload`; `field` is the request path of the hinge list.
     pub fn new(desc: &[HingeDescription], payload: &Body, field: &str) -> Result<Self> {
+        Self::with_noun(desc, payload, field, "hinge")
+    }
+
+    /// `new`, naming unnamed supports `{noun} k` (e.g. `foot 2`).
+    pub fn with_noun(
+        desc: &[HingeDescription],
+        payload: &Body,
+        field: &str,
+        noun: &str,
+    ) -> Result<Self> {
         let mut e = Errors::default();
         if desc.len() < 3 || desc.len() > MAX_HINGES {
             e.push(
                 field,
                 format!(
-                    "a payload needs 3 to {MAX_HINGES} hinges, not {}",
+                    "needs 3 to {MAX_HINGES} supports ({noun}s), not {}",
                     desc.len()
                 ),
             );
@@ -203,7 +216,7 @@ impl HingeModel {
         if payload.mass_kg <= 0.0 {
             e.push(
                 field,
-                "hinges hold a payload: give a payload with a positive mass".to_string(),
+                format!("{noun}s hold a body: give a payload with a positive mass"),
             );
         }
         let mut hinges = Vec::new();
@@ -227,7 +240,10 @@ impl HingeModel {
             if let Some(c) = d.capacity_n {
                 e.positive(&format!("{f}.capacity_n"), c);
             }
-            let name = d.name.clone().unwrap_or_else(|| format!("hinge {}", j + 1));
+            let name = d
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("{noun} {}", j + 1));
             let (t1, t2) = tangents(&normal);
             let kind = d.kind(&f, &mut e);
             let basis = match kind {
@@ -303,6 +319,7 @@ impl HingeModel {
             .fold(0.0, f64::max)
             .max(1e-3);
         let (support, support_normal) = support_polygon(&hinges);
+        let planar_mu = planar(&hinges, &support_normal, spread);
         let program = ForceProgram {
             unknowns,
             cones,
@@ -315,6 +332,7 @@ impl HingeModel {
             program,
             support,
             support_normal,
+            planar_mu,
         };
         if e.is_empty() && model.is_degenerate() {
             e.push(
@@ -397,6 +415,25 @@ fn support_polygon(hinges: &[Hinge]) -> (Vec<Vector3<f64>>, Vector3<f64>) {
     (hull.into_iter().map(|p| p.2).collect(), n)
 }
 
+/// The largest friction coefficient when every hinge rests, with one normal, on one plane.
+fn planar(hinges: &[Hinge], n: &Vector3<f64>, length: f64) -> Option<f64> {
+    let first = hinges.first()?.position;
+    let mut mu_max: f64 = 0.0;
+    for h in hinges {
+        let HingeKind::Resting {
+            friction_coefficient,
+        } = h.kind
+        else {
+            return None;
+        };
+        if (h.normal - n).norm() > 1e-9 || (h.position - first).dot(n).abs() > 1e-9 * length {
+            return None;
+        }
+        mu_max = mu_max.max(friction_coefficient);
+    }
+    Some(mu_max)
+}
+
 /// Per-call workspace and per-sample result of the hinge balance (the Data).
 #[derive(Debug)]
 pub struct HingeData {
@@ -439,7 +476,7 @@ pub fn needed_wrench(
     Vector6::new(f.x, f.y, f.z, mm.x, mm.y, mm.z)
 }
 
-/// Solve the hinge reactions at motion `m`; also the force-angle measure.
+/// Solve the payload's hinge reactions at motion `m`; also the force-angle measure.
 pub fn reactions(
     hm: &HingeModel,
     gravity: &Vector3<f64>,
@@ -447,8 +484,23 @@ pub fn reactions(
     m: &Motion,
     out: &mut HingeData,
 ) -> Outcome {
-    hm.set_columns(&m.rotation, &mut out.program);
     let w = needed_wrench(&hm.payload, gravity, ext, m);
+    balance(hm, &w, &m.rotation, &hm.payload.com, out)
+}
+
+/// Supports whose positions are given in a frame at attitude `r` (at the wrench's point)
+/// supplying the wrench `w` (in B); `com` (in that frame) is the supported body's centre of
+/// mass for the force-angle measure. The payload's hinges sit in P; the base's feet in B
+/// (r = 1).
+pub fn balance(
+    hm: &HingeModel,
+    w: &Vector6<f64>,
+    r: &Matrix3<f64>,
+    com: &Vector3<f64>,
+    out: &mut HingeData,
+) -> Outcome {
+    hm.set_columns(r, &mut out.program);
+    let w = *w;
     out.program.w = w;
     let o = out.program.solve(&hm.program);
     for (h, r) in hm.hinges.iter().zip(out.reactions.iter_mut()) {
@@ -459,8 +511,51 @@ pub fn reactions(
             .map(|(k, d)| d * out.program.x[h.first + k])
             .sum();
     }
-    out.stability_rad = force_angle(hm, &w, &m.rotation);
+    out.stability_rad = force_angle(hm, &w, r, com);
     o
+}
+
+/// Proof that no reactions exist, for hinges resting on one plane with one normal n: the
+/// whole body slides (|F_t| > mu_max F_n, or F_n < 0), or it tips about an edge (p, a) of
+/// the support polygon. Normal reactions at points left of a push with a moment
+/// a . ((h - p) x n) n_h >= 0 about the edge, and tangential ones have none about it, so the
+/// supports' moment about every edge, a . (M - p x F), must be >= 0. Wrench (F, M) at the
+/// frame's origin, in the supports' frame.
+fn certainly_infeasible(hm: &HingeModel, f: &Vector3<f64>, m: &Vector3<f64>) -> bool {
+    let Some(mu) = hm.planar_mu else {
+        return false;
+    };
+    let tol = 1e-9 * hm.program.unknowns[0].weight;
+    let n = hm.support_normal;
+    let f_n = f.dot(&n);
+    let f_t = (f - n * f_n).norm();
+    if f_n < -tol || f_t > mu * f_n + tol {
+        return true;
+    }
+    let k = hm.support.len();
+    (0..k).any(|i| {
+        let (p, q) = (hm.support[i], hm.support[(i + 1) % k]);
+        let a = (q - p).normalize();
+        a.dot(&(m - p.cross(f))) < -tol * hm.program.length_m
+    })
+}
+
+/// `balance` as a yes/no answer (`ForceData::decide`), without reactions or measure.
+pub fn decide(
+    hm: &HingeModel,
+    w: &Vector6<f64>,
+    r: &Matrix3<f64>,
+    out: &mut HingeData,
+) -> crate::feasibility::Status {
+    let rt = r.transpose();
+    let f = rt * Vector3::new(w[0], w[1], w[2]);
+    let m = rt * Vector3::new(w[3], w[4], w[5]);
+    if certainly_infeasible(hm, &f, &m) {
+        return crate::feasibility::Status::Infeasible;
+    }
+    hm.set_columns(r, &mut out.program);
+    out.program.w = *w;
+    out.program.decide(&hm.program)
 }
 
 /// Normal and tangential parts of hinge j's reaction (N).
@@ -470,7 +565,12 @@ pub fn split(h: &Hinge, r: &Vector3<f64>) -> (f64, f64) {
 }
 
 /// Papadopoulos-Rey force-angle measure (rad) of the needed wrench `w` (in B) at attitude R.
-fn force_angle(hm: &HingeModel, w: &Vector6<f64>, r: &Matrix3<f64>) -> Option<f64> {
+fn force_angle(
+    hm: &HingeModel,
+    w: &Vector6<f64>,
+    r: &Matrix3<f64>,
+    com: &Vector3<f64>,
+) -> Option<f64> {
     let k = hm.support.len();
     if k < 3 {
         return None;
@@ -479,7 +579,7 @@ fn force_angle(hm: &HingeModel, w: &Vector6<f64>, r: &Matrix3<f64>) -> Option<f6
     let rt = r.transpose();
     let f_r = -(rt * Vector3::new(w[0], w[1], w[2]));
     let m_o = -(rt * Vector3::new(w[3], w[4], w[5]));
-    let c = hm.payload.com;
+    let c = *com;
     let n_r = m_o - c.cross(&f_r);
     let mut best = f64::INFINITY;
     for i in 0..k {

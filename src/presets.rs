@@ -179,6 +179,7 @@ fn wood(stroke_m: f64) -> PlatformDescription {
         characteristic_length_m: None,
         body: None,
         gas_groups: Vec::new(),
+        base_supports: None,
         hydraulic_supply: None,
     }
 }
@@ -231,6 +232,7 @@ fn natural_frequency() -> PlatformDescription {
         characteristic_length_m: None,
         body: None,
         gas_groups: Vec::new(),
+        base_supports: None,
         hydraulic_supply: None,
     }
 }
@@ -387,6 +389,7 @@ fn hexapod_6x3() -> PlatformDescription {
             ambient_pressure_pa: atmosphere_pa(),
         }],
         // 15 pumps: 5550 l/min at 72 bar; 12 accumulators of 51 l pre-charged to 45 bar.
+        base_supports: None,
         hydraulic_supply: Some(HydraulicSupplyDescription {
             pump_flow_m3_s: 5.55 / 60.0,
             supply_pressure_pa: 80e5,
@@ -462,6 +465,7 @@ fn two_dof() -> PlatformDescription {
             parts: Vec::new(),
         }),
         gas_groups: Vec::new(),
+        base_supports: None,
         hydraulic_supply: None,
     }
 }
@@ -527,6 +531,7 @@ fn flight_simulator() -> PlatformDescription {
         characteristic_length_m: None,
         body: None,
         gas_groups: Vec::new(),
+        base_supports: None,
         hydraulic_supply: None,
     }
 }

@@ -243,7 +243,12 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
     };
     let dm = req.dynamics.model(&model)?;
     let hm = req.dynamics.hinge_model(dm.as_ref())?;
-    let dynamics = dm.as_ref().map(|d| (d, hm.as_ref()));
+    let feet = feet_model(&model, dm.as_ref())?;
+    let dynamics = dm.as_ref().map(|d| check::Dynamics {
+        model: d,
+        hinges: hm.as_ref(),
+        feet: feet.as_ref(),
+    });
     let unit = req.trajectory.angle_unit;
     let mut report = check::run_with(&model, dynamics, &tr, &req.options, unit, &run)?;
     if report.verdict == check::Verdict::Fail && req.options.advice {
@@ -257,18 +262,12 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
             &run,
         )?);
     }
-    if let Some(dm) = dm.as_ref().filter(|_| req.options.tipover) {
+    if let Some(d) = dynamics.filter(|_| req.options.tipover) {
         let options = TipoverOptions {
             yaw_deg: model.neutral[5].to_degrees(),
             ..TipoverOptions::default()
         };
-        report.tipover = Some(tipover::limits(
-            &model,
-            dm,
-            hm.as_ref(),
-            &options,
-            deadline,
-        )?);
+        report.tipover = Some(tipover::limits(&model, d, &options, deadline)?);
     }
     Ok(report)
 }
@@ -1014,6 +1013,15 @@ pub struct TipoverResponse {
     pub limits: TipoverReport,
 }
 
+/// The base's feet under the whole machine, when the platform describes them.
+fn feet_model(model: &Platform, dm: Option<&DynamicsModel>) -> Result<Option<HingeModel>> {
+    let (Some(b), Some(dm)) = (&model.description.base_supports, dm) else {
+        return Ok(None);
+    };
+    let body = dynamics::machine_body(model, dm);
+    HingeModel::with_noun(&b.feet, &body, "platform.base_supports.feet", "foot").map(Some)
+}
+
 /// Answer a tip-over request.
 pub fn tipover_limits(req: &TipoverRequest, limits: &Limits) -> Result<TipoverResponse> {
     let model = req.platform.resolve()?;
@@ -1024,9 +1032,15 @@ pub fn tipover_limits(req: &TipoverRequest, limits: &Limits) -> Result<TipoverRe
         )
     })?;
     let hm = req.dynamics.hinge_model(Some(&dm))?;
+    let feet = feet_model(&model, Some(&dm))?;
+    let d = check::Dynamics {
+        model: &dm,
+        hinges: hm.as_ref(),
+        feet: feet.as_ref(),
+    };
     Ok(TipoverResponse {
         platform: model.name.clone(),
-        limits: tipover::limits(&model, &dm, hm.as_ref(), &req.tipover, limits.deadline)?,
+        limits: tipover::limits(&model, d, &req.tipover, limits.deadline)?,
     })
 }
 

@@ -20,6 +20,7 @@ use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::check::Dynamics;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::error::{Error, Errors, Result};
 use crate::hinges::{self, HingeData, HingeModel};
@@ -129,23 +130,21 @@ pub struct Tipover<'a> {
     model: &'a Platform,
     dm: &'a DynamicsModel,
     hinges: Option<&'a HingeModel>,
+    feet: Option<&'a HingeModel>,
     yaw: f64,
     accel: Vector3<f64>,
     kin: KinematicsData,
     dyn_data: DynamicsData,
     hinge_data: Option<HingeData>,
+    feet_data: Option<HingeData>,
     evaluations: usize,
     deadline: Option<Instant>,
     started: Instant,
 }
 
 impl<'a> Tipover<'a> {
-    pub fn new(
-        model: &'a Platform,
-        dm: &'a DynamicsModel,
-        hinges: Option<&'a HingeModel>,
-        options: &TipoverOptions,
-    ) -> Result<Self> {
+    pub fn new(model: &'a Platform, d: Dynamics<'a>, options: &TipoverOptions) -> Result<Self> {
+        let dm = d.model;
         let mut e = Errors::default();
         e.finite("tipover.yaw_deg", options.yaw_deg);
         e.finite3("tipover.acceleration_m_s2", options.acceleration_m_s2);
@@ -172,12 +171,14 @@ impl<'a> Tipover<'a> {
         Ok(Self {
             model,
             dm,
-            hinges,
+            hinges: d.hinges,
+            feet: d.feet,
             yaw: options.yaw_deg.to_radians(),
             accel,
             kin: KinematicsData::new(model),
             dyn_data: DynamicsData::new(model, dm),
-            hinge_data: hinges.map(HingeData::new),
+            hinge_data: d.hinges.map(HingeData::new),
+            feet_data: d.feet.map(HingeData::new),
             evaluations: 0,
             deadline: None,
             started: Instant::now(),
@@ -193,7 +194,13 @@ impl<'a> Tipover<'a> {
     }
 
     /// The balance at one tilt: None when every limit holds, else the first broken one.
+    /// `detail`: name the binding constraint of an infeasible force program (a full solve
+    /// with its least excess); otherwise a yes/no decision names only the program.
     pub fn evaluate(&mut self, phi: f64, theta: f64) -> Option<String> {
+        self.evaluate_with(phi, theta, true)
+    }
+
+    fn evaluate_with(&mut self, phi: f64, theta: f64, detail: bool) -> Option<String> {
         self.evaluations += 1;
         let model = self.model;
         let r = self.rotation(phi, theta);
@@ -219,22 +226,41 @@ impl<'a> Tipover<'a> {
         if dynamics::inverse(model, self.dm, &m, &self.kin, &mut self.dyn_data).is_err() {
             return Some("singular force system".into());
         }
-        let o = dynamics::distribute(model, self.dm, &self.kin, &mut self.dyn_data);
-        if !o.status.feasible() {
-            return Some(match o.binding {
-                Some(c) if o.status.infeasible() => {
-                    format!("actuator force: {}", self.dm.program.describe(c))
-                }
-                _ => format!("force solver {}", o.status.label()),
-            });
-        }
-        if let (Some(hm), Some(hd)) = (self.hinges, self.hinge_data.as_mut()) {
-            let o = hinges::reactions(hm, &self.dm.gravity, &self.dm.external, &m, hd);
+        if detail {
+            let o = dynamics::distribute(model, self.dm, &self.kin, &mut self.dyn_data);
             if !o.status.feasible() {
                 return Some(match o.binding {
-                    Some(c) if o.status.infeasible() => hinges::describe(hm, c, &hd.program.x),
-                    _ => format!("hinge solver {}", o.status.label()),
+                    Some(c) if o.status.infeasible() => {
+                        format!("actuator force: {}", self.dm.program.describe(c))
+                    }
+                    _ => format!("force solver {}", o.status.label()),
                 });
+            }
+        } else {
+            let s = dynamics::decide(model, self.dm, &self.kin, &mut self.dyn_data);
+            if !s.feasible() {
+                return Some(format!("actuator force ({})", s.label()));
+            }
+        }
+        if let (Some(hm), Some(hd)) = (self.hinges, self.hinge_data.as_mut()) {
+            let w = hinges::needed_wrench(&hm.payload, &self.dm.gravity, &self.dm.external, &m);
+            if let Some(b) = support(hm, &w, &m.rotation, &hm.payload.com, hd, detail, "") {
+                return Some(b);
+            }
+        }
+        if let (Some(feet), Some(fd)) = (self.feet, self.feet_data.as_mut()) {
+            let (w, _, com) = dynamics::machine_wrench(model, self.dm, &m, &self.kin);
+            let b = support(
+                feet,
+                &w,
+                &Matrix3::identity(),
+                &com,
+                fd,
+                detail,
+                "machine on its feet: ",
+            );
+            if let Some(b) = b {
+                return Some(b);
             }
         }
         None
@@ -282,7 +308,7 @@ impl<'a> Tipover<'a> {
         let mut binding = None;
         while hi.is_none() && lo < max_tilt {
             let next = (lo + step).min(max_tilt);
-            match self.evaluate(phi, next) {
+            match self.evaluate_with(phi, next, false) {
                 None => lo = next,
                 Some(b) => {
                     hi = Some(next);
@@ -295,20 +321,25 @@ impl<'a> Tipover<'a> {
             out.binding = None;
             return out;
         };
+        let bracket_end = hi;
         while (hi - lo).to_degrees() > TOLERANCE_DEG {
             let mid = 0.5 * (lo + hi);
-            match self.evaluate(phi, mid) {
+            match self.evaluate_with(phi, mid, false) {
                 None => lo = mid,
-                Some(b) => {
-                    hi = mid;
-                    // Right at the boundary the solver may stop undecided (counted as lost);
-                    // the binding named is the last one proved.
-                    if !b.contains("solver") {
-                        binding = Some(b);
-                    }
-                }
+                Some(_) => hi = mid,
             }
         }
+        // Name what binds just past the limit. Right at the boundary a solver may stop
+        // undecided (counted as lost): then the reason found at the bracket's end stands.
+        let coarse = binding.take();
+        let named = self.evaluate_with(phi, hi, true);
+        binding = match named {
+            Some(b) if !b.contains("solver") => Some(b),
+            _ => match self.evaluate_with(phi, bracket_end, true) {
+                Some(b) => Some(b),
+                None => coarse,
+            },
+        };
         // Leave the workspaces at the feasible side for the pair angles.
         self.evaluate(phi, lo);
         out.status = LimitStatus::Limited;
@@ -406,6 +437,33 @@ impl<'a> Tipover<'a> {
     }
 }
 
+/// The supports' balance: None when they hold, else what gives way (`prefix` names the
+/// body: the payload's hinges or the machine's feet).
+fn support(
+    hm: &HingeModel,
+    w: &nalgebra::Vector6<f64>,
+    r: &Matrix3<f64>,
+    com: &Vector3<f64>,
+    d: &mut HingeData,
+    detail: bool,
+    prefix: &str,
+) -> Option<String> {
+    if !detail {
+        let s = hinges::decide(hm, w, r, d);
+        return (!s.feasible()).then(|| format!("{prefix}supports ({})", s.label()));
+    }
+    let o = hinges::balance(hm, w, r, com, d);
+    if o.status.feasible() {
+        return None;
+    }
+    Some(match o.binding {
+        Some(c) if o.status.infeasible() => {
+            format!("{prefix}{}", hinges::describe(hm, c, &d.program.x))
+        }
+        _ => format!("{prefix}support solver {}", o.status.label()),
+    })
+}
+
 /// Six actuated legs paired by nearest platform joints (the legs that meet at one upper hinge).
 fn pairs(model: &Platform) -> Vec<(usize, usize)> {
     let mut left: Vec<usize> = model.actuated.clone();
@@ -425,21 +483,20 @@ fn pairs(model: &Platform) -> Vec<(usize, usize)> {
     out
 }
 
-/// Tip-over limits of a platform with its dynamics and optional payload hinges.
+/// Tip-over limits of a platform with its dynamics and optional payload hinges and feet.
 pub fn limits(
     model: &Platform,
-    dm: &DynamicsModel,
-    hinges: Option<&HingeModel>,
+    d: Dynamics,
     options: &TipoverOptions,
     deadline: Option<Instant>,
 ) -> Result<TipoverReport> {
-    if dm.body.mass_kg <= 0.0 {
+    if d.model.body.mass_kg <= 0.0 {
         return Err(Error::invalid(
             "dynamics.payload",
             "tip-over limits need a payload (or a platform body) with mass",
         ));
     }
-    let mut t = Tipover::new(model, dm, hinges, options)?;
+    let mut t = Tipover::new(model, d, options)?;
     t.run(options, deadline)
 }
 

@@ -8,9 +8,13 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
-use crate::dynamics::DynamicsModel;
+use nalgebra::{Matrix3, Vector3, Vector6};
+
+use crate::dynamics::{self, DynamicsModel};
 use crate::feasibility::{ForceData, ForceProgram, Outcome, Status};
 use crate::hinges::{self, HingeData, HingeKind, HingeModel};
+use crate::kinematics::KinematicsData;
+use crate::model::Platform;
 use crate::pose::Motion;
 
 /// clarabel's fixed settings, as the report states them.
@@ -25,6 +29,8 @@ pub struct StatusCounts {
     pub direct: usize,
     /// Redundant: the weighted least-squares forces are within every limit (the optimum).
     pub least_squares: usize,
+    /// A point within every limit, not optimised (yes/no decisions only; 0 in a check).
+    pub feasible: usize,
     /// Redundant: clarabel found the constrained optimum.
     pub solved: usize,
     pub almost_solved: usize,
@@ -40,18 +46,19 @@ pub struct StatusCounts {
 }
 
 impl StatusCounts {
-    fn from_array(c: &[usize; 10]) -> Self {
+    fn from_array(c: &[usize; 11]) -> Self {
         Self {
             direct: c[0],
             least_squares: c[1],
-            solved: c[2],
-            almost_solved: c[3],
-            infeasible: c[4],
-            almost_infeasible: c[5],
-            max_iterations: c[6],
-            max_time: c[7],
-            numerical_error: c[8],
-            singular: c[9],
+            feasible: c[2],
+            solved: c[3],
+            almost_solved: c[4],
+            infeasible: c[5],
+            almost_infeasible: c[6],
+            max_iterations: c[7],
+            max_time: c[8],
+            numerical_error: c[9],
+            singular: c[10],
         }
     }
 
@@ -103,7 +110,7 @@ const AXES: [(&str, &str); 6] = [
 
 /// Feeds on every solved sample of a program.
 pub(super) struct FeasibilityMonitor {
-    counts: [usize; 10],
+    counts: [usize; 11],
     solver_calls: usize,
     infeasible: Tracker,
     undecided: Tracker,
@@ -125,7 +132,7 @@ impl FeasibilityMonitor {
             binding_names: Some(Arc::from(p.code_names())),
         };
         Self {
-            counts: [0; 10],
+            counts: [0; 11],
             solver_calls: 0,
             infeasible: Tracker::new(info(kind)),
             undecided: Tracker::new(info(ViolationKind::SolverUndecided)),
@@ -159,27 +166,30 @@ impl FeasibilityMonitor {
     /// for a square system; for a redundant one a lower bound (the optimum may redistribute).
     pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) {
         d.responses(p, &mut self.response);
-        let mut m = [f64::INFINITY; 12];
+        // min_i room_i / |d_ki| as 1 / max_i |d_ki| / room_i: two divisions per unknown and
+        // one per axis instead of one per pair (no room: 1/0 = inf, so the margin is 0).
+        let mut worst = [0.0f64; 12];
         for i in 0..p.len() {
-            let room_hi = (d.hi[i] - d.x[i]).max(0.0);
-            let room_lo = (d.x[i] - d.lo[i]).max(0.0);
-            if room_hi.is_infinite() && room_lo.is_infinite() {
+            let inv_hi = 1.0 / (d.hi[i] - d.x[i]).max(0.0);
+            let inv_lo = 1.0 / (d.x[i] - d.lo[i]).max(0.0);
+            if inv_hi == 0.0 && inv_lo == 0.0 {
                 continue;
             }
             for k in 0..6 {
                 let r = self.response[6 * i + k];
                 let (up, down) = if r > 0.0 {
-                    (room_hi / r, room_lo / r)
+                    (r * inv_hi, r * inv_lo)
                 } else if r < 0.0 {
-                    (room_lo / -r, room_hi / -r)
+                    (-r * inv_lo, -r * inv_hi)
                 } else {
                     continue;
                 };
-                m[2 * k] = m[2 * k].min(up);
-                m[2 * k + 1] = m[2 * k + 1].min(down);
+                worst[2 * k] = worst[2 * k].max(up);
+                worst[2 * k + 1] = worst[2 * k + 1].max(down);
             }
         }
-        for (j, &v) in m.iter().enumerate() {
+        for (j, &w) in worst.iter().enumerate() {
+            let v = 1.0 / w;
             let v = if feasible { v } else { v.min(0.0) };
             if v < self.margins[j].0 {
                 self.margins[j] = (v, t);
@@ -263,7 +273,7 @@ pub(super) struct HingeMonitor<'a> {
 }
 
 impl<'a> HingeMonitor<'a> {
-    pub fn new(hm: &'a HingeModel) -> Self {
+    pub fn new(hm: &'a HingeModel, kind: ViolationKind) -> Self {
         let uses = hm
             .hinges
             .iter()
@@ -284,16 +294,45 @@ impl<'a> HingeMonitor<'a> {
         Self {
             hm,
             data: HingeData::new(hm),
-            feasibility: FeasibilityMonitor::new(&hm.program, ViolationKind::PayloadHinges),
+            feasibility: FeasibilityMonitor::new(&hm.program, kind),
             uses,
             lift_off: (f64::INFINITY, 0.0),
             angle: (f64::INFINITY, 0.0),
         }
     }
 
+    /// The payload's hinges at motion `m`.
     #[inline]
-    pub fn step(&mut self, dm: &DynamicsModel, m: &Motion, t: f64, sink: &mut Sink) {
-        let o = hinges::reactions(self.hm, &dm.gravity, &dm.external, m, &mut self.data);
+    pub fn step_payload(&mut self, dm: &DynamicsModel, m: &Motion, t: f64, sink: &mut Sink) {
+        let w = hinges::needed_wrench(&self.hm.payload, &dm.gravity, &dm.external, m);
+        self.step(&w, &m.rotation, &self.hm.payload.com.clone_owned(), t, sink);
+    }
+
+    /// The base's feet under the whole machine.
+    #[inline]
+    pub fn step_feet(
+        &mut self,
+        model: &Platform,
+        dm: &DynamicsModel,
+        m: &Motion,
+        kin: &KinematicsData,
+        t: f64,
+        sink: &mut Sink,
+    ) {
+        let (w, _, com) = dynamics::machine_wrench(model, dm, m, kin);
+        self.step(&w, &Matrix3::identity(), &com, t, sink);
+    }
+
+    #[inline]
+    fn step(
+        &mut self,
+        w: &Vector6<f64>,
+        r: &Matrix3<f64>,
+        com: &Vector3<f64>,
+        t: f64,
+        sink: &mut Sink,
+    ) {
+        let o = hinges::balance(self.hm, w, r, com, &mut self.data);
         self.feasibility.step(&self.hm.program, &o, t, sink);
         for ((h, r), u) in self
             .hm

@@ -9,7 +9,6 @@ use super::feasible::{FeasibilityMonitor, FeasibilitySummary, HingeMonitor, Hing
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
 use crate::description::ActuatorDescription;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
-use crate::hinges::HingeModel;
 use crate::kinematics::KinematicsData;
 use crate::model::Platform;
 use crate::pose::Motion;
@@ -103,6 +102,10 @@ pub struct DynamicsSummary {
     /// has hinges.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hinges: Option<HingeSummary>,
+    /// The machine on its feet: floor reactions, lift-off margin and force-angle stability,
+    /// when the platform describes its base supports.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_supports: Option<HingeSummary>,
 }
 
 /// Areas and pressures of a hydraulic leg's valve.
@@ -163,15 +166,12 @@ pub(super) struct ForceMonitors<'a> {
     supply: Option<Supply>,
     feasibility: Option<FeasibilityMonitor>,
     hinges: Option<HingeMonitor<'a>>,
+    feet: Option<HingeMonitor<'a>>,
 }
 
 impl<'a> ForceMonitors<'a> {
-    pub fn new(
-        model: &Platform,
-        dm: &'a DynamicsModel,
-        hinges: Option<&'a HingeModel>,
-        feasibility: bool,
-    ) -> Self {
+    pub fn new(model: &Platform, d: super::Dynamics<'a>, feasibility: bool) -> Self {
+        let dm = d.model;
         let tracker = |i: usize, kind, limit: Option<f64>| {
             limit.map(|limit| {
                 Tracker::new(MonitorInfo {
@@ -263,7 +263,12 @@ impl<'a> ForceMonitors<'a> {
             }),
             feasibility: feasibility
                 .then(|| FeasibilityMonitor::new(&dm.program, ViolationKind::ForceDistribution)),
-            hinges: hinges.map(HingeMonitor::new),
+            hinges: d
+                .hinges
+                .map(|h| HingeMonitor::new(h, ViolationKind::PayloadHinges)),
+            feet: d
+                .feet
+                .map(|h| HingeMonitor::new(h, ViolationKind::BaseSupports)),
         }
     }
 
@@ -331,7 +336,10 @@ impl<'a> ForceMonitors<'a> {
             fm.margins(&self.dm.program, &self.data.program, o.status.feasible(), t);
         }
         if let Some(h) = &mut self.hinges {
-            h.step(self.dm, m, t, sink);
+            h.step_payload(self.dm, m, t, sink);
+        }
+        if let Some(f) = &mut self.feet {
+            f.step_feet(model, self.dm, m, kin, t, sink);
         }
         for (i, &f) in self.data.forces.iter().enumerate() {
             let pk = &mut self.peaks[i];
@@ -380,7 +388,7 @@ impl<'a> ForceMonitors<'a> {
         if let Some(f) = &mut self.feasibility {
             f.close(sink);
         }
-        if let Some(h) = &mut self.hinges {
+        for h in self.hinges.iter_mut().chain(self.feet.iter_mut()) {
             h.close(sink);
         }
     }
@@ -451,6 +459,7 @@ impl<'a> ForceMonitors<'a> {
                 .as_ref()
                 .map(|f| f.summary(&self.dm.program)),
             hinges: self.hinges.as_ref().map(HingeMonitor::summary),
+            base_supports: self.feet.as_ref().map(HingeMonitor::summary),
         }
     }
 }

@@ -37,6 +37,9 @@ pub enum ViolationKind {
     /// No payload hinge reactions within their sign, friction and capacity limits exist: the
     /// payload lifts off, slides or overloads a hinge; excess in N.
     PayloadHinges,
+    /// No floor reactions under the machine's feet within their limits: the whole machine
+    /// lifts a foot, slides, or overloads one; excess in N.
+    BaseSupports,
     /// The force solver could not decide (iteration or time limit, numerical trouble).
     SolverUndecided,
 }
@@ -57,6 +60,7 @@ impl ViolationKind {
             ViolationKind::SupplyPressure => "supply_pressure",
             ViolationKind::ForceDistribution => "force_distribution",
             ViolationKind::PayloadHinges => "payload_hinges",
+            ViolationKind::BaseSupports => "base_supports",
             ViolationKind::SolverUndecided => "solver_undecided",
         }
     }

@@ -236,6 +236,26 @@ impl CheckWorkspace {
 /// Samples between two looks at the deadline.
 const DEADLINE_STRIDE: usize = 1024;
 
+/// What a check with dynamics needs besides the platform: the dynamics model, and the
+/// payload's hinges and the base's feet when there are any.
+#[derive(Debug, Clone, Copy)]
+pub struct Dynamics<'a> {
+    pub model: &'a DynamicsModel,
+    pub hinges: Option<&'a HingeModel>,
+    pub feet: Option<&'a HingeModel>,
+}
+
+impl<'a> Dynamics<'a> {
+    /// Dynamics alone, without hinges or feet.
+    pub fn of(model: &'a DynamicsModel) -> Self {
+        Self {
+            model,
+            hinges: None,
+            feet: None,
+        }
+    }
+}
+
 /// Check `tr` against every limit of `model`.
 pub fn run(
     model: &Platform,
@@ -251,7 +271,7 @@ pub fn run(
 /// capacity violations, gas pressures.
 pub fn run_with(
     model: &Platform,
-    dynamics: Option<(&DynamicsModel, Option<&HingeModel>)>,
+    dynamics: Option<Dynamics>,
     tr: &Trajectory,
     options: &CheckOptions,
     unit: AngleUnit,
@@ -259,8 +279,7 @@ pub fn run_with(
 ) -> Result<Report> {
     let mut series = report::Series::plan(tr, options, limits)?;
     let mut ws = CheckWorkspace::new(model, options, unit);
-    let mut forces =
-        dynamics.map(|(dm, h)| forces::ForceMonitors::new(model, dm, h, options.feasibility));
+    let mut forces = dynamics.map(|d| forces::ForceMonitors::new(model, d, options.feasibility));
     let started = Instant::now();
     let mut kappa_max = (0.0f64, 0.0f64);
     for i in 0..tr.len() {

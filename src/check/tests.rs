@@ -323,7 +323,7 @@ fn accumulators_give_the_swept_oil() {
         .unwrap();
     let r = run_with(
         &model,
-        Some((&dm, None)),
+        Some(Dynamics::of(&dm)),
         &tr,
         &CheckOptions::default(),
         AngleUnit::Deg,
@@ -367,7 +367,7 @@ fn accumulators_give_the_swept_oil() {
         .unwrap();
     let r = run_with(
         &model,
-        Some((&dm, None)),
+        Some(Dynamics::of(&dm)),
         &tr,
         &CheckOptions::default(),
         AngleUnit::Deg,
@@ -405,7 +405,7 @@ fn valve_flow_ratio_follows_the_parabola() {
         .unwrap();
     let r = run_with(
         &model,
-        Some((&dm, None)),
+        Some(Dynamics::of(&dm)),
         &tr,
         &CheckOptions::default(),
         AngleUnit::Deg,

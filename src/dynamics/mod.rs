@@ -87,6 +87,8 @@ pub struct DynamicsModel {
     pub body: Body,
     /// The payload alone (what its hinges hold), in P.
     pub payload: Body,
+    /// The fixed base (in B), when the platform describes its supports.
+    pub base: Body,
     /// Gravity in B (m/s^2).
     pub gravity: Vector3<f64>,
     pub external: WrenchDescription,
@@ -119,6 +121,10 @@ impl DynamicsModel {
             None => Body::NONE,
         };
         let body = Body::combine(&[own, payload.copied().unwrap_or(Body::NONE)]);
+        let base = match &model.description.base_supports {
+            Some(b) => Body::from_description(&b.base, "platform.base_supports.base")?,
+            None => Body::NONE,
+        };
         let gas = model
             .description
             .gas_groups
@@ -205,6 +211,7 @@ impl DynamicsModel {
         e.finish(DynamicsModel {
             body,
             payload: payload.copied().unwrap_or(Body::NONE),
+            base,
             gravity: Vector3::new(0.0, 0.0, -gravity_m_s2),
             external,
             legs,
@@ -374,6 +381,21 @@ pub fn distribute(
     o
 }
 
+/// `distribute` as a yes/no answer (`ForceData::decide`): cheaper, and the forces left are a
+/// feasible distribution, not the optimum.
+pub fn decide(
+    model: &Platform,
+    dm: &DynamicsModel,
+    kin: &KinematicsData,
+    out: &mut DynamicsData,
+) -> crate::feasibility::Status {
+    let s = out.program.decide(&dm.program);
+    if s.feasible() {
+        read_forces(model, dm, kin, out);
+    }
+    s
+}
+
 /// Leg forces (program unknowns plus friction) and pivot reactions from the program's x.
 fn read_forces(model: &Platform, dm: &DynamicsModel, kin: &KinematicsData, out: &mut DynamicsData) {
     let x = &out.program.x;
@@ -410,6 +432,47 @@ fn body_wrench(dm: &DynamicsModel, m: &Motion) -> Vector6<f64> {
     )
 }
 
+/// A two-body leg's motion from its platform joint's: the leg's angular velocity and
+/// acceleration (no spin), u' and u''.
+struct LegMotion {
+    alpha: Vector3<f64>,
+    du: Vector3<f64>,
+    ddu: Vector3<f64>,
+}
+
+fn leg_motion(
+    l: f64,
+    u: &Vector3<f64>,
+    rate: f64,
+    v_p: &Vector3<f64>,
+    a_p: &Vector3<f64>,
+) -> LegMotion {
+    let inv_l = 1.0 / l;
+    let omega = u.cross(v_p) * inv_l;
+    let alpha = (u.cross(a_p) - omega * (2.0 * rate)) * inv_l;
+    LegMotion {
+        alpha,
+        du: omega.cross(u),
+        ddu: alpha.cross(u) - u * omega.norm_squared(),
+    }
+}
+
+/// The leg bodies' centre-of-mass accelerations less gravity: A_1 (cylinder), A_2 (rod).
+fn leg_accelerations(
+    li: &LegInertia,
+    l: f64,
+    u: &Vector3<f64>,
+    rate: f64,
+    acc: f64,
+    lm: &LegMotion,
+    g: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (d1, d2) = (li.cylinder_com_m, li.rod_com_m);
+    let a1 = lm.ddu * d1 - g;
+    let a2 = u * acc + lm.du * (2.0 * rate) + lm.ddu * (l - d2) - g;
+    (a1, a2)
+}
+
 /// The force at the platform joint whose power equals the leg bodies' inertial and gravity
 /// power (module doc).
 #[allow(clippy::too_many_arguments)]
@@ -424,18 +487,82 @@ fn leg_force(
     g: &Vector3<f64>,
 ) -> Vector3<f64> {
     let inv_l = 1.0 / l;
-    let omega = u.cross(v_p) * inv_l;
-    let alpha = (u.cross(a_p) - omega * (2.0 * rate)) * inv_l;
-    let du = omega.cross(u);
-    let ddu = alpha.cross(u) - u * omega.norm_squared();
+    let lm = leg_motion(l, u, rate, v_p, a_p);
+    let (a1, a2) = leg_accelerations(li, l, u, rate, acc, &lm, g);
     let (d1, d2) = (li.cylinder_com_m, li.rod_com_m);
-    let a1 = ddu * d1 - g;
-    let a2 = u * acc + du * (2.0 * rate) + ddu * (l - d2) - g;
     let s = a1 * (d1 * li.cylinder_mass_kg) + a2 * ((l - d2) * li.rod_mass_kg);
     let perp = s - u * u.dot(&s);
     perp * inv_l
         + u * (li.rod_mass_kg * u.dot(&a2))
-        + alpha.cross(u) * (li.transverse_kg_m2 * inv_l)
+        + lm.alpha.cross(u) * (li.transverse_kg_m2 * inv_l)
+}
+
+/// The whole machine at rest at the neutral pose as one body (mass and centre of mass in B;
+/// no inertia): the scale of its feet's reactions.
+pub fn machine_body(model: &Platform, dm: &DynamicsModel) -> Body {
+    let m = model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]);
+    let mut kin = KinematicsData::new(model);
+    crate::kinematics::inverse(model, &m, &mut kin);
+    let (_, mass_kg, com) = machine_wrench(model, dm, &m, &kin);
+    Body {
+        mass_kg,
+        com,
+        inertia: Matrix3::zeros(),
+    }
+}
+
+/// What the floor must supply to the whole machine, at B's origin in B: the sum over every
+/// body (platform and payload, leg cylinders and rods, the fixed base) of m (a_c - g) and of
+/// c x m (a_c - g) + dH_c/dt, less the external wrench on the payload; with the machine's
+/// mass (kg) and centre of mass (m, in B).
+pub fn machine_wrench(
+    model: &Platform,
+    dm: &DynamicsModel,
+    m: &Motion,
+    kin: &KinematicsData,
+) -> (Vector6<f64>, f64, Vector3<f64>) {
+    let mut w = body_wrench(dm, m);
+    let f = Vector3::new(w[0], w[1], w[2]);
+    let shift = m.position.cross(&f);
+    w[3] += shift.x;
+    w[4] += shift.y;
+    w[5] += shift.z;
+    let mut mass = dm.body.mass_kg + dm.base.mass_kg;
+    let mut moment_of_mass =
+        (m.position + m.rotation * dm.body.com) * dm.body.mass_kg + dm.base.com * dm.base.mass_kg;
+    let base_f = -dm.gravity * dm.base.mass_kg;
+    w += stack(&base_f, &dm.base.com.cross(&base_f));
+    for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
+        let Some(li) = &dm.legs[i] else { continue };
+        let v_p = m.velocity + m.angular_velocity.cross(&s.r);
+        let a_p = m.acceleration
+            + m.angular_acceleration.cross(&s.r)
+            + m.angular_velocity.cross(&m.angular_velocity.cross(&s.r));
+        let lm = leg_motion(s.length, &s.unit, s.rate, &v_p, &a_p);
+        let (a1, a2) = leg_accelerations(
+            li,
+            s.length,
+            &s.unit,
+            s.rate,
+            s.acceleration,
+            &lm,
+            &dm.gravity,
+        );
+        let x1 = leg.base + s.unit * li.cylinder_com_m;
+        let x2 = leg.base + s.unit * (s.length - li.rod_com_m);
+        let (f1, f2) = (a1 * li.cylinder_mass_kg, a2 * li.rod_mass_kg);
+        // Transverse inertia about each centre of mass, omega across the leg: dH/dt = I_t alpha.
+        let spin = lm.alpha * li.transverse_kg_m2;
+        w += stack(&(f1 + f2), &(x1.cross(&f1) + x2.cross(&f2) + spin));
+        mass += li.cylinder_mass_kg + li.rod_mass_kg;
+        moment_of_mass += x1 * li.cylinder_mass_kg + x2 * li.rod_mass_kg;
+    }
+    let com = if mass > 0.0 {
+        moment_of_mass / mass
+    } else {
+        Vector3::zeros()
+    };
+    (w, mass, com)
 }
 
 /// Columns: the actuated legs' unit wrenches [u_i; r_i x u_i], then a pivot's reactions:

@@ -465,3 +465,84 @@ fn redundant_platform_redistributes_within_capacity() {
     }
     assert!((wrench - out.wrench).norm() < 1e-4 * out.wrench.norm());
 }
+
+/// Linear momentum and angular momentum about B's origin of every moving body.
+fn momentum(
+    model: &Platform,
+    dm: &DynamicsModel,
+    q: &Coords,
+    qd: &Coords,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let m = model.motion(q, qd, &[0.0; 6]);
+    let mut kin = KinematicsData::new(model);
+    kinematics::inverse(model, &m, &mut kin);
+    let b = &dm.body;
+    let rc = m.rotation * b.com;
+    let v_c = m.velocity + m.angular_velocity.cross(&rc);
+    let inertia = m.rotation * b.inertia * m.rotation.transpose();
+    let mut p = v_c * b.mass_kg;
+    let mut h = (m.position + rc).cross(&(v_c * b.mass_kg)) + inertia * m.angular_velocity;
+    for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
+        let Some(li) = &dm.legs[i] else { continue };
+        let v_p = m.velocity + m.angular_velocity.cross(&s.r);
+        let du = (v_p - s.unit * s.rate) / s.length;
+        let omega = s.unit.cross(&du);
+        let v1 = du * li.cylinder_com_m;
+        let v2 = s.unit * s.rate + du * (s.length - li.rod_com_m);
+        let x1 = leg.base + s.unit * li.cylinder_com_m;
+        let x2 = leg.base + s.unit * (s.length - li.rod_com_m);
+        p += v1 * li.cylinder_mass_kg + v2 * li.rod_mass_kg;
+        h += x1.cross(&(v1 * li.cylinder_mass_kg))
+            + x2.cross(&(v2 * li.rod_mass_kg))
+            + omega * li.transverse_kg_m2;
+    }
+    (p, h)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// The floor wrench is the rate of change of the whole machine's momentum less gravity:
+    /// F = dP/dt - M g, M_O = dH_O/dt - (M c) x g, with P and H from the bodies' velocities
+    /// differenced at fourth order (an independent path from the accelerations).
+    #[test]
+    fn machine_wrench_is_the_momentum_rate(
+        amp in prop::array::uniform6(-1.0f64..1.0),
+        w in prop::array::uniform6(0.3f64..3.0),
+        ph in prop::array::uniform6(0.0f64..std::f64::consts::TAU),
+        t in 0.0f64..3.0,
+    ) {
+        let mut d = presets::description("hexapod-6x3").unwrap();
+        d.base_supports = Some(crate::description::BaseSupportsDescription {
+            base: crate::dynamics::BodyDescription {
+                mass_kg: Some(20_000.0),
+                com_m: Some([0.3, -0.2, 0.5]),
+                ..Default::default()
+            },
+            feet: Vec::new(),
+        });
+        let model = Platform::from_description(&d).unwrap();
+        let body = payload(33_870.0, [0.0, 0.0, -1.8], [3e6, 3e6, 5e6]);
+        let dm = DynamicsModel::new(&model, Some(&body), STANDARD_GRAVITY, WrenchDescription::default()).unwrap();
+        let a: Coords = std::array::from_fn(|i| amp[i] * if i < 3 { 0.2 } else { 0.08 });
+        let (q, qd, qdd) = smooth(&model.neutral, &a, &w, &ph, t);
+        let m = model.motion(&q, &qd, &qdd);
+        let mut kin = KinematicsData::new(&model);
+        kinematics::inverse(&model, &m, &mut kin);
+        let (wrench, mass, com) = machine_wrench(&model, &dm, &m, &kin);
+        let h = 1e-3;
+        let at = |dt: f64| {
+            let (q, qd, _) = smooth(&model.neutral, &a, &w, &ph, t + dt);
+            momentum(&model, &dm, &q, &qd)
+        };
+        let (p2, p1, m1, m2) = (at(2.0 * h), at(h), at(-h), at(-2.0 * h));
+        let dp = (-p2.0 + p1.0 * 8.0 - m1.0 * 8.0 + m2.0) / (12.0 * h);
+        let dh = (-p2.1 + p1.1 * 8.0 - m1.1 * 8.0 + m2.1) / (12.0 * h);
+        let f = dp - dm.gravity * mass;
+        let mo = dh - (com * mass).cross(&dm.gravity);
+        let scale = mass * STANDARD_GRAVITY;
+        prop_assert!((f - Vector3::new(wrench[0], wrench[1], wrench[2])).norm() < 1e-6 * scale,
+            "force {f} vs {wrench}");
+        prop_assert!((mo - Vector3::new(wrench[3], wrench[4], wrench[5])).norm() < 1e-6 * scale * 5.0,
+            "moment {mo} vs {wrench}");
+    }
+}

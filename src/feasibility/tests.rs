@@ -185,3 +185,38 @@ proptest! {
         }
     }
 }
+
+/// The least-squares response to a unit wrench along each axis is the change of the
+/// least-squares forces when that wrench is added (it is linear, so any step gives it).
+#[test]
+fn responses_are_the_derivative_of_the_least_squares_forces() {
+    for n in [6, 9] {
+        let mut p = program(n, 500.0);
+        p.length_m = 2.5;
+        for (i, u) in p.unknowns.iter_mut().enumerate() {
+            u.weight = 100.0 + 50.0 * i as f64;
+        }
+        let mut d = ForceData::new(&p);
+        fill(&mut d, n, &SEED);
+        d.w = Vector6::new(10.0, -20.0, 30.0, 5.0, -4.0, 2.0);
+        d.least_squares(&p).unwrap();
+        let base = d.x.clone();
+        let mut resp = vec![0.0; 6 * n];
+        d.responses(&p, &mut resp);
+        for k in 0..6 {
+            let mut e = ForceData::new(&p);
+            e.a.copy_from_slice(&d.a);
+            e.w = d.w;
+            e.w[k] += 7.0;
+            e.least_squares(&p).unwrap();
+            for i in 0..n {
+                let fd = (e.x[i] - base[i]) / 7.0;
+                assert!(
+                    (fd - resp[6 * i + k]).abs() < 1e-9 * (1.0 + fd.abs()),
+                    "n {n}, unknown {i}, axis {k}: {fd} vs {}",
+                    resp[6 * i + k]
+                );
+            }
+        }
+    }
+}

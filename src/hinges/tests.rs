@@ -260,3 +260,43 @@ fn bad_hinges_are_named() {
         .collect();
     assert!(HingeModel::new(&line, &payload(), "h").is_err());
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+    /// The quick certificates never call a feasible balance infeasible, and `decide` agrees
+    /// with the full solve everywhere.
+    #[test]
+    fn quick_decisions_agree_with_the_solver(
+        tilt in -60.0f64..60.0,
+        axis in 0.0f64..std::f64::consts::TAU,
+        ax in -8.0f64..8.0,
+        ay in -8.0f64..8.0,
+        alpha in -3.0f64..3.0,
+    ) {
+        let hm = HingeModel::new(
+            &triangle(HingeKind::Resting { friction_coefficient: 0.6 }),
+            &payload(),
+            "hinges",
+        )
+        .unwrap();
+        let u = nalgebra::Unit::new_normalize(Vector3::new(axis.cos(), axis.sin(), 0.0));
+        let mut m = at_rest(*Rotation3::from_axis_angle(&u, tilt.to_radians()).matrix());
+        m.acceleration = Vector3::new(ax, ay, 0.0);
+        m.angular_acceleration = Vector3::new(0.0, 0.0, alpha);
+        let w = needed_wrench(&hm.payload, &g(), &WrenchDescription::default(), &m);
+        let rt = m.rotation.transpose();
+        let quick = certainly_infeasible(
+            &hm,
+            &(rt * Vector3::new(w[0], w[1], w[2])),
+            &(rt * Vector3::new(w[3], w[4], w[5])),
+        );
+        let mut d = HingeData::new(&hm);
+        let full = reactions(&hm, &g(), &WrenchDescription::default(), &m, &mut d);
+        let decided = decide(&hm, &w, &m.rotation, &mut d);
+        proptest::prop_assume!(!matches!(full.status, Status::MaxIterations | Status::AlmostSolved | Status::AlmostInfeasible));
+        if quick {
+            proptest::prop_assert!(full.status.infeasible(), "certificate but {:?}", full);
+        }
+        proptest::prop_assert_eq!(decided.feasible(), full.status.feasible(), "{:?} vs {:?}", decided, full);
+    }
+}

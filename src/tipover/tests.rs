@@ -51,7 +51,17 @@ fn report(model: &Platform, kind: HingeKind, options: &TipoverOptions) -> Tipove
     let body = payload();
     let dm = DynamicsModel::new(model, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap();
     let hm = HingeModel::new(&triangle(kind), &body, "hinges").unwrap();
-    limits(model, &dm, Some(&hm), options, None).unwrap()
+    limits(
+        model,
+        Dynamics {
+            model: &dm,
+            hinges: Some(&hm),
+            feet: None,
+        },
+        options,
+        None,
+    )
+    .unwrap()
 }
 
 const RESTING: HingeKind = HingeKind::Resting {
@@ -163,7 +173,7 @@ fn bad_options_are_named() {
     };
     let e = format!(
         "{:?}",
-        limits(&model, &dm, None, &options, None).unwrap_err()
+        limits(&model, Dynamics::of(&dm), &options, None).unwrap_err()
     );
     for f in [
         "tipover.directions",
@@ -171,5 +181,68 @@ fn bad_options_are_named() {
         "tipover.yaw_deg",
     ] {
         assert!(e.contains(f), "{f} missing: {e}");
+    }
+}
+
+/// The machine on three resting feet (inradius r_f around B's origin): a steady surge
+/// acceleration a of the payload tips it over the edge behind when m a z_c exceeds the
+/// restoring (m + M_base) g r_f (massless legs, payload centre of mass above the feet's
+/// centre at height z_c).
+#[test]
+fn the_machine_tips_on_its_feet_where_the_moment_balance_says() {
+    let r_f = 1.0;
+    let base_kg = 5000.0;
+    let mut d = crate::presets::description("flight-simulator").unwrap();
+    d.symmetric.as_mut().unwrap().leg.mass = None;
+    d.base_supports = Some(crate::description::BaseSupportsDescription {
+        base: crate::dynamics::BodyDescription {
+            mass_kg: Some(base_kg),
+            com_m: Some([0.0, 0.0, 0.5]),
+            ..Default::default()
+        },
+        feet: (0..3)
+            .map(|k| {
+                let a = (k as f64 * 120.0f64).to_radians();
+                HingeDescription::new(
+                    [2.0 * r_f * a.cos(), 2.0 * r_f * a.sin(), 0.0],
+                    HingeKind::Resting {
+                        friction_coefficient: 2.0,
+                    },
+                )
+            })
+            .collect(),
+    });
+    let model = Platform::from_description(&d).unwrap();
+    let body = payload();
+    let dm = DynamicsModel::new(&model, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap();
+    let machine = dynamics::machine_body(&model, &dm);
+    let feet = HingeModel::with_noun(
+        &d.base_supports.as_ref().unwrap().feet,
+        &machine,
+        "feet",
+        "foot",
+    )
+    .unwrap();
+    let z_c = model.neutral[2] + H;
+    let a_star = (body.mass_kg + base_kg) * STANDARD_GRAVITY * r_f / (body.mass_kg * z_c);
+    for (a, feasible) in [(0.99 * a_star, true), (1.01 * a_star, false)] {
+        let options = TipoverOptions {
+            acceleration_m_s2: [a, 0.0, 0.0],
+            ..TipoverOptions::default()
+        };
+        let d = Dynamics {
+            model: &dm,
+            hinges: None,
+            feet: Some(&feet),
+        };
+        let mut t = Tipover::new(&model, d, &options).unwrap();
+        let got = t.evaluate(0.0, 0.0);
+        assert_eq!(got.is_none(), feasible, "a = {a} (a* = {a_star}): {got:?}");
+        if let Some(b) = got {
+            assert!(
+                b.contains("machine on its feet") && b.contains("lifts off"),
+                "{b}"
+            );
+        }
     }
 }
