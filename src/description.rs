@@ -279,12 +279,17 @@ pub enum ActuatorDescription {
         #[serde(default = "atmosphere_pa")]
         exhaust_pressure_pa: f64,
     },
-    /// Electric actuator with force limits.
+    /// Electric actuator with force limits, optionally falling with speed.
     Electric {
         /// Largest push force (N).
         max_push_n: f64,
         /// Largest pull force (N).
         max_pull_n: f64,
+        /// Force limit against speed, for both directions: points [|speed| (m/s), force
+        /// (N)] with increasing speeds, linear between them and flat beyond the last (the
+        /// motor's constant-power and voltage limits). Absent: the limits hold at any speed.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        force_speed_curve: Vec<[f64; 2]>,
     },
     /// Force limits given directly.
     Given {

@@ -455,7 +455,13 @@ impl ForceData {
         Vector6::from_column_slice(&self.a[6 * i..6 * i + 6])
     }
 
-    /// Reset the bounds to the program's, less `shift[i]` (a force already known to add to
+    /// Set this sample's bounds of unknown i directly (N): finite where the program's are.
+    pub fn set_bounds(&mut self, i: usize, lo: f64, hi: f64) {
+        self.lo[i] = lo;
+        self.hi[i] = hi;
+    }
+
+    /// Reset the bounds to the program's, less `shift` (a force already known to add to
     /// x_i, such as friction: lo - s <= x <= hi - s).
     pub fn shift_bounds(&mut self, p: &ForceProgram, i: usize, shift: f64) {
         self.lo[i] = p.unknowns[i].lo - shift;

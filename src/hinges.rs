@@ -454,28 +454,6 @@ impl HingeData {
     }
 }
 
-/// The wrench (at P's origin, in B) a rigid body needs to follow motion `m` under gravity
-/// `g` and the external wrench `ext` on it: F = m (a_c - g) - F_ext,
-/// M = I alpha + omega x I omega + c x m (a_c - g) - p_ext x F_ext - M_ext.
-pub fn needed_wrench(
-    b: &Body,
-    gravity: &Vector3<f64>,
-    ext: &WrenchDescription,
-    m: &Motion,
-) -> Vector6<f64> {
-    let c = m.rotation * b.com;
-    let w = m.angular_velocity;
-    let a_c = m.acceleration + m.angular_acceleration.cross(&c) + w.cross(&w.cross(&c));
-    let inertia: Matrix3<f64> = m.rotation * b.inertia * m.rotation.transpose();
-    let force = (a_c - gravity) * b.mass_kg;
-    let moment = inertia * m.angular_acceleration + w.cross(&(inertia * w)) + c.cross(&force);
-    let fe = Vector3::from(ext.force_n);
-    let pe = m.rotation * Vector3::from(ext.point_m);
-    let f = force - fe;
-    let mm = moment - pe.cross(&fe) - Vector3::from(ext.moment_n_m);
-    Vector6::new(f.x, f.y, f.z, mm.x, mm.y, mm.z)
-}
-
 /// Solve the payload's hinge reactions at motion `m`; also the force-angle measure.
 pub fn reactions(
     hm: &HingeModel,
@@ -484,7 +462,7 @@ pub fn reactions(
     m: &Motion,
     out: &mut HingeData,
 ) -> Outcome {
-    let w = needed_wrench(&hm.payload, gravity, ext, m);
+    let w = crate::dynamics::body_wrench(&hm.payload, gravity, ext, m);
     balance(hm, &w, &m.rotation, &hm.payload.com, out)
 }
 

@@ -90,6 +90,7 @@ impl Leg {
             ActuatorDescription::Electric {
                 max_push_n,
                 max_pull_n,
+                ..
             }
             | ActuatorDescription::Given {
                 max_push_n,
@@ -97,6 +98,28 @@ impl Leg {
             } => Some((*max_push_n, *max_pull_n)),
             ActuatorDescription::GasSpring { .. } => None,
         }
+    }
+
+    /// Push and pull capacity (N) at leg rate `rate` (m/s): `capacity_n` capped by an
+    /// electric actuator's force-speed curve.
+    #[inline]
+    pub fn capacity_at(&self, rate: f64) -> Option<(f64, f64)> {
+        let (push, pull) = self.capacity_n()?;
+        match &self.actuator {
+            Some(ActuatorDescription::Electric {
+                force_speed_curve: c,
+                ..
+            }) if !c.is_empty() => {
+                let cap = curve_at(c, rate.abs());
+                Some((push.min(cap), pull.min(cap)))
+            }
+            _ => Some((push, pull)),
+        }
+    }
+
+    /// Whether the capacity depends on speed.
+    pub fn speed_dependent(&self) -> bool {
+        matches!(&self.actuator, Some(ActuatorDescription::Electric { force_speed_curve, .. }) if !force_speed_curve.is_empty())
     }
 
     /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
@@ -614,6 +637,49 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
     })
 }
 
+/// Most points of a force-speed curve.
+pub const MAX_CURVE_POINTS: usize = 64;
+
+/// Piecewise-linear value of `curve` ([x, y] with increasing x) at `x`, flat outside.
+fn curve_at(curve: &[[f64; 2]], x: f64) -> f64 {
+    let k = curve.partition_point(|p| p[0] <= x);
+    if k == 0 {
+        return curve[0][1];
+    }
+    if k == curve.len() {
+        return curve[k - 1][1];
+    }
+    let (a, b) = (curve[k - 1], curve[k]);
+    a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
+}
+
+fn validate_curve(curve: &[[f64; 2]], path: &str, errs: &mut Errors) {
+    if curve.len() > MAX_CURVE_POINTS {
+        errs.push(
+            path,
+            format!("at most {MAX_CURVE_POINTS} points, got {}", curve.len()),
+        );
+        return;
+    }
+    for (i, p) in curve.iter().enumerate() {
+        if !(p[0].is_finite() && p[0] >= 0.0 && p[1].is_finite() && p[1] >= 0.0) {
+            errs.push(
+                format!("{path}[{i}]"),
+                format!("speed and force must be finite and >= 0, got {p:?}"),
+            );
+        } else if i > 0 && !(p[0] > curve[i - 1][0]) {
+            errs.push(
+                format!("{path}[{i}]"),
+                format!(
+                    "speeds must increase: {} m/s after {} m/s",
+                    p[0],
+                    curve[i - 1][0]
+                ),
+            );
+        }
+    }
+}
+
 fn validate_actuator(a: &ActuatorDescription, path: &str, errs: &mut Errors) {
     let f = |name: &str| format!("{path}.{name}");
     match a {
@@ -646,8 +712,13 @@ fn validate_actuator(a: &ActuatorDescription, path: &str, errs: &mut Errors) {
         ActuatorDescription::Electric {
             max_push_n,
             max_pull_n,
+            force_speed_curve,
+        } => {
+            errs.non_negative(&f("max_push_n"), *max_push_n);
+            errs.non_negative(&f("max_pull_n"), *max_pull_n);
+            validate_curve(force_speed_curve, &f("force_speed_curve"), errs);
         }
-        | ActuatorDescription::Given {
+        ActuatorDescription::Given {
             max_push_n,
             max_pull_n,
         } => {

@@ -14,7 +14,7 @@ use crate::check::{self, CheckOptions, Report, RunLimits};
 use crate::description::PlatformDescription;
 use crate::dynamics::{
     self, Body, BodyDescription, DynamicsData, DynamicsModel, STANDARD_GRAVITY, WrenchDescription,
-    payloads,
+    WrenchSeries, payloads,
 };
 use crate::error::{Error, Result};
 use crate::feasibility::Status;
@@ -154,6 +154,10 @@ pub struct DynamicsInput {
     /// A constant wrench on the payload (e.g. a machining force).
     #[serde(default)]
     pub external_wrench: Option<WrenchDescription>,
+    /// A wrench on the payload that changes along the trajectory (checks only; linear
+    /// between its samples, held beyond its ends). Not together with `external_wrench`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external_wrench_series: Option<WrenchSeries>,
     /// Hinges that hold the payload on the platform (3 to 16). Absent: the payload preset's
     /// own hinges if it has any, else the payload is rigidly part of the platform. With
     /// hinges the check reports their reactions, the lift-off margin and the force-angle
@@ -174,13 +178,26 @@ impl DynamicsInput {
             .map(PayloadRef::resolve)
             .transpose()
             .map_err(|e| e.within("dynamics"))?;
-        DynamicsModel::new(
+        let mut dm = DynamicsModel::new(
             platform,
             payload.as_ref(),
             self.gravity_m_s2.unwrap_or(STANDARD_GRAVITY),
             self.external_wrench.unwrap_or_default(),
-        )
-        .map(Some)
+        )?;
+        if let Some(series) = &self.external_wrench_series {
+            if self.external_wrench.is_some() {
+                return Err(Error::invalid(
+                    "dynamics.external_wrench_series",
+                    "give external_wrench or external_wrench_series, not both",
+                ));
+            }
+            series.validate(
+                "dynamics.external_wrench_series",
+                TrajectoryLimits::default().max_samples,
+            )?;
+            dm.external_series = Some(series.clone());
+        }
+        Ok(Some(dm))
     }
 
     /// The payload's hinge model, when hinges are given.
@@ -661,6 +678,19 @@ pub struct DynamicsRequest {
     pub state: Option<PoseInput>,
     #[serde(default)]
     pub states: Option<Vec<PoseInput>>,
+    /// /v1/dynamics/inverse: payload masses (kg) for a pre-charge curve (the 6x3 report's
+    /// Figure 21): the payload scaled to each mass, centre of mass kept, inertia in
+    /// proportion. At most 1000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precharge_masses_kg: Option<Vec<f64>>,
+}
+
+/// The pre-charge for one payload mass.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PrechargePoint {
+    pub payload_mass_kg: f64,
+    /// Per gas group.
+    pub precharge: Vec<dynamics::Precharge>,
 }
 
 /// The axial force of one leg.
@@ -703,19 +733,84 @@ pub struct DynamicsResponse {
     /// Per gas group, the reservoir pressure that leaves the least static load on the
     /// actuated legs at the neutral pose, for this payload.
     pub precharge: Vec<dynamics::Precharge>,
+    /// The pre-charge against payload mass, when `precharge_masses_kg` is given.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub precharge_curve: Vec<PrechargePoint>,
     pub results: Vec<StateForces>,
+}
+
+/// Pre-charge per gas group for the request's payload scaled to each mass.
+fn precharge_curve(req: &DynamicsRequest, model: &Platform) -> Result<Vec<PrechargePoint>> {
+    let Some(masses) = &req.precharge_masses_kg else {
+        return Ok(Vec::new());
+    };
+    const MAX: usize = 1000;
+    if masses.len() > MAX {
+        return Err(Error::TooLarge(crate::FieldError::new(
+            "precharge_masses_kg",
+            format!("at most {MAX} masses, got {}", masses.len()),
+        )));
+    }
+    let base = match &req.dynamics.payload {
+        Some(p) => p.resolve().map_err(|e| e.within("dynamics"))?,
+        None => {
+            return Err(Error::invalid(
+                "dynamics.payload",
+                "a pre-charge curve scales a payload: give one",
+            ));
+        }
+    };
+    let mut out = Vec::with_capacity(masses.len());
+    for (i, &m) in masses.iter().enumerate() {
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(Error::invalid(
+                format!("precharge_masses_kg[{i}]"),
+                format!("must be a finite mass >= 0 kg, got {m}"),
+            ));
+        }
+        let ratio = if base.mass_kg > 0.0 {
+            m / base.mass_kg
+        } else {
+            0.0
+        };
+        let body = Body {
+            mass_kg: m,
+            com: base.com,
+            inertia: base.inertia * ratio,
+        };
+        let dm = DynamicsModel::new(
+            model,
+            Some(&body),
+            req.dynamics.gravity_m_s2.unwrap_or(STANDARD_GRAVITY),
+            req.dynamics.external_wrench.unwrap_or_default(),
+        )?;
+        out.push(PrechargePoint {
+            payload_mass_kg: m,
+            precharge: (0..dm.gas.len())
+                .filter_map(|k| dynamics::precharge(model, &dm, k))
+                .collect(),
+        });
+    }
+    Ok(out)
 }
 
 /// Answer an inverse-dynamics request.
 pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<DynamicsResponse> {
     let model = req.platform.resolve()?;
     let (dm, _) = dynamics_models(req, &model)?;
-    let items = batch(
-        &req.state,
-        &req.states,
-        ("state", "states"),
-        limits.max_batch,
-    )?;
+    // A pre-charge curve alone needs no state.
+    let curve_only =
+        req.state.is_none() && req.states.is_none() && req.precharge_masses_kg.is_some();
+    let items = if curve_only {
+        Vec::new()
+    } else {
+        batch(
+            &req.state,
+            &req.states,
+            ("state", "states"),
+            limits.max_batch,
+        )?
+    };
     let mut kin = KinematicsData::new(&model);
     let mut out = DynamicsData::new(&model, &dm);
     let mut results = Vec::with_capacity(items.len());
@@ -737,6 +832,7 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
         precharge: (0..dm.gas.len())
             .filter_map(|k| dynamics::precharge(&model, &dm, k))
             .collect(),
+        precharge_curve: precharge_curve(req, &model)?,
         results,
     })
 }

@@ -243,13 +243,14 @@ impl<'a> Tipover<'a> {
             }
         }
         if let (Some(hm), Some(hd)) = (self.hinges, self.hinge_data.as_mut()) {
-            let w = hinges::needed_wrench(&hm.payload, &self.dm.gravity, &self.dm.external, &m);
+            let w = dynamics::body_wrench(&hm.payload, &self.dm.gravity, &self.dm.external, &m);
             if let Some(b) = support(hm, &w, &m.rotation, &hm.payload.com, hd, detail, "") {
                 return Some(b);
             }
         }
         if let (Some(feet), Some(fd)) = (self.feet, self.feet_data.as_mut()) {
-            let (w, _, com) = dynamics::machine_wrench(model, self.dm, &m, &self.kin);
+            let (w, _, com) =
+                dynamics::machine_wrench(model, self.dm, &self.dm.external, &m, &self.kin);
             let b = support(
                 feet,
                 &w,

@@ -191,3 +191,59 @@ async fn check_with_hinges_tipover_and_advice() {
         "options.soft_start_s",
     );
 }
+
+#[tokio::test]
+async fn precharge_curve_and_wrench_series() {
+    let s = Server::default().await;
+    let req = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
+        "precharge_masses_kg": [10000, 20000, 33870]});
+    let (st, _, body) = post(&s, "/v1/dynamics/inverse", &req.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    let curve = body["precharge_curve"].as_array().unwrap();
+    let p: Vec<f64> = curve
+        .iter()
+        .map(|c| c["precharge"][0]["gauge_pressure_pa"].as_f64().unwrap())
+        .collect();
+    // The static gas force is affine in the pressure and the load in the mass: the curve is
+    // a straight line through the single-payload answer.
+    let slope = (p[1] - p[0]) / 10_000.0;
+    assert!(
+        (p[2] - (p[1] + slope * 13_870.0)).abs() < 1e-6 * p[2],
+        "{p:?}"
+    );
+    let single = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}, "state": {}});
+    let (_, _, one) = post(&s, "/v1/dynamics/inverse", &single.to_string()).await;
+    let q = one["precharge"][0]["gauge_pressure_pa"].as_f64().unwrap();
+    assert!((q - p[2]).abs() < 1e-6 * q);
+    for (bad, field) in [
+        (json!([1000, -5]), "precharge_masses_kg[1]"),
+        (json!([1000, "x"]), "precharge_masses_kg"),
+    ] {
+        let req = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
+            "precharge_masses_kg": bad});
+        let got = post(&s, "/v1/dynamics/inverse", &req.to_string()).await;
+        assert!(got.0 == 422 || got.0 == 400, "{got:?}");
+        assert_problem(&got, got.0, field);
+    }
+
+    // A per-sample wrench: a ramp that the check follows; bad series are named.
+    let mut req: serde_json::Value =
+        serde_json::from_str(&heave_request("flight-simulator", 0.1, 4.0)).unwrap();
+    req["dynamics"] = json!({"payload": "flight-simulator-cabin",
+        "external_wrench_series": {"time_s": [0, 4], "force_n": [[0, 0, 0], [0, 0, -50000]]}});
+    let (st, _, body) = post(&s, "/v1/check", &req.to_string()).await;
+    assert_eq!(st, 200, "{body}");
+    let t = body["dynamics"]["legs"][0]["max_push_time_s"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        t > 3.0,
+        "the push peaks late, where the ramp is largest: {t}"
+    );
+    req["dynamics"]["external_wrench_series"]["time_s"] = json!([0, 0]);
+    assert_problem(
+        &post(&s, "/v1/check", &req.to_string()).await,
+        422,
+        "dynamics.external_wrench_series.time_s[1]",
+    );
+}

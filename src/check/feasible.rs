@@ -10,7 +10,7 @@ use utoipa::ToSchema;
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
 use nalgebra::{Matrix3, Vector3, Vector6};
 
-use crate::dynamics::{self, DynamicsModel};
+use crate::dynamics::{self, DynamicsModel, WrenchDescription};
 use crate::feasibility::{ForceData, ForceProgram, Outcome, Status};
 use crate::hinges::{self, HingeData, HingeKind, HingeModel};
 use crate::kinematics::KinematicsData;
@@ -130,6 +130,7 @@ impl FeasibilityMonitor {
             scale: 1.0,
             hard_excess: None,
             binding_names: Some(Arc::from(p.code_names())),
+            limit_varies: false,
         };
         Self {
             counts: [0; 11],
@@ -303,23 +304,32 @@ impl<'a> HingeMonitor<'a> {
 
     /// The payload's hinges at motion `m`.
     #[inline]
-    pub fn step_payload(&mut self, dm: &DynamicsModel, m: &Motion, t: f64, sink: &mut Sink) {
-        let w = hinges::needed_wrench(&self.hm.payload, &dm.gravity, &dm.external, m);
+    pub fn step_payload(
+        &mut self,
+        dm: &DynamicsModel,
+        ext: &WrenchDescription,
+        m: &Motion,
+        t: f64,
+        sink: &mut Sink,
+    ) {
+        let w = dynamics::body_wrench(&self.hm.payload, &dm.gravity, ext, m);
         self.step(&w, &m.rotation, &self.hm.payload.com.clone_owned(), t, sink);
     }
 
     /// The base's feet under the whole machine.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn step_feet(
         &mut self,
         model: &Platform,
         dm: &DynamicsModel,
+        ext: &WrenchDescription,
         m: &Motion,
         kin: &KinematicsData,
         t: f64,
         sink: &mut Sink,
     ) {
-        let (w, _, com) = dynamics::machine_wrench(model, dm, m, kin);
+        let (w, _, com) = dynamics::machine_wrench(model, dm, ext, m, kin);
         self.step(&w, &Matrix3::identity(), &com, t, sink);
     }
 

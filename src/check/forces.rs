@@ -166,6 +166,8 @@ pub(super) struct ForceMonitors<'a> {
     supply: Option<Supply>,
     feasibility: Option<FeasibilityMonitor>,
     hinges: Option<HingeMonitor<'a>>,
+    /// Per leg: its force limit falls with speed.
+    speed_dependent: Vec<bool>,
     feet: Option<HingeMonitor<'a>>,
 }
 
@@ -183,6 +185,7 @@ impl<'a> ForceMonitors<'a> {
                     scale: 1.0,
                     hard_excess: None,
                     binding_names: None,
+                    limit_varies: model.legs[i].speed_dependent(),
                 })
             })
         };
@@ -249,6 +252,7 @@ impl<'a> ForceMonitors<'a> {
                         scale: 1.0,
                         hard_excess: None,
                         binding_names: None,
+                        limit_varies: false,
                     }),
                     use_: SupplyUse {
                         peak_demand_m3_s: 0.0,
@@ -263,6 +267,7 @@ impl<'a> ForceMonitors<'a> {
             }),
             feasibility: feasibility
                 .then(|| FeasibilityMonitor::new(&dm.program, ViolationKind::ForceDistribution)),
+            speed_dependent: model.legs.iter().map(|l| l.speed_dependent()).collect(),
             hinges: d
                 .hinges
                 .map(|h| HingeMonitor::new(h, ViolationKind::PayloadHinges)),
@@ -326,6 +331,7 @@ impl<'a> ForceMonitors<'a> {
         t: f64,
         sink: &mut Sink,
     ) -> bool {
+        self.data.set_time(self.dm, t);
         if dynamics::inverse(model, self.dm, m, kin, &mut self.data).is_err() {
             self.singular += 1;
             return false;
@@ -336,10 +342,10 @@ impl<'a> ForceMonitors<'a> {
             fm.margins(&self.dm.program, &self.data.program, o.status.feasible(), t);
         }
         if let Some(h) = &mut self.hinges {
-            h.step_payload(self.dm, m, t, sink);
+            h.step_payload(self.dm, &self.data.external, m, t, sink);
         }
         if let Some(f) = &mut self.feet {
-            f.step_feet(model, self.dm, m, kin, t, sink);
+            f.step_feet(model, self.dm, &self.data.external, m, kin, t, sink);
         }
         for (i, &f) in self.data.forces.iter().enumerate() {
             let pk = &mut self.peaks[i];
@@ -349,12 +355,27 @@ impl<'a> ForceMonitors<'a> {
             if -f > pk[1].0 {
                 pk[1] = (-f, t);
             }
+            let (push_cap, pull_cap) = if self.speed_dependent[i] {
+                model.legs[i]
+                    .capacity_at(kin.legs[i].rate)
+                    .unwrap_or((f64::INFINITY, f64::INFINITY))
+            } else {
+                (f64::NAN, f64::NAN)
+            };
             if let Some(tr) = &mut self.push[i] {
-                let lim = tr.info.limit;
+                let lim = if push_cap.is_nan() {
+                    tr.info.limit
+                } else {
+                    push_cap
+                };
                 tr.step(t, f, f - lim, sink);
             }
             if let Some(tr) = &mut self.pull[i] {
-                let lim = tr.info.limit;
+                let lim = if pull_cap.is_nan() {
+                    tr.info.limit
+                } else {
+                    pull_cap
+                };
                 tr.step(t, -f, -f - lim, sink);
             }
         }

@@ -146,6 +146,9 @@ pub struct MonitorInfo {
     pub hard_excess: Option<f64>,
     /// Names of the constraints a `step_with` code refers to.
     pub binding_names: Option<std::sync::Arc<[String]>>,
+    /// The limit changes along the trajectory (a speed-dependent force limit): the interval
+    /// reports the limit at its peak, value - excess.
+    pub limit_varies: bool,
 }
 
 /// One monitor's interval state.
@@ -215,7 +218,11 @@ impl Tracker {
             samples: o.samples,
             peak: o.peak_value * i.scale,
             peak_time_s: o.peak_time,
-            limit: i.limit * i.scale,
+            limit: if i.limit_varies {
+                (o.peak_value - o.peak_excess) * i.scale
+            } else {
+                i.limit * i.scale
+            },
             excess: o.peak_excess * i.scale,
             unit: i.unit,
             beyond_mechanical_end: i.hard_excess.map(|h| o.peak_excess > h),
@@ -242,6 +249,7 @@ mod tests {
             scale: 1.0,
             hard_excess: None,
             binding_names: None,
+            limit_varies: false,
         })
     }
 

@@ -165,6 +165,7 @@ impl CheckWorkspace {
                     scale,
                     hard_excess: hard,
                     binding_names: None,
+                    limit_varies: false,
                 };
                 let stroke = leg.stroke_m();
                 let (usable_min, usable_max) = leg.usable_stroke_m();
@@ -227,6 +228,7 @@ impl CheckWorkspace {
                 scale: 1.0,
                 hard_excess: None,
                 binding_names: None,
+                limit_varies: false,
             }),
             sink: Sink::new(options.max_violations),
         }

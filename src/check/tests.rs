@@ -439,3 +439,170 @@ fn valve_flow_ratio_follows_the_parabola() {
     );
     assert!(valve.max_flow_ratio > 0.1);
 }
+
+/// An electric actuator whose force limit falls with speed: the same heave motion and load
+/// pass with a flat limit and break the derated one, and the interval reports the limit
+/// at the peak from the curve.
+#[test]
+fn speed_dependent_electric_limit() {
+    let curve = vec![[0.0, 60_000.0], [0.2, 60_000.0], [0.4, 20_000.0]];
+    let mut d = crate::presets::description("flight-simulator").unwrap();
+    let run = |d: &crate::description::PlatformDescription| {
+        let model = Platform::from_description(d).unwrap();
+        let tr =
+            Trajectory::from_input(&heave(0.3, 2.0, 6.0), &model, &TrajectoryLimits::default())
+                .unwrap();
+        let body = crate::dynamics::Body {
+            mass_kg: 12_000.0,
+            com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
+            inertia: nalgebra::Matrix3::identity() * 2e4,
+        };
+        let dm =
+            crate::dynamics::DynamicsModel::new(&model, Some(&body), 9.80665, Default::default())
+                .unwrap();
+        let r = run_with(
+            &model,
+            Some(Dynamics::of(&dm)),
+            &tr,
+            &CheckOptions::default(),
+            AngleUnit::Deg,
+            &RunLimits::default(),
+        )
+        .unwrap();
+        (model, r)
+    };
+    let leg = &mut d.symmetric.as_mut().unwrap().leg;
+    leg.actuator = Some(crate::description::ActuatorDescription::Electric {
+        max_push_n: 60_000.0,
+        max_pull_n: 60_000.0,
+        force_speed_curve: Vec::new(),
+    });
+    let (_, flat) = run(&d);
+    assert!(
+        flat.violations
+            .iter()
+            .all(|v| v.kind != ViolationKind::ForcePush),
+        "{:?}",
+        flat.violations
+    );
+    let leg = &mut d.symmetric.as_mut().unwrap().leg;
+    leg.actuator = Some(crate::description::ActuatorDescription::Electric {
+        max_push_n: 60_000.0,
+        max_pull_n: 60_000.0,
+        force_speed_curve: curve.clone(),
+    });
+    let (model, derated) = run(&d);
+    let v = derated
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::ForcePush)
+        .expect("a push violation with the derated limit");
+    // The reported limit is the curve at the leg's speed at the peak.
+    assert!(v.limit < 60_000.0 && v.limit >= 20_000.0, "{v:?}");
+    let leg = &model.legs[v.leg.unwrap() - 1];
+    let interp = |s: f64| {
+        if s <= 0.2 {
+            60_000.0
+        } else if s >= 0.4 {
+            20_000.0
+        } else {
+            60_000.0 - (s - 0.2) / 0.2 * 40_000.0
+        }
+    };
+    assert!((leg.capacity_at(0.3).unwrap().0 - interp(0.3)).abs() < 1e-9);
+    assert_eq!(leg.capacity_at(-0.5).unwrap(), (20_000.0, 20_000.0));
+    assert!(
+        derated
+            .dynamics
+            .as_ref()
+            .unwrap()
+            .feasibility
+            .as_ref()
+            .unwrap()
+            .samples
+            .infeasible
+            > 0
+    );
+    // A curve with speeds out of order is refused, naming the point.
+    let leg = &mut d.symmetric.as_mut().unwrap().leg;
+    leg.actuator = Some(crate::description::ActuatorDescription::Electric {
+        max_push_n: 1.0,
+        max_pull_n: 1.0,
+        force_speed_curve: vec![[0.0, 1.0], [0.5, 1.0], [0.3, 1.0]],
+    });
+    let e = format!("{:?}", Platform::from_description(&d).unwrap_err());
+    assert!(e.contains("force_speed_curve[2]"), "{e}");
+}
+
+/// A wrench series that holds one value gives the forces of that constant wrench, and one
+/// that ramps gives, at each sample, the forces of the constant wrench of that instant.
+#[test]
+fn external_wrench_series_matches_constant_wrenches() {
+    use crate::dynamics::{DynamicsData, DynamicsModel, WrenchDescription, WrenchSeries};
+    let model = presets::get("flight-simulator").unwrap();
+    let tr =
+        Trajectory::from_input(&heave(0.2, 1.0, 2.0), model, &TrajectoryLimits::default()).unwrap();
+    let body = crate::dynamics::Body {
+        mass_kg: 8000.0,
+        com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
+        inertia: nalgebra::Matrix3::identity() * 1e4,
+    };
+    let constant = WrenchDescription {
+        force_n: [3000.0, 0.0, -5000.0],
+        moment_n_m: [0.0, 1000.0, 0.0],
+        point_m: [0.5, 0.0, 1.0],
+    };
+    let series = WrenchSeries {
+        time_s: vec![0.0, 1.0, 2.0],
+        force_n: vec![
+            [0.0, 0.0, 0.0],
+            [3000.0, 0.0, -5000.0],
+            [6000.0, 0.0, -10000.0],
+        ],
+        moment_n_m: vec![[0.0, 0.0, 0.0], [0.0, 1000.0, 0.0], [0.0, 2000.0, 0.0]],
+        point_m: [0.5, 0.0, 1.0],
+    };
+    series.validate("s", 10).unwrap();
+    let mut with_series =
+        DynamicsModel::new(model, Some(&body), 9.80665, Default::default()).unwrap();
+    with_series.external_series = Some(series.clone());
+    let mut kin = KinematicsData::new(model);
+    let mut a = DynamicsData::new(model, &with_series);
+    for i in (0..tr.len()).step_by(97) {
+        let t = tr.time_s[i];
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(model, &m, &mut kin);
+        a.set_time(&with_series, t);
+        crate::dynamics::inverse(model, &with_series, &m, &kin, &mut a).unwrap();
+        // The constant wrench of this instant: the series is linear, t / 1 s of `constant`.
+        let s = t;
+        let here = WrenchDescription {
+            force_n: constant.force_n.map(|v| v * s),
+            moment_n_m: constant.moment_n_m.map(|v| v * s),
+            point_m: constant.point_m,
+        };
+        let dm = DynamicsModel::new(model, Some(&body), 9.80665, here).unwrap();
+        let mut b = DynamicsData::new(model, &dm);
+        crate::dynamics::inverse(model, &dm, &m, &kin, &mut b).unwrap();
+        for (x, y) in a.forces.iter().zip(&b.forces) {
+            assert!(
+                (x - y).abs() < 1e-6 * (1.0 + y.abs()),
+                "t = {t}: {x} vs {y}"
+            );
+        }
+    }
+    // Bad series are refused by field.
+    let mut bad = series.clone();
+    bad.time_s[2] = 0.5;
+    bad.force_n.pop();
+    let e = format!(
+        "{:?}",
+        bad.validate("dynamics.external_wrench_series", 10)
+            .unwrap_err()
+    );
+    assert!(
+        e.contains("external_wrench_series.force_n") && e.contains("time_s[2]"),
+        "{e}"
+    );
+    assert!(series.validate("s", 2).is_err());
+}

@@ -52,6 +52,107 @@ pub struct WrenchDescription {
     pub point_m: [f64; 3],
 }
 
+/// A wrench on the payload that changes along the trajectory (e.g. measured machining
+/// forces): linear between its samples, held beyond its ends. In B, applied at `point_m`
+/// in P.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchSeries {
+    /// Strictly increasing times (s), on the trajectory's clock.
+    pub time_s: Vec<f64>,
+    /// Force per time (N).
+    pub force_n: Vec<[f64; 3]>,
+    /// Moment per time (N m), besides the force's own; empty for none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub moment_n_m: Vec<[f64; 3]>,
+    /// Point of application in P (m).
+    #[serde(default)]
+    pub point_m: [f64; 3],
+}
+
+impl WrenchSeries {
+    /// Check lengths, order and values; at most `max` samples.
+    pub fn validate(&self, field: &str, max: usize) -> Result<()> {
+        let n = self.time_s.len();
+        if n > max {
+            return Err(Error::TooLarge(crate::FieldError::new(
+                format!("{field}.time_s"),
+                format!("{n} samples is more than the limit of {max}"),
+            )));
+        }
+        let mut e = Errors::default();
+        if n == 0 {
+            e.push(format!("{field}.time_s"), "needs at least one sample");
+        }
+        if self.force_n.len() != n {
+            e.push(
+                format!("{field}.force_n"),
+                format!("needs one force per time: {} for {n}", self.force_n.len()),
+            );
+        }
+        if !self.moment_n_m.is_empty() && self.moment_n_m.len() != n {
+            e.push(
+                format!("{field}.moment_n_m"),
+                format!(
+                    "needs one moment per time, or none: {} for {n}",
+                    self.moment_n_m.len()
+                ),
+            );
+        }
+        e.finite3(&format!("{field}.point_m"), self.point_m);
+        for (i, t) in self.time_s.iter().enumerate() {
+            if !t.is_finite() || (i > 0 && !(*t > self.time_s[i - 1])) {
+                e.push(
+                    format!("{field}.time_s[{i}]"),
+                    format!("times must be finite and strictly increasing, got {t}"),
+                );
+                break;
+            }
+        }
+        for (name, v) in [("force_n", &self.force_n), ("moment_n_m", &self.moment_n_m)] {
+            if let Some(i) = v.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
+                e.push(
+                    format!("{field}.{name}[{i}]"),
+                    "every component must be finite",
+                );
+            }
+        }
+        e.finish(())
+    }
+
+    /// The wrench at time `t`; `cursor` remembers the last interval (times come in order).
+    #[inline]
+    pub fn at(&self, t: f64, cursor: &mut usize) -> WrenchDescription {
+        let n = self.time_s.len();
+        if *cursor >= n || self.time_s[*cursor] > t {
+            *cursor = 0;
+        }
+        while *cursor + 1 < n && self.time_s[*cursor + 1] <= t {
+            *cursor += 1;
+        }
+        let k = *cursor;
+        let (wt, k1) = if k + 1 < n && t > self.time_s[k] {
+            (
+                (t - self.time_s[k]) / (self.time_s[k + 1] - self.time_s[k]),
+                k + 1,
+            )
+        } else {
+            (0.0, k)
+        };
+        let lerp = |v: &[[f64; 3]]| -> [f64; 3] {
+            if v.is_empty() {
+                return [0.0; 3];
+            }
+            std::array::from_fn(|j| v[k][j] + wt * (v[k1][j] - v[k][j]))
+        };
+        WrenchDescription {
+            force_n: lerp(&self.force_n),
+            moment_n_m: lerp(&self.moment_n_m),
+            point_m: self.point_m,
+        }
+    }
+}
+
 /// Mass properties of a leg, ready for the loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegInertia {
@@ -92,6 +193,8 @@ pub struct DynamicsModel {
     /// Gravity in B (m/s^2).
     pub gravity: Vector3<f64>,
     pub external: WrenchDescription,
+    /// A wrench that changes along the trajectory, instead of `external` (checks only).
+    pub external_series: Option<WrenchSeries>,
     /// Per leg; `None` for a massless leg.
     pub legs: Vec<Option<LegInertia>>,
     pub friction: Vec<Option<Friction>>,
@@ -214,6 +317,7 @@ impl DynamicsModel {
             base,
             gravity: Vector3::new(0.0, 0.0, -gravity_m_s2),
             external,
+            external_series: None,
             legs,
             friction,
             gas,
@@ -246,6 +350,10 @@ pub struct DynamicsData {
     pub wrench: Vector6<f64>,
     /// The force program's workspace: A, w, bounds less friction, solution.
     pub program: ForceData,
+    /// The external wrench on the payload at this sample (`dm.external`, or the series').
+    pub external: WrenchDescription,
+    /// Position in `dm.external_series` (samples come in time order).
+    series_cursor: usize,
 }
 
 impl DynamicsData {
@@ -257,6 +365,16 @@ impl DynamicsData {
             gas_pressure: vec![0.0; dm.gas.len()],
             wrench: Vector6::zeros(),
             program: ForceData::new(&dm.program),
+            external: dm.external,
+            series_cursor: 0,
+        }
+    }
+
+    /// Set the external wrench for time `t` from the model's series, if it has one.
+    #[inline]
+    pub fn set_time(&mut self, dm: &DynamicsModel, t: f64) {
+        if let Some(s) = &dm.external_series {
+            self.external = s.at(t, &mut self.series_cursor);
         }
     }
 }
@@ -319,7 +437,7 @@ pub fn inverse(
     kin: &KinematicsData,
     out: &mut DynamicsData,
 ) -> Result<()> {
-    let mut w = body_wrench(dm, m);
+    let mut w = body_wrench(&dm.body, &dm.gravity, &out.external, m);
     // Passive legs push with a force the pose fixes.
     gas::pressures(model, dm, kin, &mut out.gas_pressure);
     for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
@@ -351,8 +469,14 @@ pub fn inverse(
     set_columns(model, m, kin, &mut out.program);
     out.program.w = w;
     for (k, &i) in model.actuated.iter().enumerate() {
-        let fric = dm.friction[i].map_or(0.0, |f| f.force(kin.legs[i].rate));
-        out.program.shift_bounds(&dm.program, k, fric);
+        let rate = kin.legs[i].rate;
+        let fric = dm.friction[i].map_or(0.0, |f| f.force(rate));
+        match model.legs[i].capacity_at(rate) {
+            Some((push, pull)) if model.legs[i].speed_dependent() => {
+                out.program.set_bounds(k, -pull - fric, push - fric);
+            }
+            _ => out.program.shift_bounds(&dm.program, k, fric),
+        }
     }
     out.program.least_squares(&dm.program).map_err(|_| {
         Error::invalid(
@@ -413,22 +537,26 @@ fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
     Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
 }
 
-/// Newton-Euler wrench (at P's origin, in B) that moves the platform body, less the external
-/// wrench: F = m (a_c - g), M = I alpha + omega x I omega + (R c) x F.
-fn body_wrench(dm: &DynamicsModel, m: &Motion) -> Vector6<f64> {
-    let b = &dm.body;
+/// The wrench (at P's origin, in B) a rigid body fixed to P needs to follow motion `m` under
+/// gravity `g` and the external wrench `ext` on it (Newton-Euler): F = m (a_c - g) - F_ext,
+/// M = I alpha + omega x I omega + (R c) x m (a_c - g) - (R p_ext) x F_ext - M_ext.
+pub fn body_wrench(
+    b: &Body,
+    gravity: &Vector3<f64>,
+    ext: &WrenchDescription,
+    m: &Motion,
+) -> Vector6<f64> {
     let c = m.rotation * b.com;
     let w = m.angular_velocity;
     let a_c = m.acceleration + m.angular_acceleration.cross(&c) + w.cross(&w.cross(&c));
     let inertia: Matrix3<f64> = m.rotation * b.inertia * m.rotation.transpose();
-    let force = (a_c - dm.gravity) * b.mass_kg;
+    let force = (a_c - gravity) * b.mass_kg;
     let moment = inertia * m.angular_acceleration + w.cross(&(inertia * w)) + c.cross(&force);
-    let e = &dm.external;
-    let fe = Vector3::from(e.force_n);
-    let pe = m.rotation * Vector3::from(e.point_m);
+    let fe = Vector3::from(ext.force_n);
+    let pe = m.rotation * Vector3::from(ext.point_m);
     stack(
         &(force - fe),
-        &(moment - pe.cross(&fe) - Vector3::from(e.moment_n_m)),
+        &(moment - pe.cross(&fe) - Vector3::from(ext.moment_n_m)),
     )
 }
 
@@ -503,7 +631,7 @@ pub fn machine_body(model: &Platform, dm: &DynamicsModel) -> Body {
     let m = model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]);
     let mut kin = KinematicsData::new(model);
     crate::kinematics::inverse(model, &m, &mut kin);
-    let (_, mass_kg, com) = machine_wrench(model, dm, &m, &kin);
+    let (_, mass_kg, com) = machine_wrench(model, dm, &dm.external, &m, &kin);
     Body {
         mass_kg,
         com,
@@ -518,10 +646,11 @@ pub fn machine_body(model: &Platform, dm: &DynamicsModel) -> Body {
 pub fn machine_wrench(
     model: &Platform,
     dm: &DynamicsModel,
+    ext: &WrenchDescription,
     m: &Motion,
     kin: &KinematicsData,
 ) -> (Vector6<f64>, f64, Vector3<f64>) {
-    let mut w = body_wrench(dm, m);
+    let mut w = body_wrench(&dm.body, &dm.gravity, ext, m);
     let f = Vector3::new(w[0], w[1], w[2]);
     let shift = m.position.cross(&f);
     w[3] += shift.x;

@@ -528,7 +528,7 @@ proptest! {
         let m = model.motion(&q, &qd, &qdd);
         let mut kin = KinematicsData::new(&model);
         kinematics::inverse(&model, &m, &mut kin);
-        let (wrench, mass, com) = machine_wrench(&model, &dm, &m, &kin);
+        let (wrench, mass, com) = machine_wrench(&model, &dm, &dm.external, &m, &kin);
         let h = 1e-3;
         let at = |dt: f64| {
             let (q, qd, _) = smooth(&model.neutral, &a, &w, &ph, t + dt);

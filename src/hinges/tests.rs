@@ -89,7 +89,7 @@ fn reactions_balance_gravity_and_moments() {
     m.angular_acceleration = Vector3::new(0.5, 0.0, 1.0);
     let o = reactions(&hm, &g(), &WrenchDescription::default(), &m, &mut d);
     assert_eq!(o.status, Status::LeastSquares);
-    let w = needed_wrench(&hm.payload, &g(), &WrenchDescription::default(), &m);
+    let w = crate::dynamics::body_wrench(&hm.payload, &g(), &WrenchDescription::default(), &m);
     let mut f = Vector3::zeros();
     let mut mo = Vector3::zeros();
     for (h, r) in hm.hinges.iter().zip(&d.reactions) {
@@ -283,7 +283,7 @@ proptest::proptest! {
         let mut m = at_rest(*Rotation3::from_axis_angle(&u, tilt.to_radians()).matrix());
         m.acceleration = Vector3::new(ax, ay, 0.0);
         m.angular_acceleration = Vector3::new(0.0, 0.0, alpha);
-        let w = needed_wrench(&hm.payload, &g(), &WrenchDescription::default(), &m);
+        let w = crate::dynamics::body_wrench(&hm.payload, &g(), &WrenchDescription::default(), &m);
         let rt = m.rotation.transpose();
         let quick = certainly_infeasible(
             &hm,
