@@ -78,3 +78,36 @@ fn wood_reference_motions_exceed_the_04_m_platform() {
         );
     }
 }
+
+/// The cabin example of the README: the legs are too slow for it, the hinges hold it, and
+/// the advice's scale passes when checked.
+#[test]
+fn cabin_example_fails_on_speed_with_the_hinges_holding() {
+    use hexguard::requests::{self, CheckRequest};
+    let text = std::fs::read_to_string(format!(
+        "{}/examples/cabin-heave-pitch.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let body = format!(
+        r#"{{"platform": "flight-simulator", "dynamics": {{"payload": "flight-simulator-cabin"}}, "trajectory": {text}}}"#
+    );
+    let req: CheckRequest = serde_json::from_str(&body).unwrap();
+    let r = requests::check(&req, &Default::default(), None).unwrap();
+    assert_eq!(r.verdict, Verdict::Fail);
+    assert!(r.violations.iter().all(|v| v.kind == ViolationKind::Speed));
+    let h = r.dynamics.as_ref().unwrap().hinges.as_ref().unwrap();
+    assert!(h.lift_off_margin_n.unwrap() > 10_000.0);
+    let scale = r.advice.as_ref().unwrap().amplitude_scale.unwrap();
+    let scaled = body.replace(
+        "\"amplitude\": 0.3",
+        &format!("\"amplitude\": {}", 0.3 * scale),
+    );
+    let scaled = scaled.replace(
+        "\"amplitude\": 8",
+        &format!("\"amplitude\": {}", 8.0 * scale),
+    );
+    let req: CheckRequest = serde_json::from_str(&scaled).unwrap();
+    let r = requests::check(&req, &Default::default(), None).unwrap();
+    assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
+}
