@@ -28,6 +28,17 @@ use nalgebra::{Matrix6, Vector6};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+/// The wrench axes of the margins, with their units: forces at the balance point, moments
+/// about it.
+pub const AXES: [(&str, &str); 6] = [
+    ("fx", "N"),
+    ("fy", "N"),
+    ("fz", "N"),
+    ("mx", "N m"),
+    ("my", "N m"),
+    ("mz", "N m"),
+];
+
 /// Relative tolerance on bounds and cones for the least-squares point (times the force scale).
 const TOL: f64 = 1e-9;
 
@@ -566,6 +577,38 @@ impl ForceData {
             }
             Factor::None => out.iter_mut().for_each(|o| *o = 0.0),
         }
+    }
+
+    /// The capacity margin along each wrench axis after `least_squares`: per axis k (`AXES`)
+    /// and sign (+ at 2k, - at 2k + 1) the largest s with lo <= x + s d_k <= hi, d_k the
+    /// least-squares response to a unit wrench. Exact for a square system; for a redundant
+    /// one a lower bound (the optimum may redistribute). Infinite where no bound limits it;
+    /// `resp` is scratch of 6 n.
+    pub fn margins(&self, p: &ForceProgram, resp: &mut [f64]) -> [f64; 12] {
+        self.responses(p, resp);
+        // min_i room_i / |d_ki| as 1 / max_i |d_ki| / room_i: two divisions per unknown and
+        // one per axis instead of one per pair (no room: 1/0 = inf, so the margin is 0).
+        let mut worst = [0.0f64; 12];
+        for i in 0..self.n {
+            let inv_hi = 1.0 / (self.hi[i] - self.x[i]).max(0.0);
+            let inv_lo = 1.0 / (self.x[i] - self.lo[i]).max(0.0);
+            if inv_hi == 0.0 && inv_lo == 0.0 {
+                continue;
+            }
+            for k in 0..6 {
+                let r = resp[6 * i + k];
+                let (up, down) = if r > 0.0 {
+                    (r * inv_hi, r * inv_lo)
+                } else if r < 0.0 {
+                    (-r * inv_lo, -r * inv_hi)
+                } else {
+                    continue;
+                };
+                worst[2 * k] = worst[2 * k].max(up);
+                worst[2 * k + 1] = worst[2 * k + 1].max(down);
+            }
+        }
+        worst.map(|w| 1.0 / w)
     }
 
     /// Whether a distribution within every limit exists, as cheaply as possible: the

@@ -984,8 +984,7 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
         kinematics::inverse(&model, &m, &mut kin);
         dynamics::inverse(&model, &dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
         let o = dynamics::distribute(&model, &dm, &kin, &mut out);
-        out.program.responses(&dm.program, &mut resp);
-        let capacity_margin = margins(&dm.program, &out.program, &resp, o.status.feasible());
+        let capacity_margin = margins(&dm.program, &out.program, &mut resp, o.status.feasible());
         let hinges = match (hm.as_ref(), hd.as_mut()) {
             (Some(hm), Some(hd)) => Some(hinge_state(hm, &dm, &m, hd)),
             _ => None,
@@ -1019,44 +1018,22 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
 fn margins(
     p: &crate::feasibility::ForceProgram,
     d: &crate::feasibility::ForceData,
-    resp: &[f64],
+    resp: &mut [f64],
     feasible: bool,
 ) -> Vec<StateMargin> {
-    const AXES: [(&str, &str); 6] = [
-        ("fx", "N"),
-        ("fy", "N"),
-        ("fz", "N"),
-        ("mx", "N m"),
-        ("my", "N m"),
-        ("mz", "N m"),
-    ];
-    let mut out = Vec::with_capacity(12);
-    for (k, (axis, unit)) in AXES.iter().enumerate() {
-        for sign in [1i8, -1] {
-            let mut m = f64::INFINITY;
-            for i in 0..p.len() {
-                let r = resp[6 * i + k] * f64::from(sign);
-                let room = if r > 0.0 {
-                    (d.hi[i] - d.x[i]).max(0.0) / r
-                } else if r < 0.0 {
-                    (d.x[i] - d.lo[i]).max(0.0) / -r
-                } else {
-                    f64::INFINITY
-                };
-                m = m.min(room);
-            }
-            if !feasible {
-                m = m.min(0.0);
-            }
-            out.push(StateMargin {
+    let m = d.margins(p, resp);
+    (0..12)
+        .map(|j| {
+            let (axis, unit) = crate::feasibility::AXES[j / 2];
+            let v = if feasible { m[j] } else { m[j].min(0.0) };
+            StateMargin {
                 axis,
-                sign,
+                sign: if j % 2 == 0 { 1 } else { -1 },
                 unit,
-                margin: m.is_finite().then_some(m),
-            });
-        }
-    }
-    out
+                margin: v.is_finite().then_some(v),
+            }
+        })
+        .collect()
 }
 
 fn hinge_state(hm: &HingeModel, dm: &DynamicsModel, m: &Motion, hd: &mut HingeData) -> HingeState {

@@ -11,7 +11,7 @@ use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
 use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::dynamics::{self, DynamicsModel, WrenchDescription};
-use crate::feasibility::{ForceData, ForceProgram, Outcome, Status};
+use crate::feasibility::{AXES, ForceData, ForceProgram, Outcome, Status};
 use crate::hinges::{self, HingeData, HingeKind, HingeModel};
 use crate::kinematics::KinematicsData;
 use crate::model::Platform;
@@ -99,15 +99,6 @@ pub struct FeasibilitySummary {
     pub solver: &'static str,
 }
 
-const AXES: [(&str, &str); 6] = [
-    ("fx", "N"),
-    ("fy", "N"),
-    ("fz", "N"),
-    ("mx", "N m"),
-    ("my", "N m"),
-    ("mz", "N m"),
-];
-
 /// Feeds on every solved sample of a program.
 pub(super) struct FeasibilityMonitor {
     counts: [usize; 11],
@@ -162,35 +153,11 @@ impl FeasibilityMonitor {
         self.undecided.step(t, u, u, sink);
     }
 
-    /// The capacity margin of this sample along each axis, from the least-squares response
-    /// d_k of the unknowns to a unit wrench: the largest s with lo <= x + s d_k <= hi. Exact
-    /// for a square system; for a redundant one a lower bound (the optimum may redistribute).
+    /// Track the least capacity margin per axis and sign (`ForceData::margins`); zero on
+    /// an infeasible sample.
     pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) {
-        d.responses(p, &mut self.response);
-        // min_i room_i / |d_ki| as 1 / max_i |d_ki| / room_i: two divisions per unknown and
-        // one per axis instead of one per pair (no room: 1/0 = inf, so the margin is 0).
-        let mut worst = [0.0f64; 12];
-        for i in 0..p.len() {
-            let inv_hi = 1.0 / (d.hi[i] - d.x[i]).max(0.0);
-            let inv_lo = 1.0 / (d.x[i] - d.lo[i]).max(0.0);
-            if inv_hi == 0.0 && inv_lo == 0.0 {
-                continue;
-            }
-            for k in 0..6 {
-                let r = self.response[6 * i + k];
-                let (up, down) = if r > 0.0 {
-                    (r * inv_hi, r * inv_lo)
-                } else if r < 0.0 {
-                    (-r * inv_lo, -r * inv_hi)
-                } else {
-                    continue;
-                };
-                worst[2 * k] = worst[2 * k].max(up);
-                worst[2 * k + 1] = worst[2 * k + 1].max(down);
-            }
-        }
-        for (j, &w) in worst.iter().enumerate() {
-            let v = 1.0 / w;
+        let m = d.margins(p, &mut self.response);
+        for (j, &v) in m.iter().enumerate() {
             let v = if feasible { v } else { v.min(0.0) };
             if v < self.margins[j].0 {
                 self.margins[j] = (v, t);

@@ -7,16 +7,8 @@ const R_IN: f64 = 0.5;
 const H: f64 = 1.0;
 const MASS: f64 = 1000.0;
 
-/// Three hinges on an equilateral triangle of inradius R_IN (circumradius 2 R_IN) around
-/// P's origin, the payload's centre of mass H above its centre. One edge is parallel to y
-/// at x = -R_IN (vertices at 0, 120 and 240 deg).
 fn triangle(kind: HingeKind) -> Vec<HingeDescription> {
-    (0..3)
-        .map(|k| {
-            let a = (k as f64 * 120.0f64).to_radians();
-            HingeDescription::new([2.0 * R_IN * a.cos(), 2.0 * R_IN * a.sin(), 0.0], kind)
-        })
-        .collect()
+    crate::test_support::triangle(R_IN, kind)
 }
 
 fn payload() -> Body {

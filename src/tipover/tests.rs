@@ -39,12 +39,7 @@ fn payload() -> Body {
 }
 
 fn triangle(kind: HingeKind) -> Vec<HingeDescription> {
-    (0..3)
-        .map(|k| {
-            let a = (k as f64 * 120.0f64).to_radians();
-            HingeDescription::new([2.0 * R_IN * a.cos(), 2.0 * R_IN * a.sin(), 0.0], kind)
-        })
-        .collect()
+    crate::test_support::triangle(R_IN, kind)
 }
 
 fn report(model: &Platform, kind: HingeKind, options: &TipoverOptions) -> TipoverReport {
@@ -200,17 +195,12 @@ fn the_machine_tips_on_its_feet_where_the_moment_balance_says() {
             com_m: Some([0.0, 0.0, 0.5]),
             ..Default::default()
         },
-        feet: (0..3)
-            .map(|k| {
-                let a = (k as f64 * 120.0f64).to_radians();
-                HingeDescription::new(
-                    [2.0 * r_f * a.cos(), 2.0 * r_f * a.sin(), 0.0],
-                    HingeKind::Resting {
-                        friction_coefficient: 2.0,
-                    },
-                )
-            })
-            .collect(),
+        feet: crate::test_support::triangle(
+            r_f,
+            HingeKind::Resting {
+                friction_coefficient: 2.0,
+            },
+        ),
     });
     let model = Platform::from_description(&d).unwrap();
     let body = payload();
