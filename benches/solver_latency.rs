@@ -6,7 +6,8 @@
 //!
 //! Then the cost of feasibility in the whole check (TC1, 60 s at 1 kHz): the check with
 //! feasibility and the dynamic check alone, run alternately 15 times each so that both see
-//! the same machine state; prints min and median of each and their ratio.
+//! the same machine state; prints min and median of each and their ratio. And the same for the
+//! payload hinges (the README's cabin example, without and with its hinges).
 
 use std::time::Instant;
 
@@ -109,6 +110,64 @@ fn ratio(name: &str, rounds: usize) {
     );
 }
 
+/// The payload hinges in the check: the cabin example (20 s at 1 kHz) on the flight
+/// simulator with feasibility, without and with its three resting hinges, alternately.
+fn hinges_ratio(rounds: usize) {
+    let p = presets::get("flight-simulator").unwrap();
+    let body = fixtures::payload("flight-simulator-cabin");
+    let dm = DynamicsModel::new(p, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap();
+    let hinges = hexguard::hinges::HingeModel::new(
+        &hexguard::dynamics::payloads::get("flight-simulator-cabin")
+            .unwrap()
+            .hinges,
+        &body,
+        "hinges",
+    )
+    .unwrap();
+    let input: TrajectoryInput = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/cabin-heave-pitch.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let tr = Trajectory::from_input(&input, p, &TrajectoryLimits::default()).unwrap();
+    let mut t = [Vec::new(), Vec::new()];
+    for _ in 0..rounds {
+        for (k, h) in [None, Some(&hinges)].into_iter().enumerate() {
+            let d = Dynamics {
+                model: &dm,
+                hinges: h,
+                feet: None,
+            };
+            let s = Instant::now();
+            let r = check::run_with(
+                p,
+                Some(d),
+                &tr,
+                &CheckOptions::default(),
+                input.angle_unit,
+                &Default::default(),
+            )
+            .unwrap();
+            t[k].push(s.elapsed().as_secs_f64() * 1e3);
+            std::hint::black_box(r);
+        }
+    }
+    for v in &mut t {
+        v.sort_by(f64::total_cmp);
+    }
+    println!(
+        "{:<32} without / with 3 resting hinges: min {:.1} / {:.1} ms (x{:.2}) for {} samples",
+        "flight-simulator cabin",
+        t[0][0],
+        t[1][0],
+        t[1][0] / t[0][0],
+        tr.len()
+    );
+}
+
 fn main() {
     // `cargo test --benches` runs this with `--bench` absent: keep it quick then.
     let quick = !std::env::args().any(|a| a == "--bench");
@@ -155,4 +214,5 @@ fn main() {
     let rounds = if quick { 1 } else { 15 };
     ratio("hexapod-6x3", rounds);
     ratio("hexapod-6x3-driven-pneumatics", rounds);
+    hinges_ratio(rounds);
 }

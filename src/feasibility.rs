@@ -238,6 +238,9 @@ pub struct ForceData {
     /// Weights of the last least-squares solve, and its M (column-major).
     weights: Vec<f64>,
     mcols: Vec<f64>,
+    /// `factor` and `mcols` are those of the current A with the program's weights: a
+    /// program whose A does not change (supports in their own frame) factorises once.
+    factor_valid: bool,
     qp: Option<Solver>,
     relaxed: Option<Solver>,
     /// Every constraint the last infeasible solve found at its relaxed bound.
@@ -448,6 +451,7 @@ impl ForceData {
             factor: Factor::None,
             weights: p.unknowns.iter().map(|u| u.weight).collect(),
             mcols: vec![0.0; 6 * n],
+            factor_valid: false,
             qp: None,
             relaxed: None,
             active: Vec::with_capacity(n + p.cones.len()),
@@ -458,6 +462,7 @@ impl ForceData {
     #[inline]
     pub fn set_column(&mut self, i: usize, col: &Vector6<f64>) {
         self.a[6 * i..6 * i + 6].copy_from_slice(col.as_slice());
+        self.factor_valid = false;
     }
 
     /// Column i of A.
@@ -486,15 +491,43 @@ impl ForceData {
     /// The weighted least-squares forces into `x` (unique for a square system). Err when
     /// the equations are singular.
     pub fn least_squares(&mut self, p: &ForceProgram) -> Result<(), Status> {
+        if self.factor_valid {
+            return self.solve_factored(p);
+        }
         for (c, u) in self.weights.iter_mut().zip(&p.unknowns) {
             *c = u.weight;
         }
-        self.solve_weighted(p)
+        self.solve_weighted(p)?;
+        self.factor_valid = true;
+        Ok(())
+    }
+
+    /// x from the current factorisation and w.
+    fn solve_factored(&mut self, p: &ForceProgram) -> Result<(), Status> {
+        let ws = self.scaled_w(p, &self.w);
+        match &self.factor {
+            Factor::Lu(lu) => {
+                let y = lu.solve(&ws).ok_or(Status::Singular)?;
+                for i in 0..6 {
+                    self.x[i] = y[i] * self.weights[i];
+                }
+            }
+            Factor::Chol(chol) => {
+                let z = Vector6::from(chol.solve(&ws.into()));
+                for i in 0..self.n {
+                    let col = Vector6::from_column_slice(&self.mcols[6 * i..6 * i + 6]);
+                    self.x[i] = col.dot(&z) * self.weights[i];
+                }
+            }
+            Factor::None => return Err(Status::Singular),
+        }
+        Ok(())
     }
 
     /// Least squares with the weights in `self.weights`: M = S^-1 A C is cached in `mcols`
     /// (column i at 6 i) for `responses`.
     fn solve_weighted(&mut self, p: &ForceProgram) -> Result<(), Status> {
+        self.factor_valid = false;
         let n = self.n;
         let ws = self.scaled_w(p, &self.w);
         let s_inv = Vector6::from_fn(|r, _| 1.0 / p.row_scale(r));

@@ -345,7 +345,7 @@ impl HingeModel {
         e.finish(model)
     }
 
-    /// The hinge columns span fewer than six wrench directions at the neutral attitude.
+    /// The hinge columns span fewer than six wrench directions.
     fn is_degenerate(&self) -> bool {
         let mut d = ForceData::new(&self.program);
         self.set_columns(&Matrix3::identity(), &mut d);
@@ -446,11 +446,27 @@ pub struct HingeData {
 
 impl HingeData {
     pub fn new(hm: &HingeModel) -> Self {
+        let mut program = ForceData::new(&hm.program);
+        // The balance is written in the supports' own frame (P for hinges, B for feet), where
+        // the columns [d; h x d] never change: set once, factorised once.
+        hm.set_columns(&Matrix3::identity(), &mut program);
         Self {
-            program: ForceData::new(&hm.program),
+            program,
             reactions: vec![Vector3::zeros(); hm.hinges.len()],
             stability_rad: None,
         }
+    }
+
+    /// The wrench `w` (in B, at the frame's origin) in the supports' frame at attitude `r`,
+    /// set as the program's right-hand side.
+    #[inline]
+    fn local(&mut self, w: &Vector6<f64>, r: &Matrix3<f64>) -> Vector6<f64> {
+        let rt = r.transpose();
+        let f = rt * Vector3::new(w[0], w[1], w[2]);
+        let m = rt * Vector3::new(w[3], w[4], w[5]);
+        let wl = Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+        self.program.w = wl;
+        wl
     }
 }
 
@@ -469,7 +485,7 @@ pub fn reactions(
 /// Supports whose positions are given in a frame at attitude `r` (at the wrench's point)
 /// supplying the wrench `w` (in B); `com` (in that frame) is the supported body's centre of
 /// mass for the force-angle measure. The payload's hinges sit in P; the base's feet in B
-/// (r = 1).
+/// (r = 1). Reactions and the measure come out in that frame.
 pub fn balance(
     hm: &HingeModel,
     w: &Vector6<f64>,
@@ -477,9 +493,7 @@ pub fn balance(
     com: &Vector3<f64>,
     out: &mut HingeData,
 ) -> Outcome {
-    hm.set_columns(r, &mut out.program);
-    let w = *w;
-    out.program.w = w;
+    let w = out.local(w, r);
     let o = out.program.solve(&hm.program);
     for (h, r) in hm.hinges.iter().zip(out.reactions.iter_mut()) {
         *r = h
@@ -489,7 +503,7 @@ pub fn balance(
             .map(|(k, d)| d * out.program.x[h.first + k])
             .sum();
     }
-    out.stability_rad = force_angle(hm, &w, r, com);
+    out.stability_rad = force_angle(hm, &w, com);
     o
 }
 
@@ -525,14 +539,12 @@ pub fn decide(
     r: &Matrix3<f64>,
     out: &mut HingeData,
 ) -> crate::feasibility::Status {
-    let rt = r.transpose();
-    let f = rt * Vector3::new(w[0], w[1], w[2]);
-    let m = rt * Vector3::new(w[3], w[4], w[5]);
+    let w = out.local(w, r);
+    let f = Vector3::new(w[0], w[1], w[2]);
+    let m = Vector3::new(w[3], w[4], w[5]);
     if certainly_infeasible(hm, &f, &m) {
         return crate::feasibility::Status::Infeasible;
     }
-    hm.set_columns(r, &mut out.program);
-    out.program.w = *w;
     out.program.decide(&hm.program)
 }
 
@@ -542,24 +554,19 @@ pub fn split(h: &Hinge, r: &Vector3<f64>) -> (f64, f64) {
     (n, (r - h.normal * n).norm())
 }
 
-/// Papadopoulos-Rey force-angle measure (rad) of the needed wrench `w` (in B) at attitude R.
-fn force_angle(
-    hm: &HingeModel,
-    w: &Vector6<f64>,
-    r: &Matrix3<f64>,
-    com: &Vector3<f64>,
-) -> Option<f64> {
+/// Papadopoulos-Rey force-angle measure (rad) of the needed wrench `w` (in the supports'
+/// frame).
+fn force_angle(hm: &HingeModel, w: &Vector6<f64>, com: &Vector3<f64>) -> Option<f64> {
     let k = hm.support.len();
     if k < 3 {
         return None;
     }
-    // Non-support forces on the payload = minus what the supports must supply; into P.
-    let rt = r.transpose();
-    let f_r = -(rt * Vector3::new(w[0], w[1], w[2]));
-    let m_o = -(rt * Vector3::new(w[3], w[4], w[5]));
+    // Non-support forces on the body = minus what the supports must supply (local frame).
+    let f_r = -Vector3::new(w[0], w[1], w[2]);
+    let m_o = -Vector3::new(w[3], w[4], w[5]);
     let c = *com;
     let n_r = m_o - c.cross(&f_r);
-    let mut best = f64::INFINITY;
+    let mut best = (f64::INFINITY, 1.0, 1.0);
     for i in 0..k {
         let (p, q) = (hm.support[i], hm.support[(i + 1) % k]);
         let a = (q - p).normalize();
@@ -582,9 +589,14 @@ fn force_angle(
         } else {
             -1.0
         };
-        best = best.min(sigma * fh.dot(&lh).clamp(-1.0, 1.0).acos());
+        // sigma (1 - cos) orders the edges as theta = sigma acos(cos) does: one arc cosine
+        // per call, for the least.
+        let c = fh.dot(&lh).clamp(-1.0, 1.0);
+        if sigma * (1.0 - c) < best.0 {
+            best = (sigma * (1.0 - c), sigma, c);
+        }
     }
-    Some(best)
+    Some(best.1 * best.2.acos())
 }
 
 /// Describe what a hinge constraint means physically: lift-off, slip or overload.

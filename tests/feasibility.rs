@@ -215,6 +215,14 @@ async fn precharge_curve_and_wrench_series() {
     let (_, _, one) = post(&s, "/v1/dynamics/inverse", &single.to_string()).await;
     let q = one["precharge"][0]["gauge_pressure_pa"].as_f64().unwrap();
     assert!((q - p[2]).abs() < 1e-6 * q);
+    let too_many: Vec<f64> = (0..1001).map(|k| k as f64).collect();
+    let req = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
+        "precharge_masses_kg": too_many});
+    assert_problem(
+        &post(&s, "/v1/dynamics/inverse", &req.to_string()).await,
+        413,
+        "precharge_masses_kg",
+    );
     for (bad, field) in [
         (json!([1000, -5]), "precharge_masses_kg[1]"),
         (json!([1000, "x"]), "precharge_masses_kg"),

@@ -251,6 +251,21 @@ fn bad_hinges_are_named() {
         .map(|k| HingeDescription::new([k as f64, 0.0, 0.0], HingeKind::Bolted))
         .collect();
     assert!(HingeModel::new(&line, &payload(), "h").is_err());
+    // Too few, too many, or no payload to hold.
+    let many: Vec<HingeDescription> = (0..MAX_HINGES + 1)
+        .map(|k| HingeDescription::new([k as f64, (k * k) as f64, 0.0], HingeKind::Bolted))
+        .collect();
+    for (h, body) in [
+        (&many[..], payload()),
+        (&many[..2], payload()),
+        (&many[..3], Body::NONE),
+    ] {
+        let e = format!(
+            "{:?}",
+            HingeModel::new(h, &body, "dynamics.hinges").unwrap_err()
+        );
+        assert!(e.contains("dynamics.hinges"), "{e}");
+    }
 }
 
 proptest::proptest! {
