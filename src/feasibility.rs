@@ -147,23 +147,12 @@ impl Status {
         matches!(self, Status::Infeasible | Status::AlmostInfeasible)
     }
 
-    /// Every status, in the order of `index`.
-    pub const ALL: [Status; 11] = [
-        Status::Direct,
-        Status::LeastSquares,
-        Status::Feasible,
-        Status::Solved,
-        Status::AlmostSolved,
-        Status::Infeasible,
-        Status::AlmostInfeasible,
-        Status::MaxIterations,
-        Status::MaxTime,
-        Status::NumericalError,
-        Status::Singular,
-    ];
+    /// How many statuses there are.
+    pub const COUNT: usize = 11;
 
+    /// Position in the declaration order (for per-status counters).
     pub fn index(self) -> usize {
-        Status::ALL.iter().position(|&s| s == self).unwrap_or(0)
+        self as usize
     }
 
     pub fn label(self) -> &'static str {
@@ -615,9 +604,9 @@ impl ForceData {
     /// The capacity margin along each wrench axis after `least_squares`: per axis k (`AXES`)
     /// and sign (+ at 2k, - at 2k + 1) the largest s with lo <= x + s d_k <= hi, d_k the
     /// least-squares response to a unit wrench. Exact for a square system; for a redundant
-    /// one a lower bound (the optimum may redistribute). Infinite where no bound limits it;
-    /// `resp` is scratch of 6 n.
-    pub fn margins(&self, p: &ForceProgram, resp: &mut [f64]) -> [f64; 12] {
+    /// one a lower bound (the optimum may redistribute). Infinite where no bound limits it,
+    /// at most 0 on an infeasible sample; `resp` is scratch of 6 n.
+    pub fn margins(&self, p: &ForceProgram, resp: &mut [f64], feasible: bool) -> [f64; 12] {
         self.responses(p, resp);
         // min_i room_i / |d_ki| as 1 / max_i |d_ki| / room_i: two divisions per unknown and
         // one per axis instead of one per pair (no room: 1/0 = inf, so the margin is 0).
@@ -641,7 +630,13 @@ impl ForceData {
                 worst[2 * k + 1] = worst[2 * k + 1].max(down);
             }
         }
-        worst.map(|w| 1.0 / w)
+        worst.map(|w| {
+            if feasible {
+                1.0 / w
+            } else {
+                (1.0 / w).min(0.0)
+            }
+        })
     }
 
     /// Whether a distribution within every limit exists, as cheaply as possible: the
@@ -675,18 +670,34 @@ impl ForceData {
                 }
             }
         }
+        self.run_solver(p, false).0
+    }
+
+    /// Update and run the QP (`relaxed` false) or the least-excess program (true) for this
+    /// sample: its status and iterations, and for the relaxed one t (N). Where it solved,
+    /// `x` holds its forces.
+    fn run_solver(&mut self, p: &ForceProgram, relaxed: bool) -> (Status, u32, f64) {
         let ws = self.scaled_w(p, &self.w);
-        let solver = self.qp.get_or_insert_with(|| Solver::build(p, false));
+        let slot = if relaxed {
+            &mut self.relaxed
+        } else {
+            &mut self.qp
+        };
+        let solver = slot.get_or_insert_with(|| Solver::build(p, relaxed));
         solver.update(p, &self.a, &ws, &self.lo, &self.hi);
         solver.inner.solve();
         let sol = &solver.inner.solution;
         let status = Status::from_clarabel(sol.status);
+        let mut t = f64::NAN;
         if status.feasible() {
             for i in 0..self.n {
                 self.x[i] = sol.x[i] * p.unknowns[i].weight;
             }
+            if relaxed {
+                t = sol.x[self.n] * p.force_scale();
+            }
         }
-        status
+        (status, sol.iterations, t)
     }
 
     /// Weights for the next reweighted pass, from the current point: least squares puts
@@ -762,18 +773,8 @@ impl ForceData {
     /// compare the two paths).
     pub fn solve_constrained(&mut self, p: &ForceProgram) -> Outcome {
         self.active.clear();
-        let ws = self.scaled_w(p, &self.w);
-        let n = self.n;
-        let solver = self.qp.get_or_insert_with(|| Solver::build(p, false));
-        solver.update(p, &self.a, &ws, &self.lo, &self.hi);
-        solver.inner.solve();
-        let sol = &solver.inner.solution;
-        let status = Status::from_clarabel(sol.status);
-        let iterations = sol.iterations;
+        let (status, iterations, _) = self.run_solver(p, false);
         if status.feasible() {
-            for i in 0..n {
-                self.x[i] = sol.x[i] * p.unknowns[i].weight;
-            }
             return Outcome {
                 status,
                 excess: 0.0,
@@ -794,14 +795,8 @@ impl ForceData {
 
     /// The relaxed program: min t over every bound and cone widened by t (N).
     fn least_excess(&mut self, p: &ForceProgram, status: Status, iterations: u32) -> Outcome {
-        let ws = self.scaled_w(p, &self.w);
-        let n = self.n;
-        let solver = self.relaxed.get_or_insert_with(|| Solver::build(p, true));
-        solver.update(p, &self.a, &ws, &self.lo, &self.hi);
-        solver.inner.solve();
-        let sol = &solver.inner.solution;
-        let relaxed = Status::from_clarabel(sol.status);
-        let iterations = iterations + sol.iterations;
+        let (relaxed, more, excess) = self.run_solver(p, true);
+        let iterations = iterations + more;
         if !relaxed.feasible() {
             return Outcome {
                 status: relaxed,
@@ -809,10 +804,6 @@ impl ForceData {
                 binding: None,
                 iterations,
             };
-        }
-        let excess = sol.x[n] * p.force_scale();
-        for i in 0..n {
-            self.x[i] = sol.x[i] * p.unknowns[i].weight;
         }
         let (_, binding) = p.worst(&self.x, &self.lo, &self.hi);
         let tol = 1e-6 * p.force_scale();

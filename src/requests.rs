@@ -1021,11 +1021,11 @@ fn margins(
     resp: &mut [f64],
     feasible: bool,
 ) -> Vec<StateMargin> {
-    let m = d.margins(p, resp);
+    let m = d.margins(p, resp, feasible);
     (0..12)
         .map(|j| {
             let (axis, unit) = crate::feasibility::AXES[j / 2];
-            let v = if feasible { m[j] } else { m[j].min(0.0) };
+            let v = m[j];
             StateMargin {
                 axis,
                 sign: if j % 2 == 0 { 1 } else { -1 },

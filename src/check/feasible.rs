@@ -46,7 +46,7 @@ pub struct StatusCounts {
 }
 
 impl StatusCounts {
-    fn from_array(c: &[usize; 11]) -> Self {
+    fn from_array(c: &[usize; Status::COUNT]) -> Self {
         Self {
             direct: c[0],
             least_squares: c[1],
@@ -101,7 +101,7 @@ pub struct FeasibilitySummary {
 
 /// Feeds on every solved sample of a program.
 pub(super) struct FeasibilityMonitor {
-    counts: [usize; 11],
+    counts: [usize; Status::COUNT],
     solver_calls: usize,
     infeasible: Tracker,
     undecided: Tracker,
@@ -124,7 +124,7 @@ impl FeasibilityMonitor {
             limit_varies: false,
         };
         Self {
-            counts: [0; 11],
+            counts: [0; Status::COUNT],
             solver_calls: 0,
             infeasible: Tracker::new(info(kind)),
             undecided: Tracker::new(info(ViolationKind::SolverUndecided)),
@@ -156,9 +156,8 @@ impl FeasibilityMonitor {
     /// Track the least capacity margin per axis and sign (`ForceData::margins`); zero on
     /// an infeasible sample.
     pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) {
-        let m = d.margins(p, &mut self.response);
+        let m = d.margins(p, &mut self.response, feasible);
         for (j, &v) in m.iter().enumerate() {
-            let v = if feasible { v } else { v.min(0.0) };
             if v < self.margins[j].0 {
                 self.margins[j] = (v, t);
             }
