@@ -348,18 +348,16 @@ impl HingeModel {
     /// The hinge columns span fewer than six wrench directions.
     fn is_degenerate(&self) -> bool {
         let mut d = ForceData::new(&self.program);
-        self.set_columns(&Matrix3::identity(), &mut d);
+        self.set_columns(&mut d);
         d.w = Vector6::repeat(1.0);
         d.least_squares(&self.program).is_err()
     }
 
-    /// Columns of the hinge unknowns at attitude R: [R d; (R h) x (R d)].
-    fn set_columns(&self, r: &Matrix3<f64>, d: &mut ForceData) {
+    /// Columns of the hinge unknowns in the supports' own frame: [d; h x d].
+    fn set_columns(&self, d: &mut ForceData) {
         for h in &self.hinges {
-            let p = r * h.position;
-            for (k, dir) in h.basis.iter().enumerate() {
-                let u = r * dir;
-                let c = p.cross(&u);
+            for (k, u) in h.basis.iter().enumerate() {
+                let c = h.position.cross(u);
                 d.set_column(h.first + k, &Vector6::new(u.x, u.y, u.z, c.x, c.y, c.z));
             }
         }
@@ -449,7 +447,7 @@ impl HingeData {
         let mut program = ForceData::new(&hm.program);
         // The balance is written in the supports' own frame (P for hinges, B for feet), where
         // the columns [d; h x d] never change: set once, factorised once.
-        hm.set_columns(&Matrix3::identity(), &mut program);
+        hm.set_columns(&mut program);
         Self {
             program,
             reactions: vec![Vector3::zeros(); hm.hinges.len()],

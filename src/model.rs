@@ -122,6 +122,17 @@ impl Leg {
         matches!(&self.actuator, Some(ActuatorDescription::Electric { force_speed_curve, .. }) if !force_speed_curve.is_empty())
     }
 
+    /// `capacity_at(rate)` for a leg whose capacity depends on speed; None for the others,
+    /// whose constant `capacity_n` holds.
+    #[inline]
+    pub fn derated_capacity(&self, rate: f64) -> Option<(f64, f64)> {
+        if self.speed_dependent() {
+            self.capacity_at(rate)
+        } else {
+            None
+        }
+    }
+
     /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
     pub fn usable_stroke_m(&self) -> (f64, f64) {
         (

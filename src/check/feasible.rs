@@ -278,8 +278,9 @@ impl<'a> HingeMonitor<'a> {
         t: f64,
         sink: &mut Sink,
     ) {
-        let w = dynamics::body_wrench(&self.hm.payload, &dm.gravity, ext, m);
-        self.step(&w, &m.rotation, &self.hm.payload.com.clone_owned(), t, sink);
+        let hm = self.hm;
+        let w = dynamics::body_wrench(&hm.payload, &dm.gravity, ext, m);
+        self.step(&w, &m.rotation, &hm.payload.com, t, sink);
     }
 
     /// The base's feet under the whole machine.

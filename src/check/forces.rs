@@ -166,8 +166,6 @@ pub(super) struct ForceMonitors<'a> {
     supply: Option<Supply>,
     feasibility: Option<FeasibilityMonitor>,
     hinges: Option<HingeMonitor<'a>>,
-    /// Per leg: its force limit falls with speed.
-    speed_dependent: Vec<bool>,
     feet: Option<HingeMonitor<'a>>,
 }
 
@@ -267,7 +265,6 @@ impl<'a> ForceMonitors<'a> {
             }),
             feasibility: feasibility
                 .then(|| FeasibilityMonitor::new(&dm.program, ViolationKind::ForceDistribution)),
-            speed_dependent: model.legs.iter().map(|l| l.speed_dependent()).collect(),
             hinges: d
                 .hinges
                 .map(|h| HingeMonitor::new(h, ViolationKind::PayloadHinges)),
@@ -355,27 +352,14 @@ impl<'a> ForceMonitors<'a> {
             if -f > pk[1].0 {
                 pk[1] = (-f, t);
             }
-            let (push_cap, pull_cap) = if self.speed_dependent[i] {
-                model.legs[i]
-                    .capacity_at(kin.legs[i].rate)
-                    .unwrap_or((f64::INFINITY, f64::INFINITY))
-            } else {
-                (f64::NAN, f64::NAN)
-            };
+            // The trackers' limit is the constant capacity unless the leg derates with speed.
+            let derated = model.legs[i].derated_capacity(kin.legs[i].rate);
             if let Some(tr) = &mut self.push[i] {
-                let lim = if push_cap.is_nan() {
-                    tr.info.limit
-                } else {
-                    push_cap
-                };
+                let lim = derated.map_or(tr.info.limit, |c| c.0);
                 tr.step(t, f, f - lim, sink);
             }
             if let Some(tr) = &mut self.pull[i] {
-                let lim = if pull_cap.is_nan() {
-                    tr.info.limit
-                } else {
-                    pull_cap
-                };
+                let lim = derated.map_or(tr.info.limit, |c| c.1);
                 tr.step(t, -f, -f - lim, sink);
             }
         }

@@ -471,11 +471,9 @@ pub fn inverse(
     for (k, &i) in model.actuated.iter().enumerate() {
         let rate = kin.legs[i].rate;
         let fric = dm.friction[i].map_or(0.0, |f| f.force(rate));
-        match model.legs[i].capacity_at(rate) {
-            Some((push, pull)) if model.legs[i].speed_dependent() => {
-                out.program.set_bounds(k, -pull - fric, push - fric);
-            }
-            _ => out.program.shift_bounds(&dm.program, k, fric),
+        match model.legs[i].derated_capacity(rate) {
+            Some((push, pull)) => out.program.set_bounds(k, -pull - fric, push - fric),
+            None => out.program.shift_bounds(&dm.program, k, fric),
         }
     }
     out.program.least_squares(&dm.program).map_err(|_| {
