@@ -70,34 +70,44 @@ fn run(label: &str, platform: &Platform, dm: &DynamicsModel, tr: &Trajectory, st
     );
 }
 
-fn ratio(name: &str, rounds: usize) {
-    let p = presets::get(name).unwrap();
-    let dm = fixtures::top_assembly(p);
-    let (tr, unit) = fixtures::tc1_on(p);
+/// Times `runs[0]` and `runs[1]` alternately, `rounds` times each, so both see the same
+/// machine state; sorted times (ms) of each.
+fn alternate(rounds: usize, runs: [&dyn Fn(); 2]) -> [Vec<f64>; 2] {
     let mut t = [Vec::new(), Vec::new()];
     for _ in 0..rounds {
-        for (k, feasibility) in [false, true].into_iter().enumerate() {
-            let o = CheckOptions {
-                feasibility,
-                ..CheckOptions::default()
-            };
+        for (k, run) in runs.iter().enumerate() {
             let s = Instant::now();
-            let r = check::run_with(
-                p,
-                Some(Dynamics::of(&dm)),
-                &tr,
-                &o,
-                unit,
-                &Default::default(),
-            )
-            .unwrap();
+            run();
             t[k].push(s.elapsed().as_secs_f64() * 1e3);
-            std::hint::black_box(r);
         }
     }
     for v in &mut t {
         v.sort_by(f64::total_cmp);
     }
+    t
+}
+
+fn ratio(name: &str, rounds: usize) {
+    let p = presets::get(name).unwrap();
+    let dm = fixtures::top_assembly(p);
+    let (tr, unit) = fixtures::tc1_on(p);
+    let run = |feasibility: bool| {
+        let o = CheckOptions {
+            feasibility,
+            ..CheckOptions::default()
+        };
+        let r = check::run_with(
+            p,
+            Some(Dynamics::of(&dm)),
+            &tr,
+            &o,
+            unit,
+            &Default::default(),
+        )
+        .unwrap();
+        std::hint::black_box(r);
+    };
+    let t = alternate(rounds, [&|| run(false), &|| run(true)]);
     let mid = rounds / 2;
     println!(
         "{name:<32} dynamic only / with feasibility: min {:.1} / {:.1} ms (x{:.2}), median {:.1} / {:.1} ms (x{:.2})",
@@ -133,31 +143,24 @@ fn hinges_ratio(rounds: usize) {
     )
     .unwrap();
     let tr = Trajectory::from_input(&input, p, &TrajectoryLimits::default()).unwrap();
-    let mut t = [Vec::new(), Vec::new()];
-    for _ in 0..rounds {
-        for (k, h) in [None, Some(&hinges)].into_iter().enumerate() {
-            let d = Dynamics {
-                model: &dm,
-                hinges: h,
-                feet: None,
-            };
-            let s = Instant::now();
-            let r = check::run_with(
-                p,
-                Some(d),
-                &tr,
-                &CheckOptions::default(),
-                input.angle_unit,
-                &Default::default(),
-            )
-            .unwrap();
-            t[k].push(s.elapsed().as_secs_f64() * 1e3);
-            std::hint::black_box(r);
-        }
-    }
-    for v in &mut t {
-        v.sort_by(f64::total_cmp);
-    }
+    let run = |h: Option<&hexguard::hinges::HingeModel>| {
+        let d = Dynamics {
+            model: &dm,
+            hinges: h,
+            feet: None,
+        };
+        let r = check::run_with(
+            p,
+            Some(d),
+            &tr,
+            &CheckOptions::default(),
+            input.angle_unit,
+            &Default::default(),
+        )
+        .unwrap();
+        std::hint::black_box(r);
+    };
+    let t = alternate(rounds, [&|| run(None), &|| run(Some(&hinges))]);
     println!(
         "{:<32} without / with 3 resting hinges: min {:.1} / {:.1} ms (x{:.2}) for {} samples",
         "flight-simulator cabin",

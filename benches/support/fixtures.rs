@@ -26,19 +26,6 @@ pub fn top_assembly(platform: &Platform) -> DynamicsModel {
     .unwrap()
 }
 
-/// The driven-pneumatics 6x3 with its hydraulic supply cut to 12 bar: the least-squares split
-/// breaks the hydraulic capacities at every sample, so the solver runs at every sample.
-pub fn weak_hydraulics() -> Platform {
-    let mut d = presets::description("hexapod-6x3-driven-pneumatics").unwrap();
-    if let Some(ActuatorDescription::Hydraulic {
-        supply_pressure_pa, ..
-    }) = d.symmetric.as_mut().unwrap().leg.actuator.as_mut()
-    {
-        *supply_pressure_pa = 12e5;
-    }
-    Platform::from_description(&d).unwrap()
-}
-
 /// The driven-pneumatics 6x3 whose pneumatic legs may only pull (push capacity 0): the
 /// least-squares split has them push at every sample of TC1, so a bound is active at every
 /// sample and clarabel runs at every sample, while a distribution within the limits exists

@@ -39,6 +39,20 @@ fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Repor
     run(model, &tr, options, AngleUnit::Deg, &RunLimits::default()).unwrap()
 }
 
+/// The check with dynamics: `body` as the payload, standard gravity, default options.
+fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::dynamics::Body) -> Report {
+    let dm = crate::dynamics::DynamicsModel::new(model, Some(body), 9.80665, Default::default())
+        .unwrap();
+    run_with(
+        model,
+        Some(Dynamics::of(&dm)),
+        tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap()
+}
 #[test]
 fn a_trajectory_that_starts_moving_is_warned_about() {
     let model = presets::get("hexapod-6x3").unwrap();
@@ -319,17 +333,7 @@ fn accumulators_give_the_swept_oil() {
         com: Default::default(),
         inertia: nalgebra::Matrix3::identity() * 100.0,
     };
-    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&body), 9.80665, Default::default())
-        .unwrap();
-    let r = run_with(
-        &model,
-        Some(Dynamics::of(&dm)),
-        &tr,
-        &CheckOptions::default(),
-        AngleUnit::Deg,
-        &RunLimits::default(),
-    )
-    .unwrap();
+    let r = run_loaded(&model, &tr, &body);
     let s = r.dynamics.as_ref().unwrap().supply.clone().unwrap();
     let bore = 0.0113;
     let l = |q: &crate::pose::Coords| {
@@ -363,17 +367,7 @@ fn accumulators_give_the_swept_oil() {
     // A smaller accumulator runs dry: the supply fails from then on.
     d.hydraulic_supply.as_mut().unwrap().accumulator_volume_m3 = 0.005;
     let model = Platform::from_description(&d).unwrap();
-    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&body), 9.80665, Default::default())
-        .unwrap();
-    let r = run_with(
-        &model,
-        Some(Dynamics::of(&dm)),
-        &tr,
-        &CheckOptions::default(),
-        AngleUnit::Deg,
-        &RunLimits::default(),
-    )
-    .unwrap();
+    let r = run_loaded(&model, &tr, &body);
     let v: Vec<_> = r
         .violations
         .iter()
@@ -401,17 +395,7 @@ fn valve_flow_ratio_follows_the_parabola() {
         com: Default::default(),
         inertia: nalgebra::Matrix3::identity() * 1e4,
     };
-    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&heavy), 9.80665, Default::default())
-        .unwrap();
-    let r = run_with(
-        &model,
-        Some(Dynamics::of(&dm)),
-        &tr,
-        &CheckOptions::default(),
-        AngleUnit::Deg,
-        &RunLimits::default(),
-    )
-    .unwrap();
+    let r = run_loaded(&model, &tr, &heavy);
     let dynamics = r.dynamics.unwrap();
     let valve = &dynamics.valves[0];
     // Recompute the ratio at its peak from the leg's own force and rate.
@@ -423,6 +407,8 @@ fn valve_flow_ratio_follows_the_parabola() {
     let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
     let mut kin = KinematicsData::new(&model);
     kinematics::inverse(&model, &m, &mut kin);
+    let dm = crate::dynamics::DynamicsModel::new(&model, Some(&heavy), 9.80665, Default::default())
+        .unwrap();
     let mut out = crate::dynamics::DynamicsData::new(&model, &dm);
     crate::dynamics::inverse(&model, &dm, &m, &kin, &mut out).unwrap();
     let (f, rate) = (out.forces[0], kin.legs[0].rate);
@@ -457,18 +443,7 @@ fn speed_dependent_electric_limit() {
             com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
             inertia: nalgebra::Matrix3::identity() * 2e4,
         };
-        let dm =
-            crate::dynamics::DynamicsModel::new(&model, Some(&body), 9.80665, Default::default())
-                .unwrap();
-        let r = run_with(
-            &model,
-            Some(Dynamics::of(&dm)),
-            &tr,
-            &CheckOptions::default(),
-            AngleUnit::Deg,
-            &RunLimits::default(),
-        )
-        .unwrap();
+        let r = run_loaded(&model, &tr, &body);
         (model, r)
     };
     let leg = &mut d.symmetric.as_mut().unwrap().leg;
