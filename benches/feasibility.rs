@@ -95,11 +95,19 @@ fn sweeps(c: &mut Criterion) {
                 hinges: Some(&hinges),
                 feet: None,
             };
-            tipover::limits(fs, d, &options, None).unwrap()
+            tipover::limits(fs, d, &options, &hexguard::budget::Budget::unlimited()).unwrap()
         })
     });
     g.bench_function("hexapod_6x3_top_assembly", |b| {
-        b.iter(|| tipover::limits(six, Dynamics::of(&top), &options, None).unwrap())
+        b.iter(|| {
+            tipover::limits(
+                six,
+                Dynamics::of(&top),
+                &options,
+                &hexguard::budget::Budget::unlimited(),
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }

@@ -102,7 +102,7 @@ pub fn advise(
         unit,
         limits: RunLimits {
             max_series_rows: 0,
-            ..*limits
+            ..limits.clone()
         },
         runs: 0,
     };

@@ -57,8 +57,15 @@ pub enum Error {
     #[error("not found: {0}")]
     NotFound(FieldError),
     /// The computation ran past its deadline and was abandoned (HTTP 503).
-    #[error("the computation exceeded its time budget of {budget_s} s and was stopped")]
+    #[error(
+        "the computation did not finish within its time limit of {budget_s} s and was stopped; \
+         send a shorter trajectory or retry later"
+    )]
     DeadlineExceeded { budget_s: f64 },
+    /// The caller stopped waiting (its request timed out or its connection closed), so the
+    /// computation was abandoned (HTTP 503 if anyone still listens).
+    #[error("the computation was cancelled: nobody waits for its answer any more")]
+    Cancelled,
 }
 
 fn list(errors: &[FieldError]) -> String {
@@ -89,12 +96,29 @@ impl Error {
         match self {
             Error::Invalid(v) => v.clone(),
             Error::TooLarge(e) | Error::NotFound(e) => vec![e.clone()],
-            Error::DeadlineExceeded { .. } => Vec::new(),
+            Error::DeadlineExceeded { .. } | Error::Cancelled => Vec::new(),
         }
     }
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// The reason for a value past its ceiling (`crate::ceilings`).
+pub(crate) fn beyond(value: f64, ceiling: f64, unit: &str) -> String {
+    format!(
+        "{value:e} {unit} is beyond the physical ceiling of {ceiling:e} {unit} that hexguard \
+         accepts (see the README's input ceilings)"
+    )
+}
+
+/// `text` cut to at most `max` characters, with an ellipsis where it was cut: for names a
+/// caller sent that a message echoes.
+pub fn truncate(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
+    match text.char_indices().nth(max) {
+        None => std::borrow::Cow::Borrowed(text),
+        Some((i, _)) => std::borrow::Cow::Owned(format!("{}…", &text[..i])),
+    }
+}
 
 /// Collects field errors during validation, so that one call reports all of them.
 #[derive(Debug, Default)]
@@ -148,6 +172,49 @@ impl Errors {
             self.push(field, format!("every component must be finite, got {v:?}"));
         }
         ok
+    }
+
+    /// Require `value` finite with |value| <= `ceiling` (in `unit`).
+    pub fn bounded(&mut self, field: &str, value: f64, ceiling: f64, unit: &str) -> bool {
+        if !self.finite(field, value) {
+            return false;
+        }
+        if value.abs() <= ceiling {
+            true
+        } else {
+            self.push(field, beyond(value, ceiling, unit));
+            false
+        }
+    }
+
+    /// Require `value` finite, > 0 and <= `ceiling`.
+    pub fn positive_bounded(&mut self, field: &str, value: f64, ceiling: f64, unit: &str) -> bool {
+        self.positive(field, value) && self.bounded(field, value, ceiling, unit)
+    }
+
+    /// Require `value` finite, >= 0 and <= `ceiling`.
+    pub fn non_negative_bounded(
+        &mut self,
+        field: &str,
+        value: f64,
+        ceiling: f64,
+        unit: &str,
+    ) -> bool {
+        self.non_negative(field, value) && self.bounded(field, value, ceiling, unit)
+    }
+
+    /// Require every component finite and the vector's length <= `ceiling`.
+    pub fn bounded3(&mut self, field: &str, v: [f64; 3], ceiling: f64, unit: &str) -> bool {
+        if !self.finite3(field, v) {
+            return false;
+        }
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm <= ceiling {
+            true
+        } else {
+            self.push(field, beyond(norm, ceiling, unit));
+            false
+        }
     }
 
     pub fn len(&self) -> usize {

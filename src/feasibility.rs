@@ -127,6 +127,9 @@ pub enum Status {
     NumericalError,
     /// The equations are singular (no unique or least-squares answer).
     Singular,
+    /// The wrench to balance, or the forces that balance it, are not finite numbers: nothing
+    /// can be said about this state.
+    NonFinite,
 }
 
 impl Status {
@@ -148,7 +151,7 @@ impl Status {
     }
 
     /// How many statuses there are.
-    pub const COUNT: usize = 11;
+    pub const COUNT: usize = 12;
 
     /// Position in the declaration order (for per-status counters).
     pub fn index(self) -> usize {
@@ -168,6 +171,7 @@ impl Status {
             Status::MaxTime => "max_time",
             Status::NumericalError => "numerical_error",
             Status::Singular => "singular",
+            Status::NonFinite => "non_finite",
         }
     }
 
@@ -405,8 +409,12 @@ impl ForceProgram {
         bounds.chain((0..self.cones.len()).map(Constraint::Cone))
     }
 
-    /// The largest violation of `x` and its constraint.
+    /// The largest violation of `x` and its constraint; infinite when `x` is not finite
+    /// (NaN compares false with every bound, so it must not be left to the comparisons).
     fn worst(&self, x: &[f64], lo: &[f64], hi: &[f64]) -> (f64, Option<Constraint>) {
+        if !x.iter().all(|v| v.is_finite()) {
+            return (f64::INFINITY, None);
+        }
         let mut worst = (0.0, None);
         for i in 0..x.len() {
             // Infinite bounds never win.
@@ -478,16 +486,24 @@ impl ForceData {
     }
 
     /// The weighted least-squares forces into `x` (unique for a square system). Err when
-    /// the equations are singular.
+    /// the equations are singular, or when the wrench or the forces are not finite (a
+    /// status is never feasible without finite forces).
     pub fn least_squares(&mut self, p: &ForceProgram) -> Result<(), Status> {
+        if !self.w.iter().all(|v| v.is_finite()) {
+            return Err(Status::NonFinite);
+        }
         if self.factor_valid {
-            return self.solve_factored(p);
+            self.solve_factored(p)?;
+        } else {
+            for (c, u) in self.weights.iter_mut().zip(&p.unknowns) {
+                *c = u.weight;
+            }
+            self.solve_weighted(p)?;
+            self.factor_valid = true;
         }
-        for (c, u) in self.weights.iter_mut().zip(&p.unknowns) {
-            *c = u.weight;
+        if !self.x.iter().all(|v| v.is_finite()) {
+            return Err(Status::NonFinite);
         }
-        self.solve_weighted(p)?;
-        self.factor_valid = true;
         Ok(())
     }
 

@@ -226,8 +226,17 @@ impl HingeModel {
         let weight = (payload.mass_kg * crate::dynamics::STANDARD_GRAVITY).max(1.0);
         for (j, d) in desc.iter().enumerate() {
             let f = format!("{field}[{j}]");
-            e.finite3(&format!("{f}.position_m"), d.position_m);
-            e.finite3(&format!("{f}.normal_p"), d.normal_p);
+            use crate::ceilings as c;
+            e.bounded3(&format!("{f}.position_m"), d.position_m, c::POSITION_M, "m");
+            e.bounded3(&format!("{f}.normal_p"), d.normal_p, c::POSITION_M, "");
+            if let Some(n) = &d.name {
+                if n.chars().count() > c::NAME_CHARS {
+                    e.push(
+                        format!("{f}.name"),
+                        format!("longer than {} characters", c::NAME_CHARS),
+                    );
+                }
+            }
             let normal = Vector3::from(d.normal_p);
             if !(normal.norm() > 1e-9) {
                 e.push(
@@ -237,8 +246,8 @@ impl HingeModel {
                 continue;
             }
             let normal = normal.normalize();
-            if let Some(c) = d.capacity_n {
-                e.positive(&format!("{f}.capacity_n"), c);
+            if let Some(cap) = d.capacity_n {
+                e.positive_bounded(&format!("{f}.capacity_n"), cap, c::FORCE_N, "N");
             }
             let name = d
                 .name
@@ -251,18 +260,25 @@ impl HingeModel {
                 HingeKind::Resting {
                     friction_coefficient: mu,
                 } => {
-                    if !(mu.is_finite() && mu > 0.0) {
+                    if !(mu.is_finite() && mu > 0.0 && mu <= c::FRICTION_COEFFICIENT) {
                         e.push(
                             format!("{f}.friction_coefficient"),
-                            "a resting hinge needs a finite friction coefficient > 0: a \
-                             frictionless one cannot hold any lateral load"
-                                .to_string(),
+                            format!(
+                                "a resting hinge needs a friction coefficient > 0 and at \
+                                 most {}: a frictionless one cannot hold any lateral load",
+                                c::FRICTION_COEFFICIENT
+                            ),
                         );
                     }
                     vec![t1, t2, normal]
                 }
                 HingeKind::Bipod { plane_normal_p } => {
-                    e.finite3(&format!("{f}.plane_normal_p"), plane_normal_p);
+                    e.bounded3(
+                        &format!("{f}.plane_normal_p"),
+                        plane_normal_p,
+                        c::POSITION_M,
+                        "",
+                    );
                     let pn = Vector3::from(plane_normal_p);
                     if !(pn.norm() > 1e-9) {
                         e.push(

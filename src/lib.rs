@@ -12,12 +12,15 @@
 
 pub mod advice;
 pub mod api;
+pub mod budget;
+pub mod ceilings;
 pub mod check;
 pub mod conditioning;
 pub mod description;
 pub mod dynamics;
 pub mod error;
 pub mod feasibility;
+pub mod finite;
 pub mod forward;
 pub mod hinges;
 pub mod kinematics;

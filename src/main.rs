@@ -52,50 +52,110 @@ struct DefaultServe {
     args: ServeArgs,
 }
 
+/// A clap parser for a finite number in [lo, hi]: flags and environment variables are
+/// validated like request fields (a bad one is a clear error and exit 2, never a panic or
+/// a limit silently switched off).
+fn number_in(lo: f64, hi: f64) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |text| {
+        let v: f64 = text
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{text}' is not a number"))?;
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(format!(
+                "must be a finite number from {lo} to {hi}, got {text}"
+            ))
+        }
+    }
+}
+
+/// A clap parser for a whole number in [lo, hi].
+fn count_in(lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |text| {
+        let v: usize = text
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{text}' is not a whole number"))?;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(format!("must be from {lo} to {hi}, got {v}"))
+        }
+    }
+}
+
 #[derive(Args, Clone)]
 struct ServeArgs {
     /// Address to listen on.
     #[arg(long, env = "HEXGUARD_ADDR", default_value = "127.0.0.1:8080")]
     addr: SocketAddr,
-    /// Largest request body (bytes).
-    #[arg(long, env = "HEXGUARD_MAX_BODY_BYTES", default_value_t = 64 * 1024 * 1024)]
+    /// Largest request body (bytes, 1 KiB to 1 GiB).
+    #[arg(long, env = "HEXGUARD_MAX_BODY_BYTES", default_value_t = 64 * 1024 * 1024,
+          value_parser = count_in(1024, 1 << 30))]
     max_body_bytes: usize,
-    /// Time budget of one request (s).
-    #[arg(long, env = "HEXGUARD_TIMEOUT_S", default_value_t = 30.0)]
+    /// Request bodies held in memory at once, all requests together (bytes, at least the
+    /// largest body).
+    #[arg(long, env = "HEXGUARD_MAX_BUFFERED_BODY_BYTES", default_value_t = 256 * 1024 * 1024,
+          value_parser = count_in(1024, 1 << 40))]
+    max_buffered_body_bytes: usize,
+    /// Time budget of one request from its arrival (s, 0.001 to 86400).
+    #[arg(long, env = "HEXGUARD_TIMEOUT_S", default_value_t = 30.0,
+          value_parser = number_in(0.001, 86_400.0))]
     timeout_s: f64,
-    /// Requests in flight at once, service-wide.
-    #[arg(long, env = "HEXGUARD_MAX_CONCURRENT", default_value_t = 64)]
+    /// Requests in flight at once, service-wide (1 to 100000).
+    #[arg(long, env = "HEXGUARD_MAX_CONCURRENT", default_value_t = 64,
+          value_parser = count_in(1, 100_000))]
     max_concurrent: usize,
-    /// Computations at once (default: number of cores).
-    #[arg(long, env = "HEXGUARD_CPU_WORKERS")]
+    /// Computations at once (1 to 1024; default: number of cores).
+    #[arg(long, env = "HEXGUARD_CPU_WORKERS", value_parser = count_in(1, 1024))]
     cpu_workers: Option<usize>,
+    /// Open connections at once (1 to 1000000; fewer if the open-file limit is lower).
+    #[arg(long, env = "HEXGUARD_MAX_CONNECTIONS", default_value_t = 1024,
+          value_parser = count_in(1, 1_000_000))]
+    max_connections: usize,
+    /// Time a connection may take to send a request's header, and may stay idle between
+    /// requests (s, 0.1 to 3600).
+    #[arg(long, env = "HEXGUARD_HEADER_TIMEOUT_S", default_value_t = 10.0,
+          value_parser = number_in(0.1, 3600.0))]
+    header_timeout_s: f64,
+    /// On shutdown, time for requests in flight to finish before every connection is
+    /// closed (s, 0 to 3600).
+    #[arg(long, env = "HEXGUARD_SHUTDOWN_GRACE_S", default_value_t = 30.0,
+          value_parser = number_in(0.0, 3600.0))]
+    shutdown_grace_s: f64,
     #[command(flatten)]
     limits: LimitArgs,
 }
 
 #[derive(Args, Clone)]
 struct LimitArgs {
-    /// Most samples in one trajectory.
-    #[arg(long, env = "HEXGUARD_MAX_SAMPLES", default_value_t = TrajectoryLimits::default().max_samples)]
+    /// Most samples in one trajectory (2 to 100000000).
+    #[arg(long, env = "HEXGUARD_MAX_SAMPLES", default_value_t = TrajectoryLimits::default().max_samples,
+          value_parser = count_in(2, 100_000_000))]
     max_samples: usize,
-    /// Longest trajectory (s).
-    #[arg(long, env = "HEXGUARD_MAX_DURATION_S", default_value_t = TrajectoryLimits::default().max_duration_s)]
+    /// Longest trajectory (s, 0.001 to 1e6).
+    #[arg(long, env = "HEXGUARD_MAX_DURATION_S", default_value_t = TrajectoryLimits::default().max_duration_s,
+          value_parser = number_in(0.001, 1e6))]
     max_duration_s: f64,
-    /// Highest sample rate (Hz).
-    #[arg(long, env = "HEXGUARD_MAX_SAMPLE_RATE_HZ", default_value_t = TrajectoryLimits::default().max_sample_rate_hz)]
+    /// Highest sample rate (Hz, 0.001 to 1e6).
+    #[arg(long, env = "HEXGUARD_MAX_SAMPLE_RATE_HZ", default_value_t = TrajectoryLimits::default().max_sample_rate_hz,
+          value_parser = number_in(0.001, 1e6))]
     max_sample_rate_hz: f64,
-    /// Most per-sample series rows in one report.
-    #[arg(long, env = "HEXGUARD_MAX_SERIES_ROWS", default_value_t = Limits::default().max_series_rows)]
+    /// Most per-sample series rows in one report (1 to 100000000).
+    #[arg(long, env = "HEXGUARD_MAX_SERIES_ROWS", default_value_t = Limits::default().max_series_rows,
+          value_parser = count_in(1, 100_000_000))]
     max_series_rows: usize,
-    /// Most poses or length sets in one kinematics batch.
-    #[arg(long, env = "HEXGUARD_MAX_BATCH", default_value_t = Limits::default().max_batch)]
+    /// Most poses or length sets in one kinematics batch (1 to 100000000).
+    #[arg(long, env = "HEXGUARD_MAX_BATCH", default_value_t = Limits::default().max_batch,
+          value_parser = count_in(1, 100_000_000))]
     max_batch: usize,
 }
 
 impl LimitArgs {
     fn limits(&self) -> Limits {
         Limits {
-            deadline: None,
             trajectory: TrajectoryLimits {
                 max_samples: self.max_samples,
                 max_duration_s: self.max_duration_s,
@@ -103,6 +163,7 @@ impl LimitArgs {
             },
             max_series_rows: self.max_series_rows,
             max_batch: self.max_batch,
+            ..Limits::default()
         }
     }
 }
@@ -179,17 +240,24 @@ fn serve(args: ServeArgs) -> ExitCode {
         )
         .json()
         .init();
-    if !(args.timeout_s.is_finite() && args.timeout_s > 0.0) {
-        eprintln!("error: --timeout-s must be a positive number of seconds");
+    if args.max_buffered_body_bytes < args.max_body_bytes {
+        eprintln!(
+            "error: --max-buffered-body-bytes ({}) must be at least --max-body-bytes ({})",
+            args.max_buffered_body_bytes, args.max_body_bytes
+        );
         return ExitCode::from(2);
     }
     let defaults = ServiceConfig::default();
     let config = ServiceConfig {
         addr: args.addr,
         max_body_bytes: args.max_body_bytes,
+        max_buffered_body_bytes: args.max_buffered_body_bytes,
         request_timeout: Duration::from_secs_f64(args.timeout_s),
-        max_concurrent_requests: args.max_concurrent.max(1),
-        cpu_workers: args.cpu_workers.unwrap_or(defaults.cpu_workers).max(1),
+        max_concurrent_requests: args.max_concurrent,
+        cpu_workers: args.cpu_workers.unwrap_or(defaults.cpu_workers),
+        max_connections: args.max_connections,
+        header_read_timeout: Duration::from_secs_f64(args.header_timeout_s),
+        shutdown_grace: Duration::from_secs_f64(args.shutdown_grace_s),
         limits: args.limits.limits(),
     };
     let rt = match tokio::runtime::Runtime::new() {
@@ -199,7 +267,10 @@ fn serve(args: ServeArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match rt.block_on(api::serve(config)) {
+    let served = rt.block_on(api::serve(config));
+    // Work still on the pool was cancelled with its connection: give it a moment to stop.
+    rt.shutdown_timeout(Duration::from_secs(1));
+    match served {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
@@ -219,7 +290,7 @@ fn check(args: &CheckArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return bad_input(&e),
     };
-    let report = match requests::check(&req, &args.limits.limits(), None) {
+    let report = match requests::check(&req, &args.limits.limits()) {
         Ok(r) => r,
         Err(e) => return bad_input(&e),
     };

@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 
+use crate::ceilings as c;
 use crate::conditioning;
 use crate::description::*;
 use crate::error::{Error, Errors, FieldError, Result};
@@ -238,9 +239,7 @@ impl Platform {
     /// Validate a description into a model; all problems are reported together.
     pub fn from_description(desc: &PlatformDescription) -> Result<Platform> {
         let mut errs = Errors::default();
-        if desc.name.trim().is_empty() {
-            errs.push("name", "must not be empty");
-        }
+        validate_name(&desc.name, "name", &mut errs);
         if desc.singularity_limit.is_finite() && desc.singularity_limit <= 1.0 {
             errs.push(
                 "singularity_limit",
@@ -250,7 +249,15 @@ impl Platform {
                 ),
             );
         } else {
-            errs.finite("singularity_limit", desc.singularity_limit);
+            errs.bounded(
+                "singularity_limit",
+                desc.singularity_limit,
+                c::SINGULARITY_LIMIT,
+                "",
+            );
+        }
+        if let Some(h) = &desc.hydraulic_supply {
+            validate_supply(h, &mut errs);
         }
 
         let mut leg_descs = Vec::new();
@@ -306,7 +313,7 @@ impl Platform {
         let actuated: Vec<usize> = (0..legs.len()).filter(|&i| legs[i].actuated).collect();
         let lc = match desc.characteristic_length_m {
             Some(v) => {
-                errs.positive("characteristic_length_m", v);
+                errs.positive_bounded("characteristic_length_m", v, c::POSITION_M, "m");
                 v
             }
             None => {
@@ -420,11 +427,91 @@ impl Platform {
     }
 }
 
+/// A caller's name: not empty, and short enough to echo in every report line.
+fn validate_name(name: &str, field: &str, errs: &mut Errors) {
+    if name.trim().is_empty() {
+        errs.push(field, "must not be empty");
+    } else if name.chars().count() > c::NAME_CHARS {
+        errs.push(
+            field,
+            format!(
+                "'{}' is longer than {} characters",
+                crate::error::truncate(name, c::ECHO_CHARS),
+                c::NAME_CHARS
+            ),
+        );
+    }
+}
+
+/// Pumps and accumulators: positive volumes and pressures within the ceilings, and a
+/// pre-charge below the supply pressure (else the accumulators hold no oil).
+fn validate_supply(h: &HydraulicSupplyDescription, errs: &mut Errors) {
+    let f = |x: &str| format!("hydraulic_supply.{x}");
+    errs.non_negative_bounded(
+        &f("pump_flow_m3_s"),
+        h.pump_flow_m3_s,
+        c::FLOW_M3_S,
+        "m^3/s",
+    );
+    let supply_ok = errs.positive_bounded(
+        &f("supply_pressure_pa"),
+        h.supply_pressure_pa,
+        c::PRESSURE_PA,
+        "Pa",
+    );
+    errs.positive_bounded(
+        &f("accumulator_volume_m3"),
+        h.accumulator_volume_m3,
+        c::VOLUME_M3,
+        "m^3",
+    );
+    let pre_ok = errs.positive_bounded(&f("precharge_pa"), h.precharge_pa, c::PRESSURE_PA, "Pa");
+    if supply_ok && pre_ok && h.precharge_pa >= h.supply_pressure_pa {
+        errs.push(
+            f("precharge_pa"),
+            format!(
+                "must be below the supply pressure ({} Pa), got {} Pa: the accumulators would \
+                 hold no oil",
+                h.supply_pressure_pa, h.precharge_pa
+            ),
+        );
+    }
+    if let Some(p) = h.min_pressure_pa {
+        errs.non_negative_bounded(&f("min_pressure_pa"), p, c::PRESSURE_PA, "Pa");
+    }
+}
+
 fn validate_layout(l: &SymmetricLayout, errs: &mut Errors) -> bool {
-    let mut ok = errs.positive("symmetric.base_radius_m", l.base_radius_m);
-    ok &= errs.positive("symmetric.platform_radius_m", l.platform_radius_m);
-    ok &= errs.positive("symmetric.neutral_height_m", l.neutral_height_m);
-    ok &= errs.finite("symmetric.base_pair_center_deg", l.base_pair_center_deg);
+    let mut ok = errs.positive_bounded(
+        "symmetric.base_radius_m",
+        l.base_radius_m,
+        c::POSITION_M,
+        "m",
+    );
+    ok &= errs.positive_bounded(
+        "symmetric.platform_radius_m",
+        l.platform_radius_m,
+        c::POSITION_M,
+        "m",
+    );
+    ok &= errs.positive_bounded(
+        "symmetric.neutral_height_m",
+        l.neutral_height_m,
+        c::POSITION_M,
+        "m",
+    );
+    ok &= errs.bounded(
+        "symmetric.base_pair_center_deg",
+        l.base_pair_center_deg,
+        360.0,
+        "deg",
+    );
+    if let Some(p) = &l.name_prefix {
+        if p.chars().count() > c::NAME_CHARS {
+            validate_name(p, "symmetric.name_prefix", errs);
+            ok = false;
+        }
+    }
     for (f, v) in [
         (
             "symmetric.base_pair_separation_deg",
@@ -451,8 +538,13 @@ fn validate_layout(l: &SymmetricLayout, errs: &mut Errors) -> bool {
 }
 
 fn validate_pivot(p: &PivotDescription, errs: &mut Errors) -> Option<Mobility> {
-    let ok = errs.finite3("pivot.center_base_m", p.center_base_m)
-        & errs.finite3("pivot.center_platform_m", p.center_platform_m);
+    let ok = errs.bounded3("pivot.center_base_m", p.center_base_m, c::POSITION_M, "m")
+        & errs.bounded3(
+            "pivot.center_platform_m",
+            p.center_platform_m,
+            c::POSITION_M,
+            "m",
+        );
     ok.then(|| Mobility::Pivot {
         kind: p.kind,
         center_base: Vector3::from(p.center_base_m),
@@ -478,16 +570,19 @@ fn neutral_pose(desc: &PlatformDescription, pivot: Option<&Mobility>, errs: &mut
             PoseDescription::default()
         }
     };
-    let fields = [
+    for (f, v) in [
         ("neutral_pose.x_m", p.x_m),
         ("neutral_pose.y_m", p.y_m),
         ("neutral_pose.z_m", p.z_m),
+    ] {
+        errs.bounded(f, v, c::POSITION_M, "m");
+    }
+    for (f, v) in [
         ("neutral_pose.roll_deg", p.roll_deg),
         ("neutral_pose.pitch_deg", p.pitch_deg),
         ("neutral_pose.yaw_deg", p.yaw_deg),
-    ];
-    for (f, v) in fields {
-        errs.finite(f, v);
+    ] {
+        errs.bounded(f, v, 360.0, "deg");
     }
     let mut q = [
         p.x_m,
@@ -543,7 +638,7 @@ fn joint(d: &JointDescription, field: &str, errs: &mut Errors) -> Joint {
         Some(a) => {
             let f = format!("{field}.axis");
             let v = Vector3::from(a);
-            if errs.finite3(&f, a) && v.norm() < 1e-12 {
+            if errs.bounded3(&f, a, c::POSITION_M, "") && v.norm() < 1e-12 {
                 errs.push(f, "must not be the zero vector");
             }
             v.normalize()
@@ -560,9 +655,12 @@ fn joint(d: &JointDescription, field: &str, errs: &mut Errors) -> Joint {
 fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors) -> Option<Leg> {
     let f = |name: &str| format!("{path}.{name}");
     let before = errs.len();
+    if let Some(name) = &d.name {
+        validate_name(name, &f("name"), errs);
+    }
     let base = match d.base_joint_m {
         Some(b) => {
-            errs.finite3(&f("base_joint_m"), b);
+            errs.bounded3(&f("base_joint_m"), b, c::POSITION_M, "m");
             Vector3::from(b)
         }
         None => {
@@ -572,7 +670,7 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
     };
     let platform = match d.platform_joint_m {
         Some(p) => {
-            errs.finite3(&f("platform_joint_m"), p);
+            errs.bounded3(&f("platform_joint_m"), p, c::POSITION_M, "m");
             Vector3::from(p)
         }
         None => {
@@ -580,8 +678,8 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
             Vector3::zeros()
         }
     };
-    let lengths_ok = errs.positive(&f("min_length_m"), d.min_length_m)
-        & errs.positive(&f("max_length_m"), d.max_length_m);
+    let lengths_ok = errs.positive_bounded(&f("min_length_m"), d.min_length_m, c::POSITION_M, "m")
+        & errs.positive_bounded(&f("max_length_m"), d.max_length_m, c::POSITION_M, "m");
     if lengths_ok && d.min_length_m >= d.max_length_m {
         errs.push(
             f("min_length_m"),
@@ -591,9 +689,17 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
             ),
         );
     }
-    let margins_ok = errs
-        .non_negative(&f("stroke_margin_retracted_m"), d.stroke_margin_retracted_m)
-        & errs.non_negative(&f("stroke_margin_extended_m"), d.stroke_margin_extended_m);
+    let margins_ok = errs.non_negative_bounded(
+        &f("stroke_margin_retracted_m"),
+        d.stroke_margin_retracted_m,
+        c::POSITION_M,
+        "m",
+    ) & errs.non_negative_bounded(
+        &f("stroke_margin_extended_m"),
+        d.stroke_margin_extended_m,
+        c::POSITION_M,
+        "m",
+    );
     let stroke = d.max_length_m - d.min_length_m;
     if lengths_ok && margins_ok && stroke > 0.0 {
         let margins = d.stroke_margin_retracted_m + d.stroke_margin_extended_m;
@@ -604,8 +710,13 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
             );
         }
     }
-    errs.positive(&f("max_speed_m_s"), d.max_speed_m_s);
-    errs.positive(&f("max_acceleration_m_s2"), d.max_acceleration_m_s2);
+    errs.positive_bounded(&f("max_speed_m_s"), d.max_speed_m_s, c::SPEED_M_S, "m/s");
+    errs.positive_bounded(
+        &f("max_acceleration_m_s2"),
+        d.max_acceleration_m_s2,
+        c::ACCELERATION_M_S2,
+        "m/s^2",
+    );
     let base_joint = joint(&d.base_joint, &f("base_joint"), errs);
     let platform_joint = joint(&d.platform_joint, &f("platform_joint"), errs);
     if let Some(a) = &d.actuator {
@@ -614,12 +725,40 @@ fn validate_leg(d: &LegDescription, index: usize, path: &str, errs: &mut Errors)
     if let Some(m) = &d.mass {
         for (part, p) in [("cylinder", &m.cylinder), ("rod", &m.rod)] {
             let pf = f(&format!("mass.{part}"));
-            errs.non_negative(&format!("{pf}.mass_kg"), p.mass_kg);
-            errs.non_negative(&format!("{pf}.com_from_joint_m"), p.com_from_joint_m);
-            errs.non_negative(&format!("{pf}.inertia_axial_kg_m2"), p.inertia_axial_kg_m2);
-            errs.non_negative(
-                &format!("{pf}.inertia_transverse_kg_m2"),
-                p.inertia_transverse_kg_m2,
+            errs.non_negative_bounded(&format!("{pf}.mass_kg"), p.mass_kg, c::MASS_KG, "kg");
+            errs.non_negative_bounded(
+                &format!("{pf}.com_from_joint_m"),
+                p.com_from_joint_m,
+                c::POSITION_M,
+                "m",
+            );
+            for (name, v) in [
+                ("inertia_axial_kg_m2", p.inertia_axial_kg_m2),
+                ("inertia_transverse_kg_m2", p.inertia_transverse_kg_m2),
+            ] {
+                errs.non_negative_bounded(&format!("{pf}.{name}"), v, c::INERTIA_KG_M2, "kg m^2");
+            }
+        }
+    }
+    if let Some(fr) = &d.friction {
+        let pf = f("friction");
+        errs.non_negative_bounded(&format!("{pf}.coulomb_n"), fr.coulomb_n, c::FORCE_N, "N");
+        errs.non_negative_bounded(
+            &format!("{pf}.viscous_n_s_m"),
+            fr.viscous_n_s_m,
+            c::VISCOUS_N_S_M,
+            "N s/m",
+        );
+        if errs.positive_bounded(
+            &format!("{pf}.smoothing_m_s"),
+            fr.smoothing_m_s,
+            c::SPEED_M_S,
+            "m/s",
+        ) && fr.smoothing_m_s < c::MIN_SCALE
+        {
+            errs.push(
+                format!("{pf}.smoothing_m_s"),
+                format!("must be at least {} m/s", c::MIN_SCALE),
             );
         }
     }
@@ -673,14 +812,15 @@ fn validate_curve(curve: &[[f64; 2]], path: &str, errs: &mut Errors) {
         return;
     }
     for (i, p) in curve.iter().enumerate() {
-        if !(p[0].is_finite() && p[0] >= 0.0 && p[1].is_finite() && p[1] >= 0.0) {
+        let f = format!("{path}[{i}]");
+        if !(errs.non_negative_bounded(&f, p[0], c::SPEED_M_S, "m/s")
+            && errs.non_negative_bounded(&f, p[1], c::FORCE_N, "N"))
+        {
+            continue;
+        }
+        if i > 0 && !(p[0] > curve[i - 1][0]) {
             errs.push(
-                format!("{path}[{i}]"),
-                format!("speed and force must be finite and >= 0, got {p:?}"),
-            );
-        } else if i > 0 && !(p[0] > curve[i - 1][0]) {
-            errs.push(
-                format!("{path}[{i}]"),
+                f,
                 format!(
                     "speeds must increase: {} m/s after {} m/s",
                     p[0],
@@ -693,52 +833,78 @@ fn validate_curve(curve: &[[f64; 2]], path: &str, errs: &mut Errors) {
 
 fn validate_actuator(a: &ActuatorDescription, path: &str, errs: &mut Errors) {
     let f = |name: &str| format!("{path}.{name}");
+    let mut area = |name: &str, v: f64| errs.positive_bounded(&f(name), v, c::AREA_M2, "m^2");
     match a {
         ActuatorDescription::Hydraulic {
             bore_area_m2,
             annulus_area_m2,
-            supply_pressure_pa,
-            tank_pressure_pa,
-            no_load_flow_m3_s,
+            ..
         } => {
-            errs.positive(&f("bore_area_m2"), *bore_area_m2);
-            errs.positive(&f("annulus_area_m2"), *annulus_area_m2);
-            errs.positive(&f("supply_pressure_pa"), *supply_pressure_pa);
-            errs.non_negative(&f("tank_pressure_pa"), *tank_pressure_pa);
-            if let Some(q) = no_load_flow_m3_s {
-                errs.positive(&f("no_load_flow_m3_s"), *q);
-            }
+            area("bore_area_m2", *bore_area_m2);
+            area("annulus_area_m2", *annulus_area_m2);
         }
         ActuatorDescription::Pneumatic {
             head_area_m2,
             rod_area_m2,
+            ..
+        } => {
+            area("head_area_m2", *head_area_m2);
+            area("rod_area_m2", *rod_area_m2);
+        }
+        ActuatorDescription::GasSpring { area_m2, group } => {
+            area("area_m2", *area_m2);
+            if let Some(g) = group {
+                validate_name(g, &f("group"), errs);
+            }
+        }
+        _ => {}
+    }
+    let mut pressure = |name: &str, v: f64, positive: bool| {
+        let field = f(name);
+        if positive {
+            errs.positive_bounded(&field, v, c::PRESSURE_PA, "Pa")
+        } else {
+            errs.non_negative_bounded(&field, v, c::PRESSURE_PA, "Pa")
+        }
+    };
+    match a {
+        ActuatorDescription::Hydraulic {
+            supply_pressure_pa,
+            tank_pressure_pa,
+            no_load_flow_m3_s,
+            ..
+        } => {
+            pressure("supply_pressure_pa", *supply_pressure_pa, true);
+            pressure("tank_pressure_pa", *tank_pressure_pa, false);
+            if let Some(q) = no_load_flow_m3_s {
+                errs.positive_bounded(&f("no_load_flow_m3_s"), *q, c::FLOW_M3_S, "m^3/s");
+            }
+        }
+        ActuatorDescription::Pneumatic {
             supply_pressure_pa,
             exhaust_pressure_pa,
+            ..
         } => {
-            errs.positive(&f("head_area_m2"), *head_area_m2);
-            errs.positive(&f("rod_area_m2"), *rod_area_m2);
-            errs.positive(&f("supply_pressure_pa"), *supply_pressure_pa);
-            errs.non_negative(&f("exhaust_pressure_pa"), *exhaust_pressure_pa);
+            pressure("supply_pressure_pa", *supply_pressure_pa, true);
+            pressure("exhaust_pressure_pa", *exhaust_pressure_pa, false);
         }
         ActuatorDescription::Electric {
             max_push_n,
             max_pull_n,
             force_speed_curve,
         } => {
-            errs.non_negative(&f("max_push_n"), *max_push_n);
-            errs.non_negative(&f("max_pull_n"), *max_pull_n);
+            errs.non_negative_bounded(&f("max_push_n"), *max_push_n, c::FORCE_N, "N");
+            errs.non_negative_bounded(&f("max_pull_n"), *max_pull_n, c::FORCE_N, "N");
             validate_curve(force_speed_curve, &f("force_speed_curve"), errs);
         }
         ActuatorDescription::Given {
             max_push_n,
             max_pull_n,
         } => {
-            errs.non_negative(&f("max_push_n"), *max_push_n);
-            errs.non_negative(&f("max_pull_n"), *max_pull_n);
+            errs.non_negative_bounded(&f("max_push_n"), *max_push_n, c::FORCE_N, "N");
+            errs.non_negative_bounded(&f("max_pull_n"), *max_pull_n, c::FORCE_N, "N");
         }
-        ActuatorDescription::GasSpring { area_m2, .. } => {
-            errs.positive(&f("area_m2"), *area_m2);
-        }
+        ActuatorDescription::GasSpring { .. } => {}
     }
 }
 

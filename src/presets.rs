@@ -45,7 +45,8 @@ pub fn get(name: &str) -> Result<&'static Platform> {
         Error::NotFound(FieldError::new(
             "platform",
             format!(
-                "no preset named '{name}'; the presets are: {}",
+                "no preset named '{}'; the presets are: {}",
+                crate::error::truncate(name, crate::ceilings::ECHO_CHARS),
                 NAMES.join(", ")
             ),
         ))

@@ -3,13 +3,13 @@
 //! here is plain library code; `api` and the CLI only parse, dispatch and format.
 
 use std::borrow::Cow;
-use std::time::Instant;
 
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::advice;
+use crate::budget::Budget;
 use crate::check::{self, CheckOptions, Report, RunLimits};
 use crate::description::PlatformDescription;
 use crate::dynamics::{
@@ -27,15 +27,15 @@ use crate::presets;
 use crate::tipover::{self, TipoverOptions, TipoverReport};
 use crate::trajectory::{AngleUnit, Trajectory, TrajectoryInput, TrajectoryLimits, free_names};
 
-/// Every size limit of one call.
-#[derive(Debug, Clone, Copy)]
+/// Every size limit of one call, and its time budget.
+#[derive(Debug, Clone)]
 pub struct Limits {
     pub trajectory: TrajectoryLimits,
     pub max_series_rows: usize,
     /// Most poses (or length sets) in one kinematics batch.
     pub max_batch: usize,
-    /// Abandon a long computation (tip-over sweep) past this instant.
-    pub deadline: Option<Instant>,
+    /// When the call must give up (a request's deadline, or its caller gone).
+    pub budget: Budget,
 }
 
 impl Default for Limits {
@@ -44,7 +44,7 @@ impl Default for Limits {
             trajectory: TrajectoryLimits::default(),
             max_series_rows: 100_000,
             max_batch: 10_000,
-            deadline: None,
+            budget: Budget::unlimited(),
         }
     }
 }
@@ -128,7 +128,8 @@ impl PayloadRef {
                     Error::NotFound(crate::FieldError::new(
                         "payload",
                         format!(
-                            "no payload preset named '{name}'; the payload presets are: {}",
+                            "no payload preset named '{}'; the payload presets are: {}",
+                            crate::error::truncate(name, crate::ceilings::ECHO_CHARS),
                             payloads::NAMES.join(", ")
                         ),
                     ))
@@ -167,8 +168,13 @@ pub struct DynamicsInput {
 }
 
 impl DynamicsInput {
-    /// The dynamics model, or none when there is nothing to move (no payload, no body).
-    pub fn model(&self, platform: &Platform) -> Result<Option<DynamicsModel>> {
+    /// The dynamics model, or none when there is nothing to move (no payload, no body); a
+    /// wrench series may have at most `max_series_samples` samples.
+    pub fn model(
+        &self,
+        platform: &Platform,
+        max_series_samples: usize,
+    ) -> Result<Option<DynamicsModel>> {
         if self.payload.is_none() && platform.description.body.is_none() {
             return Ok(None);
         }
@@ -191,10 +197,7 @@ impl DynamicsInput {
                     "give external_wrench or external_wrench_series, not both",
                 ));
             }
-            series.validate(
-                "dynamics.external_wrench_series",
-                TrajectoryLimits::default().max_samples,
-            )?;
+            series.validate("dynamics.external_wrench_series", max_series_samples)?;
             dm.external_series = Some(series.clone());
         }
         Ok(Some(dm))
@@ -242,8 +245,8 @@ pub struct CheckRequest {
     pub dynamics: DynamicsInput,
 }
 
-/// Run a check; `deadline` stops it early.
-pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> Result<Report> {
+/// Run a check; `limits.budget` stops it early.
+pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
     let s = req.options.soft_start_s;
     if !(s.is_finite() && s >= 0.0) {
         return Err(Error::invalid(
@@ -252,13 +255,14 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
         ));
     }
     let model = req.platform.resolve()?;
-    let tr = Trajectory::from_input(&req.trajectory, &model, &limits.trajectory)
-        .map_err(|e| e.within("trajectory"))?;
+    let tr =
+        Trajectory::from_input_within(&req.trajectory, &model, &limits.trajectory, &limits.budget)
+            .map_err(|e| e.within("trajectory"))?;
     let run = RunLimits {
-        deadline,
+        budget: limits.budget.clone(),
         max_series_rows: limits.max_series_rows,
     };
-    let dm = req.dynamics.model(&model)?;
+    let dm = req.dynamics.model(&model, limits.trajectory.max_samples)?;
     let hm = req.dynamics.hinge_model(dm.as_ref())?;
     let feet = feet_model(&model, dm.as_ref())?;
     let dynamics = dm.as_ref().map(|d| check::Dynamics {
@@ -284,7 +288,7 @@ pub fn check(req: &CheckRequest, limits: &Limits, deadline: Option<Instant>) -> 
             yaw_deg: model.neutral[5].to_degrees(),
             ..TipoverOptions::default()
         };
-        report.tipover = Some(tipover::limits(&model, d, &options, deadline)?);
+        report.tipover = Some(tipover::limits(&model, d, &options, &limits.budget)?);
     }
     Ok(report)
 }
@@ -448,34 +452,64 @@ fn absolute_coords(model: &Platform, q: &Coords, absolute: bool, field: &str) ->
             q[k] + model.neutral[k]
         }
     });
-    check_dofs(model, q, field, |k| {
+    check_dofs(model, q, Order::Pose, field, |k| {
         (out[k] - model.neutral[k]).abs() > 1e-9
     })?;
     Ok(out)
 }
 
-/// Rates or accelerations of a caller's pose in SI; blocked DOF must be zero.
-fn rates(model: &Platform, v: &Option<Dof6>, unit: AngleUnit, field: &str) -> Result<Coords> {
+/// Rates (`Order::Rate`) or accelerations of a caller's pose in SI; blocked DOF must be zero.
+fn rates(
+    model: &Platform,
+    v: &Option<Dof6>,
+    order: Order,
+    unit: AngleUnit,
+    field: &str,
+) -> Result<Coords> {
     let c = v.map_or([0.0; 6], |d| d.to_si(unit));
-    check_dofs(model, &c, field, |k| c[k] != 0.0)?;
+    check_dofs(model, &c, order, field, |k| c[k] != 0.0)?;
     Ok(c)
 }
 
-/// Every value finite, and no blocked DOF of a pivot moved (`moves(k)`).
+/// Which derivative a set of six values is, for its ceilings.
+#[derive(Debug, Clone, Copy)]
+enum Order {
+    Pose,
+    Rate,
+    Acceleration,
+}
+
+impl Order {
+    /// The ceiling (SI) and unit of DOF `k`.
+    fn ceiling(self, k: usize) -> (f64, &'static str) {
+        use crate::ceilings as c;
+        match (self, k >= 3) {
+            (Order::Pose, false) => (c::POSITION_M, "m"),
+            (Order::Pose, true) => (c::ANGLE_RAD, "rad"),
+            (Order::Rate, false) => (c::SPEED_M_S, "m/s"),
+            (Order::Rate, true) => (c::ANGULAR_RATE_RAD_S, "rad/s"),
+            (Order::Acceleration, false) => (c::ACCELERATION_M_S2, "m/s^2"),
+            (Order::Acceleration, true) => (c::ANGULAR_ACCELERATION_RAD_S2, "rad/s^2"),
+        }
+    }
+}
+
+/// Every value (SI) finite and within its ceiling, and no blocked DOF of a pivot moved
+/// (`moves(k)`).
 fn check_dofs(
     model: &Platform,
     values: &Coords,
+    order: Order,
     field: &str,
     moves: impl Fn(usize) -> bool,
 ) -> Result<()> {
     let free = model.free_dofs();
     for k in 0..6 {
         let f = || format!("{field}.{}", DOF_NAMES[k]);
-        if !values[k].is_finite() {
-            return Err(Error::invalid(
-                f(),
-                format!("must be a finite number, got {}", values[k]),
-            ));
+        let (ceiling, unit) = order.ceiling(k);
+        let mut e = crate::error::Errors::default();
+        if !e.bounded(&f(), values[k], ceiling, unit) {
+            return Err(e.into_error().expect("pushed"));
         }
         if !free[k] && moves(k) {
             return Err(Error::invalid(
@@ -514,10 +548,17 @@ fn motion_of(
         absolute,
         &format!("{field}.pose"),
     )?;
-    let qd = rates(model, &p.velocity, unit, &format!("{field}.velocity"))?;
+    let qd = rates(
+        model,
+        &p.velocity,
+        Order::Rate,
+        unit,
+        &format!("{field}.velocity"),
+    )?;
     let qdd = rates(
         model,
         &p.acceleration,
+        Order::Acceleration,
         unit,
         &format!("{field}.acceleration"),
     )?;
@@ -533,6 +574,7 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
     let mut data = KinematicsData::new(&model);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
+        limits.budget.check()?;
         let field = item_field(req.pose.is_some(), "pose", "poses", i);
         let (q, m) = motion_of(&model, p, req.absolute, unit, &field)?;
         kinematics::inverse(&model, &m, &mut data);
@@ -640,6 +682,7 @@ pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse>
     };
     let mut results = Vec::with_capacity(sets.len());
     for (i, lengths) in sets.iter().enumerate() {
+        limits.budget.check()?;
         let sol = forward::solve(&model, lengths, start).map_err(|e| {
             if req.batch.is_some() {
                 e.within(&format!("batch[{i}]"))
@@ -762,12 +805,14 @@ fn precharge_curve(req: &DynamicsRequest, model: &Platform) -> Result<Vec<Precha
     };
     let mut out = Vec::with_capacity(masses.len());
     for (i, &m) in masses.iter().enumerate() {
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(Error::invalid(
-                format!("precharge_masses_kg[{i}]"),
-                format!("must be a finite mass >= 0 kg, got {m}"),
-            ));
-        }
+        let mut e = crate::error::Errors::default();
+        e.non_negative_bounded(
+            &format!("precharge_masses_kg[{i}]"),
+            m,
+            crate::ceilings::MASS_KG,
+            "kg",
+        );
+        e.finish(())?;
         let ratio = if base.mass_kg > 0.0 {
             m / base.mass_kg
         } else {
@@ -797,7 +842,7 @@ fn precharge_curve(req: &DynamicsRequest, model: &Platform) -> Result<Vec<Precha
 /// Answer an inverse-dynamics request.
 pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<DynamicsResponse> {
     let model = req.platform.resolve()?;
-    let (dm, _) = dynamics_models(req, &model)?;
+    let (dm, _) = dynamics_models(req, &model, limits.trajectory.max_samples)?;
     // A pre-charge curve alone needs no state.
     let curve_only =
         req.state.is_none() && req.states.is_none() && req.precharge_masses_kg.is_some();
@@ -815,6 +860,7 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
     let mut out = DynamicsData::new(&model, &dm);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
+        limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
         let (_, m) = motion_of(&model, p, req.absolute, req.angle_unit, &field)?;
         kinematics::inverse(&model, &m, &mut kin);
@@ -920,8 +966,9 @@ pub struct FeasibilityResponse {
 fn dynamics_models(
     req: &DynamicsRequest,
     model: &Platform,
+    max_series_samples: usize,
 ) -> Result<(DynamicsModel, Option<HingeModel>)> {
-    let dm = match req.dynamics.model(model)? {
+    let dm = match req.dynamics.model(model, max_series_samples)? {
         Some(dm) => dm,
         None => DynamicsModel::new(
             model,
@@ -966,7 +1013,7 @@ fn state_forces(model: &Platform, out: &DynamicsData) -> StateForces {
 /// its margins and, with hinges, the hinge balance.
 pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<FeasibilityResponse> {
     let model = req.platform.resolve()?;
-    let (dm, hm) = dynamics_models(req, &model)?;
+    let (dm, hm) = dynamics_models(req, &model, limits.trajectory.max_samples)?;
     let items = batch(
         &req.state,
         &req.states,
@@ -979,6 +1026,7 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
     let mut resp = vec![0.0; 6 * dm.program.len()];
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
+        limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
         let (_, m) = motion_of(&model, p, req.absolute, req.angle_unit, &field)?;
         kinematics::inverse(&model, &m, &mut kin);
@@ -1098,12 +1146,15 @@ fn feet_model(model: &Platform, dm: Option<&DynamicsModel>) -> Result<Option<Hin
 /// Answer a tip-over request.
 pub fn tipover_limits(req: &TipoverRequest, limits: &Limits) -> Result<TipoverResponse> {
     let model = req.platform.resolve()?;
-    let dm = req.dynamics.model(&model)?.ok_or_else(|| {
-        Error::invalid(
-            "dynamics.payload",
-            "tip-over limits need a payload (or a platform body with mass)",
-        )
-    })?;
+    let dm = req
+        .dynamics
+        .model(&model, limits.trajectory.max_samples)?
+        .ok_or_else(|| {
+            Error::invalid(
+                "dynamics.payload",
+                "tip-over limits need a payload (or a platform body with mass)",
+            )
+        })?;
     let hm = req.dynamics.hinge_model(Some(&dm))?;
     let feet = feet_model(&model, Some(&dm))?;
     let d = check::Dynamics {
@@ -1113,7 +1164,7 @@ pub fn tipover_limits(req: &TipoverRequest, limits: &Limits) -> Result<TipoverRe
     };
     Ok(TipoverResponse {
         platform: model.name.clone(),
-        limits: tipover::limits(&model, d, &req.tipover, limits.deadline)?,
+        limits: tipover::limits(&model, d, &req.tipover, &limits.budget)?,
     })
 }
 

@@ -49,6 +49,8 @@ pub fn render(r: &Report) -> String {
                 v.unit,
                 if v.beyond_mechanical_end == Some(true) {
                     "  (past the mechanical end stop)".to_string()
+                } else if let Some(q) = v.quantity {
+                    format!("  ({} not computable)", q.label())
                 } else {
                     v.binding
                         .as_deref()

@@ -14,12 +14,11 @@
 //! joint triangle through that pair, measured out of the platform plane (90 deg: the
 //! resultant is normal to the platform).
 
-use std::time::Instant;
-
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::budget::Budget;
 use crate::check::Dynamics;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::error::{Error, Errors, Result};
@@ -138,16 +137,19 @@ pub struct Tipover<'a> {
     hinge_data: Option<HingeData>,
     feet_data: Option<HingeData>,
     evaluations: usize,
-    deadline: Option<Instant>,
-    started: Instant,
 }
 
 impl<'a> Tipover<'a> {
     pub fn new(model: &'a Platform, d: Dynamics<'a>, options: &TipoverOptions) -> Result<Self> {
         let dm = d.model;
         let mut e = Errors::default();
-        e.finite("tipover.yaw_deg", options.yaw_deg);
-        e.finite3("tipover.acceleration_m_s2", options.acceleration_m_s2);
+        e.bounded("tipover.yaw_deg", options.yaw_deg, 360.0, "deg");
+        e.bounded3(
+            "tipover.acceleration_m_s2",
+            options.acceleration_m_s2,
+            crate::ceilings::ACCELERATION_M_S2,
+            "m/s^2",
+        );
         if !(4..=360).contains(&options.directions) {
             e.push(
                 "tipover.directions",
@@ -180,8 +182,6 @@ impl<'a> Tipover<'a> {
             hinge_data: d.hinges.map(HingeData::new),
             feet_data: d.feet.map(HingeData::new),
             evaluations: 0,
-            deadline: None,
-            started: Instant::now(),
         })
     }
 
@@ -376,28 +376,14 @@ impl<'a> Tipover<'a> {
         Some(angles)
     }
 
-    fn past_deadline(&self) -> Result<()> {
-        match self.deadline {
-            Some(d) if Instant::now() > d => Err(Error::DeadlineExceeded {
-                budget_s: (d - self.started).as_secs_f64().max(0.0),
-            }),
-            _ => Ok(()),
-        }
-    }
-
-    /// The whole report; stops with `DeadlineExceeded` past `deadline` (checked per
-    /// direction).
-    pub fn run(
-        &mut self,
-        options: &TipoverOptions,
-        deadline: Option<Instant>,
-    ) -> Result<TipoverReport> {
-        self.deadline = deadline;
+    /// The whole report; stops when `budget` runs out (checked per direction: about half a
+    /// millisecond of work).
+    pub fn run(&mut self, options: &TipoverOptions, budget: &Budget) -> Result<TipoverReport> {
         let level = self.evaluate(0.0, 0.0);
         let max_tilt = options.max_tilt_deg.to_radians();
         let mut sweep = Vec::with_capacity(options.directions);
         for k in 0..options.directions {
-            self.past_deadline()?;
+            budget.check()?;
             let phi = std::f64::consts::TAU * k as f64 / options.directions as f64;
             sweep.push(self.direction(phi, &level, max_tilt));
         }
@@ -489,7 +475,7 @@ pub fn limits(
     model: &Platform,
     d: Dynamics,
     options: &TipoverOptions,
-    deadline: Option<Instant>,
+    budget: &Budget,
 ) -> Result<TipoverReport> {
     if d.model.body.mass_kg <= 0.0 {
         return Err(Error::invalid(
@@ -498,7 +484,7 @@ pub fn limits(
         ));
     }
     let mut t = Tipover::new(model, d, options)?;
-    t.run(options, deadline)
+    t.run(options, budget)
 }
 
 #[cfg(test)]

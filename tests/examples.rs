@@ -93,7 +93,7 @@ fn cabin_example_fails_on_speed_with_the_hinges_holding() {
         r#"{{"platform": "flight-simulator", "dynamics": {{"payload": "flight-simulator-cabin"}}, "trajectory": {text}}}"#
     );
     let req: CheckRequest = serde_json::from_str(&body).unwrap();
-    let r = requests::check(&req, &Default::default(), None).unwrap();
+    let r = requests::check(&req, &Default::default()).unwrap();
     assert_eq!(r.verdict, Verdict::Fail);
     assert!(r.violations.iter().all(|v| v.kind == ViolationKind::Speed));
     let h = r.dynamics.as_ref().unwrap().hinges.as_ref().unwrap();
@@ -108,6 +108,6 @@ fn cabin_example_fails_on_speed_with_the_hinges_holding() {
         &format!("\"amplitude\": {}", 8.0 * scale),
     );
     let req: CheckRequest = serde_json::from_str(&scaled).unwrap();
-    let r = requests::check(&req, &Default::default(), None).unwrap();
+    let r = requests::check(&req, &Default::default()).unwrap();
     assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
 }

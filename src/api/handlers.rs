@@ -1,16 +1,16 @@
 //! The endpoints: parse, hand the work to the CPU pool, answer. No physics here.
 
 use axum::Json;
-use axum::body::Bytes;
-use axum::extract::{Path, Query, State};
-use axum::http::{HeaderMap, Uri};
+use axum::body::{Body, Bytes};
+use axum::extract::{Extension, Path, Query, State};
+use axum::http::{HeaderMap, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
-use super::AppState;
 use super::body::{self, media_type};
 use super::problem::Problem;
+use super::{AppState, Arrival};
 use crate::check::{CheckOptions, Report};
 use crate::presets;
 use crate::requests::{
@@ -26,7 +26,7 @@ pub struct Health {
     pub version: &'static str,
 }
 
-/// Liveness: the service answers.
+/// Liveness: the service answers. Never waits for the CPU pool or the request limit.
 #[utoipa::path(get, path = "/healthz", tag = "service",
     responses((status = 200, description = "The service is up", body = Health)))]
 pub async fn healthz() -> Json<Health> {
@@ -36,9 +36,64 @@ pub async fn healthz() -> Json<Health> {
     })
 }
 
+/// Whether the service takes more work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReadyStatus {
+    /// A CPU worker is free, or nobody waits for one.
+    Ready,
+    /// Every CPU worker is busy and requests wait for one.
+    Saturated,
+    /// Shutdown has begun: requests in flight finish, new ones should go elsewhere.
+    ShuttingDown,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Readiness {
+    pub status: ReadyStatus,
+    /// CPU workers, and how many are busy.
+    pub cpu_workers: usize,
+    pub cpu_busy: usize,
+    /// Requests waiting for a CPU worker.
+    pub waiting: usize,
+}
+
+/// Readiness: 200 while the service takes more work; 503 while it is saturated (every CPU
+/// worker busy and requests waiting) or shutting down. Never waits itself.
+#[utoipa::path(get, path = "/readyz", tag = "service",
+    responses(
+        (status = 200, description = "Ready for more work", body = Readiness),
+        (status = 503, description = "Saturated or shutting down", body = Readiness),
+    ))]
+pub async fn readyz(State(state): State<AppState>) -> Response {
+    let load = state.load();
+    let status = if load.shutting_down {
+        ReadyStatus::ShuttingDown
+    } else if load.busy >= load.cpu_workers && load.waiting > 0 {
+        ReadyStatus::Saturated
+    } else {
+        ReadyStatus::Ready
+    };
+    let code = if status == ReadyStatus::Ready {
+        StatusCode::OK
+    } else {
+        StatusCode::SERVICE_UNAVAILABLE
+    };
+    let body = Readiness {
+        status,
+        cpu_workers: load.cpu_workers,
+        cpu_busy: load.busy,
+        waiting: load.waiting,
+    };
+    (code, Json(body)).into_response()
+}
+
 /// The built-in platforms.
 #[utoipa::path(get, path = "/v1/platforms", tag = "platforms",
-    responses((status = 200, description = "Every preset with its key figures", body = [PlatformSummary])))]
+    responses(
+        (status = 200, description = "Every preset with its key figures", body = [PlatformSummary]),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+    ))]
 pub async fn list_platforms() -> Json<Vec<PlatformSummary>> {
     Json(presets::all().iter().map(PlatformSummary::of).collect())
 }
@@ -49,6 +104,7 @@ pub async fn list_platforms() -> Json<Vec<PlatformSummary>> {
     responses(
         (status = 200, description = "The preset's summary and full description", body = PlatformDetail),
         (status = 404, description = "No preset of that name", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_platform(Path(name): Path<String>) -> Response {
     match presets::get(&name) {
@@ -99,15 +155,19 @@ pub struct CsvCheckQuery {
     ))]
 pub async fn check(
     State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
     uri: Uri,
     headers: HeaderMap,
-    bytes: Bytes,
+    body: Body,
 ) -> Response {
-    let limits = state.limits;
-    let deadline = state.deadline();
+    let (bytes, room) = match state.read_body(arrival.0, &headers, body).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
     // Parsing a large body is CPU work too: it runs on the pool, not on the async threads.
     state
-        .run_cpu(move || {
+        .run_cpu(arrival.0, move |limits| {
+            let _room = room;
             let started = std::time::Instant::now();
             let req = match media_type(&headers).as_str() {
                 "text/csv" => csv_request(&limits, &uri, &bytes)?,
@@ -115,7 +175,7 @@ pub async fn check(
             };
             drop(bytes);
             let parsed = started.elapsed();
-            let report = requests::check(&req, &limits, Some(deadline))?;
+            let report = requests::check(&req, &limits)?;
             tracing::info!(
                 platform = %report.platform,
                 samples = report.samples,
@@ -173,10 +233,19 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
-    state.run_json(headers, bytes, requests::inverse).await
+pub async fn inverse(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    state
+        .run_json(arrival.0, headers, body, requests::inverse)
+        .await
 }
 
 /// Forward kinematics (leg lengths to pose) by Newton-Raphson.
@@ -187,10 +256,19 @@ pub async fn inverse(State(state): State<AppState>, headers: HeaderMap, bytes: B
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid lengths, or no convergence", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
-    state.run_json(headers, bytes, requests::forward).await
+pub async fn forward(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    state
+        .run_json(arrival.0, headers, body, requests::forward)
+        .await
 }
 
 /// Inverse dynamics: the leg forces for one motion state or a batch.
@@ -201,15 +279,18 @@ pub async fn forward(State(state): State<AppState>, headers: HeaderMap, bytes: B
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid input, or a singular force system", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn inverse_dynamics(
     State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
     headers: HeaderMap,
-    bytes: Bytes,
+    body: Body,
 ) -> Response {
     state
-        .run_json(headers, bytes, requests::inverse_dynamics)
+        .run_json(arrival.0, headers, body, requests::inverse_dynamics)
         .await
 }
 
@@ -221,14 +302,19 @@ pub async fn inverse_dynamics(
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid input, or a singular force system", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn feasibility(
     State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
     headers: HeaderMap,
-    bytes: Bytes,
+    body: Body,
 ) -> Response {
-    state.run_json(headers, bytes, requests::feasibility).await
+    state
+        .run_json(arrival.0, headers, body, requests::feasibility)
+        .await
 }
 
 /// Tip-over limit angles of a payload: roll and pitch each sign and a sweep of directions.
@@ -238,13 +324,18 @@ pub async fn feasibility(
         (status = 200, description = "Per direction the largest feasible tilt, its binding constraint and the pair reaction angles", body = TipoverResponse),
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid input (no payload, bad hinges or options)", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Deadline exceeded", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn tipover(State(state): State<AppState>, headers: HeaderMap, bytes: Bytes) -> Response {
+pub async fn tipover(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
     state
-        .run_json(headers, bytes, |r, limits| {
-            requests::tipover_limits(r, limits)
-        })
+        .run_json(arrival.0, headers, body, requests::tipover_limits)
         .await
 }

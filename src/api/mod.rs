@@ -1,22 +1,21 @@
 //! The HTTP service (axum): routing, limits, timeouts, request ids, logs and the OpenAPI
-//! document. A thin shell: handlers parse, run a `requests` call on the CPU pool, answer.
+//! document. A thin shell: handlers read the body, run a `requests` call on the CPU pool
+//! (`pool`), answer. The connection loop with its timeouts is `server`.
 
 mod body;
 mod handlers;
+mod pool;
 pub mod problem;
+mod server;
 
-use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use axum::body::Bytes;
-use axum::extract::DefaultBodyLimit;
-use axum::http::{HeaderMap, Request, StatusCode};
-use axum::response::{IntoResponse, Response};
-use axum::{Json, Router};
-use serde::Serialize;
-use serde::de::DeserializeOwned;
-use tokio::sync::Semaphore;
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, Request};
+use axum::http::{HeaderValue, StatusCode};
+use axum::middleware::Next;
+use axum::response::Response;
 use tower::limit::GlobalConcurrencyLimitLayer;
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
@@ -26,113 +25,59 @@ use tracing::Level;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
-use utoipa_swagger_ui::SwaggerUi;
+use utoipa_swagger_ui::{Config, SwaggerUi};
 
-use crate::error::Result;
 use crate::requests::Limits;
+pub use pool::AppState;
 use problem::Problem;
+pub use server::{serve, serve_on};
 
 /// Everything a running service is configured with.
 #[derive(Debug, Clone)]
 pub struct ServiceConfig {
-    pub addr: SocketAddr,
+    pub addr: std::net::SocketAddr,
     /// Largest request body (bytes).
     pub max_body_bytes: usize,
-    /// Time budget of one request, queueing included.
+    /// Request bodies held in memory at once, all requests together (bytes): a request waits
+    /// for room before it reads its body, so memory stays bounded however many arrive.
+    pub max_buffered_body_bytes: usize,
+    /// Time budget of one request from its arrival, queueing included.
     pub request_timeout: Duration,
-    /// Requests in flight at once, service-wide.
+    /// Requests in flight at once, service-wide (health probes not counted).
     pub max_concurrent_requests: usize,
     /// CPU-bound computations at once (default: the number of cores).
     pub cpu_workers: usize,
+    /// Open connections at once; more are closed as they arrive.
+    pub max_connections: usize,
+    /// A connection that has not sent a request's whole header this long after it opened
+    /// (or after its last answer, when kept alive) is closed.
+    pub header_read_timeout: Duration,
+    /// On shutdown, requests in flight get this long to finish; then every connection is
+    /// closed.
+    pub shutdown_grace: Duration,
     pub limits: Limits,
 }
 
 impl Default for ServiceConfig {
     fn default() -> Self {
         Self {
-            addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            addr: std::net::SocketAddr::from(([127, 0, 0, 1], 8080)),
             max_body_bytes: 64 * 1024 * 1024,
+            max_buffered_body_bytes: 256 * 1024 * 1024,
             request_timeout: Duration::from_secs(30),
             max_concurrent_requests: 64,
             cpu_workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            max_connections: 1024,
+            header_read_timeout: Duration::from_secs(10),
+            shutdown_grace: Duration::from_secs(30),
             limits: Limits::default(),
         }
     }
 }
 
-/// Shared state of the handlers.
-#[derive(Clone)]
-pub struct AppState {
-    pub limits: Limits,
-    timeout: Duration,
-    cpu: Arc<Semaphore>,
-}
-
-impl AppState {
-    pub fn new(config: &ServiceConfig) -> Self {
-        Self {
-            limits: config.limits,
-            timeout: config.request_timeout,
-            cpu: Arc::new(Semaphore::new(config.cpu_workers.max(1))),
-        }
-    }
-
-    /// When a computation started now must give up.
-    fn deadline(&self) -> Instant {
-        Instant::now() + self.timeout
-    }
-
-    /// Parse a JSON body into `R` and answer it with `call`, both on the CPU pool.
-    async fn run_json<R, T>(
-        &self,
-        headers: HeaderMap,
-        bytes: Bytes,
-        call: fn(&R, &Limits) -> Result<T>,
-    ) -> Response
-    where
-        R: DeserializeOwned + 'static,
-        T: Serialize + Send + 'static,
-    {
-        let limits = Limits {
-            deadline: Some(self.deadline()),
-            ..self.limits
-        };
-        self.run_cpu(move || Ok(call(&body::json::<R>(&headers, &bytes)?, &limits)?))
-            .await
-    }
-
-    /// Run `f` on the blocking pool, at most `cpu_workers` at once, so that long checks
-    /// neither stall the async threads nor crowd out each other's cores.
-    async fn run_cpu<T, F>(&self, f: F) -> Response
-    where
-        T: Serialize + Send + 'static,
-        F: FnOnce() -> std::result::Result<T, Problem> + Send + 'static,
-    {
-        let Ok(_permit) = self.cpu.acquire().await else {
-            return Problem::new(
-                StatusCode::SERVICE_UNAVAILABLE,
-                "shutting-down",
-                "the service is shutting down",
-                vec![],
-            )
-            .into_response();
-        };
-        match tokio::task::spawn_blocking(f).await {
-            Ok(Ok(v)) => Json(v).into_response(),
-            Ok(Err(e)) => e.into_response(),
-            Err(join) => {
-                tracing::error!(error = %join, "computation panicked");
-                Problem::new(
-                    StatusCode::INTERNAL_SERVER_ERROR,
-                    "internal",
-                    "the computation failed unexpectedly",
-                    vec![],
-                )
-                .into_response()
-            }
-        }
-    }
-}
+/// When a request arrived: its time budget counts from here, queueing included.
+#[derive(Debug, Clone, Copy)]
+pub struct Arrival(pub Instant);
 
 #[derive(OpenApi)]
 #[openapi(
@@ -150,10 +95,9 @@ impl AppState {
 )]
 struct ApiDoc;
 
-/// The routes with their OpenAPI description.
-fn routes(state: AppState) -> (Router, utoipa::openapi::OpenApi) {
-    let (router, api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
-        .routes(routes!(handlers::healthz))
+/// The routes that do work, and the probes, each with its OpenAPI description.
+fn routes(state: AppState) -> (Router, Router, utoipa::openapi::OpenApi) {
+    let (work, work_api) = OpenApiRouter::new()
         .routes(routes!(handlers::list_platforms))
         .routes(routes!(handlers::get_platform))
         .routes(routes!(handlers::check))
@@ -162,25 +106,46 @@ fn routes(state: AppState) -> (Router, utoipa::openapi::OpenApi) {
         .routes(routes!(handlers::inverse_dynamics))
         .routes(routes!(handlers::feasibility))
         .routes(routes!(handlers::tipover))
+        .with_state(state.clone())
+        .split_for_parts();
+    let (probes, api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(handlers::healthz))
+        .routes(routes!(handlers::readyz))
         .with_state(state)
         .split_for_parts();
-    (router, api)
+    let mut api = api;
+    api.merge(work_api);
+    (work, probes, api)
 }
 
 /// The OpenAPI document of the service, as `openapi/openapi.json` holds it.
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    routes(AppState::new(&ServiceConfig::default())).1
+    routes(AppState::new(&ServiceConfig::default())).2
 }
 
-/// The complete service: routes, docs page, and the layers every request passes.
-pub fn app(config: &ServiceConfig) -> Router {
-    let (router, api) = routes(AppState::new(config));
-    router
-        .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
+/// The complete service: routes, docs page, and the layers every request passes. The
+/// probes sit outside the concurrency limit and the timeout, so a liveness probe never waits
+/// behind heavy checks.
+pub fn app(state: AppState, config: &ServiceConfig) -> Router {
+    let (work, probes, api) = routes(state);
+    let work = work
         .layer(DefaultBodyLimit::disable())
         .layer(RequestBodyLimitLayer::new(config.max_body_bytes))
-        .layer(GlobalConcurrencyLimitLayer::new(config.max_concurrent_requests))
-        .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, config.request_timeout))
+        .layer(GlobalConcurrencyLimitLayer::new(
+            config.max_concurrent_requests,
+        ))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::SERVICE_UNAVAILABLE,
+            config.request_timeout,
+        ));
+    let docs = SwaggerUi::new("/docs")
+        .url("/openapi.json", api)
+        // The validator badge would send the spec's address to an outside service.
+        .config(Config::default().validator_url("none"));
+    Router::new()
+        .merge(work)
+        .merge(probes)
+        .merge(docs)
         .layer(axum::middleware::map_response(problem::normalize))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(
@@ -191,49 +156,40 @@ pub fn app(config: &ServiceConfig) -> Router {
                         .get("x-request-id")
                         .and_then(|v| v.to_str().ok())
                         .unwrap_or("-");
-                    tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+                    tracing::info_span!("request", method = %req.method(), uri = %crate::error::truncate(&req.uri().to_string(), 256), request_id = %id)
                 })
                 .on_response(DefaultOnResponse::new().level(Level::INFO)),
         )
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .layer(axum::middleware::from_fn(stamp))
 }
 
-/// Serve until SIGTERM or Ctrl-C, then finish the requests in flight.
-pub async fn serve(config: ServiceConfig) -> std::io::Result<()> {
-    let listener = tokio::net::TcpListener::bind(config.addr).await?;
-    tracing::info!(addr = %listener.local_addr()?, "hexguard listening");
-    serve_on(listener, &config, shutdown_signal()).await
+/// Longest request id taken from a caller (characters).
+pub const MAX_REQUEST_ID: usize = 64;
+
+/// A caller's request id is kept when it is 1 to 64 characters of `A-Za-z0-9._:-`;
+/// anything else is dropped, and a fresh one is made, so that ids never carry log noise or
+/// control characters into logs and answers.
+pub fn acceptable_request_id(v: &HeaderValue) -> bool {
+    let b = v.as_bytes();
+    !b.is_empty()
+        && b.len() <= MAX_REQUEST_ID
+        && b.iter()
+            .all(|c| c.is_ascii_alphanumeric() || b"._:-".contains(c))
 }
 
-/// Serve on a bound listener until `shutdown` completes (tests pass their own).
-pub async fn serve_on(
-    listener: tokio::net::TcpListener,
-    config: &ServiceConfig,
-    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
-) -> std::io::Result<()> {
-    axum::serve(listener, app(config))
-        .with_graceful_shutdown(shutdown)
-        .await
-}
-
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
-    #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
-        }
-    };
-    #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {},
-        _ = term => {},
+/// The outermost layer: note the arrival time and drop an unacceptable request id.
+async fn stamp(mut req: Request, next: Next) -> Response {
+    req.extensions_mut().insert(Arrival(Instant::now()));
+    let bad = req
+        .headers()
+        .get("x-request-id")
+        .is_some_and(|v| !acceptable_request_id(v));
+    if bad {
+        req.headers_mut().remove("x-request-id");
     }
-    tracing::info!("shutdown signal received; finishing requests in flight");
+    next.run(req).await
 }
+
+/// Shared by `AppState` and the server loop: set once shutdown begins.
+pub(crate) type ShutdownFlag = Arc<std::sync::atomic::AtomicBool>;

@@ -7,9 +7,14 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::error::{Error, FieldError};
+use crate::error::{Error, FieldError, truncate};
 
 pub const CONTENT_TYPE: &str = "application/problem+json";
+
+/// Longest detail, field path or reason in a problem (characters).
+pub const MAX_TEXT: usize = 1000;
+/// Most field errors listed in one problem.
+pub const MAX_ERRORS: usize = 100;
 
 /// An RFC 9457 problem details object.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -29,18 +34,28 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// A problem; its texts are cut to `MAX_TEXT` characters each, so that whatever a caller
+    /// sent (a megabyte of field name, say) is never echoed back in full.
     pub fn new(
         status: StatusCode,
         slug: &str,
         detail: impl Into<String>,
         errors: Vec<FieldError>,
     ) -> Self {
+        let cut = |s: String| truncate(&s, MAX_TEXT).into_owned();
         Problem {
             type_uri: format!("https://hexguard.dev/problems/{slug}"),
             title: status.canonical_reason().unwrap_or("Error").to_string(),
             status: status.as_u16(),
-            detail: detail.into(),
-            errors,
+            detail: cut(detail.into()),
+            errors: errors
+                .into_iter()
+                .take(MAX_ERRORS)
+                .map(|e| FieldError {
+                    field: cut(e.field),
+                    reason: cut(e.reason),
+                })
+                .collect(),
         }
     }
 
@@ -67,6 +82,7 @@ impl From<Error> for Problem {
             Error::TooLarge(_) => (StatusCode::PAYLOAD_TOO_LARGE, "too-large"),
             Error::NotFound(_) => (StatusCode::NOT_FOUND, "not-found"),
             Error::DeadlineExceeded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "timeout"),
+            Error::Cancelled => (StatusCode::SERVICE_UNAVAILABLE, "cancelled"),
         };
         Problem::new(status, slug, e.to_string(), e.field_errors())
     }
@@ -94,11 +110,11 @@ impl IntoResponse for Error {
 /// caller meets one error format.
 pub async fn normalize(res: Response) -> Response {
     let status = res.status();
-    let is_problem = res
-        .headers()
-        .get(header::CONTENT_TYPE)
-        .is_some_and(|v| v.as_bytes().starts_with(CONTENT_TYPE.as_bytes()));
-    if !(status.is_client_error() || status.is_server_error()) || is_problem {
+    // Our own typed answers (a problem, or JSON such as /readyz's 503) stay as they are.
+    let is_json = res.headers().get(header::CONTENT_TYPE).is_some_and(|v| {
+        v.as_bytes().starts_with(CONTENT_TYPE.as_bytes()) || v == "application/json"
+    });
+    if !(status.is_client_error() || status.is_server_error()) || is_json {
         return res;
     }
     let (parts, body) = res.into_parts();

@@ -43,6 +43,8 @@ pub struct StatusCounts {
     pub numerical_error: usize,
     /// Singular force equations.
     pub singular: usize,
+    /// The wrench or the forces were not finite numbers.
+    pub non_finite: usize,
 }
 
 impl StatusCounts {
@@ -59,6 +61,7 @@ impl StatusCounts {
             max_time: c[8],
             numerical_error: c[9],
             singular: c[10],
+            non_finite: c[11],
         }
     }
 
@@ -113,15 +116,8 @@ pub(super) struct FeasibilityMonitor {
 impl FeasibilityMonitor {
     pub fn new(p: &ForceProgram, kind: ViolationKind) -> Self {
         let info = |kind| MonitorInfo {
-            kind,
-            leg: None,
-            leg_name: None,
-            limit: 0.0,
-            unit: "N",
-            scale: 1.0,
-            hard_excess: None,
             binding_names: Some(Arc::from(p.code_names())),
-            limit_varies: false,
+            ..MonitorInfo::new(kind, None, 0.0, "N")
         };
         Self {
             counts: [0; Status::COUNT],
@@ -147,21 +143,26 @@ impl FeasibilityMonitor {
             -1.0
         };
         self.infeasible.step_with(t, excess, excess, code, sink);
-        let undecided =
-            !o.status.feasible() && !o.status.infeasible() && o.status != Status::Singular;
+        let undecided = !o.status.feasible()
+            && !o.status.infeasible()
+            && !matches!(o.status, Status::Singular | Status::NonFinite);
         let u = if undecided { 1.0 } else { -1.0 };
         self.undecided.step(t, u, u, sink);
     }
 
     /// Track the least capacity margin per axis and sign (`ForceData::margins`); zero on
-    /// an infeasible sample.
-    pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) {
+    /// an infeasible sample. False when a margin is NaN (infinite is a margin no bound
+    /// limits, NaN one that could not be computed).
+    pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) -> bool {
         let m = d.margins(p, &mut self.response, feasible);
+        let mut computed = true;
         for (j, &v) in m.iter().enumerate() {
+            computed &= !v.is_nan();
             if v < self.margins[j].0 {
                 self.margins[j] = (v, t);
             }
         }
+        computed
     }
 
     pub fn close(&mut self, sink: &mut Sink) {
@@ -268,7 +269,7 @@ impl<'a> HingeMonitor<'a> {
         }
     }
 
-    /// The payload's hinges at motion `m`.
+    /// The payload's hinges at motion `m`; false when a reaction is not finite.
     #[inline]
     pub fn step_payload(
         &mut self,
@@ -277,10 +278,10 @@ impl<'a> HingeMonitor<'a> {
         m: &Motion,
         t: f64,
         sink: &mut Sink,
-    ) {
+    ) -> bool {
         let hm = self.hm;
         let w = dynamics::body_wrench(&hm.payload, &dm.gravity, ext, m);
-        self.step(&w, &m.rotation, &hm.payload.com, t, sink);
+        self.step(&w, &m.rotation, &hm.payload.com, t, sink)
     }
 
     /// The base's feet under the whole machine.
@@ -295,9 +296,9 @@ impl<'a> HingeMonitor<'a> {
         kin: &KinematicsData,
         t: f64,
         sink: &mut Sink,
-    ) {
+    ) -> bool {
         let (w, _, com) = dynamics::machine_wrench(model, dm, ext, m, kin);
-        self.step(&w, &Matrix3::identity(), &com, t, sink);
+        self.step(&w, &Matrix3::identity(), &com, t, sink)
     }
 
     #[inline]
@@ -308,9 +309,10 @@ impl<'a> HingeMonitor<'a> {
         com: &Vector3<f64>,
         t: f64,
         sink: &mut Sink,
-    ) {
+    ) -> bool {
         let o = hinges::balance(self.hm, w, r, com, &mut self.data);
         self.feasibility.step(&self.hm.program, &o, t, sink);
+        let mut finite = true;
         for ((h, r), u) in self
             .hm
             .hinges
@@ -319,6 +321,7 @@ impl<'a> HingeMonitor<'a> {
             .zip(self.uses.iter_mut())
         {
             let mag = r.norm();
+            finite &= mag.is_finite();
             if mag > u.max_reaction_n {
                 u.max_reaction_n = mag;
                 u.max_reaction_time_s = t;
@@ -350,6 +353,7 @@ impl<'a> HingeMonitor<'a> {
                 self.angle = (a, t);
             }
         }
+        finite
     }
 
     pub fn close(&mut self, sink: &mut Sink) {
@@ -358,8 +362,16 @@ impl<'a> HingeMonitor<'a> {
 
     pub fn summary(&self) -> HingeSummary {
         let f = self.feasibility.summary(&self.hm.program);
+        let mut hinges = self.uses.clone();
+        for u in &mut hinges {
+            // Never set when no sample had a finite reaction (those samples are non_finite
+            // violations): report 0, not infinity.
+            if !u.min_normal_n.is_finite() {
+                u.min_normal_n = 0.0;
+            }
+        }
         HingeSummary {
-            hinges: self.uses.clone(),
+            hinges,
             lift_off_margin_n: self.lift_off.0.is_finite().then_some(self.lift_off.0),
             lift_off_margin_time_s: self.lift_off.1,
             min_force_angle_deg: self.angle.0.is_finite().then(|| self.angle.0.to_degrees()),

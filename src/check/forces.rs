@@ -6,7 +6,8 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::feasible::{FeasibilityMonitor, FeasibilitySummary, HingeMonitor, HingeSummary};
-use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
+use super::finite::NonFiniteMonitor;
+use super::intervals::{MonitorInfo, Quantity, Sink, Tracker, ViolationKind};
 use crate::description::ActuatorDescription;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::kinematics::KinematicsData;
@@ -275,7 +276,14 @@ impl<'a> ForceMonitors<'a> {
     }
 
     /// Flow demand of the hydraulic legs, and the accumulators' answer to it.
-    fn step_supply(&mut self, model: &Platform, kin: &KinematicsData, t: f64, sink: &mut Sink) {
+    fn step_supply(
+        &mut self,
+        model: &Platform,
+        kin: &KinematicsData,
+        t: f64,
+        sink: &mut Sink,
+        finite: &mut NonFiniteMonitor,
+    ) {
         let Some(sup) = &mut self.supply else { return };
         let demand: f64 = model
             .legs
@@ -313,12 +321,16 @@ impl<'a> ForceMonitors<'a> {
             u.min_pressure_time_s = t;
         }
         u.min_oil_m3 = u.min_oil_m3.min(sup.oil.max(0.0));
+        if !pressure.is_finite() {
+            finite.pose(Quantity::SupplyPressure);
+        }
         let limit = sup.tracker.info.limit;
         sup.tracker.step(t, pressure, limit - pressure, sink);
         sup.oil = sup.oil.max(0.0);
     }
 
-    /// Solve the forces of this sample and feed the monitors; false if the system was singular.
+    /// Solve the forces of this sample and feed the monitors; false if the system was
+    /// singular (no finite forces: a non-finite sample).
     #[inline]
     pub fn step(
         &mut self,
@@ -327,24 +339,35 @@ impl<'a> ForceMonitors<'a> {
         kin: &KinematicsData,
         t: f64,
         sink: &mut Sink,
+        finite: &mut NonFiniteMonitor,
     ) -> bool {
         self.data.set_time(self.dm, t);
         if dynamics::inverse(model, self.dm, m, kin, &mut self.data).is_err() {
             self.singular += 1;
+            finite.pose(Quantity::Force);
             return false;
         }
         if let Some(fm) = &mut self.feasibility {
             let o = dynamics::distribute(model, self.dm, kin, &mut self.data);
             fm.step(&self.dm.program, &o, t, sink);
-            fm.margins(&self.dm.program, &self.data.program, o.status.feasible(), t);
+            if !fm.margins(&self.dm.program, &self.data.program, o.status.feasible(), t) {
+                finite.pose(Quantity::CapacityMargin);
+            }
         }
         if let Some(h) = &mut self.hinges {
-            h.step_payload(self.dm, &self.data.external, m, t, sink);
+            if !h.step_payload(self.dm, &self.data.external, m, t, sink) {
+                finite.pose(Quantity::HingeReaction);
+            }
         }
         if let Some(f) = &mut self.feet {
-            f.step_feet(model, self.dm, &self.data.external, m, kin, t, sink);
+            if !f.step_feet(model, self.dm, &self.data.external, m, kin, t, sink) {
+                finite.pose(Quantity::SupportReaction);
+            }
         }
         for (i, &f) in self.data.forces.iter().enumerate() {
+            if !f.is_finite() {
+                finite.leg(i, Quantity::Force);
+            }
             let pk = &mut self.peaks[i];
             if f > pk[0].0 {
                 pk[0] = (f, t);
@@ -364,19 +387,25 @@ impl<'a> ForceMonitors<'a> {
             }
         }
         for (g, &p) in self.gas.iter_mut().zip(&self.data.gas_pressure) {
+            if !p.is_finite() {
+                finite.pose(Quantity::GasPressure);
+            }
             g.0 = g.0.min(p);
             g.1 = g.1.max(p);
         }
         for (i, v) in self.valves.iter_mut().enumerate() {
             if let Some((valve, tr, peak)) = v {
                 let r = valve.ratio(self.data.forces[i], kin.legs[i].rate);
+                if !r.is_finite() {
+                    finite.leg(i, Quantity::ValveFlow);
+                }
                 if r > peak.0 {
                     *peak = (r, t);
                 }
                 tr.step(t, r, r - 1.0, sink);
             }
         }
-        self.step_supply(model, kin, t, sink);
+        self.step_supply(model, kin, t, sink, finite);
         true
     }
 

@@ -42,6 +42,65 @@ pub enum ViolationKind {
     BaseSupports,
     /// The force solver could not decide (iteration or time limit, numerical trouble).
     SolverUndecided,
+    /// A monitored quantity could not be computed as a finite number (`quantity` says
+    /// which): the check cannot vouch for these samples, so they fail. Peak, limit and
+    /// excess are 0: there is no number to give.
+    NonFinite,
+}
+
+/// A quantity the check monitors, named when it comes out non-finite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum Quantity {
+    /// Leg length (and so stroke and direction).
+    Length,
+    /// Leg rate l'.
+    Rate,
+    /// Leg acceleration l''.
+    Acceleration,
+    /// Base or platform joint angle.
+    JointAngle,
+    /// Axial leg force, or the whole force system (no finite forces exist).
+    Force,
+    /// Gas-spring group pressure.
+    GasPressure,
+    /// Payload hinge reaction.
+    HingeReaction,
+    /// Floor reaction under the machine's feet.
+    SupportReaction,
+    /// Capacity margin of the force distribution.
+    CapacityMargin,
+    /// Valve flow ratio.
+    ValveFlow,
+    /// Hydraulic supply pressure.
+    SupplyPressure,
+}
+
+impl Quantity {
+    /// Every quantity, in declaration order (`code` indexes it).
+    pub const ALL: [Quantity; 11] = [
+        Quantity::Length,
+        Quantity::Rate,
+        Quantity::Acceleration,
+        Quantity::JointAngle,
+        Quantity::Force,
+        Quantity::GasPressure,
+        Quantity::HingeReaction,
+        Quantity::SupportReaction,
+        Quantity::CapacityMargin,
+        Quantity::ValveFlow,
+        Quantity::SupplyPressure,
+    ];
+
+    pub fn code(self) -> usize {
+        self as usize
+    }
+
+    /// The name the API gives it (`gas_pressure`).
+    pub fn label(self) -> &'static str {
+        self.into()
+    }
 }
 
 impl ViolationKind {
@@ -62,6 +121,7 @@ impl ViolationKind {
             ViolationKind::PayloadHinges => "payload_hinges",
             ViolationKind::BaseSupports => "base_supports",
             ViolationKind::SolverUndecided => "solver_undecided",
+            ViolationKind::NonFinite => "non_finite",
         }
     }
 }
@@ -100,6 +160,9 @@ pub struct Violation {
     /// at the peak, e.g. `leg 3 (B1) upper bound` or `hinge 2 friction cone`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub binding: Option<String>,
+    /// For `non_finite`: the quantity that could not be computed at the first such sample.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<Quantity>,
 }
 
 /// An interval being built.
@@ -151,6 +214,29 @@ pub struct MonitorInfo {
     pub limit_varies: bool,
 }
 
+impl MonitorInfo {
+    /// A monitor of `kind` with a constant `limit` in `unit` (scale 1), for leg `leg`
+    /// (0-based, with its name) or the whole pose.
+    pub fn new(
+        kind: ViolationKind,
+        leg: Option<(usize, &str)>,
+        limit: f64,
+        unit: &'static str,
+    ) -> Self {
+        Self {
+            kind,
+            leg: leg.map(|l| l.0 + 1),
+            leg_name: leg.map(|l| l.1.to_string()),
+            limit,
+            unit,
+            scale: 1.0,
+            hard_excess: None,
+            binding_names: None,
+            limit_varies: false,
+        }
+    }
+}
+
 /// One monitor's interval state.
 #[derive(Debug, Clone)]
 pub struct Tracker {
@@ -172,7 +258,9 @@ impl Tracker {
     /// `step`, remembering `code` (an index into `info.binding_names`) at the peak.
     #[inline]
     pub fn step_with(&mut self, t: f64, value: f64, excess: f64, code: usize, sink: &mut Sink) {
-        if excess > 0.0 {
+        // A non-finite value or excess is no number to report: the non-finite monitor
+        // fails that sample, and here it counts as a gap.
+        if excess > 0.0 && (value + excess).is_finite() {
             match &mut self.open {
                 Some(o) => {
                     o.last = t;
@@ -231,6 +319,9 @@ impl Tracker {
                 .as_ref()
                 .and_then(|n| n.get(o.peak_code))
                 .cloned(),
+            quantity: (i.kind == ViolationKind::NonFinite)
+                .then(|| Quantity::ALL.get(o.peak_code).copied())
+                .flatten(),
         });
     }
 }
@@ -270,6 +361,15 @@ mod tests {
         );
         assert!((a.excess - 0.5).abs() < 1e-15);
         assert_eq!(sink.kept[1].samples, 1);
+    }
+
+    /// The label is the API's own name (one source: serde and strum agree).
+    #[test]
+    fn quantity_labels_are_the_serde_names() {
+        for q in Quantity::ALL {
+            assert_eq!(serde_json::to_value(q).unwrap(), q.label());
+            assert_eq!(Quantity::ALL[q.code()], q);
+        }
     }
 
     #[test]

@@ -5,18 +5,18 @@
 //! interval closes; per sample it reuses the workspace.
 
 mod feasible;
+mod finite;
 mod forces;
 pub mod intervals;
 mod report;
 
-use std::time::Instant;
-
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::budget::Budget;
 use crate::conditioning::{self, ConditionTracker};
 use crate::dynamics::DynamicsModel;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::hinges::HingeModel;
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;
@@ -26,7 +26,7 @@ pub use feasible::{
     AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, SOLVER_SETTINGS, StatusCounts,
 };
 pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
-pub use intervals::{Violation, ViolationKind};
+pub use intervals::{Quantity, Violation, ViolationKind};
 pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
 
 use intervals::{MonitorInfo, Sink, Tracker};
@@ -86,10 +86,10 @@ impl Default for CheckOptions {
 }
 
 /// Limits a service puts on one check, besides the trajectory's own.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RunLimits {
-    /// Abandon the check past this instant.
-    pub deadline: Option<Instant>,
+    /// Abandon the check when this runs out.
+    pub budget: Budget,
     /// Most per-sample series rows.
     pub max_series_rows: usize,
 }
@@ -97,7 +97,7 @@ pub struct RunLimits {
 impl Default for RunLimits {
     fn default() -> Self {
         Self {
-            deadline: None,
+            budget: Budget::unlimited(),
             max_series_rows: 100_000,
         }
     }
@@ -145,6 +145,7 @@ pub struct CheckWorkspace {
     legs: Vec<LegMonitors>,
     stats: Vec<LegStats>,
     singularity: Tracker,
+    finite: finite::NonFiniteMonitor,
     sink: Sink,
 }
 
@@ -219,24 +220,21 @@ impl CheckWorkspace {
             cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
             legs,
             stats: vec![LegStats::default(); model.legs.len()],
-            singularity: Tracker::new(MonitorInfo {
-                kind: ViolationKind::Singularity,
-                leg: None,
-                leg_name: None,
-                limit: model.singularity_limit,
-                unit: "1",
-                scale: 1.0,
-                hard_excess: None,
-                binding_names: None,
-                limit_varies: false,
-            }),
+            singularity: Tracker::new(MonitorInfo::new(
+                ViolationKind::Singularity,
+                None,
+                model.singularity_limit,
+                "1",
+            )),
+            finite: finite::NonFiniteMonitor::new(model),
             sink: Sink::new(options.max_violations),
         }
     }
 }
 
-/// Samples between two looks at the deadline.
-const DEADLINE_STRIDE: usize = 1024;
+/// Samples between two looks at the budget: at most about 3 ms of work with every monitor
+/// and the force solver (under 40 us a sample), so an abandoned check stops promptly.
+const BUDGET_STRIDE: usize = 64;
 
 /// What a check with dynamics needs besides the platform: the dynamics model, and the
 /// payload's hinges and the base's feet when there are any.
@@ -282,17 +280,10 @@ pub fn run_with(
     let mut series = report::Series::plan(tr, options, limits)?;
     let mut ws = CheckWorkspace::new(model, options, unit);
     let mut forces = dynamics.map(|d| forces::ForceMonitors::new(model, d, options.feasibility));
-    let started = Instant::now();
     let mut kappa_max = (0.0f64, 0.0f64);
     for i in 0..tr.len() {
-        if i % DEADLINE_STRIDE == 0 {
-            if let Some(d) = limits.deadline {
-                if Instant::now() > d {
-                    return Err(Error::DeadlineExceeded {
-                        budget_s: (d - started).as_secs_f64().max(0.0),
-                    });
-                }
-            }
+        if i % BUDGET_STRIDE == 0 {
+            limits.budget.check()?;
         }
         let t = tr.time_s[i];
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
@@ -313,9 +304,10 @@ pub fn run_with(
         ws.singularity
             .step(t, kappa, kappa - model.singularity_limit, &mut ws.sink);
         let solved = match forces.as_mut() {
-            Some(f) => f.step(model, &m, &ws.kin, t, &mut ws.sink),
+            Some(f) => f.step(model, &m, &ws.kin, t, &mut ws.sink, &mut ws.finite),
             None => false,
         };
+        ws.finite.end_sample(t, &mut ws.sink);
         if wants_series {
             let f = forces
                 .as_ref()
@@ -341,6 +333,7 @@ pub fn run_with(
         }
     }
     ws.singularity.close(&mut ws.sink);
+    ws.finite.close(&mut ws.sink);
     let dynamics = forces.as_mut().map(|f| {
         f.close(&mut ws.sink);
         f.summary(model)
@@ -353,12 +346,14 @@ pub fn run_with(
 /// Feed every leg's monitors and extremes with the current kinematic state.
 #[inline]
 fn step_legs(model: &Platform, ws: &mut CheckWorkspace, t: f64) {
-    for ((leg, s), (lm, st)) in model
+    for (i, ((leg, s), (lm, st))) in model
         .legs
         .iter()
         .zip(&ws.kin.legs)
         .zip(ws.legs.iter_mut().zip(ws.stats.iter_mut()))
+        .enumerate()
     {
+        ws.finite.kinematics(i, s);
         let stroke = s.length - leg.min_length_m;
         let speed = s.rate.abs();
         let accel = s.acceleration.abs();

@@ -245,23 +245,26 @@ pub(super) fn build(
                     max.map(|a| a * angle_scale),
                 )
             };
+            // Extremes never set (no sample of this leg was finite: non_finite violations)
+            // are reported as 0, never as an infinity the JSON cannot carry.
+            let (stroke_min, stroke_max) = (or_zero(st.stroke_min.0), or_zero(st.stroke_max.0));
             LegSummary {
                 leg: i + 1,
                 name: leg.name.clone(),
                 actuated: leg.actuated,
                 stroke: StrokeUse {
-                    min_m: st.stroke_min.0,
+                    min_m: stroke_min,
                     min_time_s: st.stroke_min.1,
-                    max_m: st.stroke_max.0,
+                    max_m: stroke_max,
                     max_time_s: st.stroke_max.1,
                     usable_min_m: usable_min,
                     usable_max_m: usable_max,
-                    margin_retracted_m: st.stroke_min.0 - usable_min,
-                    margin_extended_m: usable_max - st.stroke_max.0,
+                    margin_retracted_m: stroke_min - usable_min,
+                    margin_extended_m: usable_max - stroke_max,
                 },
-                speed_m_s: Peak::new(st.speed.0, st.speed.1, Some(leg.max_speed_m_s)),
+                speed_m_s: Peak::new(st.speed.0.max(0.0), st.speed.1, Some(leg.max_speed_m_s)),
                 acceleration_m_s2: Peak::new(
-                    st.accel.0,
+                    st.accel.0.max(0.0),
                     st.accel.1,
                     Some(leg.max_acceleration_m_s2),
                 ),
@@ -306,6 +309,10 @@ pub(super) fn build(
     };
     report.summary = summary_line(&report);
     report
+}
+
+fn or_zero(x: f64) -> f64 {
+    if x.is_finite() { x } else { 0.0 }
 }
 
 /// "PASS: ..." or "FAIL: ...", with the tightest margin or the worst violations.

@@ -1,4 +1,5 @@
 use super::*;
+use crate::error::Error;
 use crate::kinematics::KinematicsData;
 use crate::presets;
 use crate::trajectory::analytic::{AnalyticTrajectory, DofMotion, Sinusoid};
@@ -279,7 +280,7 @@ fn a_past_deadline_stops_the_check() {
     let tr = Trajectory::from_input(&heave(0.1, 1.0, 10.0), model, &TrajectoryLimits::default())
         .unwrap();
     let limits = RunLimits {
-        deadline: Some(Instant::now()),
+        budget: Budget::from(std::time::Instant::now(), std::time::Duration::ZERO),
         ..Default::default()
     };
     std::thread::sleep(std::time::Duration::from_millis(2));
@@ -580,4 +581,89 @@ fn external_wrench_series_matches_constant_wrenches() {
         "{e}"
     );
     assert!(series.validate("s", 2).is_err());
+}
+
+/// A quantity that is not a number fails the check (it once passed: NaN compares false
+/// with every limit). The payload is built here past the validation that would refuse it,
+/// so the monitor itself is tested: NaN forces are `non_finite` violations on every leg,
+/// a NaN-only leg reports zero extremes, and nothing in the report is non-finite.
+#[test]
+fn non_finite_quantities_fail_the_check() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tr = Trajectory::from_input(&heave(0.05, 1.0, 1.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    let sane = run_loaded(model, &tr, &crate::dynamics::Body::NONE);
+    assert_eq!(sane.verdict, Verdict::Pass, "{}", sane.summary);
+    let nan = crate::dynamics::Body {
+        mass_kg: 1000.0,
+        com: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0),
+        ..crate::dynamics::Body::NONE
+    };
+    let r = run_loaded(model, &tr, &nan);
+    assert_eq!(r.verdict, Verdict::Fail, "{}", r.summary);
+    let nf: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::NonFinite)
+        .collect();
+    assert!(!nf.is_empty(), "{}", r.summary);
+    for v in &nf {
+        assert_eq!(v.quantity, Some(Quantity::Force), "{v:?}");
+        assert_eq!((v.start_s, v.samples), (0.0, tr.len()));
+        assert_eq!((v.peak, v.limit, v.excess), (0.0, 0.0, 0.0));
+    }
+    assert!(r.summary.contains("non_finite"), "{}", r.summary);
+    assert_eq!(crate::finite::first_non_finite(&r), None);
+
+    // One sample of NaN in the kinematic state: one interval of one sample, on its leg.
+    let mut tr2 = tr.clone();
+    tr2.q[500][2] = f64::NAN;
+    let r = run(
+        model,
+        &tr2,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(r.verdict, Verdict::Fail);
+    let nf: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::NonFinite)
+        .collect();
+    assert_eq!(nf.len(), model.legs.len(), "{:?}", r.violations);
+    assert!(
+        nf.iter()
+            .all(|v| v.samples == 1 && v.start_s == tr.time_s[500])
+    );
+    assert!(nf.iter().all(|v| v.quantity == Some(Quantity::Length)));
+    assert_eq!(crate::finite::first_non_finite(&r), None);
+}
+
+/// Every sample NaN: the extremes never set are 0 in the report, not infinities.
+#[test]
+fn a_check_of_nothing_finite_reports_no_infinity() {
+    let model = presets::get("flight-simulator").unwrap();
+    let mut tr =
+        Trajectory::from_input(&heave(0.05, 1.0, 0.1), model, &TrajectoryLimits::default())
+            .unwrap();
+    for q in &mut tr.q {
+        q[0] = f64::INFINITY;
+    }
+    let r = run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(r.verdict, Verdict::Fail);
+    assert_eq!(crate::finite::first_non_finite(&r), None, "{r:?}");
+    assert!(
+        r.legs
+            .iter()
+            .all(|l| l.stroke.min_m == 0.0 && l.stroke.max_m == 0.0)
+    );
 }

@@ -106,9 +106,9 @@ fn validate(d: &BodyDescription, path: &str, e: &mut Errors) -> Body {
         e.push(f("mass_kg"), "required (or give parts)");
         return Body::NONE;
     };
-    e.non_negative(&f("mass_kg"), mass);
+    e.non_negative_bounded(&f("mass_kg"), mass, crate::ceilings::MASS_KG, "kg");
     let com = d.com_m.unwrap_or([0.0; 3]);
-    e.finite3(&f("com_m"), com);
+    e.bounded3(&f("com_m"), com, crate::ceilings::POSITION_M, "m");
     let rows = d.inertia_kg_m2.unwrap_or([[0.0; 3]; 3]);
     let inertia = Matrix3::from_fn(|i, j| rows[i][j]);
     check_inertia(&inertia, d.inertia_kg_m2.is_some(), &f("inertia_kg_m2"), e);
@@ -122,8 +122,12 @@ fn validate(d: &BodyDescription, path: &str, e: &mut Errors) -> Body {
 /// Symmetric, positive definite, and physically realisable (each principal moment at most the
 /// sum of the other two).
 fn check_inertia(i: &Matrix3<f64>, given: bool, field: &str, e: &mut Errors) {
-    if !i.iter().all(|x| x.is_finite()) {
-        e.push(field, "every entry must be finite");
+    let ceiling = crate::ceilings::INERTIA_KG_M2;
+    if !i.iter().all(|x| x.is_finite() && x.abs() <= ceiling) {
+        e.push(
+            field,
+            format!("every entry must be finite and within +-{ceiling:e} kg m^2"),
+        );
         return;
     }
     if !given {

@@ -20,15 +20,17 @@ pub struct GasGroup {
 
 impl GasGroup {
     pub fn from_description(d: &GasGroupDescription, path: &str, e: &mut Errors) -> GasGroup {
-        e.positive(&format!("{path}.volume_m3"), d.volume_m3);
-        e.positive(&format!("{path}.pressure_pa"), d.pressure_pa);
-        e.positive(
-            &format!("{path}.polytropic_exponent"),
-            d.polytropic_exponent,
-        );
-        e.non_negative(
-            &format!("{path}.ambient_pressure_pa"),
+        use crate::ceilings as c;
+        let f = |x: &str| format!("{path}.{x}");
+        e.positive_bounded(&f("volume_m3"), d.volume_m3, c::VOLUME_M3, "m^3");
+        e.positive_bounded(&f("pressure_pa"), d.pressure_pa, c::PRESSURE_PA, "Pa");
+        // 1 (isothermal) to 5/3 (monatomic adiabatic) for real gases; 3 leaves room.
+        e.positive_bounded(&f("polytropic_exponent"), d.polytropic_exponent, 3.0, "");
+        e.non_negative_bounded(
+            &f("ambient_pressure_pa"),
             d.ambient_pressure_pa,
+            c::PRESSURE_PA,
+            "Pa",
         );
         GasGroup {
             name: d.name.clone(),

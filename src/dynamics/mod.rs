@@ -70,6 +70,26 @@ pub struct WrenchSeries {
     pub point_m: [f64; 3],
 }
 
+impl WrenchDescription {
+    /// Every component finite and within the ceilings (force, moment, position).
+    pub fn validate(&self, field: &str, e: &mut Errors) {
+        use crate::ceilings as c;
+        e.bounded3(&format!("{field}.force_n"), self.force_n, c::FORCE_N, "N");
+        e.bounded3(
+            &format!("{field}.moment_n_m"),
+            self.moment_n_m,
+            c::MOMENT_N_M,
+            "N m",
+        );
+        e.bounded3(
+            &format!("{field}.point_m"),
+            self.point_m,
+            c::POSITION_M,
+            "m",
+        );
+    }
+}
+
 impl WrenchSeries {
     /// Check lengths, order and values; at most `max` samples.
     pub fn validate(&self, field: &str, max: usize) -> Result<()> {
@@ -99,22 +119,35 @@ impl WrenchSeries {
                 ),
             );
         }
-        e.finite3(&format!("{field}.point_m"), self.point_m);
+        use crate::ceilings as c;
+        e.bounded3(
+            &format!("{field}.point_m"),
+            self.point_m,
+            c::POSITION_M,
+            "m",
+        );
         for (i, t) in self.time_s.iter().enumerate() {
-            if !t.is_finite() || (i > 0 && !(*t > self.time_s[i - 1])) {
-                e.push(
-                    format!("{field}.time_s[{i}]"),
-                    format!("times must be finite and strictly increasing, got {t}"),
-                );
+            let f = format!("{field}.time_s[{i}]");
+            if !e.bounded(&f, *t, c::TIME_S, "s") {
+                break;
+            }
+            if i > 0 && !(*t > self.time_s[i - 1]) {
+                e.push(f, format!("times must strictly increase, got {t}"));
                 break;
             }
         }
-        for (name, v) in [("force_n", &self.force_n), ("moment_n_m", &self.moment_n_m)] {
-            if let Some(i) = v.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
-                e.push(
-                    format!("{field}.{name}[{i}]"),
-                    "every component must be finite",
-                );
+        for (name, v, ceiling, unit) in [
+            ("force_n", &self.force_n, c::FORCE_N, "N"),
+            ("moment_n_m", &self.moment_n_m, c::MOMENT_N_M, "N m"),
+        ] {
+            // The first bad sample is enough to name.
+            let before = e.len();
+            for (i, x) in v.iter().enumerate() {
+                if !e.bounded3(&format!("{field}.{name}[{i}]"), *x, ceiling, unit)
+                    || e.len() > before
+                {
+                    break;
+                }
             }
         }
         e.finish(())
@@ -214,11 +247,13 @@ impl DynamicsModel {
         external: WrenchDescription,
     ) -> Result<Self> {
         let mut e = Errors::default();
-        e.non_negative("dynamics.gravity_m_s2", gravity_m_s2);
-        let w = &external;
-        e.finite3("dynamics.external_wrench.force_n", w.force_n);
-        e.finite3("dynamics.external_wrench.moment_n_m", w.moment_n_m);
-        e.finite3("dynamics.external_wrench.point_m", w.point_m);
+        e.non_negative_bounded(
+            "dynamics.gravity_m_s2",
+            gravity_m_s2,
+            crate::ceilings::GRAVITY_M_S2,
+            "m/s^2",
+        );
+        external.validate("dynamics.external_wrench", &mut e);
         let own = match &model.description.body {
             Some(d) => Body::from_description(d, "platform.body")?,
             None => Body::NONE,
@@ -270,21 +305,15 @@ impl DynamicsModel {
                 })
             })
             .collect();
+        // Validated with the platform.
         let friction = model
             .legs
             .iter()
-            .enumerate()
-            .map(|(i, l)| {
-                l.friction.as_ref().map(|f| {
-                    let p = format!("platform.legs[{i}].friction");
-                    e.non_negative(&format!("{p}.coulomb_n"), f.coulomb_n);
-                    e.non_negative(&format!("{p}.viscous_n_s_m"), f.viscous_n_s_m);
-                    e.positive(&format!("{p}.smoothing_m_s"), f.smoothing_m_s);
-                    Friction {
-                        coulomb_n: f.coulomb_n,
-                        viscous_n_s_m: f.viscous_n_s_m,
-                        smoothing_m_s: f.smoothing_m_s,
-                    }
+            .map(|l| {
+                l.friction.as_ref().map(|f| Friction {
+                    coulomb_n: f.coulomb_n,
+                    viscous_n_s_m: f.viscous_n_s_m,
+                    smoothing_m_s: f.smoothing_m_s,
                 })
             })
             .collect();
@@ -476,12 +505,19 @@ pub fn inverse(
             None => out.program.shift_bounds(&dm.program, k, fric),
         }
     }
-    out.program.least_squares(&dm.program).map_err(|_| {
-        Error::invalid(
-            "",
-            "the force system is singular at this pose: no finite actuator forces exist",
-        )
-    })?;
+    out.program
+        .least_squares(&dm.program)
+        .map_err(|status| match status {
+            crate::feasibility::Status::NonFinite => Error::invalid(
+                "",
+                "the forces at this state are not finite numbers: the motion, payload or \
+                 wrench is beyond what the computation can represent",
+            ),
+            _ => Error::invalid(
+                "",
+                "the force system is singular at this pose: no finite actuator forces exist",
+            ),
+        })?;
     read_forces(model, dm, kin, out);
     Ok(())
 }

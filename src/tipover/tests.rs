@@ -54,7 +54,7 @@ fn report(model: &Platform, kind: HingeKind, options: &TipoverOptions) -> Tipove
             feet: None,
         },
         options,
-        None,
+        &Budget::unlimited(),
     )
     .unwrap()
 }
@@ -168,7 +168,7 @@ fn bad_options_are_named() {
     };
     let e = format!(
         "{:?}",
-        limits(&model, Dynamics::of(&dm), &options, None).unwrap_err()
+        limits(&model, Dynamics::of(&dm), &options, &Budget::unlimited()).unwrap_err()
     );
     for f in [
         "tipover.directions",

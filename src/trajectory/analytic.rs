@@ -4,10 +4,12 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::budget::Budget;
+use crate::ceilings;
 use crate::error::{Error, Errors, FieldError, Result};
 use crate::pose::{Coords, DOF_NAMES};
 
-use super::TrajectoryLimits;
+use super::{Trajectory, TrajectoryLimits};
 
 /// Most sinusoids over all six DOF of one trajectory.
 pub const MAX_SINUSOIDS: usize = 64;
@@ -16,7 +18,10 @@ pub const MAX_SINUSOIDS: usize = 64;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AnalyticTrajectory {
-    /// Length of the trajectory (s); samples run from 0 to duration_s inclusive.
+    /// Length of the trajectory (s). Samples are at t = i / sample_rate_hz for i = 0, 1, ...
+    /// up to duration_s inclusive: the last sample is at duration_s when it is a whole number
+    /// of steps (to 1e-9 of a step), otherwise at the last step before it. At least two
+    /// samples: duration_s * sample_rate_hz >= 1.
     pub duration_s: f64,
     /// Sampling rate (Hz).
     pub sample_rate_hz: f64,
@@ -123,9 +128,12 @@ impl AnalyticTrajectory {
         ]
     }
 
-    /// Number of samples this trajectory makes: floor(duration * rate) + 1.
+    /// Number of samples this trajectory makes: floor(duration * rate) + 1, where a product
+    /// within 1e-9 below a whole number counts as that number (0.3 s at 10 Hz is 3 steps even
+    /// though 0.3 * 10 rounds to 2.9999999999999996).
     pub fn sample_count(&self) -> f64 {
-        (self.duration_s * self.sample_rate_hz).floor() + 1.0
+        let steps = self.duration_s * self.sample_rate_hz;
+        (steps + 1e-9).floor() + 1.0
     }
 
     /// Validate against the limits and sample it: offsets from neutral or absolute, SI.
@@ -133,17 +141,22 @@ impl AnalyticTrajectory {
         &self,
         angle_scale: f64,
         limits: &TrajectoryLimits,
-        time: &mut Vec<f64>,
-        q: &mut Vec<Coords>,
-        qd: &mut Vec<Coords>,
-        qdd: &mut Vec<Coords>,
+        budget: &Budget,
+        out: &mut Trajectory,
     ) -> Result<()> {
         let waves = self.validate(angle_scale, limits)?;
         let offsets: Coords = std::array::from_fn(|k| {
             self.dofs()[k].map_or(0.0, |d| d.offset) * if k >= 3 { angle_scale } else { 1.0 }
         });
         let n = self.sample_count() as usize;
-        let dt = 1.0 / self.sample_rate_hz;
+        let rate = self.sample_rate_hz;
+        let Trajectory {
+            time_s: time,
+            q,
+            qd,
+            qdd,
+            ..
+        } = out;
         for v in [&mut *q, &mut *qd, &mut *qdd] {
             v.clear();
             v.reserve(n);
@@ -151,7 +164,11 @@ impl AnalyticTrajectory {
         time.clear();
         time.reserve(n);
         for i in 0..n {
-            let t = i as f64 * dt;
+            if i % 4096 == 0 {
+                budget.check()?;
+            }
+            // i / rate, not i * (1 / rate): the last sample lands on duration_s exactly.
+            let t = i as f64 / rate;
             let (m, md, mdd) = self.soft_start.map_or((1.0, 0.0, 0.0), |s| s.multiplier(t));
             let (mut x, mut xd, mut xdd) = ([0.0; 6], [0.0; 6], [0.0; 6]);
             for k in 0..6 {
@@ -198,7 +215,7 @@ impl AnalyticTrajectory {
             );
         }
         if let Some(s) = &self.soft_start {
-            e.positive("soft_start.duration_s", s.duration_s);
+            e.positive_bounded("soft_start.duration_s", s.duration_s, ceilings::TIME_S, "s");
         }
         let total: usize = self
             .dofs()
@@ -219,16 +236,35 @@ impl AnalyticTrajectory {
             let Some(dof) = dof else { continue };
             let name = DOF_NAMES[k];
             let scale = if k >= 3 { angle_scale } else { 1.0 };
-            e.finite(&format!("{name}.offset"), dof.offset);
+            // Offsets and amplitudes: positions in m, angles in the angle unit (checked in SI).
+            let (ceiling, unit) = if k >= 3 {
+                (ceilings::ANGLE_RAD, "rad")
+            } else {
+                (ceilings::POSITION_M, "m")
+            };
+            e.bounded(&format!("{name}.offset"), dof.offset * scale, ceiling, unit);
             for (j, s) in dof.sinusoids.iter().enumerate() {
                 let f = |x: &str| format!("{name}.sinusoids[{j}].{x}");
-                e.finite(&f("amplitude"), s.amplitude);
-                e.finite(&f("phase"), s.phase);
+                e.bounded(&f("amplitude"), s.amplitude * scale, ceiling, unit);
+                e.bounded(
+                    &f("phase"),
+                    s.phase * angle_scale,
+                    ceilings::ANGLE_RAD,
+                    "rad",
+                );
+                let omega_max = ceilings::OMEGA_RAD_S;
                 let omega = match (s.frequency_hz, s.omega_rad_s) {
                     (Some(hz), None) => e
-                        .non_negative(&f("frequency_hz"), hz)
-                        .then_some(2.0 * std::f64::consts::PI * hz),
-                    (None, Some(w)) => e.non_negative(&f("omega_rad_s"), w).then_some(w),
+                        .non_negative_bounded(
+                            &f("frequency_hz"),
+                            hz,
+                            omega_max / std::f64::consts::TAU,
+                            "Hz",
+                        )
+                        .then_some(std::f64::consts::TAU * hz),
+                    (None, Some(w)) => e
+                        .non_negative_bounded(&f("omega_rad_s"), w, omega_max, "rad/s")
+                        .then_some(w),
                     _ => {
                         e.push(
                             f("frequency_hz"),
@@ -250,6 +286,16 @@ impl AnalyticTrajectory {
             return Err(err);
         }
         let n = self.sample_count();
+        if n < 2.0 {
+            return Err(Error::invalid(
+                "sample_rate_hz",
+                format!(
+                    "{} s at {} Hz is a single sample at t = 0: a check needs at least two \
+                     samples, so duration_s * sample_rate_hz must be at least 1",
+                    self.duration_s, self.sample_rate_hz
+                ),
+            ));
+        }
         if n > limits.max_samples as f64 {
             return Err(Error::TooLarge(FieldError::new(
                 "duration_s",
@@ -305,16 +351,21 @@ mod tests {
                 duration_s: 2.0,
                 shape,
             }));
-            let (mut t, mut q, mut qd, mut qdd) = (vec![], vec![], vec![], vec![]);
+            let mut out = Trajectory::default();
             tr.sample(
                 1f64.to_radians(),
                 &TrajectoryLimits::default(),
-                &mut t,
-                &mut q,
-                &mut qd,
-                &mut qdd,
+                &Budget::unlimited(),
+                &mut out,
             )
             .unwrap();
+            let Trajectory {
+                time_s: t,
+                q,
+                qd,
+                qdd,
+                ..
+            } = out;
             assert_eq!(t.len(), 4001);
             let h = 1e-3;
             for i in (1..t.len() - 1).filter(|&i| i != 2000) {
@@ -345,10 +396,8 @@ mod tests {
             .sample(
                 1.0,
                 &TrajectoryLimits::default(),
-                &mut vec![],
-                &mut vec![],
-                &mut vec![],
-                &mut vec![],
+                &Budget::unlimited(),
+                &mut Trajectory::default(),
             )
             .unwrap_err();
         assert!(matches!(err, Error::TooLarge(_)), "{err}");

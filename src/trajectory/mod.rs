@@ -10,6 +10,8 @@ mod transform;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::budget::Budget;
+use crate::ceilings;
 use crate::error::{Error, FieldError, Result};
 use crate::model::Platform;
 use crate::pose::{Coords, DOF_NAMES};
@@ -127,6 +129,17 @@ impl Trajectory {
         model: &Platform,
         limits: &TrajectoryLimits,
     ) -> Result<Self> {
+        Self::from_input_within(input, model, limits, &Budget::unlimited())
+    }
+
+    /// `from_input`, giving up when `budget` runs out (sampling 600 000 samples of 64
+    /// sinusoids takes most of a second).
+    pub fn from_input_within(
+        input: &TrajectoryInput,
+        model: &Platform,
+        limits: &TrajectoryLimits,
+        budget: &Budget,
+    ) -> Result<Self> {
         let scale = input.angle_unit.to_rad();
         let mut tr = Trajectory::default();
         match (&input.rows, &input.analytic) {
@@ -134,15 +147,8 @@ impl Trajectory {
                 tr.fill_from_rows(rows, scale, limits)?;
             }
             (None, Some(a)) => {
-                a.sample(
-                    scale,
-                    limits,
-                    &mut tr.time_s,
-                    &mut tr.q,
-                    &mut tr.qd,
-                    &mut tr.qdd,
-                )
-                .map_err(|e| e.within("analytic"))?;
+                a.sample(scale, limits, budget, &mut tr)
+                    .map_err(|e| e.within("analytic"))?;
                 tr.derivatives = Some(DerivativeSource::Analytic);
             }
             _ => {
@@ -165,6 +171,12 @@ impl Trajectory {
         let n = rows.len();
         if n == 0 {
             return Err(Error::invalid("rows", "the trajectory has no samples"));
+        }
+        if n == 1 {
+            return Err(Error::invalid(
+                "rows",
+                "one sample is a pose, not a trajectory: give at least two",
+            ));
         }
         if n > limits.max_samples {
             return Err(Error::TooLarge(FieldError::new(
@@ -189,14 +201,10 @@ impl Trajectory {
         let conv = |r: &[f64], off: usize| -> Coords {
             std::array::from_fn(|k| r[off + k] * if k >= 3 { scale } else { 1.0 })
         };
+        let ceilings = row_ceilings(w, scale);
         for i in 0..n {
             let r = rows.row(i);
-            if let Some(j) = r.iter().position(|x| !x.is_finite()) {
-                return Err(Error::invalid(
-                    format!("rows[{i}][{j}]"),
-                    format!("must be a finite number, got {}", r[j]),
-                ));
-            }
+            check_row(r, i, &ceilings)?;
             let t = r[0];
             if let Some(&prev) = self.time_s.last() {
                 if !(t > prev) {
@@ -205,6 +213,17 @@ impl Trajectory {
                         format!(
                             "time {t} s does not come after the previous sample's {prev} s; \
                              times must strictly increase"
+                        ),
+                    ));
+                }
+                if t - prev < ceilings::MIN_TIME_STEP_S {
+                    return Err(Error::invalid(
+                        format!("rows[{i}][0]"),
+                        format!(
+                            "time {t} s is {:e} s after the previous sample: samples closer \
+                             than {:e} s cannot be differentiated",
+                            t - prev,
+                            ceilings::MIN_TIME_STEP_S
                         ),
                     ));
                 }
@@ -320,6 +339,51 @@ impl Trajectory {
         }
         Ok(())
     }
+}
+
+/// The ceiling of column `j` of a row (SI, rad) and its unit: time, the six coordinates,
+/// then the six rates and the six accelerations.
+fn column_ceiling(j: usize) -> (f64, &'static str) {
+    use ceilings as c;
+    let angle = |k: usize| k >= 3;
+    match j {
+        0 => (c::TIME_S, "s"),
+        1..=6 if angle(j - 1) => (c::ANGLE_RAD, "rad"),
+        1..=6 => (c::POSITION_M, "m"),
+        7..=12 if angle(j - 7) => (c::ANGULAR_RATE_RAD_S, "rad/s"),
+        7..=12 => (c::SPEED_M_S, "m/s"),
+        _ if angle(j - 13) => (c::ANGULAR_ACCELERATION_RAD_S2, "rad/s^2"),
+        _ => (c::ACCELERATION_M_S2, "m/s^2"),
+    }
+}
+
+/// Each column's ceiling in the caller's units (`scale`: radians per angle unit), and the
+/// SI ceiling and unit for the message.
+fn row_ceilings(width: usize, scale: f64) -> Vec<(f64, f64, &'static str)> {
+    (0..width)
+        .map(|j| {
+            let (ceiling, unit) = column_ceiling(j);
+            let per = if unit.starts_with("rad") { scale } else { 1.0 };
+            (ceiling / per, ceiling, unit)
+        })
+        .collect()
+}
+
+/// Every number of row `i` finite and within its column's ceiling.
+#[inline]
+fn check_row(r: &[f64], i: usize, ceilings: &[(f64, f64, &'static str)]) -> Result<()> {
+    for (j, (&x, &(limit, si, unit))) in r.iter().zip(ceilings).enumerate() {
+        // `!(a <= b)` is true for NaN as well.
+        if !(x.abs() <= limit) {
+            let mut e = crate::error::Errors::default();
+            let field = format!("rows[{i}][{j}]");
+            if e.finite(&field, x) {
+                e.push(field, crate::error::beyond(x * si / limit, si, unit));
+            }
+            return Err(e.into_error().expect("pushed"));
+        }
+    }
+    Ok(())
 }
 
 /// "roll, pitch" for a universal pivot, and so on.

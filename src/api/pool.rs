@@ -1,0 +1,252 @@
+//! The CPU pool and the memory bound of the service. A request
+//! 1. waits for room for its body in the body budget (bytes held in memory, all requests
+//!    together), then reads it;
+//! 2. waits for a CPU worker, but never past its deadline (counted from its arrival);
+//! 3. runs on the blocking pool, holding the worker until the work has really stopped, with
+//!    a budget that ends at the deadline or as soon as the waiting future is dropped (the
+//!    timeout answered 503, or the client went away).
+//!
+//! So the pool size is a true bound on the cores in use, and memory is bounded by the body
+//! budget plus one parsed trajectory per worker.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use axum::body::{Body, Bytes};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
+
+use super::problem::Problem;
+use super::{ServiceConfig, ShutdownFlag, body};
+use crate::budget::{Budget, CancelOnDrop};
+use crate::error::Result;
+use crate::requests::Limits;
+
+/// Body budget permits are KiB (a semaphore counts at most 2^32 permits).
+const KIB: usize = 1024;
+
+/// Shared state of the handlers.
+#[derive(Clone)]
+pub struct AppState {
+    limits: Limits,
+    timeout: Duration,
+    max_body_bytes: usize,
+    cpu: Arc<Semaphore>,
+    cpu_workers: usize,
+    /// Requests waiting for a CPU worker.
+    waiting: Arc<AtomicUsize>,
+    body_kib: Arc<Semaphore>,
+    pub(crate) shutting_down: ShutdownFlag,
+}
+
+/// What `/readyz` reads.
+#[derive(Debug, Clone, Copy)]
+pub struct Load {
+    pub cpu_workers: usize,
+    pub busy: usize,
+    pub waiting: usize,
+    pub shutting_down: bool,
+}
+
+impl AppState {
+    pub fn new(config: &ServiceConfig) -> Self {
+        let workers = config.cpu_workers.max(1);
+        Self {
+            limits: config.limits.clone(),
+            timeout: config.request_timeout,
+            max_body_bytes: config.max_body_bytes,
+            cpu: Arc::new(Semaphore::new(workers)),
+            cpu_workers: workers,
+            waiting: Arc::new(AtomicUsize::new(0)),
+            body_kib: Arc::new(Semaphore::new(
+                config.max_buffered_body_bytes.max(config.max_body_bytes) / KIB + 1,
+            )),
+            shutting_down: Default::default(),
+        }
+    }
+
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    pub fn load(&self) -> Load {
+        Load {
+            cpu_workers: self.cpu_workers,
+            busy: self.cpu_workers - self.cpu.available_permits().min(self.cpu_workers),
+            waiting: self.waiting.load(Ordering::Relaxed),
+            shutting_down: self.shutting_down.load(Ordering::Relaxed),
+        }
+    }
+
+    fn deadline(&self, arrival: Instant) -> Instant {
+        arrival + self.timeout
+    }
+
+    /// Read the body within the body budget; the permit holds its room until dropped.
+    pub async fn read_body(
+        &self,
+        arrival: Instant,
+        headers: &HeaderMap,
+        body: Body,
+    ) -> std::result::Result<(Bytes, OwnedSemaphorePermit), Response> {
+        let declared = headers
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<usize>().ok());
+        let bytes = declared
+            .unwrap_or(self.max_body_bytes)
+            .min(self.max_body_bytes);
+        let kib = u32::try_from(bytes / KIB + 1).unwrap_or(u32::MAX);
+        let permit = tokio::time::timeout_at(
+            self.deadline(arrival).into(),
+            self.body_kib.clone().acquire_many_owned(kib),
+        )
+        .await
+        .map_err(|_| timed_out())?
+        .map_err(|_| shutting_down())?;
+        let bytes = axum::body::to_bytes(body, self.max_body_bytes)
+            .await
+            .map_err(|e| too_large_or_broken(&e))?;
+        Ok((bytes, permit))
+    }
+
+    /// Parse a JSON body into `R` and answer it with `call`, both on the CPU pool.
+    pub async fn run_json<R, T>(
+        &self,
+        arrival: Instant,
+        headers: HeaderMap,
+        body: Body,
+        call: fn(&R, &Limits) -> Result<T>,
+    ) -> Response
+    where
+        R: DeserializeOwned + 'static,
+        T: Serialize + Send + 'static,
+    {
+        let (bytes, room) = match self.read_body(arrival, &headers, body).await {
+            Ok(b) => b,
+            Err(r) => return r,
+        };
+        self.run_cpu(arrival, move |limits| {
+            let _room = room;
+            let req = body::json::<R>(&headers, &bytes)?;
+            drop(bytes);
+            Ok(call(&req, &limits)?)
+        })
+        .await
+    }
+
+    /// Run `f` on the blocking pool, at most `cpu_workers` at once, and answer with its value
+    /// as JSON (serialized on the pool too). `f` gets the limits with this request's budget.
+    pub async fn run_cpu<T, F>(&self, arrival: Instant, f: F) -> Response
+    where
+        T: Serialize + Send + 'static,
+        F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
+    {
+        let deadline = self.deadline(arrival);
+        self.waiting.fetch_add(1, Ordering::Relaxed);
+        let permit =
+            tokio::time::timeout_at(deadline.into(), self.cpu.clone().acquire_owned()).await;
+        self.waiting.fetch_sub(1, Ordering::Relaxed);
+        let permit = match permit {
+            Err(_) => return timed_out(),
+            Ok(Err(_)) => return shutting_down().into_response(),
+            Ok(Ok(p)) => p,
+        };
+        let (guard, flag) = CancelOnDrop::new();
+        let limits = Limits {
+            budget: Budget::from(arrival, self.timeout).with_cancel(flag),
+            ..self.limits.clone()
+        };
+        let task = tokio::task::spawn_blocking(move || {
+            // The worker is free only when the work is done (or has stopped), not when an
+            // answer left: the pool size bounds the cores in use.
+            let _permit = permit;
+            limits.budget.check().map_err(Problem::from)?;
+            let value = f(limits)?;
+            json_response(&value)
+        });
+        let out = task.await;
+        guard.disarm();
+        match out {
+            Ok(Ok(r)) => r,
+            Ok(Err(p)) => p.into_response(),
+            Err(join) => {
+                tracing::error!(error = %join, "computation panicked");
+                Problem::new(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    "internal",
+                    "the computation failed unexpectedly",
+                    vec![],
+                )
+                .into_response()
+            }
+        }
+    }
+}
+
+/// The value as a JSON answer, unless it holds a number JSON cannot carry (NaN or
+/// infinite): then a 422 naming where, never a `null` the schema does not allow.
+fn json_response<T: Serialize>(value: &T) -> std::result::Result<Response, Problem> {
+    if let Some(path) = crate::finite::first_non_finite(value) {
+        return Err(Problem::from(crate::error::Error::invalid(
+            path.clone(),
+            format!(
+                "the result at `{path}` is not a finite number: the input is beyond what the \
+                 computation can represent"
+            ),
+        )));
+    }
+    let bytes = serde_json::to_vec(value).map_err(Problem::from)?;
+    let mut res = (StatusCode::OK, Body::from(bytes)).into_response();
+    res.headers_mut().insert(
+        header::CONTENT_TYPE,
+        axum::http::HeaderValue::from_static("application/json"),
+    );
+    Ok(res)
+}
+
+fn timed_out() -> Response {
+    Problem::new(
+        StatusCode::SERVICE_UNAVAILABLE,
+        "timeout",
+        "the request did not finish within the service's time limit; send a shorter \
+         trajectory or retry later",
+        Vec::new(),
+    )
+    .into_response()
+}
+
+fn shutting_down() -> Response {
+    Problem::new(
+        StatusCode::SERVICE_UNAVAILABLE,
+        "shutting-down",
+        "the service is shutting down",
+        vec![],
+    )
+    .into_response()
+}
+
+fn too_large_or_broken(e: &axum::Error) -> Response {
+    let too_large =
+        std::error::Error::source(e).is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
+    if too_large {
+        return Problem::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "too-large",
+            "the request body is larger than the service's limit",
+            vec![],
+        )
+        .into_response();
+    }
+    Problem::new(
+        StatusCode::BAD_REQUEST,
+        "malformed-request",
+        format!("the request body could not be read: {e}"),
+        vec![],
+    )
+    .into_response()
+}
