@@ -3,7 +3,10 @@
 //! outside the timed loop; a second benchmark times sampling plus check, as a request does.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use std::borrow::Cow;
+
 use hexguard::check::{self, CheckOptions, RunLimits};
+use hexguard::machine::Machine;
 use hexguard::presets;
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
@@ -15,13 +18,14 @@ fn bench(c: &mut Criterion) {
     let input = tc1::input();
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
     let options = CheckOptions::default();
+    let kinematic = Machine::kinematic(Cow::Borrowed(model));
     let mut g = c.benchmark_group("kinematic_check_6x3_tc1_60s_1khz");
     g.throughput(Throughput::Elements(tr.len() as u64));
     g.sample_size(30);
     g.bench_function("check", |b| {
         b.iter(|| {
             let r = check::run(
-                model,
+                &kinematic,
                 &tr,
                 &options,
                 input.angle_unit,
@@ -36,7 +40,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
             check::run(
-                model,
+                &kinematic,
                 &tr,
                 &options,
                 input.angle_unit,
@@ -49,8 +53,8 @@ fn bench(c: &mut Criterion) {
 
     // The dynamic check: two-body legs, three gas springs on one reservoir, the 33 870 kg
     // top assembly; per sample the 6x6 force system is solved.
-    let body = hexguard::dynamics::Body::from_description(
-        &hexguard::dynamics::payloads::get("6x3-top-assembly")
+    let body = hexguard::model::Body::from_description(
+        &hexguard::presets::payloads::get("6x3-top-assembly")
             .unwrap()
             .body,
         "payload",
@@ -63,6 +67,7 @@ fn bench(c: &mut Criterion) {
         Default::default(),
     )
     .unwrap();
+    let loaded = Machine::with_dynamics(Cow::Borrowed(model), dm, None).unwrap();
     let mut g = c.benchmark_group("dynamic_check_6x3_tc1_60s_1khz");
     g.throughput(Throughput::Elements(tr.len() as u64));
     g.sample_size(30);
@@ -73,9 +78,8 @@ fn bench(c: &mut Criterion) {
     // Forces only; with capacities enforced it is `benches/feasibility.rs`.
     g.bench_function("check_with_forces", |b| {
         b.iter(|| {
-            let r = check::run_with(
-                model,
-                Some(hexguard::check::Dynamics::of(&dm)),
+            let r = check::run(
+                &loaded,
                 &tr,
                 &forces_only,
                 input.angle_unit,

@@ -9,7 +9,7 @@
 //! The per-solve latency distribution (median, p99) is `benches/solver_latency.rs`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hexguard::check::{self, CheckOptions, Dynamics, RunLimits};
+use hexguard::check::{self, CheckOptions, RunLimits};
 use hexguard::dynamics::{DynamicsModel, STANDARD_GRAVITY};
 use hexguard::hinges::HingeModel;
 use hexguard::presets;
@@ -44,7 +44,7 @@ fn checks(c: &mut Criterion) {
             vec![("with_feasibility", &full)],
         ),
     ] {
-        let dm = fixtures::top_assembly(platform);
+        let machine = fixtures::loaded(platform, fixtures::top_assembly(platform));
         let (tr, unit) = fixtures::tc1_on(platform);
         let mut g = c.benchmark_group(format!("feasibility_check_tc1_60s_1khz/{label}"));
         g.throughput(Throughput::Elements(tr.len() as u64));
@@ -52,15 +52,7 @@ fn checks(c: &mut Criterion) {
         for (name, opts) in cases {
             g.bench_function(name, |b| {
                 b.iter(|| {
-                    let r = check::run_with(
-                        platform,
-                        Some(Dynamics::of(&dm)),
-                        &tr,
-                        opts,
-                        unit,
-                        &RunLimits::default(),
-                    )
-                    .unwrap();
+                    let r = check::run(&machine, &tr, opts, unit, &RunLimits::default()).unwrap();
                     assert_eq!(r.samples, 60_001);
                     r
                 })
@@ -78,36 +70,26 @@ fn sweeps(c: &mut Criterion) {
     let cabin =
         DynamicsModel::new(fs, Some(&cabin_body), STANDARD_GRAVITY, Default::default()).unwrap();
     let hinges = HingeModel::new(
-        &hexguard::dynamics::payloads::get("flight-simulator-cabin")
+        &hexguard::presets::payloads::get("flight-simulator-cabin")
             .unwrap()
             .hinges,
         &cabin_body,
         "hinges",
     )
     .unwrap();
+    let cabin = hexguard::machine::Machine {
+        hinges: Some(hinges),
+        ..fixtures::loaded(fs, cabin)
+    };
     let six = presets::get("hexapod-6x3").unwrap();
-    let top = fixtures::top_assembly(six);
+    let top = fixtures::loaded(six, fixtures::top_assembly(six));
     let options = TipoverOptions::default();
+    let budget = hexguard::budget::Budget::unlimited();
     g.bench_function("flight_simulator_cabin_on_3_resting_hinges", |b| {
-        b.iter(|| {
-            let d = Dynamics {
-                model: &cabin,
-                hinges: Some(&hinges),
-                feet: None,
-            };
-            tipover::limits(fs, d, &options, &hexguard::budget::Budget::unlimited()).unwrap()
-        })
+        b.iter(|| tipover::limits(&cabin, &options, &budget).unwrap())
     });
     g.bench_function("hexapod_6x3_top_assembly", |b| {
-        b.iter(|| {
-            tipover::limits(
-                six,
-                Dynamics::of(&top),
-                &options,
-                &hexguard::budget::Budget::unlimited(),
-            )
-            .unwrap()
-        })
+        b.iter(|| tipover::limits(&top, &options, &budget).unwrap())
     });
     g.finish();
 }

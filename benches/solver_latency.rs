@@ -11,12 +11,13 @@
 
 use std::time::Instant;
 
-use hexguard::check::{self, CheckOptions, Dynamics};
+use hexguard::check::{self, CheckOptions};
+use hexguard::description::TrajectoryInput;
 use hexguard::dynamics::{self, DynamicsData, DynamicsModel, STANDARD_GRAVITY};
 use hexguard::kinematics::{self, KinematicsData};
 use hexguard::model::Platform;
 use hexguard::presets;
-use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
+use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 #[path = "support/fixtures.rs"]
 mod fixtures;
@@ -89,22 +90,14 @@ fn alternate(rounds: usize, runs: [&dyn Fn(); 2]) -> [Vec<f64>; 2] {
 
 fn ratio(name: &str, rounds: usize) {
     let p = presets::get(name).unwrap();
-    let dm = fixtures::top_assembly(p);
+    let machine = fixtures::loaded(p, fixtures::top_assembly(p));
     let (tr, unit) = fixtures::tc1_on(p);
     let run = |feasibility: bool| {
         let o = CheckOptions {
             feasibility,
             ..CheckOptions::default()
         };
-        let r = check::run_with(
-            p,
-            Some(Dynamics::of(&dm)),
-            &tr,
-            &o,
-            unit,
-            &Default::default(),
-        )
-        .unwrap();
+        let r = check::run(&machine, &tr, &o, unit, &Default::default()).unwrap();
         std::hint::black_box(r);
     };
     let t = alternate(rounds, [&|| run(false), &|| run(true)]);
@@ -127,7 +120,7 @@ fn hinges_ratio(rounds: usize) {
     let body = fixtures::payload("flight-simulator-cabin");
     let dm = DynamicsModel::new(p, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap();
     let hinges = hexguard::hinges::HingeModel::new(
-        &hexguard::dynamics::payloads::get("flight-simulator-cabin")
+        &hexguard::presets::payloads::get("flight-simulator-cabin")
             .unwrap()
             .hinges,
         &body,
@@ -143,15 +136,14 @@ fn hinges_ratio(rounds: usize) {
     )
     .unwrap();
     let tr = Trajectory::from_input(&input, p, &TrajectoryLimits::default()).unwrap();
-    let run = |h: Option<&hexguard::hinges::HingeModel>| {
-        let d = Dynamics {
-            model: &dm,
-            hinges: h,
-            feet: None,
-        };
-        let r = check::run_with(
-            p,
-            Some(d),
+    let bare = fixtures::loaded(p, dm);
+    let hinged = hexguard::machine::Machine {
+        hinges: Some(hinges),
+        ..bare.clone()
+    };
+    let run = |machine: &hexguard::machine::Machine| {
+        let r = check::run(
+            machine,
             &tr,
             &CheckOptions::default(),
             input.angle_unit,
@@ -160,7 +152,7 @@ fn hinges_ratio(rounds: usize) {
         .unwrap();
         std::hint::black_box(r);
     };
-    let t = alternate(rounds, [&|| run(None), &|| run(Some(&hinges))]);
+    let t = alternate(rounds, [&|| run(&bare), &|| run(&hinged)]);
     println!(
         "{:<32} without / with 3 resting hinges: min {:.1} / {:.1} ms (x{:.2}) for {} samples",
         "flight-simulator cabin",

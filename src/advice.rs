@@ -7,10 +7,11 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::check::{self, CheckOptions, Dynamics, Report, RunLimits, Verdict};
+use crate::check::{self, CheckOptions, CheckReport, RunLimits, Verdict};
+use crate::description::AngleUnit;
 use crate::error::Result;
-use crate::model::Platform;
-use crate::trajectory::{AngleUnit, Trajectory};
+use crate::machine::Machine;
+use crate::trajectory::Trajectory;
 
 /// Bisection stops when the amplitude bracket is this narrow.
 pub const AMPLITUDE_TOLERANCE: f64 = 1e-3;
@@ -52,8 +53,7 @@ pub struct Advice {
 }
 
 struct Runner<'a> {
-    model: &'a Platform,
-    dynamics: Option<Dynamics<'a>>,
+    machine: &'a Machine,
     options: CheckOptions,
     unit: AngleUnit,
     limits: RunLimits,
@@ -61,16 +61,9 @@ struct Runner<'a> {
 }
 
 impl Runner<'_> {
-    fn run(&mut self, tr: &Trajectory) -> Result<Report> {
+    fn run(&mut self, tr: &Trajectory) -> Result<CheckReport> {
         self.runs += 1;
-        check::run_with(
-            self.model,
-            self.dynamics,
-            tr,
-            &self.options,
-            self.unit,
-            &self.limits,
-        )
+        check::run(self.machine, tr, &self.options, self.unit, &self.limits)
     }
 
     fn passes(&mut self, tr: &Trajectory) -> Result<bool> {
@@ -79,19 +72,16 @@ impl Runner<'_> {
 }
 
 /// Advice for `tr`, which failed the check with `failed`.
-#[allow(clippy::too_many_arguments)]
 pub fn advise(
-    model: &Platform,
-    dynamics: Option<Dynamics>,
+    machine: &Machine,
     tr: &Trajectory,
-    failed: &Report,
+    failed: &CheckReport,
     options: &CheckOptions,
     unit: AngleUnit,
     limits: &RunLimits,
 ) -> Result<Advice> {
     let mut r = Runner {
-        model,
-        dynamics,
+        machine,
         options: CheckOptions {
             series_every: None,
             max_violations: usize::MAX,
@@ -106,7 +96,7 @@ pub fn advise(
         },
         runs: 0,
     };
-    let neutral = model.neutral;
+    let neutral = machine.platform.neutral;
     let amplitude_scale = if r.passes(&tr.scaled(&neutral, 0.0))? {
         let (mut lo, mut hi) = (0.0, 1.0);
         while hi - lo > AMPLITUDE_TOLERANCE {
@@ -158,7 +148,7 @@ fn stretch(r: &mut Runner, tr: &Trajectory) -> Result<Option<f64>> {
 }
 
 /// Violations that begin within `span` of the start.
-fn startup(report: &Report, t0: f64, span: f64) -> usize {
+fn startup(report: &CheckReport, t0: f64, span: f64) -> usize {
     report
         .violations
         .iter()
@@ -169,7 +159,7 @@ fn startup(report: &Report, t0: f64, span: f64) -> usize {
 fn soft(
     r: &mut Runner,
     tr: &Trajectory,
-    failed: &Report,
+    failed: &CheckReport,
     length_s: f64,
 ) -> Result<SoftStartAdvice> {
     let t0 = tr.time_s.first().copied().unwrap_or(0.0);
@@ -181,7 +171,7 @@ fn soft(
         startup(failed, t0, length)
     };
     let eased = if length > 0.0 {
-        tr.soft_started(&r.model.neutral, length)
+        tr.soft_started(&r.machine.platform.neutral, length)
     } else {
         tr.clone()
     };
@@ -232,8 +222,9 @@ fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> Str
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::description::TrajectoryInput;
     use crate::presets;
-    use crate::trajectory::{TrajectoryInput, TrajectoryLimits};
+    use crate::trajectory::TrajectoryLimits;
 
     fn heave(amplitude_m: f64, hz: f64) -> Trajectory {
         let input: TrajectoryInput = serde_json::from_value(serde_json::json!({
@@ -248,17 +239,18 @@ mod tests {
     #[test]
     fn amplitude_and_stretch_are_the_limits_the_check_itself_finds() {
         let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
         // 0.5 m heave at 1 Hz: speed 3.1 m/s per DOF, far over the legs' 0.8 m/s.
         let tr = heave(0.5, 1.0);
         let opts = CheckOptions::default();
         let lim = RunLimits::default();
-        let failed = check::run(model, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+        let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
         assert_eq!(failed.verdict, Verdict::Fail);
-        let a = advise(model, None, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
         let s = a.amplitude_scale.unwrap();
         let k = a.time_stretch.unwrap();
         let passes = |t: &Trajectory| {
-            check::run(model, t, &opts, AngleUnit::Deg, &lim)
+            check::run(&machine, t, &opts, AngleUnit::Deg, &lim)
                 .unwrap()
                 .verdict
                 == Verdict::Pass
@@ -276,13 +268,14 @@ mod tests {
     #[test]
     fn position_violations_cannot_be_slowed_away() {
         let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
         // 1.2 m heave: past the strokes whatever the speed.
         let tr = heave(1.2, 0.25);
         let opts = CheckOptions::default();
         let lim = RunLimits::default();
-        let failed = check::run(model, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+        let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
         assert_eq!(failed.verdict, Verdict::Fail);
-        let a = advise(model, None, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
         assert_eq!(a.time_stretch, None);
         assert!(a.amplitude_scale.unwrap() < 1.0);
     }

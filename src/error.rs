@@ -103,6 +103,12 @@ impl Error {
 
 pub type Result<T> = std::result::Result<T, Error>;
 
+impl From<FieldError> for Error {
+    fn from(e: FieldError) -> Self {
+        Error::Invalid(vec![e])
+    }
+}
+
 /// The reason for a value past its ceiling (`crate::ceilings`).
 pub(crate) fn beyond(value: f64, ceiling: f64, unit: &str) -> String {
     format!(

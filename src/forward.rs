@@ -27,9 +27,9 @@ pub struct ForwardSolution {
     pub residual_m: f64,
 }
 
-/// Solve for the pose whose leg lengths are `lengths`: one per leg, or one per actuated leg
-/// (then only those are matched). `start` is an absolute starting pose (default neutral).
-pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result<ForwardSolution> {
+/// The legs `lengths` are for (every leg, or the actuated ones), each length checked to lie
+/// in its leg's range.
+fn target_legs(model: &Platform, lengths: &[f64]) -> Result<Vec<usize>> {
     let legs: Vec<usize> = if lengths.len() == model.legs.len() {
         (0..model.legs.len()).collect()
     } else if lengths.len() == model.actuated.len() {
@@ -48,7 +48,7 @@ pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result
     };
     for (k, (&i, &l)) in legs.iter().zip(lengths).enumerate() {
         let leg = &model.legs[i];
-        if !l.is_finite() || l < leg.min_length_m || l > leg.max_length_m {
+        if !(l.is_finite() && leg.within_stroke(l)) {
             return Err(Error::invalid(
                 format!("lengths_m[{k}]"),
                 format!(
@@ -61,6 +61,13 @@ pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result
             ));
         }
     }
+    Ok(legs)
+}
+
+/// Solve for the pose whose leg lengths are `lengths`: one per leg, or one per actuated leg
+/// (then only those are matched). `start` is an absolute starting pose (default neutral).
+pub fn solve(model: &Platform, lengths: &[f64], start: Option<Coords>) -> Result<ForwardSolution> {
+    let legs = target_legs(model, lengths)?;
     let free: Vec<usize> = (0..6).filter(|&j| model.free_dofs()[j]).collect();
     let mut q = start.unwrap_or(model.neutral);
     let mut data = KinematicsData::new(model);

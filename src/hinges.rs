@@ -21,12 +21,13 @@
 //! measure is min_i theta_i: zero at the onset of tip-over, negative beyond.
 
 use nalgebra::{Matrix3, Vector3, Vector6};
-use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
-use crate::dynamics::{Body, WrenchDescription};
+use crate::description::{HingeDescription, HingeType, WrenchDescription};
+use crate::dynamics::{self, DynamicsModel};
 use crate::error::{Errors, Result};
-use crate::feasibility::{Cone, Constraint, ForceData, ForceProgram, Outcome, Unknown};
+use crate::feasibility::{Cone, Constraint, ForceData, ForceProgram, Outcome, Status, Unknown};
+use crate::kinematics::KinematicsData;
+use crate::model::{Body, Platform};
 use crate::pose::Motion;
 
 /// Most hinges of one payload.
@@ -43,59 +44,34 @@ pub enum HingeKind {
     Bipod { plane_normal_p: [f64; 3] },
 }
 
-/// The kind of a hinge, as a caller names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum HingeType {
-    /// Takes a force in any direction (up to `capacity_n`).
-    Bolted,
-    /// Pushes only, along `normal_p`, with friction `friction_coefficient` across it.
-    Resting,
-    /// Takes a force in the plane of its two struts only (`plane_normal_p`).
-    Bipod,
-}
-
-/// One hinge between the platform and the payload.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct HingeDescription {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub name: Option<String>,
-    /// Hinge point in P (m).
-    pub position_m: [f64; 3],
-    pub kind: HingeType,
-    /// Static friction coefficient (> 0) of a resting hinge.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub friction_coefficient: Option<f64>,
-    /// Normal of a bipod's strut plane, in P.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plane_normal_p: Option<[f64; 3]>,
-    /// Support normal in P, pointing into the payload (the direction the platform pushes).
-    /// Default +z of P.
-    #[serde(default = "up")]
-    pub normal_p: [f64; 3],
-    /// Largest reaction magnitude (N); absent: unlimited.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub capacity_n: Option<f64>,
+impl HingeKind {
+    /// The kind as a caller names it.
+    pub fn typ(self) -> HingeType {
+        match self {
+            HingeKind::Bolted => HingeType::Bolted,
+            HingeKind::Resting { .. } => HingeType::Resting,
+            HingeKind::Bipod { .. } => HingeType::Bipod,
+        }
+    }
 }
 
 impl HingeDescription {
     /// A hinge of a validated kind at `position_m` (for presets and tests).
     pub fn new(position_m: [f64; 3], kind: HingeKind) -> Self {
-        let (t, mu, plane) = match kind {
-            HingeKind::Bolted => (HingeType::Bolted, None, None),
+        let (mu, plane) = match kind {
+            HingeKind::Bolted => (None, None),
             HingeKind::Resting {
                 friction_coefficient,
-            } => (HingeType::Resting, Some(friction_coefficient), None),
-            HingeKind::Bipod { plane_normal_p } => (HingeType::Bipod, None, Some(plane_normal_p)),
+            } => (Some(friction_coefficient), None),
+            HingeKind::Bipod { plane_normal_p } => (None, Some(plane_normal_p)),
         };
         Self {
             name: None,
             position_m,
-            kind: t,
+            kind: kind.typ(),
             friction_coefficient: mu,
             plane_normal_p: plane,
-            normal_p: up(),
+            normal_p: crate::description::up(),
             capacity_n: None,
         }
     }
@@ -147,10 +123,6 @@ impl HingeDescription {
     }
 }
 
-fn up() -> [f64; 3] {
-    [0.0, 0.0, 1.0]
-}
-
 /// One validated hinge.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hinge {
@@ -177,6 +149,110 @@ pub struct HingeModel {
     /// Every hinge resting on one plane with one normal: the largest friction coefficient,
     /// for the quick infeasibility certificates of `decide`.
     pub planar_mu: Option<f64>,
+}
+
+/// One support checked under `f`; `None` when its directions are missing (errors pushed).
+/// Its `first` unknown is set when it joins a program (`add_unknowns`).
+fn hinge(d: &HingeDescription, name: String, f: &str, e: &mut Errors) -> Option<Hinge> {
+    use crate::ceilings as c;
+    e.bounded3(&format!("{f}.position_m"), d.position_m, c::POSITION_M, "m");
+    e.bounded3(&format!("{f}.normal_p"), d.normal_p, c::POSITION_M, "");
+    if d.name
+        .as_ref()
+        .is_some_and(|n| n.chars().count() > c::NAME_CHARS)
+    {
+        e.push(
+            format!("{f}.name"),
+            format!("longer than {} characters", c::NAME_CHARS),
+        );
+    }
+    let normal = nonzero(d.normal_p, &format!("{f}.normal_p"), e)?;
+    if let Some(cap) = d.capacity_n {
+        e.positive_bounded(&format!("{f}.capacity_n"), cap, c::FORCE_N, "N");
+    }
+    let kind = d.kind(f, e);
+    let (t1, t2) = tangents(&normal);
+    let basis = match kind {
+        HingeKind::Bolted => vec![t1, t2, normal],
+        HingeKind::Resting {
+            friction_coefficient: mu,
+        } => {
+            if !(mu.is_finite() && mu > 0.0 && mu <= c::FRICTION_COEFFICIENT) {
+                e.push(
+                    format!("{f}.friction_coefficient"),
+                    format!(
+                        "a resting hinge needs a friction coefficient > 0 and at most {}: a \
+                         frictionless one cannot hold any lateral load",
+                        c::FRICTION_COEFFICIENT
+                    ),
+                );
+            }
+            vec![t1, t2, normal]
+        }
+        HingeKind::Bipod { plane_normal_p } => {
+            e.bounded3(
+                &format!("{f}.plane_normal_p"),
+                plane_normal_p,
+                c::POSITION_M,
+                "",
+            );
+            let (a, b) = tangents(&nonzero(plane_normal_p, &format!("{f}.plane_normal_p"), e)?);
+            vec![a, b]
+        }
+    };
+    Some(Hinge {
+        name,
+        position: Vector3::from(d.position_m),
+        kind,
+        normal,
+        basis,
+        first: 0,
+    })
+}
+
+/// `v` as a unit vector, or an error when it is (numerically) zero.
+fn nonzero(v: [f64; 3], field: &str, e: &mut Errors) -> Option<Vector3<f64>> {
+    let v = Vector3::from(v);
+    if v.norm() > 1e-9 {
+        Some(v.normalize())
+    } else {
+        e.push(field, "must be a non-zero vector".to_string());
+        None
+    }
+}
+
+/// The hinge's unknowns (one per basis direction, weighted by the held weight, from
+/// `h.first` on), its friction cone when it rests and its capacity cone when it has one.
+fn add_unknowns(h: &mut Hinge, capacity: Option<f64>, weight: f64, p: &mut ForceProgram) {
+    let first = p.unknowns.len();
+    h.first = first;
+    for k in 0..h.basis.len() {
+        p.unknowns.push(Unknown {
+            name: format!("{} component {}", h.name, k + 1),
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+            weight,
+        });
+    }
+    if let HingeKind::Resting {
+        friction_coefficient,
+    } = h.kind
+    {
+        p.cones.push(Cone::Friction {
+            normal: first + 2,
+            tangents: [first, first + 1],
+            mu: friction_coefficient.max(1e-12),
+        });
+        p.cone_names.push(h.name.clone());
+    }
+    if let Some(cap) = capacity {
+        p.cones.push(Cone::Norm {
+            first,
+            len: h.basis.len(),
+            cap,
+        });
+        p.cone_names.push(h.name.clone());
+    }
 }
 
 /// Two unit vectors completing `n` to a right-handed frame (t1, t2, n).
@@ -219,129 +295,31 @@ impl HingeModel {
                 format!("{noun}s hold a body: give a payload with a positive mass"),
             );
         }
+        let weight = (payload.mass_kg * dynamics::STANDARD_GRAVITY).max(1.0);
+        let mut program = ForceProgram {
+            unknowns: Vec::new(),
+            cones: Vec::new(),
+            cone_names: Vec::new(),
+            length_m: 0.0,
+        };
         let mut hinges = Vec::new();
-        let mut unknowns = Vec::new();
-        let mut cones = Vec::new();
-        let mut cone_names = Vec::new();
-        let weight = (payload.mass_kg * crate::dynamics::STANDARD_GRAVITY).max(1.0);
         for (j, d) in desc.iter().enumerate() {
-            let f = format!("{field}[{j}]");
-            use crate::ceilings as c;
-            e.bounded3(&format!("{f}.position_m"), d.position_m, c::POSITION_M, "m");
-            e.bounded3(&format!("{f}.normal_p"), d.normal_p, c::POSITION_M, "");
-            if let Some(n) = &d.name {
-                if n.chars().count() > c::NAME_CHARS {
-                    e.push(
-                        format!("{f}.name"),
-                        format!("longer than {} characters", c::NAME_CHARS),
-                    );
-                }
-            }
-            let normal = Vector3::from(d.normal_p);
-            if !(normal.norm() > 1e-9) {
-                e.push(
-                    format!("{f}.normal_p"),
-                    "must be a non-zero vector".to_string(),
-                );
-                continue;
-            }
-            let normal = normal.normalize();
-            if let Some(cap) = d.capacity_n {
-                e.positive_bounded(&format!("{f}.capacity_n"), cap, c::FORCE_N, "N");
-            }
             let name = d
                 .name
                 .clone()
                 .unwrap_or_else(|| format!("{noun} {}", j + 1));
-            let (t1, t2) = tangents(&normal);
-            let kind = d.kind(&f, &mut e);
-            let basis = match kind {
-                HingeKind::Bolted => vec![t1, t2, normal],
-                HingeKind::Resting {
-                    friction_coefficient: mu,
-                } => {
-                    if !(mu.is_finite() && mu > 0.0 && mu <= c::FRICTION_COEFFICIENT) {
-                        e.push(
-                            format!("{f}.friction_coefficient"),
-                            format!(
-                                "a resting hinge needs a friction coefficient > 0 and at \
-                                 most {}: a frictionless one cannot hold any lateral load",
-                                c::FRICTION_COEFFICIENT
-                            ),
-                        );
-                    }
-                    vec![t1, t2, normal]
-                }
-                HingeKind::Bipod { plane_normal_p } => {
-                    e.bounded3(
-                        &format!("{f}.plane_normal_p"),
-                        plane_normal_p,
-                        c::POSITION_M,
-                        "",
-                    );
-                    let pn = Vector3::from(plane_normal_p);
-                    if !(pn.norm() > 1e-9) {
-                        e.push(
-                            format!("{f}.plane_normal_p"),
-                            "must be a non-zero vector".to_string(),
-                        );
-                        continue;
-                    }
-                    let pn = pn.normalize();
-                    let (a, b) = tangents(&pn);
-                    vec![a, b]
-                }
-            };
-            let first = unknowns.len();
-            for k in 0..basis.len() {
-                unknowns.push(Unknown {
-                    name: format!("{name} component {}", k + 1),
-                    lo: f64::NEG_INFINITY,
-                    hi: f64::INFINITY,
-                    weight,
-                });
+            if let Some(mut h) = hinge(d, name, &format!("{field}[{j}]"), &mut e) {
+                add_unknowns(&mut h, d.capacity_n, weight, &mut program);
+                hinges.push(h);
             }
-            if let HingeKind::Resting {
-                friction_coefficient,
-            } = kind
-            {
-                cones.push(Cone::Friction {
-                    normal: first + 2,
-                    tangents: [first, first + 1],
-                    mu: friction_coefficient.max(1e-12),
-                });
-                cone_names.push(name.clone());
-            }
-            if let Some(cap) = d.capacity_n {
-                cones.push(Cone::Norm {
-                    first,
-                    len: basis.len(),
-                    cap,
-                });
-                cone_names.push(name.clone());
-            }
-            hinges.push(Hinge {
-                name,
-                position: Vector3::from(d.position_m),
-                kind,
-                normal,
-                basis,
-                first,
-            });
         }
-        let spread = hinges
+        program.length_m = hinges
             .iter()
             .map(|h| (h.position - payload.com).norm())
             .fold(0.0, f64::max)
             .max(1e-3);
         let (support, support_normal) = support_polygon(&hinges);
-        let planar_mu = planar(&hinges, &support_normal, spread);
-        let program = ForceProgram {
-            unknowns,
-            cones,
-            cone_names,
-            length_m: spread,
-        };
+        let planar_mu = planar(&hinges, &support_normal, program.length_m);
         let model = HingeModel {
             payload: *payload,
             hinges,
@@ -484,30 +462,54 @@ impl HingeData {
     }
 }
 
-/// Solve the payload's hinge reactions at motion `m`; also the force-angle measure.
-pub fn reactions(
-    hm: &HingeModel,
-    gravity: &Vector3<f64>,
-    ext: &WrenchDescription,
-    m: &Motion,
-    out: &mut HingeData,
-) -> Outcome {
-    let w = crate::dynamics::body_wrench(&hm.payload, gravity, ext, m);
-    balance(hm, &w, &m.rotation, &hm.payload.com, out)
+/// What a set of supports must hold at one instant: the wrench (in B, at the origin of the
+/// supports' frame), that frame's attitude, and the held body's centre of mass in it (for the
+/// force-angle measure). The payload's hinges sit in P; the base's feet in B.
+#[derive(Debug, Clone, Copy)]
+pub struct Load {
+    pub wrench: Vector6<f64>,
+    pub frame: Matrix3<f64>,
+    pub com: Vector3<f64>,
 }
 
-/// Supports whose positions are given in a frame at attitude `r` (at the wrench's point)
-/// supplying the wrench `w` (in B); `com` (in that frame) is the supported body's centre of
-/// mass for the force-angle measure. The payload's hinges sit in P; the base's feet in B
-/// (r = 1). Reactions and the measure come out in that frame.
-pub fn balance(
-    hm: &HingeModel,
-    w: &Vector6<f64>,
-    r: &Matrix3<f64>,
-    com: &Vector3<f64>,
-    out: &mut HingeData,
-) -> Outcome {
-    let w = out.local(w, r);
+impl Load {
+    /// The payload on its hinges at motion `m` (its Newton-Euler wrench, at P's origin).
+    #[inline]
+    pub fn payload(
+        hm: &HingeModel,
+        gravity: &Vector3<f64>,
+        ext: &WrenchDescription,
+        m: &Motion,
+    ) -> Self {
+        Self {
+            wrench: dynamics::body_wrench(&hm.payload, gravity, ext, m),
+            frame: m.rotation,
+            com: hm.payload.com,
+        }
+    }
+
+    /// The whole machine on its feet (every body, at B's origin).
+    #[inline]
+    pub fn machine(
+        model: &Platform,
+        dm: &DynamicsModel,
+        ext: &WrenchDescription,
+        m: &Motion,
+        kin: &KinematicsData,
+    ) -> Self {
+        let (wrench, _, com) = dynamics::machine_wrench(model, dm, ext, m, kin);
+        Self {
+            wrench,
+            frame: Matrix3::identity(),
+            com,
+        }
+    }
+}
+
+/// The supports' reactions for `load` (in their own frame) and the force-angle measure.
+pub fn balance(hm: &HingeModel, load: &Load, out: &mut HingeData) -> Outcome {
+    let w = out.local(&load.wrench, &load.frame);
+    let com = &load.com;
     let o = out.program.solve(&hm.program);
     for (h, r) in hm.hinges.iter().zip(out.reactions.iter_mut()) {
         *r = h
@@ -547,17 +549,12 @@ fn certainly_infeasible(hm: &HingeModel, f: &Vector3<f64>, m: &Vector3<f64>) -> 
 }
 
 /// `balance` as a yes/no answer (`ForceData::decide`), without reactions or measure.
-pub fn decide(
-    hm: &HingeModel,
-    w: &Vector6<f64>,
-    r: &Matrix3<f64>,
-    out: &mut HingeData,
-) -> crate::feasibility::Status {
-    let w = out.local(w, r);
+pub fn decide(hm: &HingeModel, load: &Load, out: &mut HingeData) -> Status {
+    let w = out.local(&load.wrench, &load.frame);
     let f = Vector3::new(w[0], w[1], w[2]);
     let m = Vector3::new(w[3], w[4], w[5]);
     if certainly_infeasible(hm, &f, &m) {
-        return crate::feasibility::Status::Infeasible;
+        return Status::Infeasible;
     }
     out.program.decide(&hm.program)
 }

@@ -6,9 +6,8 @@
 use nalgebra::{Vector3, Vector6};
 
 use crate::conditioning;
-
-use crate::model::{Mobility, Platform};
-use crate::pose::Motion;
+use crate::model::{AngleExcess, Leg, Platform};
+use crate::pose::{Coords, Motion};
 
 /// The kinematic state of one leg.
 #[derive(Debug, Clone, Copy, Default)]
@@ -23,6 +22,11 @@ pub struct LegState {
     pub rate: f64,
     /// l''_i = u_i . (a + alpha x r_i + omega x (omega x r_i)) + (|v_pi|^2 - l'_i^2) / l_i (m/s^2).
     pub acceleration: f64,
+    /// v_pi = v + omega x r_i: the platform joint's velocity in B (m/s).
+    pub joint_velocity: Vector3<f64>,
+    /// a_pi = a + alpha x r_i + omega x (omega x r_i): the platform joint's acceleration in B
+    /// (m/s^2). With `joint_velocity` what the leg bodies' dynamics need.
+    pub joint_acceleration: Vector3<f64>,
     /// Cosine of the angle between the leg axis and the base joint's reference axis.
     pub cos_base: f64,
     /// Cosine of the angle between the leg axis and the platform joint's reference axis.
@@ -65,9 +69,79 @@ pub fn inverse(model: &Platform, m: &Motion, data: &mut KinematicsData) {
             unit: u,
             rate,
             acceleration,
+            joint_velocity: v_p,
+            joint_acceleration: a_p,
             cos_base: u.dot(&leg.base_joint.axis),
             cos_platform: u.dot(&(m.rotation * leg.platform_joint.axis)),
         };
+    }
+}
+
+/// A leg limit: its stroke at either end, its rates, its joint angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LegLimit {
+    StrokeRetracted,
+    StrokeExtended,
+    Speed,
+    Acceleration,
+    BaseJointAngle,
+    PlatformJointAngle,
+}
+
+/// How far one leg's state is past each of its limits (> 0 beyond): the one answer to "is
+/// this leg within its limits" for the check, the tip-over search and the kinematics calls.
+#[derive(Debug, Clone, Copy)]
+pub struct LegExcess {
+    /// l - min_length (m).
+    pub stroke_m: f64,
+    /// usable_min - stroke and stroke - usable_max (m).
+    pub retracted_m: f64,
+    pub extended_m: f64,
+    /// |l'| - max speed (m/s) and |l''| - max acceleration (m/s^2).
+    pub speed_m_s: f64,
+    pub acceleration_m_s2: f64,
+    /// The base and platform joint angles against their limits, when monitored.
+    pub base_angle: Option<AngleExcess>,
+    pub platform_angle: Option<AngleExcess>,
+}
+
+impl LegExcess {
+    /// The first quasi-static limit broken (stroke, joint angles), if any: what a pose at
+    /// rest must respect.
+    pub fn first_static(&self) -> Option<LegLimit> {
+        let beyond = |a: Option<AngleExcess>| a.is_some_and(|a| a.beyond);
+        if self.retracted_m > 0.0 {
+            Some(LegLimit::StrokeRetracted)
+        } else if self.extended_m > 0.0 {
+            Some(LegLimit::StrokeExtended)
+        } else if beyond(self.base_angle) {
+            Some(LegLimit::BaseJointAngle)
+        } else if beyond(self.platform_angle) {
+            Some(LegLimit::PlatformJointAngle)
+        } else {
+            None
+        }
+    }
+
+    /// Inside the usable stroke (margins kept).
+    pub fn within_usable_stroke(&self) -> bool {
+        self.retracted_m <= 0.0 && self.extended_m <= 0.0
+    }
+}
+
+/// `leg`'s excesses at state `s`.
+#[inline]
+pub fn leg_excess(leg: &Leg, s: &LegState) -> LegExcess {
+    let stroke = s.length - leg.min_length_m;
+    let (lo, hi) = leg.usable_stroke_m();
+    LegExcess {
+        stroke_m: stroke,
+        retracted_m: lo - stroke,
+        extended_m: stroke - hi,
+        speed_m_s: s.rate.abs() - leg.max_speed_m_s,
+        acceleration_m_s2: s.acceleration.abs() - leg.max_acceleration_m_s2,
+        base_angle: leg.base_joint.angle_excess(s.cos_base),
+        platform_angle: leg.platform_joint.angle_excess(s.cos_platform),
     }
 }
 
@@ -88,19 +162,17 @@ pub fn jacobian_row(s: &LegState) -> [f64; 6] {
 pub fn scaled_rows(model: &Platform, m: &Motion, data: &mut KinematicsData) {
     let inv_lc = 1.0 / model.characteristic_length_m;
     let legs = &data.legs;
-    match &model.mobility {
-        Mobility::Free => {
+    match model.mobility.pivot() {
+        None => {
             for (row, &i) in data.rows.iter_mut().zip(&model.actuated) {
                 let s = &legs[i];
                 let c = s.r.cross(&s.unit) * inv_lc;
                 *row = Vector6::new(s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z);
             }
         }
-        Mobility::Pivot {
-            center_platform, ..
-        } => {
+        Some((_, center_platform)) => {
             let rc = m.rotation * center_platform;
-            let (axes, n) = model.pivot_axes(m);
+            let (axes, n) = model.mobility.axes(m);
             for (row, &i) in data.rows.iter_mut().zip(&model.actuated) {
                 let s = &legs[i];
                 let c = (s.r - rc).cross(&s.unit) * inv_lc;
@@ -119,10 +191,17 @@ pub fn condition_number(model: &Platform, m: &Motion, data: &mut KinematicsData)
     conditioning::condition_number(&data.rows, model.free_count())
 }
 
+/// The scaled-Jacobian condition number at a pose at rest (absolute coordinates).
+pub fn condition_number_at(model: &Platform, q: &Coords) -> f64 {
+    let m = model.at_rest(q);
+    let mut d = KinematicsData::new(model);
+    inverse(model, &m, &mut d);
+    condition_number(model, &m, &mut d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pose::Coords;
     use crate::presets;
     use crate::test_support::smooth;
     use proptest::prelude::*;

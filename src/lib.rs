@@ -24,7 +24,7 @@ pub mod finite;
 pub mod forward;
 pub mod hinges;
 pub mod kinematics;
-pub mod layout;
+pub mod machine;
 pub mod model;
 pub mod pose;
 pub mod presets;
@@ -34,6 +34,7 @@ mod test_support;
 pub mod text;
 pub mod tipover;
 pub mod trajectory;
+pub mod validate;
 
 pub use error::{Error, FieldError, Result};
 pub use model::Platform;

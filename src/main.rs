@@ -11,12 +11,11 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hexguard::api::{self, ServiceConfig};
 use hexguard::check::{CheckOptions, Verdict};
-use hexguard::description::PlatformDescription;
+use hexguard::description::{AngleUnit, PlatformDescription, TrajectoryInput};
 use hexguard::requests::{
-    self, CheckRequest, DynamicsInput, Limits, PayloadRef, PlatformDetail, PlatformRef,
-    PlatformSummary,
+    self, CheckRequest, Limits, PayloadRef, PlatformDetail, PlatformRef, PlatformSummary,
 };
-use hexguard::trajectory::{self, AngleUnit, TrajectoryInput, TrajectoryLimits};
+use hexguard::trajectory::{self, TrajectoryLimits};
 use hexguard::{Error, presets, text};
 
 #[derive(Parser)]
@@ -372,28 +371,17 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
             Unit::Rad => AngleUnit::Rad,
         };
     }
-    Ok(CheckRequest {
-        platform,
-        trajectory,
-        options: CheckOptions {
-            series_every: args.series_every,
-            max_violations: args.max_violations,
-            ..CheckOptions::default()
-        },
-        dynamics: DynamicsInput {
-            payload: match &args.payload {
-                Some(p) if p.ends_with(".json") => Some(PayloadRef::Inline(from_json(
-                    &read(&PathBuf::from(p))?,
-                    "payload",
-                )?)),
-                Some(p) => Some(PayloadRef::Preset(p.clone())),
-                None => None,
-            },
-            gravity_m_s2: args.gravity_m_s2,
-            external_wrench: None,
-            ..DynamicsInput::default()
-        },
-    })
+    let payload = match &args.payload {
+        Some(p) if p.ends_with(".json") => Some(PayloadRef::Inline(from_json(
+            &read(&PathBuf::from(p))?,
+            "payload",
+        )?)),
+        Some(p) => Some(PayloadRef::Preset(p.clone())),
+        None => None,
+    };
+    Ok(CheckRequest::new(platform, trajectory)
+        .with_listing(args.max_violations, args.series_every)
+        .with_payload(payload, args.gravity_m_s2))
 }
 
 fn platforms(name: Option<&str>) -> ExitCode {

@@ -18,11 +18,14 @@ pub fn smooth(q0: &Coords, a: &Coords, w: &Coords, p: &Coords, t: f64) -> (Coord
 
 /// Three hinges on an equilateral triangle of inradius `r_in` (circumradius 2 r_in) around
 /// the origin, vertices at 0, 120 and 240 deg: one edge is parallel to y at x = -r_in.
-pub fn triangle(r_in: f64, kind: crate::hinges::HingeKind) -> Vec<crate::hinges::HingeDescription> {
+pub fn triangle(
+    r_in: f64,
+    kind: crate::hinges::HingeKind,
+) -> Vec<crate::description::HingeDescription> {
     (0..3)
         .map(|k| {
             let a = (k as f64 * 120.0f64).to_radians();
-            crate::hinges::HingeDescription::new(
+            crate::description::HingeDescription::new(
                 [2.0 * r_in * a.cos(), 2.0 * r_in * a.sin(), 0.0],
                 kind,
             )

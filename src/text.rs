@@ -2,136 +2,24 @@
 
 use std::fmt::Write;
 
-use crate::check::{FeasibilitySummary, HingeSummary, Report, StatusCounts};
+use crate::check::{DynamicsSummary, FeasibilitySummary, HingeSummary, StatusCounts};
 use crate::conditioning;
+use crate::requests::Report;
 use crate::tipover::{LimitStatus, TipoverReport};
 
-/// The report as a few aligned tables: summary, violations, legs, singularity.
+/// The report as a few aligned tables: summary, violations, legs, forces, feasibility,
+/// hinges, singularity, tip-over limits and advice.
 pub fn render(r: &Report) -> String {
     let mut s = String::new();
-    let u = r.angle_unit.label();
     let _ = writeln!(s, "{}", r.summary);
-    let _ = writeln!(
-        s,
-        "derivatives: {}",
-        serde_json::to_value(r.derivatives)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default()
-    );
+    let _ = writeln!(s, "derivatives: {}", <&str>::from(r.derivatives));
     for w in &r.warnings {
         let _ = writeln!(s, "warning: {w}");
     }
-    if !r.violations.is_empty() {
-        let _ = writeln!(
-            s,
-            "\nviolations ({} of {}):",
-            r.violations.len(),
-            r.violation_count
-        );
-        let _ = writeln!(
-            s,
-            "  {:<21} {:<6} {:>10} {:>10} {:>12} {:>10} {:>12} {:>12}  unit",
-            "kind", "leg", "start_s", "end_s", "peak", "peak_at_s", "limit", "excess"
-        );
-        for v in &r.violations {
-            let _ = writeln!(
-                s,
-                "  {:<21} {:<6} {:>10.3} {:>10.3} {:>12.5} {:>10.3} {:>12.5} {:>12.5}  {}{}",
-                v.kind.label(),
-                v.leg_name.as_deref().unwrap_or("-"),
-                v.start_s,
-                v.end_s,
-                v.peak,
-                v.peak_time_s,
-                v.limit,
-                v.excess,
-                v.unit,
-                if v.beyond_mechanical_end == Some(true) {
-                    "  (past the mechanical end stop)".to_string()
-                } else if let Some(q) = v.quantity {
-                    format!("  ({} not computable)", q.label())
-                } else {
-                    v.binding
-                        .as_deref()
-                        .map_or(String::new(), |b| format!("  ({b})"))
-                }
-            );
-        }
-    }
-    let _ = writeln!(s, "\nlegs:");
-    let _ = writeln!(
-        s,
-        "  {:<6} {:>21} {:>21} {:>17} {:>19} {:>19}",
-        "leg",
-        "stroke used [m]",
-        "usable [m]",
-        "speed / max [m/s]",
-        "accel / max [m/s^2]",
-        format!("joints base/top [{u}]")
-    );
-    for l in &r.legs {
-        let _ = writeln!(
-            s,
-            "  {:<6} {:>10.4}..{:<9.4} {:>10.4}..{:<9.4} {:>8.3} / {:<6.3} {:>9.3} / {:<7.3} {:>9.2} / {:<7.2}{}",
-            l.name,
-            l.stroke.min_m,
-            l.stroke.max_m,
-            l.stroke.usable_min_m,
-            l.stroke.usable_max_m,
-            l.speed_m_s.value,
-            l.speed_m_s.limit.unwrap_or(f64::NAN),
-            l.acceleration_m_s2.value,
-            l.acceleration_m_s2.limit.unwrap_or(f64::NAN),
-            l.base_joint_angle.value,
-            l.platform_joint_angle.value,
-            if l.actuated { "" } else { "  passive" }
-        );
-    }
+    violations(&mut s, r);
+    legs(&mut s, r);
     if let Some(d) = &r.dynamics {
-        let _ = writeln!(s, "\nforces (moving mass {:.1} kg):", d.moving_mass_kg);
-        let _ = writeln!(
-            s,
-            "  {:<6} {:>14} {:>10} {:>14} {:>10} {:>14} {:>14}",
-            "leg",
-            "max push [N]",
-            "at [s]",
-            "max pull [N]",
-            "at [s]",
-            "push cap [N]",
-            "pull cap [N]"
-        );
-        for l in &d.legs {
-            let cap = |c: Option<f64>| c.map_or("-".to_string(), |c| format!("{c:.0}"));
-            let _ = writeln!(
-                s,
-                "  {:<6} {:>14.1} {:>10.3} {:>14.1} {:>10.3} {:>14} {:>14}{}",
-                l.name,
-                l.max_push_n,
-                l.max_push_time_s,
-                l.max_pull_n,
-                l.max_pull_time_s,
-                cap(l.capacity_push_n),
-                cap(l.capacity_pull_n),
-                if l.actuated { "" } else { "  passive" }
-            );
-        }
-        for g in &d.gas {
-            let _ = writeln!(
-                s,
-                "  gas {}: {:.3} to {:.3} bar absolute",
-                g.group,
-                g.min_pressure_pa / 1e5,
-                g.max_pressure_pa / 1e5
-            );
-        }
-        if !d.massless_legs.is_empty() {
-            let _ = writeln!(
-                s,
-                "  massless legs (no mass data): {}",
-                d.massless_legs.join(", ")
-            );
-        }
+        forces(&mut s, d);
     }
     if let Some(f) = r.dynamics.as_ref().and_then(|d| d.feasibility.as_ref()) {
         feasibility(&mut s, f);
@@ -156,17 +44,125 @@ pub fn render(r: &Report) -> String {
     s
 }
 
+fn violations(s: &mut String, r: &Report) {
+    if r.violations.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\nviolations ({} of {}):",
+        r.violations.len(),
+        r.violation_count
+    );
+    let _ = writeln!(
+        s,
+        "  {:<21} {:<6} {:>10} {:>10} {:>12} {:>10} {:>12} {:>12}  unit",
+        "kind", "leg", "start_s", "end_s", "peak", "peak_at_s", "limit", "excess"
+    );
+    for v in &r.violations {
+        let note = if v.beyond_mechanical_end == Some(true) {
+            "  (past the mechanical end stop)".to_string()
+        } else if let Some(q) = v.quantity {
+            format!("  ({} not computable)", q.label())
+        } else {
+            v.binding
+                .as_deref()
+                .map_or(String::new(), |b| format!("  ({b})"))
+        };
+        let _ = writeln!(
+            s,
+            "  {:<21} {:<6} {:>10.3} {:>10.3} {:>12.5} {:>10.3} {:>12.5} {:>12.5}  {}{note}",
+            v.kind.label(),
+            v.leg_name.as_deref().unwrap_or("-"),
+            v.start_s,
+            v.end_s,
+            v.peak,
+            v.peak_time_s,
+            v.limit,
+            v.excess,
+            v.unit,
+        );
+    }
+}
+
+fn legs(s: &mut String, r: &Report) {
+    let _ = writeln!(s, "\nlegs:");
+    let _ = writeln!(
+        s,
+        "  {:<6} {:>21} {:>21} {:>17} {:>19} {:>19}",
+        "leg",
+        "stroke used [m]",
+        "usable [m]",
+        "speed / max [m/s]",
+        "accel / max [m/s^2]",
+        format!("joints base/top [{}]", r.angle_unit.label())
+    );
+    for l in &r.legs {
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>10.4}..{:<9.4} {:>10.4}..{:<9.4} {:>8.3} / {:<6.3} {:>9.3} / {:<7.3} {:>9.2} / {:<7.2}{}",
+            l.name,
+            l.stroke.min_m,
+            l.stroke.max_m,
+            l.stroke.usable_min_m,
+            l.stroke.usable_max_m,
+            l.speed_m_s.value,
+            l.speed_m_s.limit.unwrap_or(f64::NAN),
+            l.acceleration_m_s2.value,
+            l.acceleration_m_s2.limit.unwrap_or(f64::NAN),
+            l.base_joint_angle.value,
+            l.platform_joint_angle.value,
+            if l.actuated { "" } else { "  passive" }
+        );
+    }
+}
+
+fn forces(s: &mut String, d: &DynamicsSummary) {
+    let _ = writeln!(s, "\nforces (moving mass {:.1} kg):", d.moving_mass_kg);
+    let _ = writeln!(
+        s,
+        "  {:<6} {:>14} {:>10} {:>14} {:>10} {:>14} {:>14}",
+        "leg", "max push [N]", "at [s]", "max pull [N]", "at [s]", "push cap [N]", "pull cap [N]"
+    );
+    let cap = |c: Option<f64>| c.map_or("-".to_string(), |c| format!("{c:.0}"));
+    for l in &d.legs {
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>14.1} {:>10.3} {:>14.1} {:>10.3} {:>14} {:>14}{}",
+            l.name,
+            l.max_push_n,
+            l.max_push_time_s,
+            l.max_pull_n,
+            l.max_pull_time_s,
+            cap(l.capacity_push_n),
+            cap(l.capacity_pull_n),
+            if l.actuated { "" } else { "  passive" }
+        );
+    }
+    for g in &d.gas {
+        let _ = writeln!(
+            s,
+            "  gas {}: {:.3} to {:.3} bar absolute",
+            g.group,
+            g.min_pressure_pa / 1e5,
+            g.max_pressure_pa / 1e5
+        );
+    }
+    if !d.massless_legs.is_empty() {
+        let _ = writeln!(
+            s,
+            "  massless legs (no mass data): {}",
+            d.massless_legs.join(", ")
+        );
+    }
+}
+
 fn counts(c: &StatusCounts) -> String {
-    let v = serde_json::to_value(c).unwrap_or_default();
-    v.as_object()
-        .map(|o| {
-            o.iter()
-                .filter(|(_, n)| n.as_u64().unwrap_or(0) > 0)
-                .map(|(k, n)| format!("{k} {n}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        })
-        .unwrap_or_default()
+    c.nonzero()
+        .iter()
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn feasibility(s: &mut String, f: &FeasibilitySummary) {
@@ -203,7 +199,7 @@ fn hinges(s: &mut String, h: &HingeSummary) {
             s,
             "  {:<12} {:<8} {:>16.1} {:>10.3} {:>16.1} {:>10.3} {:>14}",
             u.name,
-            u.kind,
+            <&str>::from(u.kind),
             u.max_reaction_n,
             u.max_reaction_time_s,
             u.min_normal_n,

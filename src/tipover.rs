@@ -19,13 +19,104 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::budget::Budget;
-use crate::check::Dynamics;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::error::{Error, Errors, Result};
-use crate::hinges::{self, HingeData, HingeModel};
-use crate::kinematics::{self, KinematicsData};
+use crate::feasibility::Status;
+use crate::hinges::{self, HingeData, HingeModel, Load};
+use crate::kinematics::{self, KinematicsData, LegLimit};
+use crate::machine::Machine;
 use crate::model::{Mobility, Platform};
 use crate::pose::{Motion, euler_angles};
+
+/// Which body's supports give way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Held {
+    /// The payload on its hinges.
+    Payload,
+    /// The whole machine on its feet.
+    Machine,
+}
+
+impl Held {
+    fn prefix(self) -> &'static str {
+        match self {
+            Held::Payload => "",
+            Held::Machine => "machine on its feet: ",
+        }
+    }
+}
+
+/// What stops the balance at a tilt: the first limit broken. Its `Display` is the text the
+/// report gives in `binding`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Binding {
+    /// A leg leaves its usable stroke, or a joint its angle.
+    Leg { leg: String, limit: LegLimit },
+    /// The pose is too near a singularity.
+    Singularity { condition_number: f64, limit: f64 },
+    /// No finite actuator forces exist.
+    SingularForces,
+    /// The actuators cannot balance it: the force program's constraint with the largest
+    /// excess (a full solve).
+    Actuator { constraint: String },
+    /// The actuators cannot balance it (a yes/no decision, with its status).
+    Actuators(Status),
+    /// The force solver could not decide.
+    ForceSolver(Status),
+    /// A support gives way: lift-off, slip or overload (a full solve).
+    Support { held: Held, what: String },
+    /// The supports cannot hold it (a yes/no decision, with its status).
+    Supports { held: Held, status: Status },
+    /// The support solver could not decide.
+    SupportSolver { held: Held, status: Status },
+}
+
+impl Binding {
+    /// A solver that stopped undecided, not a limit.
+    pub fn is_solver(&self) -> bool {
+        matches!(
+            self,
+            Binding::ForceSolver(_) | Binding::SupportSolver { .. }
+        )
+    }
+}
+
+impl std::fmt::Display for Binding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Binding::Leg { leg, limit } => {
+                let what = match limit {
+                    LegLimit::StrokeRetracted => "stroke (retracted end)",
+                    LegLimit::StrokeExtended => "stroke (extended end)",
+                    LegLimit::Speed => "speed",
+                    LegLimit::Acceleration => "acceleration",
+                    LegLimit::BaseJointAngle => "base joint angle",
+                    LegLimit::PlatformJointAngle => "platform joint angle",
+                };
+                write!(f, "leg {leg} {what}")
+            }
+            Binding::Singularity {
+                condition_number,
+                limit,
+            } => write!(
+                f,
+                "singularity (condition number {} > {limit})",
+                crate::conditioning::format(*condition_number)
+            ),
+            Binding::SingularForces => f.write_str("singular force system"),
+            Binding::Actuator { constraint } => write!(f, "actuator force: {constraint}"),
+            Binding::Actuators(s) => write!(f, "actuator force ({})", s.label()),
+            Binding::ForceSolver(s) => write!(f, "force solver {}", s.label()),
+            Binding::Support { held, what } => write!(f, "{}{what}", held.prefix()),
+            Binding::Supports { held, status } => {
+                write!(f, "{}supports ({})", held.prefix(), status.label())
+            }
+            Binding::SupportSolver { held, status } => {
+                write!(f, "{}support solver {}", held.prefix(), status.label())
+            }
+        }
+    }
+}
 
 /// Bracketing step along a direction (deg).
 pub const STEP_DEG: f64 = 2.0;
@@ -139,48 +230,61 @@ pub struct Tipover<'a> {
     evaluations: usize,
 }
 
-impl<'a> Tipover<'a> {
-    pub fn new(model: &'a Platform, d: Dynamics<'a>, options: &TipoverOptions) -> Result<Self> {
-        let dm = d.model;
-        let mut e = Errors::default();
-        e.bounded("tipover.yaw_deg", options.yaw_deg, 360.0, "deg");
-        e.bounded3(
-            "tipover.acceleration_m_s2",
-            options.acceleration_m_s2,
-            crate::ceilings::ACCELERATION_M_S2,
-            "m/s^2",
+/// The options checked (the caller's fields under `tipover`).
+fn validate(model: &Platform, options: &TipoverOptions) -> Result<()> {
+    let mut e = Errors::default();
+    e.bounded("tipover.yaw_deg", options.yaw_deg, 360.0, "deg");
+    e.bounded3(
+        "tipover.acceleration_m_s2",
+        options.acceleration_m_s2,
+        crate::ceilings::ACCELERATION_M_S2,
+        "m/s^2",
+    );
+    if !(4..=360).contains(&options.directions) {
+        e.push(
+            "tipover.directions",
+            format!("must be 4 to 360, got {}", options.directions),
         );
-        if !(4..=360).contains(&options.directions) {
-            e.push(
-                "tipover.directions",
-                format!("must be 4 to 360, got {}", options.directions),
-            );
-        }
-        if !(options.max_tilt_deg > 0.0 && options.max_tilt_deg <= 89.0) {
-            e.push(
-                "tipover.max_tilt_deg",
-                format!("must be in (0, 89], got {}", options.max_tilt_deg),
-            );
-        }
-        let accel = Vector3::from(options.acceleration_m_s2);
-        if !matches!(model.mobility, Mobility::Free) && accel.norm() > 0.0 {
-            e.push(
-                "tipover.acceleration_m_s2",
-                "a pivoted platform cannot accelerate steadily: leave it zero",
-            );
-        }
-        e.finish(())?;
+    }
+    if !(options.max_tilt_deg > 0.0 && options.max_tilt_deg <= 89.0) {
+        e.push(
+            "tipover.max_tilt_deg",
+            format!("must be in (0, 89], got {}", options.max_tilt_deg),
+        );
+    }
+    if !matches!(model.mobility, Mobility::Free)
+        && Vector3::from(options.acceleration_m_s2).norm() > 0.0
+    {
+        e.push(
+            "tipover.acceleration_m_s2",
+            "a pivoted platform cannot accelerate steadily: leave it zero",
+        );
+    }
+    e.finish(())
+}
+
+impl<'a> Tipover<'a> {
+    /// The search for `machine` (which must have dynamics) with `options`.
+    pub fn new(machine: &'a Machine, options: &TipoverOptions) -> Result<Self> {
+        let model: &'a Platform = &machine.platform;
+        let dm = machine.dynamics.as_ref().ok_or_else(|| {
+            Error::invalid(
+                "dynamics.payload",
+                "tip-over limits need a payload (or a platform body) with mass",
+            )
+        })?;
+        validate(model, options)?;
         Ok(Self {
             model,
             dm,
-            hinges: d.hinges,
-            feet: d.feet,
+            hinges: machine.hinges.as_ref(),
+            feet: machine.feet.as_ref(),
             yaw: options.yaw_deg.to_radians(),
-            accel,
+            accel: Vector3::from(options.acceleration_m_s2),
             kin: KinematicsData::new(model),
             dyn_data: DynamicsData::new(model, dm),
-            hinge_data: d.hinges.map(HingeData::new),
-            feet_data: d.feet.map(HingeData::new),
+            hinge_data: machine.hinges.as_ref().map(HingeData::new),
+            feet_data: machine.feet.as_ref().map(HingeData::new),
             evaluations: 0,
         })
     }
@@ -193,23 +297,22 @@ impl<'a> Tipover<'a> {
         .matrix()
     }
 
-    /// The balance at one tilt: None when every limit holds, else the first broken one.
-    /// `detail`: name the binding constraint of an infeasible force program (a full solve
-    /// with its least excess); otherwise a yes/no decision names only the program.
-    pub fn evaluate(&mut self, phi: f64, theta: f64) -> Option<String> {
+    /// The balance at one tilt: None when every limit holds, else the first broken one,
+    /// named in detail (a full solve of an infeasible program, with its least excess).
+    pub fn evaluate(&mut self, phi: f64, theta: f64) -> Option<Binding> {
         self.evaluate_with(phi, theta, true)
     }
 
-    fn evaluate_with(&mut self, phi: f64, theta: f64, detail: bool) -> Option<String> {
+    /// `evaluate`; without `detail` a yes/no decision names only the program.
+    fn evaluate_with(&mut self, phi: f64, theta: f64, detail: bool) -> Option<Binding> {
         self.evaluations += 1;
         let model = self.model;
-        let r = self.rotation(phi, theta);
-        let [roll, pitch, yaw] = euler_angles(&r);
+        let [roll, pitch, yaw] = euler_angles(&self.rotation(phi, theta));
         let mut q = model.neutral;
         q[3] = roll;
         q[4] = pitch;
         q[5] = yaw;
-        let mut m: Motion = model.motion(&q, &[0.0; 6], &[0.0; 6]);
+        let mut m: Motion = model.at_rest(&q);
         m.acceleration += self.accel;
         kinematics::inverse(model, &m, &mut self.kin);
         if let Some(b) = self.kinematic_limit() {
@@ -217,112 +320,119 @@ impl<'a> Tipover<'a> {
         }
         let kappa = kinematics::condition_number(model, &m, &mut self.kin);
         if !(kappa <= model.singularity_limit) {
-            return Some(format!(
-                "singularity (condition number {} > {})",
-                crate::conditioning::format(kappa),
-                model.singularity_limit
-            ));
+            return Some(Binding::Singularity {
+                condition_number: kappa,
+                limit: model.singularity_limit,
+            });
         }
         if dynamics::inverse(model, self.dm, &m, &self.kin, &mut self.dyn_data).is_err() {
-            return Some("singular force system".into());
+            return Some(Binding::SingularForces);
         }
-        if detail {
-            let o = dynamics::distribute(model, self.dm, &self.kin, &mut self.dyn_data);
-            if !o.status.feasible() {
-                return Some(match o.binding {
-                    Some(c) if o.status.infeasible() => {
-                        format!("actuator force: {}", self.dm.program.describe(c))
-                    }
-                    _ => format!("force solver {}", o.status.label()),
-                });
-            }
-        } else {
-            let s = dynamics::decide(model, self.dm, &self.kin, &mut self.dyn_data);
-            if !s.feasible() {
-                return Some(format!("actuator force ({})", s.label()));
-            }
+        self.actuators(detail).or_else(|| self.supports(&m, detail))
+    }
+
+    /// The actuators' force distribution at the state `evaluate` set up.
+    fn actuators(&mut self, detail: bool) -> Option<Binding> {
+        let (model, dm) = (self.model, self.dm);
+        if !detail {
+            let s = dynamics::decide(model, dm, &self.kin, &mut self.dyn_data);
+            return (!s.feasible()).then_some(Binding::Actuators(s));
         }
+        let o = dynamics::distribute(model, dm, &self.kin, &mut self.dyn_data);
+        if o.status.feasible() {
+            return None;
+        }
+        Some(match o.binding {
+            Some(c) if o.status.infeasible() => Binding::Actuator {
+                constraint: dm.program.describe(c),
+            },
+            _ => Binding::ForceSolver(o.status),
+        })
+    }
+
+    /// The payload's hinges, then the machine's feet.
+    fn supports(&mut self, m: &Motion, detail: bool) -> Option<Binding> {
+        let (model, dm) = (self.model, self.dm);
         if let (Some(hm), Some(hd)) = (self.hinges, self.hinge_data.as_mut()) {
-            let w = dynamics::body_wrench(&hm.payload, &self.dm.gravity, &self.dm.external, &m);
-            if let Some(b) = support(hm, &w, &m.rotation, &hm.payload.com, hd, detail, "") {
+            let load = Load::payload(hm, &dm.gravity, &dm.external, m);
+            if let Some(b) = support(hm, &load, hd, detail, Held::Payload) {
                 return Some(b);
             }
         }
         if let (Some(feet), Some(fd)) = (self.feet, self.feet_data.as_mut()) {
-            let (w, _, com) =
-                dynamics::machine_wrench(model, self.dm, &self.dm.external, &m, &self.kin);
-            let b = support(
-                feet,
-                &w,
-                &Matrix3::identity(),
-                &com,
-                fd,
-                detail,
-                "machine on its feet: ",
-            );
-            if let Some(b) = b {
-                return Some(b);
-            }
+            let load = Load::machine(model, dm, &dm.external, m, &self.kin);
+            return support(feet, &load, fd, detail, Held::Machine);
         }
         None
     }
 
     /// The first leg outside its usable stroke or joint-angle limits.
-    fn kinematic_limit(&self) -> Option<String> {
-        for (leg, s) in self.model.legs.iter().zip(&self.kin.legs) {
-            let stroke = s.length - leg.min_length_m;
-            let (lo, hi) = leg.usable_stroke_m();
-            if stroke < lo {
-                return Some(format!("leg {} stroke (retracted end)", leg.name));
-            }
-            if stroke > hi {
-                return Some(format!("leg {} stroke (extended end)", leg.name));
-            }
-            for (joint, cos, what) in [
-                (&leg.base_joint, s.cos_base, "base"),
-                (&leg.platform_joint, s.cos_platform, "platform"),
-            ] {
-                if let Some(max) = joint.max_angle_rad {
-                    if cos < max.cos() {
-                        return Some(format!("leg {} {what} joint angle", leg.name));
-                    }
-                }
-            }
-        }
-        None
+    fn kinematic_limit(&self) -> Option<Binding> {
+        self.model
+            .legs
+            .iter()
+            .zip(&self.kin.legs)
+            .find_map(|(leg, s)| {
+                kinematics::leg_excess(leg, s)
+                    .first_static()
+                    .map(|limit| Binding::Leg {
+                        leg: leg.name.clone(),
+                        limit,
+                    })
+            })
     }
 
     /// The limit along direction `phi` (rad), given the level answer.
-    fn direction(&mut self, phi: f64, level: &Option<String>, max_tilt: f64) -> DirectionLimit {
+    fn direction(&mut self, phi: f64, level: &Option<Binding>, max_tilt: f64) -> DirectionLimit {
         let mut out = DirectionLimit {
             direction_deg: phi.to_degrees(),
             status: LimitStatus::InfeasibleLevel,
             limit_deg: None,
-            binding: level.clone(),
+            binding: level.as_ref().map(Binding::to_string),
             pair_reaction_angles_deg: None,
         };
         if level.is_some() {
             return out;
         }
-        let step = STEP_DEG.to_radians();
-        let (mut lo, mut hi) = (0.0, None);
-        let mut binding = None;
-        while hi.is_none() && lo < max_tilt {
-            let next = (lo + step).min(max_tilt);
-            match self.evaluate_with(phi, next, false) {
-                None => lo = next,
-                Some(b) => {
-                    hi = Some(next);
-                    binding = Some(b);
-                }
-            }
-        }
-        let Some(mut hi) = hi else {
+        let Some((lo, hi, coarse)) = self.bracket(phi, max_tilt) else {
             out.status = LimitStatus::NotReached;
             out.binding = None;
             return out;
         };
         let bracket_end = hi;
+        let (lo, hi) = self.bisect(phi, lo, hi);
+        // Name what binds just past the limit. Right at the boundary a solver may stop
+        // undecided (counted as lost): then the reason found at the bracket's end stands.
+        let binding = match self.evaluate(phi, hi) {
+            Some(b) if !b.is_solver() => Some(b),
+            _ => self.evaluate(phi, bracket_end).or(Some(coarse)),
+        };
+        // Leave the workspaces at the feasible side for the pair angles.
+        self.evaluate(phi, lo);
+        out.status = LimitStatus::Limited;
+        out.limit_deg = Some(lo.to_degrees());
+        out.binding = binding.as_ref().map(Binding::to_string);
+        out.pair_reaction_angles_deg = self.pair_angles(phi, lo);
+        out
+    }
+
+    /// The first infeasible tilt along `phi` by steps of `STEP_DEG`: (last feasible, first
+    /// infeasible, why), or None when feasible up to `max_tilt`.
+    fn bracket(&mut self, phi: f64, max_tilt: f64) -> Option<(f64, f64, Binding)> {
+        let step = STEP_DEG.to_radians();
+        let mut lo = 0.0;
+        while lo < max_tilt {
+            let next = (lo + step).min(max_tilt);
+            match self.evaluate_with(phi, next, false) {
+                None => lo = next,
+                Some(b) => return Some((lo, next, b)),
+            }
+        }
+        None
+    }
+
+    /// Bisection of [lo, hi] (feasible, infeasible) to `TOLERANCE_DEG`.
+    fn bisect(&mut self, phi: f64, mut lo: f64, mut hi: f64) -> (f64, f64) {
         while (hi - lo).to_degrees() > TOLERANCE_DEG {
             let mid = 0.5 * (lo + hi);
             match self.evaluate_with(phi, mid, false) {
@@ -330,24 +440,7 @@ impl<'a> Tipover<'a> {
                 Some(_) => hi = mid,
             }
         }
-        // Name what binds just past the limit. Right at the boundary a solver may stop
-        // undecided (counted as lost): then the reason found at the bracket's end stands.
-        let coarse = binding.take();
-        let named = self.evaluate_with(phi, hi, true);
-        binding = match named {
-            Some(b) if !b.contains("solver") => Some(b),
-            _ => match self.evaluate_with(phi, bracket_end, true) {
-                Some(b) => Some(b),
-                None => coarse,
-            },
-        };
-        // Leave the workspaces at the feasible side for the pair angles.
-        self.evaluate(phi, lo);
-        out.status = LimitStatus::Limited;
-        out.limit_deg = Some(lo.to_degrees());
-        out.binding = binding;
-        out.pair_reaction_angles_deg = self.pair_angles(phi, lo);
-        out
+        (lo, hi)
     }
 
     /// The paper's alpha, beta, gamma at the last evaluated pose (module doc).
@@ -424,30 +517,31 @@ impl<'a> Tipover<'a> {
     }
 }
 
-/// The supports' balance: None when they hold, else what gives way (`prefix` names the
-/// body: the payload's hinges or the machine's feet).
+/// The supports' balance: None when they hold, else what gives way.
 fn support(
     hm: &HingeModel,
-    w: &nalgebra::Vector6<f64>,
-    r: &Matrix3<f64>,
-    com: &Vector3<f64>,
+    load: &Load,
     d: &mut HingeData,
     detail: bool,
-    prefix: &str,
-) -> Option<String> {
+    held: Held,
+) -> Option<Binding> {
     if !detail {
-        let s = hinges::decide(hm, w, r, d);
-        return (!s.feasible()).then(|| format!("{prefix}supports ({})", s.label()));
+        let status = hinges::decide(hm, load, d);
+        return (!status.feasible()).then_some(Binding::Supports { held, status });
     }
-    let o = hinges::balance(hm, w, r, com, d);
+    let o = hinges::balance(hm, load, d);
     if o.status.feasible() {
         return None;
     }
     Some(match o.binding {
-        Some(c) if o.status.infeasible() => {
-            format!("{prefix}{}", hinges::describe(hm, c, &d.program.x))
-        }
-        _ => format!("{prefix}support solver {}", o.status.label()),
+        Some(c) if o.status.infeasible() => Binding::Support {
+            held,
+            what: hinges::describe(hm, c, &d.program.x),
+        },
+        _ => Binding::SupportSolver {
+            held,
+            status: o.status,
+        },
     })
 }
 
@@ -470,21 +564,23 @@ fn pairs(model: &Platform) -> Vec<(usize, usize)> {
     out
 }
 
-/// Tip-over limits of a platform with its dynamics and optional payload hinges and feet.
+/// Tip-over limits of a machine with its dynamics and optional payload hinges and feet.
 pub fn limits(
-    model: &Platform,
-    d: Dynamics,
+    machine: &Machine,
     options: &TipoverOptions,
     budget: &Budget,
 ) -> Result<TipoverReport> {
-    if d.model.body.mass_kg <= 0.0 {
+    if machine
+        .dynamics
+        .as_ref()
+        .is_none_or(|d| d.body.mass_kg <= 0.0)
+    {
         return Err(Error::invalid(
             "dynamics.payload",
             "tip-over limits need a payload (or a platform body) with mass",
         ));
     }
-    let mut t = Tipover::new(model, d, options)?;
-    t.run(options, budget)
+    Tipover::new(machine, options)?.run(options, budget)
 }
 
 #[cfg(test)]

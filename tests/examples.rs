@@ -1,18 +1,20 @@
 //! The papers' reference motions shipped under examples/ run on their platforms, and the
 //! verdicts are the ones the README reports.
 
-use hexguard::check::{self, CheckOptions, RunLimits, Verdict, ViolationKind};
+use hexguard::check::{self, CheckOptions, CheckReport, RunLimits, Verdict, ViolationKind};
+use hexguard::description::TrajectoryInput;
+use hexguard::machine::Machine;
 use hexguard::presets;
-use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
+use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
-fn run(preset: &str, file: &str) -> check::Report {
+fn run(preset: &str, file: &str) -> CheckReport {
     let text =
         std::fs::read_to_string(format!("{}/examples/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
     let input: TrajectoryInput = serde_json::from_str(&text).unwrap();
     let model = presets::get(preset).unwrap();
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
     check::run(
-        model,
+        &Machine::kinematic(std::borrow::Cow::Borrowed(model)),
         &tr,
         &CheckOptions::default(),
         input.angle_unit,

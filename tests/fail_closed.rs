@@ -575,7 +575,7 @@ mod huge_inputs {
             }
             let model = req.platform.resolve().unwrap();
             let tr = Trajectory::from_input(&req.trajectory, &model, &Default::default()).unwrap();
-            let dm = req.dynamics.model(&model, 1).unwrap().unwrap();
+            let dm = req.dynamics.model(&model, 1).unwrap();
             let mut kin = KinematicsData::new(&model);
             let mut out = DynamicsData::new(&model, &dm);
             for i in 0..tr.len() {

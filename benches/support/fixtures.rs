@@ -1,10 +1,13 @@
 //! Models and trajectories shared by the feasibility benchmarks.
 #![allow(dead_code)] // each benchmark uses a part
 
-use hexguard::description::ActuatorDescription;
-use hexguard::dynamics::{Body, DynamicsModel, STANDARD_GRAVITY, payloads};
-use hexguard::model::Platform;
-use hexguard::presets;
+use std::borrow::Cow;
+
+use hexguard::description::{ActuatorDescription, AngleUnit};
+use hexguard::dynamics::{DynamicsModel, STANDARD_GRAVITY};
+use hexguard::machine::Machine;
+use hexguard::model::{Body, Platform};
+use hexguard::presets::{self, payloads};
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 #[allow(dead_code)]
@@ -26,6 +29,11 @@ pub fn top_assembly(platform: &Platform) -> DynamicsModel {
     .unwrap()
 }
 
+/// `platform` with `dm`, its dynamics (no hinges).
+pub fn loaded(platform: &Platform, dm: DynamicsModel) -> Machine {
+    Machine::with_dynamics(Cow::Owned(platform.clone()), dm, None).unwrap()
+}
+
 /// The driven-pneumatics 6x3 whose pneumatic legs may only pull (push capacity 0): the
 /// least-squares split has them push at every sample of TC1, so a bound is active at every
 /// sample and clarabel runs at every sample, while a distribution within the limits exists
@@ -44,7 +52,7 @@ pub fn pull_only_pneumatics() -> Platform {
 }
 
 /// TC1 (60 s at 1 kHz) on `platform`.
-pub fn tc1_on(platform: &Platform) -> (Trajectory, hexguard::trajectory::AngleUnit) {
+pub fn tc1_on(platform: &Platform) -> (Trajectory, AngleUnit) {
     let input = tc1::input();
     let tr = Trajectory::from_input(&input, platform, &TrajectoryLimits::default()).unwrap();
     (tr, input.angle_unit)

@@ -1,8 +1,9 @@
 //! TC1 of the 6x3 report, 60 s at 1 kHz, as the request bodies a motion console would send:
 //! shared by the parse benchmark and the load example (`#[path]`-included by both).
 
+use hexguard::description::TrajectoryInput;
 use hexguard::presets;
-use hexguard::trajectory::{Trajectory, TrajectoryInput, TrajectoryLimits};
+use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 /// The analytic TC1 definition of `examples/tc1.json`.
 pub fn input() -> TrajectoryInput {

@@ -11,14 +11,15 @@ use utoipa::{IntoParams, ToSchema};
 use super::body::{self, media_type};
 use super::problem::Problem;
 use super::{AppState, Arrival};
-use crate::check::{CheckOptions, Report};
+use crate::check::CheckOptions;
+use crate::description::{AngleUnit, TrajectoryInput};
 use crate::presets;
 use crate::requests::{
-    self, CheckRequest, DynamicsInput, DynamicsRequest, DynamicsResponse, FeasibilityResponse,
-    ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef,
-    PlatformDetail, PlatformRef, PlatformSummary, TipoverRequest, TipoverResponse,
+    self, CheckRequest, DynamicsRequest, DynamicsResponse, FeasibilityResponse, ForwardRequest,
+    ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
+    PlatformRef, PlatformSummary, Report, TipoverRequest, TipoverResponse,
 };
-use crate::trajectory::{self, AngleUnit, TrajectoryInput};
+use crate::trajectory;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
@@ -202,27 +203,19 @@ fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest
     })?;
     let rows = trajectory::csv::parse(bytes, &limits.trajectory)
         .map_err(|e| Problem::from(e.within("trajectory")))?;
-    let defaults = CheckOptions::default();
-    Ok(CheckRequest {
-        platform: PlatformRef::Preset(platform),
-        trajectory: TrajectoryInput {
-            absolute: q.absolute,
-            angle_unit: q.angle_unit,
-            rows: Some(rows),
-            analytic: None,
-        },
-        options: CheckOptions {
-            series_every: q.series_every,
-            max_violations: q.max_violations.unwrap_or(defaults.max_violations),
-            ..defaults
-        },
-        dynamics: DynamicsInput {
-            payload: q.payload.map(PayloadRef::Preset),
-            gravity_m_s2: q.gravity_m_s2,
-            external_wrench: None,
-            ..DynamicsInput::default()
-        },
-    })
+    let trajectory = TrajectoryInput {
+        absolute: q.absolute,
+        angle_unit: q.angle_unit,
+        rows: Some(rows),
+        analytic: None,
+    };
+    Ok(CheckRequest::new(PlatformRef::Preset(platform), trajectory)
+        .with_listing(
+            q.max_violations
+                .unwrap_or(CheckOptions::default().max_violations),
+            q.series_every,
+        )
+        .with_payload(q.payload.map(PayloadRef::Preset), q.gravity_m_s2))
 }
 
 /// Inverse kinematics of one pose or a batch.

@@ -8,19 +8,10 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
-use nalgebra::{Matrix3, Vector3, Vector6};
-
-use crate::dynamics::{self, DynamicsModel, WrenchDescription};
-use crate::feasibility::{AXES, ForceData, ForceProgram, Outcome, Status};
-use crate::hinges::{self, HingeData, HingeKind, HingeModel};
-use crate::kinematics::KinematicsData;
-use crate::model::Platform;
-use crate::pose::Motion;
-
-/// clarabel's fixed settings, as the report states them.
-pub const SOLVER_SETTINGS: &str = "clarabel 0.11, presolve off, at most 100 iterations and \
-     50 ms per solve, default tolerances (1e-8); called only where the least-squares forces \
-     break a bound of a redundant system";
+use crate::description::HingeType;
+use crate::dynamics::hydraulics::UNBOUNDED_RATIO;
+use crate::feasibility::{AXES, ForceData, ForceProgram, Outcome, SOLVER_SETTINGS, Status};
+use crate::hinges::{self, HingeData, HingeKind, HingeModel, Load};
 
 /// Samples per outcome of the force program.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, ToSchema)]
@@ -48,21 +39,46 @@ pub struct StatusCounts {
 }
 
 impl StatusCounts {
-    fn from_array(c: &[usize; Status::COUNT]) -> Self {
-        Self {
-            direct: c[0],
-            least_squares: c[1],
-            feasible: c[2],
-            solved: c[3],
-            almost_solved: c[4],
-            infeasible: c[5],
-            almost_infeasible: c[6],
-            max_iterations: c[7],
-            max_time: c[8],
-            numerical_error: c[9],
-            singular: c[10],
-            non_finite: c[11],
-        }
+    /// Count one sample of `status`.
+    #[inline]
+    pub fn add(&mut self, status: Status) {
+        let n = match status {
+            Status::Direct => &mut self.direct,
+            Status::LeastSquares => &mut self.least_squares,
+            Status::Feasible => &mut self.feasible,
+            Status::Solved => &mut self.solved,
+            Status::AlmostSolved => &mut self.almost_solved,
+            Status::Infeasible => &mut self.infeasible,
+            Status::AlmostInfeasible => &mut self.almost_infeasible,
+            Status::MaxIterations => &mut self.max_iterations,
+            Status::MaxTime => &mut self.max_time,
+            Status::NumericalError => &mut self.numerical_error,
+            Status::Singular => &mut self.singular,
+            Status::NonFinite => &mut self.non_finite,
+        };
+        *n += 1;
+    }
+
+    /// (label, count) of every status with samples, in declaration order.
+    pub fn nonzero(&self) -> Vec<(&'static str, usize)> {
+        [
+            (Status::Direct, self.direct),
+            (Status::LeastSquares, self.least_squares),
+            (Status::Feasible, self.feasible),
+            (Status::Solved, self.solved),
+            (Status::AlmostSolved, self.almost_solved),
+            (Status::Infeasible, self.infeasible),
+            (Status::AlmostInfeasible, self.almost_infeasible),
+            (Status::MaxIterations, self.max_iterations),
+            (Status::MaxTime, self.max_time),
+            (Status::NumericalError, self.numerical_error),
+            (Status::Singular, self.singular),
+            (Status::NonFinite, self.non_finite),
+        ]
+        .into_iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(s, n)| (s.label(), n))
+        .collect()
     }
 
     /// Samples the program could not decide.
@@ -104,7 +120,7 @@ pub struct FeasibilitySummary {
 
 /// Feeds on every solved sample of a program.
 pub(super) struct FeasibilityMonitor {
-    counts: [usize; Status::COUNT],
+    counts: StatusCounts,
     solver_calls: usize,
     infeasible: Tracker,
     undecided: Tracker,
@@ -120,7 +136,7 @@ impl FeasibilityMonitor {
             ..MonitorInfo::new(kind, None, 0.0, "N")
         };
         Self {
-            counts: [0; Status::COUNT],
+            counts: StatusCounts::default(),
             solver_calls: 0,
             infeasible: Tracker::new(info(kind)),
             undecided: Tracker::new(info(ViolationKind::SolverUndecided)),
@@ -132,7 +148,7 @@ impl FeasibilityMonitor {
     /// Record one sample's outcome.
     #[inline]
     pub fn step(&mut self, p: &ForceProgram, o: &Outcome, t: f64, sink: &mut Sink) {
-        self.counts[o.status.index()] += 1;
+        self.counts.add(o.status);
         if o.iterations > 0 {
             self.solver_calls += 1;
         }
@@ -173,7 +189,7 @@ impl FeasibilityMonitor {
     pub fn summary(&self, p: &ForceProgram) -> FeasibilitySummary {
         FeasibilitySummary {
             unknowns: p.len(),
-            samples: StatusCounts::from_array(&self.counts),
+            samples: self.counts.clone(),
             solver_calls: self.solver_calls,
             capacity_margin: (0..12)
                 .map(|j| {
@@ -201,7 +217,8 @@ impl FeasibilityMonitor {
 pub struct HingeUse {
     pub name: String,
     /// `bolted`, `resting` or `bipod`.
-    pub kind: &'static str,
+    #[schema(value_type = String)]
+    pub kind: HingeType,
     /// Largest reaction magnitude (N), and when.
     pub max_reaction_n: f64,
     pub max_reaction_time_s: f64,
@@ -247,11 +264,7 @@ impl<'a> HingeMonitor<'a> {
             .iter()
             .map(|h| HingeUse {
                 name: h.name.clone(),
-                kind: match h.kind {
-                    HingeKind::Bolted => "bolted",
-                    HingeKind::Resting { .. } => "resting",
-                    HingeKind::Bipod { .. } => "bipod",
-                },
+                kind: h.kind.typ(),
                 max_reaction_n: 0.0,
                 max_reaction_time_s: 0.0,
                 min_normal_n: f64::INFINITY,
@@ -269,48 +282,16 @@ impl<'a> HingeMonitor<'a> {
         }
     }
 
-    /// The payload's hinges at motion `m`; false when a reaction is not finite.
-    #[inline]
-    pub fn step_payload(
-        &mut self,
-        dm: &DynamicsModel,
-        ext: &WrenchDescription,
-        m: &Motion,
-        t: f64,
-        sink: &mut Sink,
-    ) -> bool {
-        let hm = self.hm;
-        let w = dynamics::body_wrench(&hm.payload, &dm.gravity, ext, m);
-        self.step(&w, &m.rotation, &hm.payload.com, t, sink)
+    /// The supports' model.
+    pub fn model(&self) -> &'a HingeModel {
+        self.hm
     }
 
-    /// The base's feet under the whole machine.
+    /// Balance `load` on the supports and track their reactions; false when a reaction is
+    /// not finite.
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub fn step_feet(
-        &mut self,
-        model: &Platform,
-        dm: &DynamicsModel,
-        ext: &WrenchDescription,
-        m: &Motion,
-        kin: &KinematicsData,
-        t: f64,
-        sink: &mut Sink,
-    ) -> bool {
-        let (w, _, com) = dynamics::machine_wrench(model, dm, ext, m, kin);
-        self.step(&w, &Matrix3::identity(), &com, t, sink)
-    }
-
-    #[inline]
-    fn step(
-        &mut self,
-        w: &Vector6<f64>,
-        r: &Matrix3<f64>,
-        com: &Vector3<f64>,
-        t: f64,
-        sink: &mut Sink,
-    ) -> bool {
-        let o = hinges::balance(self.hm, w, r, com, &mut self.data);
+    pub fn step(&mut self, load: &Load, t: f64, sink: &mut Sink) -> bool {
+        let o = hinges::balance(self.hm, load, &mut self.data);
         self.feasibility.step(&self.hm.program, &o, t, sink);
         let mut finite = true;
         for ((h, r), u) in self
@@ -344,7 +325,7 @@ impl<'a> HingeMonitor<'a> {
                     f64::INFINITY
                 };
                 if let Some(f) = &mut u.max_friction_use {
-                    *f = f.max(use_.min(crate::conditioning::SINGULAR));
+                    *f = f.max(use_.min(UNBOUNDED_RATIO));
                 }
             }
         }

@@ -8,10 +8,12 @@ use utoipa::ToSchema;
 use super::feasible::{FeasibilityMonitor, FeasibilitySummary, HingeMonitor, HingeSummary};
 use super::finite::NonFiniteMonitor;
 use super::intervals::{MonitorInfo, Quantity, Sink, Tracker, ViolationKind};
-use crate::description::ActuatorDescription;
+use crate::dynamics::hydraulics::Accumulators;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
+use crate::hinges::Load;
 use crate::kinematics::KinematicsData;
-use crate::model::Platform;
+use crate::machine::Machine;
+use crate::model::{Hydraulic, Platform, Supply};
 use crate::pose::Motion;
 
 /// Force extremes of one leg.
@@ -109,50 +111,78 @@ pub struct DynamicsSummary {
     pub base_supports: Option<HingeSummary>,
 }
 
-/// Areas and pressures of a hydraulic leg's valve.
-#[derive(Debug, Clone, Copy)]
-struct Valve {
-    bore_m2: f64,
-    annulus_m2: f64,
-    supply_pa: f64,
-    no_load_flow_m3_s: f64,
+/// A hydraulic leg's valve monitor: its interval tracker and its peak ratio with time.
+struct ValveMonitor {
+    valve: Hydraulic,
+    tracker: Tracker,
+    peak: (f64, f64),
 }
 
-impl Valve {
-    /// Flow needed over flow available at this force and rate (f > 0 pushes, l' > 0 extends).
-    fn ratio(&self, force: f64, rate: f64) -> f64 {
-        // Extending: oil into the bore side against P_L = f / A_bore; retracting: into the
-        // annulus against P_L = -f / A_annulus.
-        let (area, load) = if rate >= 0.0 {
-            (self.bore_m2, force / self.bore_m2)
-        } else {
-            (self.annulus_m2, -force / self.annulus_m2)
-        };
-        let need = area * rate.abs();
-        let room = 1.0 - load / self.supply_pa;
-        if need == 0.0 {
-            return 0.0;
-        }
-        if room <= 0.0 {
-            return crate::conditioning::SINGULAR; // no flow at all against this load
-        }
-        need / (self.no_load_flow_m3_s * room.sqrt())
-    }
-}
-
-/// A leg's valve, its interval tracker, and its peak ratio with time.
-type ValveMonitor = (Valve, Tracker, (f64, f64));
-
-/// Oil bookkeeping of pumps and accumulators.
-struct Supply {
-    pump: f64,
-    p0: f64,
-    volume: f64,
-    oil_max: f64,
-    oil: f64,
-    last_t: Option<f64>,
+/// The accumulators, their supply-pressure monitor and what the report gives of them.
+struct SupplyMonitor {
+    accumulators: Accumulators,
     tracker: Tracker,
     use_: SupplyUse,
+}
+
+impl SupplyMonitor {
+    fn new(s: &Supply) -> Self {
+        let accumulators = Accumulators::new(s);
+        let oil = accumulators.usable_oil_m3();
+        Self {
+            accumulators,
+            tracker: Tracker::new(MonitorInfo::new(
+                ViolationKind::SupplyPressure,
+                None,
+                s.min_pressure_pa,
+                "Pa",
+            )),
+            use_: SupplyUse {
+                peak_demand_m3_s: 0.0,
+                peak_demand_time_s: 0.0,
+                pump_flow_m3_s: s.pump_flow_m3_s,
+                min_pressure_pa: s.supply_pressure_pa,
+                min_pressure_time_s: 0.0,
+                min_oil_m3: oil,
+                usable_oil_m3: oil,
+            },
+        }
+    }
+
+    /// The hydraulic legs' flow demand, and the accumulators' answer to it.
+    #[inline]
+    fn step(
+        &mut self,
+        model: &Platform,
+        kin: &KinematicsData,
+        t: f64,
+        sink: &mut Sink,
+        finite: &mut NonFiniteMonitor,
+    ) {
+        let demand: f64 = model
+            .legs
+            .iter()
+            .zip(&kin.legs)
+            .filter(|(l, _)| l.actuated)
+            .filter_map(|(l, s)| l.actuator.hydraulic.map(|h| h.demand(s.rate)))
+            .sum();
+        let pressure = self.accumulators.step(t, demand);
+        let u = &mut self.use_;
+        if demand > u.peak_demand_m3_s {
+            u.peak_demand_m3_s = demand;
+            u.peak_demand_time_s = t;
+        }
+        if pressure < u.min_pressure_pa {
+            u.min_pressure_pa = pressure;
+            u.min_pressure_time_s = t;
+        }
+        u.min_oil_m3 = u.min_oil_m3.min(self.accumulators.oil_m3());
+        if !pressure.is_finite() {
+            finite.pose(Quantity::SupplyPressure);
+        }
+        let limit = self.tracker.info.limit;
+        self.tracker.step(t, pressure, limit - pressure, sink);
+    }
 }
 
 pub(super) struct ForceMonitors<'a> {
@@ -164,169 +194,79 @@ pub(super) struct ForceMonitors<'a> {
     gas: Vec<(f64, f64)>,
     singular: usize,
     valves: Vec<Option<ValveMonitor>>,
-    supply: Option<Supply>,
+    supply: Option<SupplyMonitor>,
     feasibility: Option<FeasibilityMonitor>,
     hinges: Option<HingeMonitor<'a>>,
     feet: Option<HingeMonitor<'a>>,
 }
 
+/// A force-capacity monitor of leg `i` at `limit` (N; the capacity at the peak when it
+/// falls with speed).
+fn force_tracker(model: &Platform, i: usize, kind: ViolationKind, limit: f64) -> Tracker {
+    let leg = &model.legs[i];
+    Tracker::new(MonitorInfo {
+        limit_varies: leg.speed_dependent(),
+        ..MonitorInfo::new(kind, Some((i, &leg.name)), limit, "N")
+    })
+}
+
+/// The valve monitor of an actuated hydraulic leg whose no-load flow is known.
+fn valve_monitor(model: &Platform, i: usize) -> Option<ValveMonitor> {
+    let leg = &model.legs[i];
+    let valve = leg
+        .actuator
+        .hydraulic
+        .filter(|h| leg.actuated && h.no_load_flow_m3_s.is_some())?;
+    Some(ValveMonitor {
+        valve,
+        tracker: Tracker::new(MonitorInfo::new(
+            ViolationKind::ValveFlow,
+            Some((i, &leg.name)),
+            1.0,
+            "1",
+        )),
+        peak: (0.0, 0.0),
+    })
+}
+
 impl<'a> ForceMonitors<'a> {
-    pub fn new(model: &Platform, d: super::Dynamics<'a>, feasibility: bool) -> Self {
-        let dm = d.model;
-        let tracker = |i: usize, kind, limit: Option<f64>| {
-            limit.map(|limit| {
-                Tracker::new(MonitorInfo {
-                    kind,
-                    leg: Some(i + 1),
-                    leg_name: Some(model.legs[i].name.clone()),
-                    limit,
-                    unit: "N",
-                    scale: 1.0,
-                    hard_excess: None,
-                    binding_names: None,
-                    limit_varies: model.legs[i].speed_dependent(),
-                })
-            })
-        };
+    pub fn new(
+        model: &Platform,
+        machine: &'a Machine,
+        dm: &'a DynamicsModel,
+        feasibility: bool,
+    ) -> Self {
         let caps: Vec<_> = model
             .legs
             .iter()
             .map(|l| l.capacity_n().filter(|_| l.actuated))
             .collect();
+        let n = model.legs.len();
         Self {
             dm,
             data: DynamicsData::new(model, dm),
-            push: (0..model.legs.len())
-                .map(|i| tracker(i, ViolationKind::ForcePush, caps[i].map(|c| c.0)))
+            push: (0..n)
+                .map(|i| caps[i].map(|c| force_tracker(model, i, ViolationKind::ForcePush, c.0)))
                 .collect(),
-            pull: (0..model.legs.len())
-                .map(|i| tracker(i, ViolationKind::ForcePull, caps[i].map(|c| c.1)))
+            pull: (0..n)
+                .map(|i| caps[i].map(|c| force_tracker(model, i, ViolationKind::ForcePull, c.1)))
                 .collect(),
-            peaks: vec![[(0.0, 0.0); 2]; model.legs.len()],
+            peaks: vec![[(0.0, 0.0); 2]; n],
             gas: vec![(f64::INFINITY, f64::NEG_INFINITY); dm.gas.len()],
             singular: 0,
-            valves: model
-                .legs
-                .iter()
-                .enumerate()
-                .map(|(i, l)| match &l.actuator {
-                    Some(ActuatorDescription::Hydraulic {
-                        bore_area_m2,
-                        annulus_area_m2,
-                        supply_pressure_pa,
-                        no_load_flow_m3_s: Some(q),
-                        ..
-                    }) if l.actuated => {
-                        let v = Valve {
-                            bore_m2: *bore_area_m2,
-                            annulus_m2: *annulus_area_m2,
-                            supply_pa: *supply_pressure_pa,
-                            no_load_flow_m3_s: *q,
-                        };
-                        tracker(i, ViolationKind::ValveFlow, Some(1.0)).map(|mut t| {
-                            t.info.unit = "1";
-                            (v, t, (0.0, 0.0))
-                        })
-                    }
-                    _ => None,
-                })
-                .collect(),
-            supply: model.description.hydraulic_supply.as_ref().map(|h| {
-                let oil_max = h.accumulator_volume_m3
-                    * (1.0 - h.precharge_pa / h.supply_pressure_pa).max(0.0);
-                let min_p = h.min_pressure_pa.unwrap_or(h.precharge_pa);
-                Supply {
-                    pump: h.pump_flow_m3_s,
-                    p0: h.precharge_pa,
-                    volume: h.accumulator_volume_m3,
-                    oil_max,
-                    oil: oil_max,
-                    last_t: None,
-                    tracker: Tracker::new(MonitorInfo {
-                        kind: ViolationKind::SupplyPressure,
-                        leg: None,
-                        leg_name: None,
-                        limit: min_p,
-                        unit: "Pa",
-                        scale: 1.0,
-                        hard_excess: None,
-                        binding_names: None,
-                        limit_varies: false,
-                    }),
-                    use_: SupplyUse {
-                        peak_demand_m3_s: 0.0,
-                        peak_demand_time_s: 0.0,
-                        pump_flow_m3_s: h.pump_flow_m3_s,
-                        min_pressure_pa: h.supply_pressure_pa,
-                        min_pressure_time_s: 0.0,
-                        min_oil_m3: oil_max,
-                        usable_oil_m3: oil_max,
-                    },
-                }
-            }),
+            valves: (0..n).map(|i| valve_monitor(model, i)).collect(),
+            supply: model.supply.as_ref().map(SupplyMonitor::new),
             feasibility: feasibility
                 .then(|| FeasibilityMonitor::new(&dm.program, ViolationKind::ForceDistribution)),
-            hinges: d
+            hinges: machine
                 .hinges
+                .as_ref()
                 .map(|h| HingeMonitor::new(h, ViolationKind::PayloadHinges)),
-            feet: d
+            feet: machine
                 .feet
+                .as_ref()
                 .map(|h| HingeMonitor::new(h, ViolationKind::BaseSupports)),
         }
-    }
-
-    /// Flow demand of the hydraulic legs, and the accumulators' answer to it.
-    fn step_supply(
-        &mut self,
-        model: &Platform,
-        kin: &KinematicsData,
-        t: f64,
-        sink: &mut Sink,
-        finite: &mut NonFiniteMonitor,
-    ) {
-        let Some(sup) = &mut self.supply else { return };
-        let demand: f64 = model
-            .legs
-            .iter()
-            .zip(&kin.legs)
-            .filter_map(|(l, s)| match &l.actuator {
-                Some(ActuatorDescription::Hydraulic {
-                    bore_area_m2,
-                    annulus_area_m2,
-                    ..
-                }) if l.actuated => Some(if s.rate >= 0.0 {
-                    bore_area_m2 * s.rate
-                } else {
-                    -annulus_area_m2 * s.rate
-                }),
-                _ => None,
-            })
-            .sum();
-        let dt = sup.last_t.map_or(0.0, |last| t - last);
-        sup.last_t = Some(t);
-        // Pumps fill up to the relief at supply pressure; the legs draw what they need.
-        sup.oil = (sup.oil + (sup.pump - demand) * dt).min(sup.oil_max);
-        let pressure = if sup.oil >= 0.0 {
-            sup.p0 * sup.volume / (sup.volume - sup.oil)
-        } else {
-            0.0
-        };
-        let u = &mut sup.use_;
-        if demand > u.peak_demand_m3_s {
-            u.peak_demand_m3_s = demand;
-            u.peak_demand_time_s = t;
-        }
-        if pressure < u.min_pressure_pa {
-            u.min_pressure_pa = pressure;
-            u.min_pressure_time_s = t;
-        }
-        u.min_oil_m3 = u.min_oil_m3.min(sup.oil.max(0.0));
-        if !pressure.is_finite() {
-            finite.pose(Quantity::SupplyPressure);
-        }
-        let limit = sup.tracker.info.limit;
-        sup.tracker.step(t, pressure, limit - pressure, sink);
-        sup.oil = sup.oil.max(0.0);
     }
 
     /// Solve the forces of this sample and feed the monitors; false if the system was
@@ -354,16 +294,43 @@ impl<'a> ForceMonitors<'a> {
                 finite.pose(Quantity::CapacityMargin);
             }
         }
+        let ext = &self.data.external;
         if let Some(h) = &mut self.hinges {
-            if !h.step_payload(self.dm, &self.data.external, m, t, sink) {
+            let load = Load::payload(h.model(), &self.dm.gravity, ext, m);
+            if !h.step(&load, t, sink) {
                 finite.pose(Quantity::HingeReaction);
             }
         }
         if let Some(f) = &mut self.feet {
-            if !f.step_feet(model, self.dm, &self.data.external, m, kin, t, sink) {
+            if !f.step(&Load::machine(model, self.dm, ext, m, kin), t, sink) {
                 finite.pose(Quantity::SupportReaction);
             }
         }
+        self.step_legs(model, kin, t, sink, finite);
+        for (g, &p) in self.gas.iter_mut().zip(&self.data.gas_pressure) {
+            if !p.is_finite() {
+                finite.pose(Quantity::GasPressure);
+            }
+            g.0 = g.0.min(p);
+            g.1 = g.1.max(p);
+        }
+        self.step_valves(kin, t, sink, finite);
+        if let Some(s) = &mut self.supply {
+            s.step(model, kin, t, sink, finite);
+        }
+        true
+    }
+
+    /// Per leg: force peaks, push and pull capacity.
+    #[inline]
+    fn step_legs(
+        &mut self,
+        model: &Platform,
+        kin: &KinematicsData,
+        t: f64,
+        sink: &mut Sink,
+        finite: &mut NonFiniteMonitor,
+    ) {
         for (i, &f) in self.data.forces.iter().enumerate() {
             if !f.is_finite() {
                 finite.leg(i, Quantity::Force);
@@ -386,35 +353,39 @@ impl<'a> ForceMonitors<'a> {
                 tr.step(t, -f, -f - lim, sink);
             }
         }
-        for (g, &p) in self.gas.iter_mut().zip(&self.data.gas_pressure) {
-            if !p.is_finite() {
-                finite.pose(Quantity::GasPressure);
-            }
-            g.0 = g.0.min(p);
-            g.1 = g.1.max(p);
-        }
+    }
+
+    /// Per hydraulic leg with a known valve: the flow ratio at this force and rate.
+    #[inline]
+    fn step_valves(
+        &mut self,
+        kin: &KinematicsData,
+        t: f64,
+        sink: &mut Sink,
+        finite: &mut NonFiniteMonitor,
+    ) {
         for (i, v) in self.valves.iter_mut().enumerate() {
-            if let Some((valve, tr, peak)) = v {
-                let r = valve.ratio(self.data.forces[i], kin.legs[i].rate);
-                if !r.is_finite() {
-                    finite.leg(i, Quantity::ValveFlow);
-                }
-                if r > peak.0 {
-                    *peak = (r, t);
-                }
-                tr.step(t, r, r - 1.0, sink);
+            let Some(v) = v else { continue };
+            let r = v
+                .valve
+                .flow_ratio(self.data.forces[i], kin.legs[i].rate)
+                .unwrap_or(0.0);
+            if !r.is_finite() {
+                finite.leg(i, Quantity::ValveFlow);
             }
+            if r > v.peak.0 {
+                v.peak = (r, t);
+            }
+            v.tracker.step(t, r, r - 1.0, sink);
         }
-        self.step_supply(model, kin, t, sink, finite);
-        true
     }
 
     pub fn close(&mut self, sink: &mut Sink) {
         for tr in self.push.iter_mut().chain(self.pull.iter_mut()).flatten() {
             tr.close(sink);
         }
-        for (_, tr, _) in self.valves.iter_mut().flatten() {
-            tr.close(sink);
+        for v in self.valves.iter_mut().flatten() {
+            v.tracker.close(sink);
         }
         if let Some(s) = &mut self.supply {
             s.tracker.close(sink);
@@ -452,9 +423,7 @@ impl<'a> ForceMonitors<'a> {
             .collect();
         DynamicsSummary {
             moving_mass_kg: self.dm.body.mass_kg,
-            massless_legs: self
-                .dm
-                .massless_legs()
+            massless_legs: DynamicsModel::massless_legs(model)
                 .iter()
                 .map(|&i| model.legs[i].name.clone())
                 .collect(),
@@ -479,11 +448,11 @@ impl<'a> ForceMonitors<'a> {
                 .iter()
                 .enumerate()
                 .filter_map(|(i, v)| {
-                    v.as_ref().map(|(_, _, peak)| ValveUse {
+                    v.as_ref().map(|v| ValveUse {
                         leg: i + 1,
                         name: model.legs[i].name.clone(),
-                        max_flow_ratio: peak.0,
-                        max_time_s: peak.1,
+                        max_flow_ratio: v.peak.0,
+                        max_time_s: v.peak.1,
                     })
                 })
                 .collect(),

@@ -5,8 +5,11 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 /// What a monitor watches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, ToSchema, strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum ViolationKind {
     /// Stroke below the usable retracted end.
     StrokeMin,
@@ -104,25 +107,9 @@ impl Quantity {
 }
 
 impl ViolationKind {
+    /// The name the API gives it (`stroke_min`): serde's and strum's, one source.
     pub fn label(self) -> &'static str {
-        match self {
-            ViolationKind::StrokeMin => "stroke_min",
-            ViolationKind::StrokeMax => "stroke_max",
-            ViolationKind::Speed => "speed",
-            ViolationKind::Acceleration => "acceleration",
-            ViolationKind::BaseJointAngle => "base_joint_angle",
-            ViolationKind::PlatformJointAngle => "platform_joint_angle",
-            ViolationKind::Singularity => "singularity",
-            ViolationKind::ForcePush => "force_push",
-            ViolationKind::ForcePull => "force_pull",
-            ViolationKind::ValveFlow => "valve_flow",
-            ViolationKind::SupplyPressure => "supply_pressure",
-            ViolationKind::ForceDistribution => "force_distribution",
-            ViolationKind::PayloadHinges => "payload_hinges",
-            ViolationKind::BaseSupports => "base_supports",
-            ViolationKind::SolverUndecided => "solver_undecided",
-            ViolationKind::NonFinite => "non_finite",
-        }
+        self.into()
     }
 }
 

@@ -8,6 +8,7 @@ mod feasible;
 mod finite;
 mod forces;
 pub mod intervals;
+mod legs;
 mod report;
 
 use serde::{Deserialize, Serialize};
@@ -15,21 +16,20 @@ use utoipa::ToSchema;
 
 use crate::budget::Budget;
 use crate::conditioning::{self, ConditionTracker};
-use crate::dynamics::DynamicsModel;
+use crate::description::AngleUnit;
 use crate::error::Result;
-use crate::hinges::HingeModel;
 use crate::kinematics::{self, KinematicsData};
+use crate::machine::Machine;
 use crate::model::Platform;
-use crate::trajectory::{AngleUnit, Trajectory};
+use crate::trajectory::Trajectory;
 
-pub use feasible::{
-    AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, SOLVER_SETTINGS, StatusCounts,
-};
+pub use feasible::{AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, StatusCounts};
 pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
 pub use intervals::{Quantity, Violation, ViolationKind};
-pub use report::{LegSummary, Peak, Report, Series, SingularitySummary, StrokeUse, Verdict};
+pub use report::{CheckReport, LegSummary, Peak, Series, SingularitySummary, StrokeUse, Verdict};
 
 use intervals::{MonitorInfo, Sink, Tracker};
+use legs::{LegMonitors, LegStats};
 
 /// Options of one check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -103,42 +103,8 @@ impl Default for RunLimits {
     }
 }
 
-/// Per-leg running extremes.
-#[derive(Debug, Clone, Copy)]
-struct LegStats {
-    stroke_min: (f64, f64),
-    stroke_max: (f64, f64),
-    speed: (f64, f64),
-    accel: (f64, f64),
-    /// Smallest cosine = largest joint angle.
-    cos_base: (f64, f64),
-    cos_platform: (f64, f64),
-}
-
-impl Default for LegStats {
-    fn default() -> Self {
-        Self {
-            stroke_min: (f64::INFINITY, 0.0),
-            stroke_max: (f64::NEG_INFINITY, 0.0),
-            speed: (-1.0, 0.0),
-            accel: (-1.0, 0.0),
-            cos_base: (2.0, 0.0),
-            cos_platform: (2.0, 0.0),
-        }
-    }
-}
-
-/// The monitors of one leg.
-struct LegMonitors {
-    stroke_min: Tracker,
-    stroke_max: Tracker,
-    speed: Tracker,
-    accel: Tracker,
-    base_angle: Option<(f64, Tracker)>,
-    platform_angle: Option<(f64, Tracker)>,
-}
-
-/// The per-call workspace of a check (Pinocchio's Data).
+/// The per-call workspace of a check (Pinocchio's Data): created once per check, reused at
+/// every sample.
 pub struct CheckWorkspace {
     kin: KinematicsData,
     cond: ConditionTracker,
@@ -147,78 +113,22 @@ pub struct CheckWorkspace {
     singularity: Tracker,
     finite: finite::NonFiniteMonitor,
     sink: Sink,
+    /// The largest exact condition number so far, and when.
+    kappa_max: (f64, f64),
 }
 
 impl CheckWorkspace {
     pub fn new(model: &Platform, options: &CheckOptions, unit: AngleUnit) -> Self {
         let angle_scale = 1.0 / unit.to_rad();
-        let legs = model
-            .legs
-            .iter()
-            .enumerate()
-            .map(|(i, leg)| {
-                let info = |kind, limit, unit, scale, hard| MonitorInfo {
-                    kind,
-                    leg: Some(i + 1),
-                    leg_name: Some(leg.name.clone()),
-                    limit,
-                    unit,
-                    scale,
-                    hard_excess: hard,
-                    binding_names: None,
-                    limit_varies: false,
-                };
-                let stroke = leg.stroke_m();
-                let (usable_min, usable_max) = leg.usable_stroke_m();
-                let angle = |max: Option<f64>, kind| {
-                    max.map(|a| {
-                        (
-                            a.cos(),
-                            Tracker::new(info(kind, a, unit.label(), angle_scale, None)),
-                        )
-                    })
-                };
-                LegMonitors {
-                    stroke_min: Tracker::new(info(
-                        ViolationKind::StrokeMin,
-                        usable_min,
-                        "m",
-                        1.0,
-                        Some(usable_min),
-                    )),
-                    stroke_max: Tracker::new(info(
-                        ViolationKind::StrokeMax,
-                        usable_max,
-                        "m",
-                        1.0,
-                        Some(stroke - usable_max),
-                    )),
-                    speed: Tracker::new(info(
-                        ViolationKind::Speed,
-                        leg.max_speed_m_s,
-                        "m/s",
-                        1.0,
-                        None,
-                    )),
-                    accel: Tracker::new(info(
-                        ViolationKind::Acceleration,
-                        leg.max_acceleration_m_s2,
-                        "m/s^2",
-                        1.0,
-                        None,
-                    )),
-                    base_angle: angle(leg.base_joint.max_angle_rad, ViolationKind::BaseJointAngle),
-                    platform_angle: angle(
-                        leg.platform_joint.max_angle_rad,
-                        ViolationKind::PlatformJointAngle,
-                    ),
-                }
-            })
-            .collect();
         Self {
             kin: KinematicsData::new(model),
             cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
-            legs,
+            legs: model
+                .legs
+                .iter()
+                .enumerate()
+                .map(|(i, leg)| LegMonitors::new(i, leg, unit.label(), angle_scale))
+                .collect(),
             stats: vec![LegStats::default(); model.legs.len()],
             singularity: Tracker::new(MonitorInfo::new(
                 ViolationKind::Singularity,
@@ -228,7 +138,35 @@ impl CheckWorkspace {
             )),
             finite: finite::NonFiniteMonitor::new(model),
             sink: Sink::new(options.max_violations),
+            kappa_max: (0.0, 0.0),
         }
+    }
+
+    /// The condition number of this sample: exact where it may break the limit or raise the
+    /// maximum (or a series wants it), a rigorous bound elsewhere.
+    #[inline]
+    fn condition(&mut self, model: &Platform, t: f64, exact: bool) -> f64 {
+        let threshold = if exact {
+            0.0
+        } else {
+            (self.kappa_max.0 * (1.0 + conditioning::MAX_SLACK)).min(model.singularity_limit)
+        };
+        let (kappa, was_exact) = self.cond.screen(&self.kin.rows, threshold);
+        if was_exact && kappa > self.kappa_max.0 {
+            self.kappa_max = (kappa, t);
+        }
+        self.singularity
+            .step(t, kappa, kappa - model.singularity_limit, &mut self.sink);
+        kappa
+    }
+
+    /// Close every open interval.
+    fn close(&mut self) {
+        for lm in &mut self.legs {
+            lm.close(&mut self.sink);
+        }
+        self.singularity.close(&mut self.sink);
+        self.finite.close(&mut self.sink);
     }
 }
 
@@ -236,51 +174,29 @@ impl CheckWorkspace {
 /// and the force solver (under 40 us a sample), so an abandoned check stops promptly.
 const BUDGET_STRIDE: usize = 64;
 
-/// What a check with dynamics needs besides the platform: the dynamics model, and the
-/// payload's hinges and the base's feet when there are any.
-#[derive(Debug, Clone, Copy)]
-pub struct Dynamics<'a> {
-    pub model: &'a DynamicsModel,
-    pub hinges: Option<&'a HingeModel>,
-    pub feet: Option<&'a HingeModel>,
-}
-
-impl<'a> Dynamics<'a> {
-    /// Dynamics alone, without hinges or feet.
-    pub fn of(model: &'a DynamicsModel) -> Self {
-        Self {
-            model,
-            hinges: None,
-            feet: None,
-        }
-    }
-}
-
-/// Check `tr` against every limit of `model`.
+/// Check `tr` against every limit of `machine`: the kinematic monitors always, and with its
+/// dynamics the inverse dynamics at every sample (force peaks, capacities, gas pressures,
+/// the force distribution, hinges and feet).
 pub fn run(
-    model: &Platform,
+    machine: &Machine,
     tr: &Trajectory,
     options: &CheckOptions,
     unit: AngleUnit,
     limits: &RunLimits,
-) -> Result<Report> {
-    run_with(model, None, tr, options, unit, limits)
-}
-
-/// `run`, plus the inverse dynamics at every sample when `dynamics` is given: force peaks,
-/// capacity violations, gas pressures.
-pub fn run_with(
-    model: &Platform,
-    dynamics: Option<Dynamics>,
-    tr: &Trajectory,
-    options: &CheckOptions,
-    unit: AngleUnit,
-    limits: &RunLimits,
-) -> Result<Report> {
-    let mut series = report::Series::plan(tr, options, limits)?;
+) -> Result<CheckReport> {
+    let model: &Platform = &machine.platform;
+    let mut series = report::Series::plan(
+        tr,
+        options,
+        limits,
+        model.legs.len(),
+        machine.dynamics.is_some(),
+    )?;
     let mut ws = CheckWorkspace::new(model, options, unit);
-    let mut forces = dynamics.map(|d| forces::ForceMonitors::new(model, d, options.feasibility));
-    let mut kappa_max = (0.0f64, 0.0f64);
+    let mut forces = machine
+        .dynamics
+        .as_ref()
+        .map(|dm| forces::ForceMonitors::new(model, machine, dm, options.feasibility));
     for i in 0..tr.len() {
         if i % BUDGET_STRIDE == 0 {
             limits.budget.check()?;
@@ -288,117 +204,36 @@ pub fn run_with(
         let t = tr.time_s[i];
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
         kinematics::inverse(model, &m, &mut ws.kin);
-        step_legs(model, &mut ws, t);
+        legs::step(
+            model,
+            &ws.kin.legs,
+            &mut ws.legs,
+            &mut ws.stats,
+            &mut ws.finite,
+            t,
+            &mut ws.sink,
+        );
         kinematics::scaled_rows(model, &m, &mut ws.kin);
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
-        // Exact where the value may break the limit or raise the maximum; a bound elsewhere.
-        let threshold = if wants_series {
-            0.0
-        } else {
-            (kappa_max.0 * (1.0 + conditioning::MAX_SLACK)).min(model.singularity_limit)
-        };
-        let (kappa, exact) = ws.cond.screen(&ws.kin.rows, threshold);
-        if exact && kappa > kappa_max.0 {
-            kappa_max = (kappa, t);
-        }
-        ws.singularity
-            .step(t, kappa, kappa - model.singularity_limit, &mut ws.sink);
+        let kappa = ws.condition(model, t, wants_series);
         let solved = match forces.as_mut() {
             Some(f) => f.step(model, &m, &ws.kin, t, &mut ws.sink, &mut ws.finite),
             None => false,
         };
         ws.finite.end_sample(t, &mut ws.sink);
-        if wants_series {
+        if let Some(s) = series.as_mut().filter(|_| wants_series) {
             let f = forces
                 .as_ref()
-                .filter(|_| solved)
-                .map(|f| f.data.forces.as_slice());
-            series.as_mut().expect("planned").push(t, &ws.kin, kappa, f);
+                .map(|f| solved.then_some(f.data.forces.as_slice()));
+            s.push(t, &ws.kin, kappa, f);
         }
     }
-    for lm in &mut ws.legs {
-        for tr in [
-            &mut lm.stroke_min,
-            &mut lm.stroke_max,
-            &mut lm.speed,
-            &mut lm.accel,
-        ] {
-            tr.close(&mut ws.sink);
-        }
-        for (_, tr) in [&mut lm.base_angle, &mut lm.platform_angle]
-            .into_iter()
-            .flatten()
-        {
-            tr.close(&mut ws.sink);
-        }
-    }
-    ws.singularity.close(&mut ws.sink);
-    ws.finite.close(&mut ws.sink);
+    ws.close();
     let dynamics = forces.as_mut().map(|f| {
         f.close(&mut ws.sink);
         f.summary(model)
     });
-    Ok(report::build(
-        model, tr, unit, ws, kappa_max, series, dynamics,
-    ))
-}
-
-/// Feed every leg's monitors and extremes with the current kinematic state.
-#[inline]
-fn step_legs(model: &Platform, ws: &mut CheckWorkspace, t: f64) {
-    for (i, ((leg, s), (lm, st))) in model
-        .legs
-        .iter()
-        .zip(&ws.kin.legs)
-        .zip(ws.legs.iter_mut().zip(ws.stats.iter_mut()))
-        .enumerate()
-    {
-        ws.finite.kinematics(i, s);
-        let stroke = s.length - leg.min_length_m;
-        let speed = s.rate.abs();
-        let accel = s.acceleration.abs();
-        if stroke < st.stroke_min.0 {
-            st.stroke_min = (stroke, t);
-        }
-        if stroke > st.stroke_max.0 {
-            st.stroke_max = (stroke, t);
-        }
-        if speed > st.speed.0 {
-            st.speed = (speed, t);
-        }
-        if accel > st.accel.0 {
-            st.accel = (accel, t);
-        }
-        if s.cos_base < st.cos_base.0 {
-            st.cos_base = (s.cos_base, t);
-        }
-        if s.cos_platform < st.cos_platform.0 {
-            st.cos_platform = (s.cos_platform, t);
-        }
-        let sink = &mut ws.sink;
-        let usable_min = lm.stroke_min.info.limit;
-        let usable_max = lm.stroke_max.info.limit;
-        lm.stroke_min.step(t, stroke, usable_min - stroke, sink);
-        lm.stroke_max.step(t, stroke, stroke - usable_max, sink);
-        lm.speed.step(t, speed, speed - leg.max_speed_m_s, sink);
-        lm.accel
-            .step(t, accel, accel - leg.max_acceleration_m_s2, sink);
-        step_angle(&mut lm.base_angle, s.cos_base, t, sink);
-        step_angle(&mut lm.platform_angle, s.cos_platform, t, sink);
-    }
-}
-
-/// Joint-angle monitor: compares cosines, so only violating samples pay for the arc cosine.
-#[inline]
-fn step_angle(monitor: &mut Option<(f64, Tracker)>, cos: f64, t: f64, sink: &mut Sink) {
-    if let Some((cos_max, tr)) = monitor {
-        if cos < *cos_max {
-            let angle = cos.clamp(-1.0, 1.0).acos();
-            tr.step(t, angle, angle - tr.info.limit, sink);
-        } else {
-            tr.step(t, 0.0, -1.0, sink);
-        }
-    }
+    Ok(report::build(model, tr, unit, ws, series, dynamics))
 }
 
 #[cfg(test)]

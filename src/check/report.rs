@@ -6,10 +6,69 @@ use utoipa::ToSchema;
 
 use super::{CheckOptions, CheckWorkspace, RunLimits, Violation};
 use crate::conditioning;
+use crate::description::AngleUnit;
 use crate::error::{Error, FieldError, Result};
 use crate::kinematics::KinematicsData;
 use crate::model::Platform;
-use crate::trajectory::{AngleUnit, DerivativeSource, Trajectory};
+use crate::trajectory::{DerivativeSource, Trajectory};
+
+/// Rows of equal width in one buffer (no allocation per row), written as an array of arrays;
+/// a row of NaN (a sample without that quantity) is written as an empty array.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Rows {
+    width: usize,
+    data: Vec<f64>,
+}
+
+impl Rows {
+    fn with_capacity(width: usize, rows: usize) -> Self {
+        Self {
+            width,
+            data: Vec::with_capacity(width * rows),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.data.len().checked_div(self.width).unwrap_or(0)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Row `i` (empty when that sample has none).
+    pub fn row(&self, i: usize) -> &[f64] {
+        let r = &self.data[i * self.width..(i + 1) * self.width];
+        if r.first().is_some_and(|x| x.is_nan()) {
+            &[]
+        } else {
+            r
+        }
+    }
+
+    fn push(&mut self, row: impl Iterator<Item = f64>) {
+        self.data.extend(row);
+    }
+}
+
+impl std::ops::Index<usize> for Rows {
+    type Output = [f64];
+
+    fn index(&self, i: usize) -> &[f64] {
+        self.row(i)
+    }
+}
+
+impl Serialize for Rows {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let mut seq = s.serialize_seq(Some(self.len()))?;
+        for i in 0..self.len() {
+            seq.serialize_element(self.row(i))?;
+        }
+        seq.end()
+    }
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
@@ -99,17 +158,21 @@ pub struct Series {
     pub every: usize,
     pub time_s: Vec<f64>,
     /// Per row, the leg lengths (m).
-    pub length_m: Vec<Vec<f64>>,
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub length_m: Rows,
     /// Per row, the leg rates l' (m/s).
-    pub rate_m_s: Vec<Vec<f64>>,
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub rate_m_s: Rows,
     /// Per row, the leg accelerations l'' (m/s^2).
-    pub acceleration_m_s2: Vec<Vec<f64>>,
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub acceleration_m_s2: Rows,
     /// Per row, the exact condition number.
     pub condition_number: Vec<f64>,
     /// Per row, the leg forces (N) when the check has dynamics (empty rows where the force
     /// system was singular).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub force_n: Vec<Vec<f64>>,
+    #[serde(skip_serializing_if = "Rows::is_empty")]
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub force_n: Rows,
 }
 
 impl Series {
@@ -118,6 +181,8 @@ impl Series {
         tr: &Trajectory,
         options: &CheckOptions,
         limits: &RunLimits,
+        legs: usize,
+        forces: bool,
     ) -> Result<Option<Series>> {
         let Some(every) = options.series_every else {
             return Ok(None);
@@ -138,14 +203,15 @@ impl Series {
                 ),
             )));
         }
+        // Every row reserved now: pushing a row never allocates.
         Ok(Some(Series {
             every,
             time_s: Vec::with_capacity(rows),
-            length_m: Vec::with_capacity(rows),
-            rate_m_s: Vec::with_capacity(rows),
-            acceleration_m_s2: Vec::with_capacity(rows),
+            length_m: Rows::with_capacity(legs, rows),
+            rate_m_s: Rows::with_capacity(legs, rows),
+            acceleration_m_s2: Rows::with_capacity(legs, rows),
             condition_number: Vec::with_capacity(rows),
-            force_n: Vec::new(),
+            force_n: Rows::with_capacity(legs, if forces { rows } else { 0 }),
         }))
     }
 
@@ -153,31 +219,35 @@ impl Series {
         i % self.every == 0
     }
 
+    /// One row; `forces` is `Some(None)` for a sample of a check with dynamics whose force
+    /// system was singular (an empty row), `None` for a check without dynamics.
     pub(super) fn push(
         &mut self,
         t: f64,
         kin: &KinematicsData,
         kappa: f64,
-        forces: Option<&[f64]>,
+        forces: Option<Option<&[f64]>>,
     ) {
-        if let Some(f) = forces {
-            self.force_n.resize(self.time_s.len(), Vec::new());
-            self.force_n.push(f.to_vec());
+        let n = kin.legs.len();
+        match forces {
+            Some(Some(f)) => self.force_n.push(f.iter().copied()),
+            Some(None) => self.force_n.push(std::iter::repeat_n(f64::NAN, n)),
+            None => {}
         }
         self.time_s.push(t);
-        self.length_m
-            .push(kin.legs.iter().map(|s| s.length).collect());
-        self.rate_m_s
-            .push(kin.legs.iter().map(|s| s.rate).collect());
+        self.length_m.push(kin.legs.iter().map(|s| s.length));
+        self.rate_m_s.push(kin.legs.iter().map(|s| s.rate));
         self.acceleration_m_s2
-            .push(kin.legs.iter().map(|s| s.acceleration).collect());
+            .push(kin.legs.iter().map(|s| s.acceleration));
         self.condition_number.push(kappa);
     }
 }
 
-/// The answer of a check.
+/// The answer of a check: the verdict, the violations, and the extremes of every monitored
+/// quantity. The HTTP and CLI answer (`requests::Report`) adds the tip-over limits and the
+/// advice, which are not the check's business.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
-pub struct Report {
+pub struct CheckReport {
     pub verdict: Verdict,
     /// One line for a console or a log.
     pub summary: String,
@@ -203,13 +273,6 @@ pub struct Report {
     /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<super::DynamicsSummary>,
-    /// Tip-over limit angles at the neutral pose with this payload (with dynamics, unless
-    /// `options.tipover` is false).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tipover: Option<crate::tipover::TipoverReport>,
-    /// How to make a failing trajectory pass (unless `options.advice` is false).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub advice: Option<crate::advice::Advice>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
@@ -219,10 +282,9 @@ pub(super) fn build(
     tr: &Trajectory,
     unit: AngleUnit,
     ws: CheckWorkspace,
-    kappa_max: (f64, f64),
     series: Option<Series>,
     dynamics: Option<super::DynamicsSummary>,
-) -> Report {
+) -> CheckReport {
     let angle_scale = 1.0 / unit.to_rad();
     let mut violations = ws.sink.kept;
     violations.sort_by(|a, b| {
@@ -231,70 +293,32 @@ pub(super) fn build(
             .then(a.leg.cmp(&b.leg))
             .then(a.kind.cmp(&b.kind))
     });
-    let legs: Vec<LegSummary> = model
+    let legs = model
         .legs
         .iter()
         .zip(&ws.stats)
         .enumerate()
-        .map(|(i, (leg, st))| {
-            let (usable_min, usable_max) = leg.usable_stroke_m();
-            let angle = |c: (f64, f64), max: Option<f64>| {
-                Peak::new(
-                    c.0.clamp(-1.0, 1.0).acos() * angle_scale,
-                    c.1,
-                    max.map(|a| a * angle_scale),
-                )
-            };
-            // Extremes never set (no sample of this leg was finite: non_finite violations)
-            // are reported as 0, never as an infinity the JSON cannot carry.
-            let (stroke_min, stroke_max) = (or_zero(st.stroke_min.0), or_zero(st.stroke_max.0));
-            LegSummary {
-                leg: i + 1,
-                name: leg.name.clone(),
-                actuated: leg.actuated,
-                stroke: StrokeUse {
-                    min_m: stroke_min,
-                    min_time_s: st.stroke_min.1,
-                    max_m: stroke_max,
-                    max_time_s: st.stroke_max.1,
-                    usable_min_m: usable_min,
-                    usable_max_m: usable_max,
-                    margin_retracted_m: stroke_min - usable_min,
-                    margin_extended_m: usable_max - stroke_max,
-                },
-                speed_m_s: Peak::new(st.speed.0.max(0.0), st.speed.1, Some(leg.max_speed_m_s)),
-                acceleration_m_s2: Peak::new(
-                    st.accel.0.max(0.0),
-                    st.accel.1,
-                    Some(leg.max_acceleration_m_s2),
-                ),
-                base_joint_angle: angle(st.cos_base, leg.base_joint.max_angle_rad),
-                platform_joint_angle: angle(st.cos_platform, leg.platform_joint.max_angle_rad),
-            }
-        })
+        .map(|(i, (leg, st))| leg_summary(i, leg, st, angle_scale))
         .collect();
     let singularity = SingularitySummary {
-        max_condition_number: kappa_max.0,
-        max_time_s: kappa_max.1,
+        max_condition_number: ws.kappa_max.0,
+        max_time_s: ws.kappa_max.1,
         limit: model.singularity_limit,
         exact_evaluations: ws.cond.exact_evaluations,
     };
     let count = ws.sink.total;
-    let verdict = if count == 0 {
-        Verdict::Pass
-    } else {
-        Verdict::Fail
-    };
-    let mut report = Report {
-        verdict,
+    let mut report = CheckReport {
+        verdict: if count == 0 {
+            Verdict::Pass
+        } else {
+            Verdict::Fail
+        },
         summary: String::new(),
         platform: model.name.clone(),
         samples: tr.len(),
         start_s: tr.time_s.first().copied().unwrap_or(0.0),
         duration_s: tr.duration_s(),
-        derivatives: tr
-            .derivatives
-            .unwrap_or(crate::trajectory::DerivativeSource::Given),
+        derivatives: tr.derivatives.unwrap_or(DerivativeSource::Given),
         angle_unit: unit,
         violation_count: count,
         violations_truncated: violations.len() < count,
@@ -303,12 +327,53 @@ pub(super) fn build(
         singularity,
         warnings: start_warnings(tr),
         dynamics,
-        tipover: None,
-        advice: None,
         series,
     };
     report.summary = summary_line(&report);
     report
+}
+
+/// One leg's extremes and margins (joint angles in the report's unit, per rad `angle_scale`).
+fn leg_summary(
+    i: usize,
+    leg: &crate::model::Leg,
+    st: &super::LegStats,
+    angle_scale: f64,
+) -> LegSummary {
+    let (usable_min, usable_max) = leg.usable_stroke_m();
+    let angle = |c: (f64, f64), max: Option<f64>| {
+        Peak::new(
+            c.0.clamp(-1.0, 1.0).acos() * angle_scale,
+            c.1,
+            max.map(|a| a * angle_scale),
+        )
+    };
+    // Extremes never set (no sample of this leg was finite: non_finite violations) are
+    // reported as 0, never as an infinity the JSON cannot carry.
+    let (stroke_min, stroke_max) = (or_zero(st.stroke_min.0), or_zero(st.stroke_max.0));
+    LegSummary {
+        leg: i + 1,
+        name: leg.name.clone(),
+        actuated: leg.actuated,
+        stroke: StrokeUse {
+            min_m: stroke_min,
+            min_time_s: st.stroke_min.1,
+            max_m: stroke_max,
+            max_time_s: st.stroke_max.1,
+            usable_min_m: usable_min,
+            usable_max_m: usable_max,
+            margin_retracted_m: stroke_min - usable_min,
+            margin_extended_m: usable_max - stroke_max,
+        },
+        speed_m_s: Peak::new(st.speed.0.max(0.0), st.speed.1, Some(leg.max_speed_m_s)),
+        acceleration_m_s2: Peak::new(
+            st.accel.0.max(0.0),
+            st.accel.1,
+            Some(leg.max_acceleration_m_s2),
+        ),
+        base_joint_angle: angle(st.cos_base, leg.base_joint.max_angle_rad),
+        platform_joint_angle: angle(st.cos_platform, leg.platform_joint.max_angle_rad),
+    }
 }
 
 fn or_zero(x: f64) -> f64 {
@@ -316,7 +381,7 @@ fn or_zero(x: f64) -> f64 {
 }
 
 /// "PASS: ..." or "FAIL: ...", with the tightest margin or the worst violations.
-fn summary_line(r: &Report) -> String {
+fn summary_line(r: &CheckReport) -> String {
     let head = format!(
         "{} samples over {:.3} s on {}",
         r.samples, r.duration_s, r.platform
@@ -353,7 +418,7 @@ fn summary_line(r: &Report) -> String {
 }
 
 /// The smallest margin relative to its limit, over every monitored quantity.
-fn tightest_margin(r: &Report) -> String {
+fn tightest_margin(r: &CheckReport) -> String {
     let mut best: Option<(f64, String)> = None;
     let mut consider = |frac: f64, text: String| {
         if best.as_ref().is_none_or(|(b, _)| frac < *b) {

@@ -1,9 +1,9 @@
 use super::*;
+use crate::description::{AnalyticTrajectory, DofMotion, Sinusoid, TrajectoryInput};
 use crate::error::Error;
 use crate::kinematics::KinematicsData;
 use crate::presets;
-use crate::trajectory::analytic::{AnalyticTrajectory, DofMotion, Sinusoid};
-use crate::trajectory::{TrajectoryInput, TrajectoryLimits};
+use crate::trajectory::TrajectoryLimits;
 
 fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
     let mut a = AnalyticTrajectory {
@@ -34,19 +34,30 @@ fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
     }
 }
 
-fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Report {
+/// The kinematic check of a platform (no dynamics).
+fn run(
+    model: &Platform,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+) -> Result<CheckReport> {
+    let machine = Machine::kinematic(std::borrow::Cow::Owned(model.clone()));
+    super::run(&machine, tr, options, unit, limits)
+}
+
+fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> CheckReport {
     let model = presets::get(preset).unwrap();
     let tr = Trajectory::from_input(input, model, &TrajectoryLimits::default()).unwrap();
     run(model, &tr, options, AngleUnit::Deg, &RunLimits::default()).unwrap()
 }
 
 /// The check with dynamics: `body` as the payload, standard gravity, default options.
-fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::dynamics::Body) -> Report {
+fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::model::Body) -> CheckReport {
     let dm = crate::dynamics::DynamicsModel::new(model, Some(body), 9.80665, Default::default())
         .unwrap();
-    run_with(
-        model,
-        Some(Dynamics::of(&dm)),
+    super::run(
+        &Machine::of(model, dm).unwrap(),
         tr,
         &CheckOptions::default(),
         AngleUnit::Deg,
@@ -64,9 +75,9 @@ fn a_trajectory_that_starts_moving_is_warned_about() {
         "{:?}",
         r.warnings
     );
-    input.analytic.as_mut().unwrap().soft_start = Some(crate::trajectory::analytic::SoftStart {
+    input.analytic.as_mut().unwrap().soft_start = Some(crate::description::SoftStart {
         duration_s: 1.0,
-        shape: crate::trajectory::analytic::RampShape::Quintic,
+        shape: crate::description::RampShape::Quintic,
     });
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
     let r = run(
@@ -230,7 +241,7 @@ fn screened_condition_maximum_is_exact_and_within_the_slack() {
 fn a_low_singularity_limit_is_a_violation() {
     let mut desc = presets::description("flight-simulator").unwrap();
     let model = Platform::from_description(&desc).unwrap();
-    let k0 = model.condition_number_at(&model.neutral);
+    let k0 = crate::kinematics::condition_number_at(&model, &model.neutral);
     desc.singularity_limit = k0 * 1.001;
     let model = Platform::from_description(&desc).unwrap();
     let tr = Trajectory::from_input(&heave(0.3, 1.0, 7.0), &model, &TrajectoryLimits::default())
@@ -322,14 +333,14 @@ fn accumulators_give_the_swept_oil() {
     let input = TrajectoryInput {
         absolute: false,
         angle_unit: AngleUnit::Deg,
-        rows: Some(crate::trajectory::FlatRows {
+        rows: Some(crate::description::FlatRows {
             width: 19,
             data: rows,
         }),
         analytic: None,
     };
     let tr = Trajectory::from_input(&input, &model, &TrajectoryLimits::default()).unwrap();
-    let body = crate::dynamics::Body {
+    let body = crate::model::Body {
         mass_kg: 1000.0,
         com: Default::default(),
         inertia: nalgebra::Matrix3::identity() * 100.0,
@@ -391,7 +402,7 @@ fn valve_flow_ratio_follows_the_parabola() {
     let model = Platform::from_description(&d).unwrap();
     let tr = Trajectory::from_input(&heave(0.3, 2.0, 4.0), &model, &TrajectoryLimits::default())
         .unwrap();
-    let heavy = crate::dynamics::Body {
+    let heavy = crate::model::Body {
         mass_kg: 20_000.0,
         com: Default::default(),
         inertia: nalgebra::Matrix3::identity() * 1e4,
@@ -439,7 +450,7 @@ fn speed_dependent_electric_limit() {
         let tr =
             Trajectory::from_input(&heave(0.3, 2.0, 6.0), &model, &TrajectoryLimits::default())
                 .unwrap();
-        let body = crate::dynamics::Body {
+        let body = crate::model::Body {
             mass_kg: 12_000.0,
             com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
             inertia: nalgebra::Matrix3::identity() * 2e4,
@@ -514,11 +525,12 @@ fn speed_dependent_electric_limit() {
 /// that ramps gives, at each sample, the forces of the constant wrench of that instant.
 #[test]
 fn external_wrench_series_matches_constant_wrenches() {
-    use crate::dynamics::{DynamicsData, DynamicsModel, WrenchDescription, WrenchSeries};
+    use crate::description::{WrenchDescription, WrenchSeries};
+    use crate::dynamics::{DynamicsData, DynamicsModel};
     let model = presets::get("flight-simulator").unwrap();
     let tr =
         Trajectory::from_input(&heave(0.2, 1.0, 2.0), model, &TrajectoryLimits::default()).unwrap();
-    let body = crate::dynamics::Body {
+    let body = crate::model::Body {
         mass_kg: 8000.0,
         com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
         inertia: nalgebra::Matrix3::identity() * 1e4,
@@ -592,12 +604,12 @@ fn non_finite_quantities_fail_the_check() {
     let model = presets::get("hexapod-6x3").unwrap();
     let tr = Trajectory::from_input(&heave(0.05, 1.0, 1.0), model, &TrajectoryLimits::default())
         .unwrap();
-    let sane = run_loaded(model, &tr, &crate::dynamics::Body::NONE);
+    let sane = run_loaded(model, &tr, &crate::model::Body::NONE);
     assert_eq!(sane.verdict, Verdict::Pass, "{}", sane.summary);
-    let nan = crate::dynamics::Body {
+    let nan = crate::model::Body {
         mass_kg: 1000.0,
         com: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0),
-        ..crate::dynamics::Body::NONE
+        ..crate::model::Body::NONE
     };
     let r = run_loaded(model, &tr, &nan);
     assert_eq!(r.verdict, Verdict::Fail, "{}", r.summary);

@@ -1,52 +1,17 @@
 //! Gas-spring legs on shared reservoirs (BRIEF section 4; the 6x3 report's pneumatics):
 //! V = V_0 + sum_k A_k s_k over the group's legs, p = p_0 (V_0 / V)^n, f = (p - p_amb) A.
 
-use crate::description::{ActuatorDescription, GasGroupDescription};
-use crate::error::Errors;
-use crate::kinematics::KinematicsData;
-use crate::model::{Leg, Platform};
+use crate::kinematics::{self, KinematicsData};
+use crate::model::{GasGroup, Platform};
 
-use super::DynamicsModel;
-
-/// A validated gas group.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GasGroup {
-    pub name: String,
-    pub volume_m3: f64,
-    pub pressure_pa: f64,
-    pub exponent: f64,
-    pub ambient_pa: f64,
-}
+use super::{DynamicsData, DynamicsModel};
 
 impl GasGroup {
-    pub fn from_description(d: &GasGroupDescription, path: &str, e: &mut Errors) -> GasGroup {
-        use crate::ceilings as c;
-        let f = |x: &str| format!("{path}.{x}");
-        e.positive_bounded(&f("volume_m3"), d.volume_m3, c::VOLUME_M3, "m^3");
-        e.positive_bounded(&f("pressure_pa"), d.pressure_pa, c::PRESSURE_PA, "Pa");
-        // 1 (isothermal) to 5/3 (monatomic adiabatic) for real gases; 3 leaves room.
-        e.positive_bounded(&f("polytropic_exponent"), d.polytropic_exponent, 3.0, "");
-        e.non_negative_bounded(
-            &f("ambient_pressure_pa"),
-            d.ambient_pressure_pa,
-            c::PRESSURE_PA,
-            "Pa",
-        );
-        GasGroup {
-            name: d.name.clone(),
-            volume_m3: d.volume_m3,
-            pressure_pa: d.pressure_pa,
-            exponent: d.polytropic_exponent,
-            ambient_pa: d.ambient_pressure_pa,
-        }
-    }
-
-    /// The axial force of gas-spring `leg` at absolute pressure `p` (N).
-    pub fn force(&self, p: f64, leg: &Leg) -> f64 {
-        match &leg.actuator {
-            Some(ActuatorDescription::GasSpring { area_m2, .. }) => (p - self.ambient_pa) * area_m2,
-            _ => 0.0,
-        }
+    /// The axial force of a gas-spring leg of piston area `area_m2` at absolute pressure `p`
+    /// (N).
+    #[inline]
+    pub fn force(&self, p: f64, area_m2: f64) -> f64 {
+        (p - self.ambient_pa) * area_m2
     }
 }
 
@@ -54,11 +19,9 @@ impl GasGroup {
 pub fn pressures(model: &Platform, dm: &DynamicsModel, kin: &KinematicsData, out: &mut [f64]) {
     for (k, g) in dm.gas.iter().enumerate() {
         let mut v = g.volume_m3;
-        for (i, leg) in model.legs.iter().enumerate() {
-            if dm.gas_of_leg[i] == Some(k) {
-                if let Some(ActuatorDescription::GasSpring { area_m2, .. }) = &leg.actuator {
-                    v += area_m2 * (kin.legs[i].length - leg.min_length_m);
-                }
+        for (leg, s) in model.legs.iter().zip(&kin.legs) {
+            if let Some(spring) = leg.actuator.gas_spring.filter(|sp| sp.group == Some(k)) {
+                v += spring.area_m2 * (s.length - leg.min_length_m);
             }
         }
         out[k] = g.pressure_pa * (g.volume_m3 / v).powf(g.exponent);
@@ -83,14 +46,13 @@ pub struct Precharge {
 /// (p_0 (V_0/V)^n - p_amb) A): two solves give f = f_a + p_0 f_b, and the least-squares
 /// p_0 = -(f_a . f_b) / (f_b . f_b).
 pub fn precharge(model: &Platform, dm: &DynamicsModel, group: usize) -> Option<Precharge> {
-    use crate::kinematics::{self, KinematicsData};
-    let m = model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]);
+    let m = model.at_rest(&model.neutral);
     let mut kin = KinematicsData::new(model);
     kinematics::inverse(model, &m, &mut kin);
     let forces_at = |p0: f64| -> Option<Vec<f64>> {
         let mut trial = dm.clone();
         trial.gas[group].pressure_pa = p0;
-        let mut out = super::DynamicsData::new(model, &trial);
+        let mut out = DynamicsData::new(model, &trial);
         super::inverse(model, &trial, &m, &kin, &mut out).ok()?;
         Some(model.actuated.iter().map(|&i| out.forces[i]).collect())
     };

@@ -1,8 +1,12 @@
 use super::*;
+use crate::description::{ActuatorDescription, WrenchDescription};
 use crate::kinematics;
+use crate::model::Mobility;
 use crate::pose::Coords;
 use crate::presets;
+use crate::presets::payloads;
 use crate::test_support::smooth;
+use nalgebra::Matrix3;
 use proptest::prelude::*;
 
 fn payload(mass: f64, com: [f64; 3], diag: [f64; 3]) -> Body {
@@ -171,7 +175,7 @@ fn vanishing_leg_masses_give_massless_forces() {
             WrenchDescription::default(),
         )
         .unwrap();
-        assert_eq!(dm.massless_legs().len(), 6);
+        assert_eq!(DynamicsModel::massless_legs(&m).len(), 6);
         eval(&m, &dm, &q, &qd, &qdd).forces
     };
     // The forces are linear in the leg masses: the gap to massless shrinks with them.
@@ -214,10 +218,9 @@ fn two_dof_moment_balance_about_the_pivot() {
     let dm = DynamicsModel::new(&model, Some(&load), 9.81, WrenchDescription::default()).unwrap();
     let body = dm.body;
     assert!((body.mass_kg - (4.52 + 17.32)).abs() < 1e-12);
-    let Mobility::Pivot {
+    let Mobility::Universal {
         center_base,
         center_platform,
-        ..
     } = model.mobility.clone()
     else {
         panic!()
@@ -270,7 +273,7 @@ fn two_dof_moment_balance_about_the_pivot() {
             let _ = leg;
             moment += (joint - pivot).cross(&(s.unit * *f));
         }
-        let (axes, _) = model.pivot_axes(&m);
+        let (axes, _) = model.mobility.axes(&m);
         moment += axes[0].cross(&axes[1]).normalize() * out.reaction_torque;
         assert!(
             (moment - dh).norm() < 1e-9 * (1.0 + dh.norm()),
@@ -483,7 +486,9 @@ fn momentum(
     let mut p = v_c * b.mass_kg;
     let mut h = (m.position + rc).cross(&(v_c * b.mass_kg)) + inertia * m.angular_velocity;
     for (i, (leg, s)) in model.legs.iter().zip(&kin.legs).enumerate() {
-        let Some(li) = &dm.legs[i] else { continue };
+        let Some(li) = &model.legs[i].inertia else {
+            continue;
+        };
         let v_p = m.velocity + m.angular_velocity.cross(&s.r);
         let du = (v_p - s.unit * s.rate) / s.length;
         let omega = s.unit.cross(&du);
@@ -513,7 +518,7 @@ proptest! {
     ) {
         let mut d = presets::description("hexapod-6x3").unwrap();
         d.base_supports = Some(crate::description::BaseSupportsDescription {
-            base: crate::dynamics::BodyDescription {
+            base: crate::description::BodyDescription {
                 mass_kg: Some(20_000.0),
                 com_m: Some([0.3, -0.2, 0.5]),
                 ..Default::default()

@@ -1,7 +1,17 @@
 use super::*;
 use crate::dynamics::STANDARD_GRAVITY;
-use crate::feasibility::Status;
 use nalgebra::Rotation3;
+
+/// The payload's reactions at motion `m`.
+fn reactions(
+    hm: &HingeModel,
+    gravity: &Vector3<f64>,
+    ext: &WrenchDescription,
+    m: &Motion,
+    out: &mut HingeData,
+) -> Outcome {
+    balance(hm, &Load::payload(hm, gravity, ext, m), out)
+}
 
 const R_IN: f64 = 0.5;
 const H: f64 = 1.0;
@@ -299,7 +309,12 @@ proptest::proptest! {
         );
         let mut d = HingeData::new(&hm);
         let full = reactions(&hm, &g(), &WrenchDescription::default(), &m, &mut d);
-        let decided = decide(&hm, &w, &m.rotation, &mut d);
+        let load = Load {
+            wrench: w,
+            frame: m.rotation,
+            com: hm.payload.com,
+        };
+        let decided = decide(&hm, &load, &mut d);
         proptest::prop_assume!(!matches!(full.status, Status::MaxIterations | Status::AlmostSolved | Status::AlmostInfeasible));
         if quick {
             proptest::prop_assert!(full.status.infeasible(), "certificate but {:?}", full);

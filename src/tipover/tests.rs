@@ -1,7 +1,9 @@
 use super::*;
-use crate::description::PlatformDescription;
-use crate::dynamics::{Body, STANDARD_GRAVITY};
-use crate::hinges::{HingeDescription, HingeKind};
+use crate::description::{HingeDescription, PlatformDescription};
+use crate::dynamics::STANDARD_GRAVITY;
+use crate::hinges::HingeKind;
+use crate::model::Body;
+use std::borrow::Cow;
 
 const R_IN: f64 = 0.5;
 const H: f64 = 1.0;
@@ -46,17 +48,13 @@ fn report(model: &Platform, kind: HingeKind, options: &TipoverOptions) -> Tipove
     let body = payload();
     let dm = DynamicsModel::new(model, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap();
     let hm = HingeModel::new(&triangle(kind), &body, "hinges").unwrap();
-    limits(
-        model,
-        Dynamics {
-            model: &dm,
-            hinges: Some(&hm),
-            feet: None,
-        },
-        options,
-        &Budget::unlimited(),
-    )
-    .unwrap()
+    let machine = Machine {
+        platform: Cow::Owned(model.clone()),
+        dynamics: Some(dm),
+        hinges: Some(hm),
+        feet: None,
+    };
+    limits(&machine, options, &Budget::unlimited()).unwrap()
 }
 
 const RESTING: HingeKind = HingeKind::Resting {
@@ -168,7 +166,12 @@ fn bad_options_are_named() {
     };
     let e = format!(
         "{:?}",
-        limits(&model, Dynamics::of(&dm), &options, &Budget::unlimited()).unwrap_err()
+        limits(
+            &Machine::of(&model, dm).unwrap(),
+            &options,
+            &Budget::unlimited()
+        )
+        .unwrap_err()
     );
     for f in [
         "tipover.directions",
@@ -190,7 +193,7 @@ fn the_machine_tips_on_its_feet_where_the_moment_balance_says() {
     let mut d = crate::presets::description("flight-simulator").unwrap();
     d.symmetric.as_mut().unwrap().leg.mass = None;
     d.base_supports = Some(crate::description::BaseSupportsDescription {
-        base: crate::dynamics::BodyDescription {
+        base: crate::description::BodyDescription {
             mass_kg: Some(base_kg),
             com_m: Some([0.0, 0.0, 0.5]),
             ..Default::default()
@@ -220,15 +223,16 @@ fn the_machine_tips_on_its_feet_where_the_moment_balance_says() {
             acceleration_m_s2: [a, 0.0, 0.0],
             ..TipoverOptions::default()
         };
-        let d = Dynamics {
-            model: &dm,
+        let machine = Machine {
+            platform: Cow::Owned(model.clone()),
+            dynamics: Some(dm.clone()),
             hinges: None,
-            feet: Some(&feet),
+            feet: Some(feet.clone()),
         };
-        let mut t = Tipover::new(&model, d, &options).unwrap();
+        let mut t = Tipover::new(&machine, &options).unwrap();
         let got = t.evaluate(0.0, 0.0);
         assert_eq!(got.is_none(), feasible, "a = {a} (a* = {a_star}): {got:?}");
-        if let Some(b) = got {
+        if let Some(b) = got.map(|b| b.to_string()) {
             assert!(
                 b.contains("machine on its feet") && b.contains("lifts off"),
                 "{b}"

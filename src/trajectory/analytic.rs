@@ -1,11 +1,9 @@
 //! Analytic trajectories: per DOF an offset plus a sum of sinusoids, with an optional soft
 //! start, sampled at a fixed rate with exact derivatives.
 
-use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
-
 use crate::budget::Budget;
 use crate::ceilings;
+use crate::description::{AnalyticTrajectory, DofMotion, RampShape, SoftStart};
 use crate::error::{Error, Errors, FieldError, Result};
 use crate::pose::{Coords, DOF_NAMES};
 
@@ -13,81 +11,6 @@ use super::{Trajectory, TrajectoryLimits};
 
 /// Most sinusoids over all six DOF of one trajectory.
 pub const MAX_SINUSOIDS: usize = 64;
-
-/// x_k(t) = offset_k + m(t) sum_j A_j sin(w_j t + phase_j), with m the soft-start multiplier.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AnalyticTrajectory {
-    /// Length of the trajectory (s). Samples are at t = i / sample_rate_hz for i = 0, 1, ...
-    /// up to duration_s inclusive: the last sample is at duration_s when it is a whole number
-    /// of steps (to 1e-9 of a step), otherwise at the last step before it. At least two
-    /// samples: duration_s * sample_rate_hz >= 1.
-    pub duration_s: f64,
-    /// Sampling rate (Hz).
-    pub sample_rate_hz: f64,
-    /// Ramp of the sinusoids from 0 to full amplitude (the 6x3 report recommends 5 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub soft_start: Option<SoftStart>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub surge: Option<DofMotion>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sway: Option<DofMotion>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub heave: Option<DofMotion>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub roll: Option<DofMotion>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pitch: Option<DofMotion>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub yaw: Option<DofMotion>,
-}
-
-/// One DOF: a constant offset and sinusoids. Lengths in m; angles in the trajectory's
-/// `angle_unit` (deg by default).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DofMotion {
-    #[serde(default)]
-    pub offset: f64,
-    #[serde(default)]
-    pub sinusoids: Vec<Sinusoid>,
-}
-
-/// A sin(w t + phase); give exactly one of `frequency_hz` and `omega_rad_s`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Sinusoid {
-    /// Amplitude (m, or the angle unit).
-    pub amplitude: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub frequency_hz: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub omega_rad_s: Option<f64>,
-    /// Phase, in the trajectory's angle unit (deg by default).
-    #[serde(default)]
-    pub phase: f64,
-}
-
-/// Shape of the soft-start multiplier m(tau), tau = t / duration_s, m = 1 after the ramp.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum RampShape {
-    /// m = tau: the report's ramp. Its kinks at both ends make the acceleration jump there
-    /// (the impulses of m'' are not represented).
-    Linear,
-    /// m = 10 tau^3 - 15 tau^4 + 6 tau^5: smooth to the second derivative.
-    #[default]
-    Quintic,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SoftStart {
-    /// Ramp length (s).
-    pub duration_s: f64,
-    #[serde(default)]
-    pub shape: RampShape,
-}
 
 impl SoftStart {
     /// (m, m', m'') at time t.
@@ -194,6 +117,36 @@ impl AnalyticTrajectory {
 
     fn validate(&self, angle_scale: f64, limits: &TrajectoryLimits) -> Result<[Vec<Wave>; 6]> {
         let mut e = Errors::default();
+        self.validate_timing(limits, &mut e);
+        let total: usize = self
+            .dofs()
+            .iter()
+            .flatten()
+            .map(|d| d.sinusoids.len())
+            .sum();
+        if total > MAX_SINUSOIDS {
+            // Sampling costs samples x sinusoids: bound it before it starts.
+            e.push(
+                "sinusoids",
+                format!("{total} sinusoids in all is more than the limit of {MAX_SINUSOIDS}"),
+            );
+            return Err(e.into_error().expect("pushed"));
+        }
+        let mut waves: [Vec<Wave>; 6] = Default::default();
+        for (k, dof) in self.dofs().iter().enumerate() {
+            if let Some(dof) = dof {
+                waves[k] = dof_waves(dof, k, angle_scale, &mut e);
+            }
+        }
+        if let Some(err) = e.into_error() {
+            return Err(err);
+        }
+        self.check_count(limits)?;
+        Ok(waves)
+    }
+
+    /// Duration, rate and soft start within their limits.
+    fn validate_timing(&self, limits: &TrajectoryLimits, e: &mut Errors) {
         let dur_ok = e.positive("duration_s", self.duration_s);
         let rate_ok = e.positive("sample_rate_hz", self.sample_rate_hz);
         if dur_ok && self.duration_s > limits.max_duration_s {
@@ -217,74 +170,10 @@ impl AnalyticTrajectory {
         if let Some(s) = &self.soft_start {
             e.positive_bounded("soft_start.duration_s", s.duration_s, ceilings::TIME_S, "s");
         }
-        let total: usize = self
-            .dofs()
-            .iter()
-            .flatten()
-            .map(|d| d.sinusoids.len())
-            .sum();
-        if total > MAX_SINUSOIDS {
-            // Sampling costs samples x sinusoids: bound it before it starts.
-            e.push(
-                "sinusoids",
-                format!("{total} sinusoids in all is more than the limit of {MAX_SINUSOIDS}"),
-            );
-            return Err(e.into_error().expect("pushed"));
-        }
-        let mut waves: [Vec<Wave>; 6] = Default::default();
-        for (k, dof) in self.dofs().iter().enumerate() {
-            let Some(dof) = dof else { continue };
-            let name = DOF_NAMES[k];
-            let scale = if k >= 3 { angle_scale } else { 1.0 };
-            // Offsets and amplitudes: positions in m, angles in the angle unit (checked in SI).
-            let (ceiling, unit) = if k >= 3 {
-                (ceilings::ANGLE_RAD, "rad")
-            } else {
-                (ceilings::POSITION_M, "m")
-            };
-            e.bounded(&format!("{name}.offset"), dof.offset * scale, ceiling, unit);
-            for (j, s) in dof.sinusoids.iter().enumerate() {
-                let f = |x: &str| format!("{name}.sinusoids[{j}].{x}");
-                e.bounded(&f("amplitude"), s.amplitude * scale, ceiling, unit);
-                e.bounded(
-                    &f("phase"),
-                    s.phase * angle_scale,
-                    ceilings::ANGLE_RAD,
-                    "rad",
-                );
-                let omega_max = ceilings::OMEGA_RAD_S;
-                let omega = match (s.frequency_hz, s.omega_rad_s) {
-                    (Some(hz), None) => e
-                        .non_negative_bounded(
-                            &f("frequency_hz"),
-                            hz,
-                            omega_max / std::f64::consts::TAU,
-                            "Hz",
-                        )
-                        .then_some(std::f64::consts::TAU * hz),
-                    (None, Some(w)) => e
-                        .non_negative_bounded(&f("omega_rad_s"), w, omega_max, "rad/s")
-                        .then_some(w),
-                    _ => {
-                        e.push(
-                            f("frequency_hz"),
-                            "give exactly one of frequency_hz and omega_rad_s",
-                        );
-                        None
-                    }
-                };
-                if let Some(omega) = omega {
-                    waves[k].push(Wave {
-                        amplitude: s.amplitude * scale,
-                        omega,
-                        phase: s.phase * angle_scale,
-                    });
-                }
-            }
-        }
-        if let Some(err) = e.into_error() {
-            return Err(err);
-        }
+    }
+
+    /// At least two samples, at most the limit.
+    fn check_count(&self, limits: &TrajectoryLimits) -> Result<()> {
         let n = self.sample_count();
         if n < 2.0 {
             return Err(Error::invalid(
@@ -305,13 +194,67 @@ impl AnalyticTrajectory {
                 ),
             )));
         }
-        Ok(waves)
+        Ok(())
     }
+}
+
+/// DOF `k`'s offset and sinusoids checked (lengths in m, angles in the angle unit, checked
+/// in SI) and its waves in SI.
+fn dof_waves(dof: &DofMotion, k: usize, angle_scale: f64, e: &mut Errors) -> Vec<Wave> {
+    let name = DOF_NAMES[k];
+    let scale = if k >= 3 { angle_scale } else { 1.0 };
+    let (ceiling, unit) = if k >= 3 {
+        (ceilings::ANGLE_RAD, "rad")
+    } else {
+        (ceilings::POSITION_M, "m")
+    };
+    e.bounded(&format!("{name}.offset"), dof.offset * scale, ceiling, unit);
+    let mut waves = Vec::with_capacity(dof.sinusoids.len());
+    for (j, s) in dof.sinusoids.iter().enumerate() {
+        let f = |x: &str| format!("{name}.sinusoids[{j}].{x}");
+        e.bounded(&f("amplitude"), s.amplitude * scale, ceiling, unit);
+        e.bounded(
+            &f("phase"),
+            s.phase * angle_scale,
+            ceilings::ANGLE_RAD,
+            "rad",
+        );
+        let omega_max = ceilings::OMEGA_RAD_S;
+        let omega = match (s.frequency_hz, s.omega_rad_s) {
+            (Some(hz), None) => e
+                .non_negative_bounded(
+                    &f("frequency_hz"),
+                    hz,
+                    omega_max / std::f64::consts::TAU,
+                    "Hz",
+                )
+                .then_some(std::f64::consts::TAU * hz),
+            (None, Some(w)) => e
+                .non_negative_bounded(&f("omega_rad_s"), w, omega_max, "rad/s")
+                .then_some(w),
+            _ => {
+                e.push(
+                    f("frequency_hz"),
+                    "give exactly one of frequency_hz and omega_rad_s",
+                );
+                None
+            }
+        };
+        if let Some(omega) = omega {
+            waves.push(Wave {
+                amplitude: s.amplitude * scale,
+                omega,
+                phase: s.phase * angle_scale,
+            });
+        }
+    }
+    waves
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::description::Sinusoid;
 
     fn one_dof(soft: Option<SoftStart>) -> AnalyticTrajectory {
         AnalyticTrajectory {

@@ -7,7 +7,7 @@ use crate::error::{Error, FieldError, Result};
 use crate::pose::DOF_NAMES;
 
 use super::TrajectoryLimits;
-use super::rows::FlatRows;
+use crate::description::FlatRows;
 
 /// Column name -> position in a flat row.
 fn slot(name: &str) -> Option<usize> {
@@ -33,6 +33,69 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
         .map_err(|e| Error::invalid("csv", format!("cannot read the header row: {e}")))?
         .clone();
     let headers: Vec<String> = headers.iter().map(|h| h.trim().to_string()).collect();
+    let (map, width) = columns(&headers)?;
+    // About 8 bytes a number at the least: reserve once instead of growing.
+    let mut rows = FlatRows {
+        width,
+        data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)),
+    };
+    let mut record = csv::StringRecord::new();
+    let mut row = [0.0; 19];
+    let mut n = 0usize;
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(Error::invalid("csv", format!("malformed CSV: {e}"))),
+        }
+        n += 1;
+        if n > limits.max_samples {
+            return Err(Error::TooLarge(FieldError::new(
+                "csv",
+                format!("more than the limit of {} samples", limits.max_samples),
+            )));
+        }
+        read_record(&record, &headers, &map, &mut row)?;
+        rows.data.extend_from_slice(&row[..width]);
+    }
+    Ok(rows)
+}
+
+/// One record's numbers into their slots of `row`.
+fn read_record(
+    record: &csv::StringRecord,
+    headers: &[String],
+    map: &[usize],
+    row: &mut [f64; 19],
+) -> Result<()> {
+    let line = record.position().map_or(0, |p| p.line());
+    if record.len() != map.len() {
+        return Err(Error::invalid(
+            format!("csv.line[{line}]"),
+            format!(
+                "has {} fields but the header names {}",
+                record.len(),
+                map.len()
+            ),
+        ));
+    }
+    for (c, field) in record.iter().enumerate() {
+        let field = field.trim_ascii();
+        row[map[c]] = field.parse::<f64>().map_err(|_| {
+            Error::invalid(
+                format!(
+                    "csv.line[{line}].{}",
+                    headers.get(c).map_or("?", |h| h.as_str())
+                ),
+                format!("'{field}' is not a number"),
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// Each header's slot in a flat row, and the row width (7, 13 or 19).
+fn columns(headers: &[String]) -> Result<(Vec<usize>, usize)> {
     let mut map = Vec::with_capacity(headers.len());
     let mut seen = [false; 19];
     for (c, h) in headers.iter().enumerate() {
@@ -74,53 +137,7 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits) -> Result<FlatRows> {
             format!("column '{name}' is missing"),
         ));
     }
-    // About 8 bytes a number at the least: reserve once instead of growing.
-    let mut rows = FlatRows {
-        width,
-        data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)),
-    };
-    let mut record = csv::StringRecord::new();
-    let mut row = [0.0; 19];
-    let mut n = 0usize;
-    loop {
-        match reader.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(Error::invalid("csv", format!("malformed CSV: {e}"))),
-        }
-        let line = record.position().map_or(0, |p| p.line());
-        if record.len() != map.len() {
-            return Err(Error::invalid(
-                format!("csv.line[{line}]"),
-                format!(
-                    "has {} fields but the header names {}",
-                    record.len(),
-                    map.len()
-                ),
-            ));
-        }
-        n += 1;
-        if n > limits.max_samples {
-            return Err(Error::TooLarge(FieldError::new(
-                "csv",
-                format!("more than the limit of {} samples", limits.max_samples),
-            )));
-        }
-        for (c, field) in record.iter().enumerate() {
-            let field = field.trim_ascii();
-            row[map[c]] = field.parse::<f64>().map_err(|_| {
-                Error::invalid(
-                    format!(
-                        "csv.line[{line}].{}",
-                        headers.get(c).map_or("?", |h| h.as_str())
-                    ),
-                    format!("'{field}' is not a number"),
-                )
-            })?;
-        }
-        rows.data.extend_from_slice(&row[..width]);
-    }
-    Ok(rows)
+    Ok((map, width))
 }
 
 #[cfg(test)]

@@ -4,10 +4,9 @@
 pub mod analytic;
 pub mod csv;
 pub mod differentiate;
-pub mod rows;
 mod transform;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use utoipa::ToSchema;
 
 use crate::budget::Budget;
@@ -16,54 +15,7 @@ use crate::error::{Error, FieldError, Result};
 use crate::model::Platform;
 use crate::pose::{Coords, DOF_NAMES};
 
-pub use analytic::AnalyticTrajectory;
-pub use rows::FlatRows;
-
-/// Unit of attitude angles (and their rates) in requests and reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum AngleUnit {
-    #[default]
-    Deg,
-    Rad,
-}
-
-impl AngleUnit {
-    /// Radians per unit.
-    pub fn to_rad(self) -> f64 {
-        match self {
-            AngleUnit::Deg => std::f64::consts::PI / 180.0,
-            AngleUnit::Rad => 1.0,
-        }
-    }
-
-    pub fn label(self) -> &'static str {
-        match self {
-            AngleUnit::Deg => "deg",
-            AngleUnit::Rad => "rad",
-        }
-    }
-}
-
-/// A trajectory as a caller sends it: `rows` or `analytic`, exactly one.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct TrajectoryInput {
-    /// The poses are absolute in B rather than offsets from the neutral pose.
-    #[serde(default)]
-    pub absolute: bool,
-    /// Unit of roll, pitch, yaw and their rates and accelerations.
-    #[serde(default)]
-    pub angle_unit: AngleUnit,
-    /// Sampled rows `[t, surge, sway, heave, roll, pitch, yaw]` (s, m, angle unit),
-    /// optionally followed by the 6 rates and then the 6 accelerations.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<Vec<Vec<f64>>>)]
-    pub rows: Option<FlatRows>,
-    /// A sum of sinusoids per DOF.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub analytic: Option<AnalyticTrajectory>,
-}
+use crate::description::{AngleUnit, FlatRows, TrajectoryInput};
 
 /// Size limits on one trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,8 +36,9 @@ impl Default for TrajectoryLimits {
 }
 
 /// How the derivatives of a trajectory were obtained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum DerivativeSource {
     /// Exact, from the analytic definition.
     Analytic,
@@ -168,65 +121,32 @@ impl Trajectory {
         scale: f64,
         limits: &TrajectoryLimits,
     ) -> Result<()> {
-        let n = rows.len();
-        if n == 0 {
-            return Err(Error::invalid("rows", "the trajectory has no samples"));
-        }
-        if n == 1 {
-            return Err(Error::invalid(
-                "rows",
-                "one sample is a pose, not a trajectory: give at least two",
-            ));
-        }
-        if n > limits.max_samples {
-            return Err(Error::TooLarge(FieldError::new(
-                "rows",
-                format!(
-                    "{n} samples is more than the limit of {}",
-                    limits.max_samples
-                ),
-            )));
-        }
-        let w = rows.width;
-        if w < 19 && n < 3 {
-            return Err(Error::invalid(
-                "rows",
-                format!(
-                    "{n} samples without {} columns: at least 3 samples are needed to \
-                     differentiate",
-                    if w == 7 { "rate" } else { "acceleration" }
-                ),
-            ));
-        }
+        check_size(rows, limits)?;
+        self.push_rows(rows, scale)?;
+        self.check_span(limits)?;
+        self.check_angle_jumps()?;
+        self.derivatives = Some(self.differentiate(rows.width));
+        Ok(())
+    }
+
+    /// Every row checked (finite, within the ceilings, strictly increasing times, steps of
+    /// at least `MIN_TIME_STEP_S`) and converted to SI.
+    fn push_rows(&mut self, rows: &FlatRows, scale: f64) -> Result<()> {
+        let (n, w) = (rows.len(), rows.width);
         let conv = |r: &[f64], off: usize| -> Coords {
             std::array::from_fn(|k| r[off + k] * if k >= 3 { scale } else { 1.0 })
         };
-        let ceilings = row_ceilings(w, scale);
+        let bounds = row_ceilings(w, scale);
+        self.time_s.reserve(n);
+        self.q.reserve(n);
+        self.qd.reserve(n);
+        self.qdd.reserve(n);
         for i in 0..n {
             let r = rows.row(i);
-            check_row(r, i, &ceilings)?;
+            check_row(r, i, &bounds)?;
             let t = r[0];
             if let Some(&prev) = self.time_s.last() {
-                if !(t > prev) {
-                    return Err(Error::invalid(
-                        format!("rows[{i}][0]"),
-                        format!(
-                            "time {t} s does not come after the previous sample's {prev} s; \
-                             times must strictly increase"
-                        ),
-                    ));
-                }
-                if t - prev < ceilings::MIN_TIME_STEP_S {
-                    return Err(Error::invalid(
-                        format!("rows[{i}][0]"),
-                        format!(
-                            "time {t} s is {:e} s after the previous sample: samples closer \
-                             than {:e} s cannot be differentiated",
-                            t - prev,
-                            ceilings::MIN_TIME_STEP_S
-                        ),
-                    ));
-                }
+                check_step(prev, t, i)?;
             }
             self.time_s.push(t);
             self.q.push(conv(r, 1));
@@ -237,6 +157,12 @@ impl Trajectory {
                 self.qdd.push(conv(r, 13));
             }
         }
+        Ok(())
+    }
+
+    /// The samples' span and mean rate within the limits.
+    fn check_span(&self, limits: &TrajectoryLimits) -> Result<()> {
+        let n = self.len();
         let duration = self.duration_s();
         if duration > limits.max_duration_s {
             return Err(Error::TooLarge(FieldError::new(
@@ -258,22 +184,25 @@ impl Trajectory {
                 ),
             )));
         }
-        self.check_angle_jumps()?;
-        let mut tmp = Vec::new();
-        self.derivatives = Some(match w {
+        Ok(())
+    }
+
+    /// The rates and accelerations the rows did not carry, by three-point differences.
+    fn differentiate(&mut self, width: usize) -> DerivativeSource {
+        match width {
             7 => {
                 differentiate::first(&self.time_s, &self.q, &mut self.qd);
                 differentiate::second(&self.time_s, &self.q, &mut self.qdd);
                 DerivativeSource::Differenced
             }
             13 => {
+                let mut tmp = Vec::new();
                 differentiate::first(&self.time_s, &self.qd, &mut tmp);
                 self.qdd = tmp;
                 DerivativeSource::GivenRatesDifferencedAccelerations
             }
             _ => DerivativeSource::Given,
-        });
-        Ok(())
+        }
     }
 
     /// A jump of more than half a turn between samples is a wrapped angle, not a motion.
@@ -339,6 +268,65 @@ impl Trajectory {
         }
         Ok(())
     }
+}
+
+/// At least two samples (three to differentiate), at most the limit.
+fn check_size(rows: &FlatRows, limits: &TrajectoryLimits) -> Result<()> {
+    let (n, w) = (rows.len(), rows.width);
+    if n == 0 {
+        return Err(Error::invalid("rows", "the trajectory has no samples"));
+    }
+    if n == 1 {
+        return Err(Error::invalid(
+            "rows",
+            "one sample is a pose, not a trajectory: give at least two",
+        ));
+    }
+    if n > limits.max_samples {
+        return Err(Error::TooLarge(FieldError::new(
+            "rows",
+            format!(
+                "{n} samples is more than the limit of {}",
+                limits.max_samples
+            ),
+        )));
+    }
+    if w < 19 && n < 3 {
+        return Err(Error::invalid(
+            "rows",
+            format!(
+                "{n} samples without {} columns: at least 3 samples are needed to \
+                 differentiate",
+                if w == 7 { "rate" } else { "acceleration" }
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Time `t` of row `i` comes after `prev`, by at least `MIN_TIME_STEP_S`.
+fn check_step(prev: f64, t: f64, i: usize) -> Result<()> {
+    if !(t > prev) {
+        return Err(Error::invalid(
+            format!("rows[{i}][0]"),
+            format!(
+                "time {t} s does not come after the previous sample's {prev} s; times must \
+                 strictly increase"
+            ),
+        ));
+    }
+    if t - prev < ceilings::MIN_TIME_STEP_S {
+        return Err(Error::invalid(
+            format!("rows[{i}][0]"),
+            format!(
+                "time {t} s is {:e} s after the previous sample: samples closer than {:e} s \
+                 cannot be differentiated",
+                t - prev,
+                ceilings::MIN_TIME_STEP_S
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The ceiling of column `j` of a row (SI, rad) and its unit: time, the six coordinates,

@@ -2,12 +2,14 @@
 //! stroke variants), each with its source and every assumption written beside its numbers.
 //! They are built and validated once, on first use.
 
+pub mod payloads;
+
 use std::sync::OnceLock;
 
 use crate::description::*;
 use crate::error::{Error, FieldError, Result};
-use crate::layout;
 use crate::model::Platform;
+use crate::validate as layout;
 
 /// Names of the built-in platforms, in listing order.
 pub const NAMES: [&str; 7] = [
@@ -455,7 +457,7 @@ fn two_dof() -> PlatformDescription {
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
         // Table 1: m_P = 4.52 kg at l_P = 260 mm above the cross, I_1P, I_3P.
-        body: Some(crate::dynamics::BodyDescription {
+        body: Some(BodyDescription {
             mass_kg: Some(4.52),
             com_m: Some([0.0, 0.0, 0.260 - PLATFORM_RISE_M]),
             inertia_kg_m2: Some([
@@ -546,7 +548,7 @@ mod tests {
         assert_eq!(all().len(), NAMES.len());
         for p in all() {
             assert!(
-                p.condition_number_at(&p.neutral) < p.singularity_limit,
+                crate::kinematics::condition_number_at(p, &p.neutral) < p.singularity_limit,
                 "{}",
                 p.name
             );

@@ -1,7 +1,7 @@
 //! Payload presets: the papers' payloads, with their sources and assumptions.
 
-use super::body::BodyDescription;
-use crate::hinges::{HingeDescription, HingeKind};
+use crate::description::{BodyDescription, HingeDescription};
+use crate::hinges::HingeKind;
 
 /// Names of the payload presets.
 pub const NAMES: [&str; 4] = [

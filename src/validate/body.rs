@@ -1,76 +1,15 @@
-//! Rigid-body mass properties: a mass, its centre of mass and its inertia about the centre of
-//! mass, given directly or as parts combined by the parallel-axis theorem (Steiner):
-//! m = sum m_k, c = sum m_k c_k / m, I_c = sum [I_k + m_k (|d_k|^2 1 - d_k d_k^T)], d_k = c_k - c.
+//! Mass properties from their description (BRIEF section 4): a mass, its centre of mass and
+//! its inertia about the centre of mass, given directly or as parts combined by the
+//! parallel-axis theorem (`Body::combine`).
 
 use nalgebra::{Matrix3, Vector3};
-use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
+use crate::ceilings;
+use crate::description::BodyDescription;
 use crate::error::{Errors, Result};
-
-/// A rigid body fixed to the platform (payload, or the platform's own structure), in P.
-/// Either `mass_kg` (with `com_m` and `inertia_kg_m2`) or `parts`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct BodyDescription {
-    /// Mass (kg).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mass_kg: Option<f64>,
-    /// Centre of mass in P (m). Default the origin.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub com_m: Option<[f64; 3]>,
-    /// Inertia tensor about the centre of mass, in P axes (kg m^2), rows of a symmetric
-    /// positive-definite 3x3 matrix. Default zero (a point mass).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub inertia_kg_m2: Option<[[f64; 3]; 3]>,
-    /// Parts, combined with the parallel-axis theorem.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    #[schema(no_recursion)]
-    pub parts: Vec<BodyDescription>,
-}
-
-/// Validated mass properties in P.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Body {
-    pub mass_kg: f64,
-    /// Centre of mass in P (m).
-    pub com: Vector3<f64>,
-    /// Inertia about the centre of mass in P axes (kg m^2).
-    pub inertia: Matrix3<f64>,
-}
+use crate::model::Body;
 
 impl Body {
-    pub const NONE: Body = Body {
-        mass_kg: 0.0,
-        com: Vector3::new(0.0, 0.0, 0.0),
-        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-    };
-
-    /// Two bodies as one (parallel-axis theorem).
-    pub fn combine(bodies: &[Body]) -> Body {
-        let mass: f64 = bodies.iter().map(|b| b.mass_kg).sum();
-        if mass <= 0.0 {
-            return Body::NONE;
-        }
-        let com = bodies
-            .iter()
-            .map(|b| b.com * b.mass_kg)
-            .sum::<Vector3<f64>>()
-            / mass;
-        let inertia = bodies
-            .iter()
-            .map(|b| {
-                let d = b.com - com;
-                b.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass_kg
-            })
-            .sum();
-        Body {
-            mass_kg: mass,
-            com,
-            inertia,
-        }
-    }
-
     /// Validate a description; errors name fields under `path`.
     pub fn from_description(d: &BodyDescription, path: &str) -> Result<Body> {
         let mut e = Errors::default();
@@ -106,9 +45,9 @@ fn validate(d: &BodyDescription, path: &str, e: &mut Errors) -> Body {
         e.push(f("mass_kg"), "required (or give parts)");
         return Body::NONE;
     };
-    e.non_negative_bounded(&f("mass_kg"), mass, crate::ceilings::MASS_KG, "kg");
+    e.non_negative_bounded(&f("mass_kg"), mass, ceilings::MASS_KG, "kg");
     let com = d.com_m.unwrap_or([0.0; 3]);
-    e.bounded3(&f("com_m"), com, crate::ceilings::POSITION_M, "m");
+    e.bounded3(&f("com_m"), com, ceilings::POSITION_M, "m");
     let rows = d.inertia_kg_m2.unwrap_or([[0.0; 3]; 3]);
     let inertia = Matrix3::from_fn(|i, j| rows[i][j]);
     check_inertia(&inertia, d.inertia_kg_m2.is_some(), &f("inertia_kg_m2"), e);
@@ -122,7 +61,7 @@ fn validate(d: &BodyDescription, path: &str, e: &mut Errors) -> Body {
 /// Symmetric, positive definite, and physically realisable (each principal moment at most the
 /// sum of the other two).
 fn check_inertia(i: &Matrix3<f64>, given: bool, field: &str, e: &mut Errors) {
-    let ceiling = crate::ceilings::INERTIA_KG_M2;
+    let ceiling = ceilings::INERTIA_KG_M2;
     if !i.iter().all(|x| x.is_finite() && x.abs() <= ceiling) {
         e.push(
             field,

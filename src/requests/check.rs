@@ -1,0 +1,157 @@
+//! POST /v1/check and `hexguard check`: the check report with the tip-over limits and the
+//! advice beside it.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, machine};
+use crate::advice::{self, Advice};
+use crate::check::{
+    self, CheckOptions, CheckReport, DynamicsSummary, LegSummary, RunLimits, Series,
+    SingularitySummary, Verdict, Violation,
+};
+use crate::description::{AngleUnit, TrajectoryInput};
+use crate::error::{Error, Result};
+use crate::tipover::{self, TipoverOptions, TipoverReport};
+use crate::trajectory::{DerivativeSource, Trajectory};
+
+/// POST /v1/check.
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CheckRequest {
+    pub platform: PlatformRef,
+    pub trajectory: TrajectoryInput,
+    #[serde(default)]
+    pub options: CheckOptions,
+    /// Payload, gravity and external wrench: with a payload the report has forces.
+    #[serde(default)]
+    pub dynamics: DynamicsInput,
+}
+
+impl CheckRequest {
+    /// A check of `trajectory` on `platform` with the default options and no payload (the
+    /// CSV body of the HTTP service and the CLI start here).
+    pub fn new(platform: PlatformRef, trajectory: TrajectoryInput) -> Self {
+        Self {
+            platform,
+            trajectory,
+            options: CheckOptions::default(),
+            dynamics: DynamicsInput::default(),
+        }
+    }
+
+    /// The same request with a payload and a gravity (m/s^2; `None` for the standard one).
+    pub fn with_payload(mut self, payload: Option<PayloadRef>, gravity_m_s2: Option<f64>) -> Self {
+        self.dynamics.payload = payload;
+        self.dynamics.gravity_m_s2 = gravity_m_s2;
+        self
+    }
+
+    /// The same request listing at most `max_violations` intervals and a series every
+    /// `series_every` samples.
+    pub fn with_listing(mut self, max_violations: usize, series_every: Option<usize>) -> Self {
+        self.options.max_violations = max_violations;
+        self.options.series_every = series_every;
+        self
+    }
+}
+
+/// The answer of a check.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Report {
+    pub verdict: Verdict,
+    /// One line for a console or a log.
+    pub summary: String,
+    pub platform: String,
+    pub samples: usize,
+    pub start_s: f64,
+    pub duration_s: f64,
+    /// How the rates and accelerations were obtained.
+    pub derivatives: DerivativeSource,
+    /// Unit of every joint angle in this report.
+    pub angle_unit: AngleUnit,
+    /// Number of violation intervals found (all of them).
+    pub violation_count: usize,
+    /// The intervals, in order of start time; at most `options.max_violations`.
+    pub violations: Vec<Violation>,
+    /// True when `violations` lists fewer intervals than `violation_count`.
+    pub violations_truncated: bool,
+    pub legs: Vec<LegSummary>,
+    pub singularity: SingularitySummary,
+    /// Things to know that are not limit violations (e.g. a trajectory that starts moving).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+    /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<DynamicsSummary>,
+    /// Tip-over limit angles at the neutral pose with this payload (with dynamics, unless
+    /// `options.tipover` is false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tipover: Option<TipoverReport>,
+    /// How to make a failing trajectory pass (unless `options.advice` is false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub advice: Option<Advice>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}
+
+impl Report {
+    /// The check's report with the tip-over limits and the advice, in the published order.
+    fn of(r: CheckReport, tipover: Option<TipoverReport>, advice: Option<Advice>) -> Self {
+        Self {
+            verdict: r.verdict,
+            summary: r.summary,
+            platform: r.platform,
+            samples: r.samples,
+            start_s: r.start_s,
+            duration_s: r.duration_s,
+            derivatives: r.derivatives,
+            angle_unit: r.angle_unit,
+            violation_count: r.violation_count,
+            violations: r.violations,
+            violations_truncated: r.violations_truncated,
+            legs: r.legs,
+            singularity: r.singularity,
+            warnings: r.warnings,
+            dynamics: r.dynamics,
+            tipover,
+            advice,
+            series: r.series,
+        }
+    }
+}
+
+/// Run a check; `limits.budget` stops it early.
+pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
+    let s = req.options.soft_start_s;
+    if !(s.is_finite() && s >= 0.0) {
+        return Err(Error::invalid(
+            "options.soft_start_s",
+            format!("must be a finite number of seconds >= 0, got {s}"),
+        ));
+    }
+    let machine = machine(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
+    let model = &machine.platform;
+    let tr =
+        Trajectory::from_input_within(&req.trajectory, model, &limits.trajectory, &limits.budget)
+            .map_err(|e| e.within("trajectory"))?;
+    let run = RunLimits {
+        budget: limits.budget.clone(),
+        max_series_rows: limits.max_series_rows,
+    };
+    let unit = req.trajectory.angle_unit;
+    let report = check::run(&machine, &tr, &req.options, unit, &run)?;
+    let advice = (report.verdict == Verdict::Fail && req.options.advice)
+        .then(|| advice::advise(&machine, &tr, &report, &req.options, unit, &run))
+        .transpose()?;
+    let tipover = (machine.dynamics.is_some() && req.options.tipover)
+        .then(|| {
+            let options = TipoverOptions {
+                yaw_deg: model.neutral[5].to_degrees(),
+                ..TipoverOptions::default()
+            };
+            tipover::limits(&machine, &options, &limits.budget)
+        })
+        .transpose()?;
+    Ok(Report::of(report, tipover, advice))
+}
