@@ -14,11 +14,11 @@ use crate::machine::Machine;
 use crate::trajectory::Trajectory;
 
 /// Bisection stops when the amplitude bracket is this narrow.
-pub const AMPLITUDE_TOLERANCE: f64 = 1e-3;
+pub(crate) const AMPLITUDE_TOLERANCE: f64 = 1e-3;
 /// Bisection stops when the time-stretch bracket is this narrow (relative).
-pub const STRETCH_TOLERANCE: f64 = 1e-2;
+pub(crate) const STRETCH_TOLERANCE: f64 = 1e-2;
 /// Largest time stretch tried.
-pub const MAX_STRETCH: f64 = 16.0;
+pub(crate) const MAX_STRETCH: f64 = 16.0;
 
 /// What a soft start does to the first seconds.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -72,7 +72,7 @@ impl Runner<'_> {
 }
 
 /// Advice for `tr`, which failed the check with `failed`.
-pub fn advise(
+pub(crate) fn advise(
     machine: &Machine,
     tr: &Trajectory,
     failed: &CheckReport,

@@ -34,13 +34,9 @@ impl Budget {
     }
 
     /// The same budget, also ended by `flag` becoming true.
-    pub fn with_cancel(mut self, flag: Arc<AtomicBool>) -> Self {
+    pub(crate) fn with_cancel(mut self, flag: Arc<AtomicBool>) -> Self {
         self.cancel = Some(flag);
         self
-    }
-
-    pub fn deadline(&self) -> Option<Instant> {
-        self.deadline
     }
 
     /// Ok while the budget lasts; `DeadlineExceeded` past the deadline, `Cancelled` once the
@@ -84,7 +80,7 @@ impl CancelOnDrop {
     }
 
     /// The work finished: nothing to cancel.
-    pub fn disarm(mut self) {
+    pub(crate) fn disarm(mut self) {
         self.armed = false;
     }
 }

@@ -12,12 +12,12 @@
 use nalgebra::{Matrix6, Vector6};
 
 /// Condition numbers at or above this are reported as this value: numerically singular.
-pub const SINGULAR: f64 = 1e12;
+pub(crate) const SINGULAR: f64 = 1e12;
 
 /// The trajectory maximum is computed exactly wherever a sample could exceed the running
 /// maximum by more than this fraction; the reported maximum is thus at least
 /// 1 / (1 + MAX_SLACK) of the true one.
-pub const MAX_SLACK: f64 = 1e-3;
+pub(crate) const MAX_SLACK: f64 = 1e-3;
 
 /// Exact kappa_2 of the Jacobian with these rows over its first `k` columns.
 pub fn condition_number(rows: &[Vector6<f64>], k: usize) -> f64 {
@@ -89,7 +89,7 @@ impl ConditionTracker {
     }
 
     /// Exact kappa_2 of `rows`, which become the new reference.
-    pub fn exact(&mut self, rows: &[Vector6<f64>]) -> f64 {
+    pub(crate) fn exact(&mut self, rows: &[Vector6<f64>]) -> f64 {
         let (lo, hi) = singular_extremes(rows, self.k);
         self.reference.copy_from_slice(rows);
         self.sigma_min = lo;
@@ -101,7 +101,7 @@ impl ConditionTracker {
 
     /// A rigorous upper bound on kappa_2 of `rows`, or `None` when the reference is too far
     /// away for a useful bound (the caller then takes `exact`).
-    pub fn upper_bound(&self, rows: &[Vector6<f64>]) -> Option<f64> {
+    pub(crate) fn upper_bound(&self, rows: &[Vector6<f64>]) -> Option<f64> {
         if !self.has_reference {
             return None;
         }
@@ -120,7 +120,7 @@ impl ConditionTracker {
 
     /// kappa_2 where it may reach `threshold`, else a bound below it: returns
     /// `(value, exact)`. With `exact == false` the true value is <= `value` < `threshold`.
-    pub fn screen(&mut self, rows: &[Vector6<f64>], threshold: f64) -> (f64, bool) {
+    pub(crate) fn screen(&mut self, rows: &[Vector6<f64>], threshold: f64) -> (f64, bool) {
         match self.upper_bound(rows) {
             Some(ub) if ub < threshold => (ub, false),
             _ => (self.exact(rows), true),

@@ -29,7 +29,7 @@ impl FieldError {
 }
 
 /// `a` + `b` as a field path (`a.b`, or `a[0]` when `b` starts with an index).
-pub fn join_path(a: &str, b: &str) -> String {
+pub(crate) fn join_path(a: &str, b: &str) -> String {
     match (a.is_empty(), b.is_empty()) {
         (true, _) => b.to_string(),
         (_, true) => a.to_string(),
@@ -92,7 +92,7 @@ impl Error {
     }
 
     /// The field errors this error carries (empty for a deadline).
-    pub fn field_errors(&self) -> Vec<FieldError> {
+    pub(crate) fn field_errors(&self) -> Vec<FieldError> {
         match self {
             Error::Invalid(v) => v.clone(),
             Error::TooLarge(e) | Error::NotFound(e) => vec![e.clone()],
@@ -119,7 +119,7 @@ pub(crate) fn beyond(value: f64, ceiling: f64, unit: &str) -> String {
 
 /// `text` cut to at most `max` characters, with an ellipsis where it was cut: for names a
 /// caller sent that a message echoes.
-pub fn truncate(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
+pub(crate) fn truncate(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
     match text.char_indices().nth(max) {
         None => std::borrow::Cow::Borrowed(text),
         Some((i, _)) => std::borrow::Cow::Owned(format!("{}…", &text[..i])),
@@ -146,7 +146,7 @@ impl Errors {
     }
 
     /// Require `value` finite and > 0.
-    pub fn positive(&mut self, field: &str, value: f64) -> bool {
+    pub(crate) fn positive(&mut self, field: &str, value: f64) -> bool {
         if !self.finite(field, value) {
             return false;
         }
@@ -159,7 +159,7 @@ impl Errors {
     }
 
     /// Require `value` finite and >= 0.
-    pub fn non_negative(&mut self, field: &str, value: f64) -> bool {
+    pub(crate) fn non_negative(&mut self, field: &str, value: f64) -> bool {
         if !self.finite(field, value) {
             return false;
         }
@@ -172,7 +172,7 @@ impl Errors {
     }
 
     /// Require every component finite.
-    pub fn finite3(&mut self, field: &str, v: [f64; 3]) -> bool {
+    pub(crate) fn finite3(&mut self, field: &str, v: [f64; 3]) -> bool {
         let ok = v.iter().all(|x| x.is_finite());
         if !ok {
             self.push(field, format!("every component must be finite, got {v:?}"));
@@ -194,12 +194,18 @@ impl Errors {
     }
 
     /// Require `value` finite, > 0 and <= `ceiling`.
-    pub fn positive_bounded(&mut self, field: &str, value: f64, ceiling: f64, unit: &str) -> bool {
+    pub(crate) fn positive_bounded(
+        &mut self,
+        field: &str,
+        value: f64,
+        ceiling: f64,
+        unit: &str,
+    ) -> bool {
         self.positive(field, value) && self.bounded(field, value, ceiling, unit)
     }
 
     /// Require `value` finite, >= 0 and <= `ceiling`.
-    pub fn non_negative_bounded(
+    pub(crate) fn non_negative_bounded(
         &mut self,
         field: &str,
         value: f64,
@@ -210,7 +216,7 @@ impl Errors {
     }
 
     /// Require every component finite and the vector's length <= `ceiling`.
-    pub fn bounded3(&mut self, field: &str, v: [f64; 3], ceiling: f64, unit: &str) -> bool {
+    pub(crate) fn bounded3(&mut self, field: &str, v: [f64; 3], ceiling: f64, unit: &str) -> bool {
         if !self.finite3(field, v) {
             return false;
         }
@@ -240,7 +246,7 @@ impl Errors {
         }
     }
 
-    pub fn into_error(self) -> Option<Error> {
+    pub(crate) fn into_error(self) -> Option<Error> {
         (!self.0.is_empty()).then_some(Error::Invalid(self.0))
     }
 }

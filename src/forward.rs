@@ -13,9 +13,9 @@ use crate::model::Platform;
 use crate::pose::Coords;
 
 /// Convergence tolerance on the largest length residual (m).
-pub const TOLERANCE_M: f64 = 1e-9;
+pub(crate) const TOLERANCE_M: f64 = 1e-9;
 /// Iterations before giving up.
-pub const MAX_ITERATIONS: usize = 50;
+pub(crate) const MAX_ITERATIONS: usize = 50;
 
 /// A converged forward-kinematics solution.
 #[derive(Debug, Clone, PartialEq)]

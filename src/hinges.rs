@@ -31,7 +31,7 @@ use crate::model::{Body, Platform};
 use crate::pose::Motion;
 
 /// Most hinges of one payload.
-pub const MAX_HINGES: usize = 16;
+pub(crate) const MAX_HINGES: usize = 16;
 
 /// How a hinge holds the payload (validated).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,7 +46,7 @@ pub enum HingeKind {
 
 impl HingeKind {
     /// The kind as a caller names it.
-    pub fn typ(self) -> HingeType {
+    pub(crate) fn typ(self) -> HingeType {
         match self {
             HingeKind::Bolted => HingeType::Bolted,
             HingeKind::Resting { .. } => HingeType::Resting,
@@ -273,7 +273,7 @@ impl HingeModel {
     }
 
     /// `new`, naming unnamed supports `{noun} k` (e.g. `foot 2`).
-    pub fn with_noun(
+    pub(crate) fn with_noun(
         desc: &[HingeDescription],
         payload: &Body,
         field: &str,
@@ -507,7 +507,7 @@ impl Load {
 }
 
 /// The supports' reactions for `load` (in their own frame) and the force-angle measure.
-pub fn balance(hm: &HingeModel, load: &Load, out: &mut HingeData) -> Outcome {
+pub(crate) fn balance(hm: &HingeModel, load: &Load, out: &mut HingeData) -> Outcome {
     let w = out.local(&load.wrench, &load.frame);
     let com = &load.com;
     let o = out.program.solve(&hm.program);
@@ -549,7 +549,7 @@ fn certainly_infeasible(hm: &HingeModel, f: &Vector3<f64>, m: &Vector3<f64>) -> 
 }
 
 /// `balance` as a yes/no answer (`ForceData::decide`), without reactions or measure.
-pub fn decide(hm: &HingeModel, load: &Load, out: &mut HingeData) -> Status {
+pub(crate) fn decide(hm: &HingeModel, load: &Load, out: &mut HingeData) -> Status {
     let w = out.local(&load.wrench, &load.frame);
     let f = Vector3::new(w[0], w[1], w[2]);
     let m = Vector3::new(w[3], w[4], w[5]);
@@ -611,7 +611,7 @@ fn force_angle(hm: &HingeModel, w: &Vector6<f64>, com: &Vector3<f64>) -> Option<
 }
 
 /// Describe what a hinge constraint means physically: lift-off, slip or overload.
-pub fn describe(hm: &HingeModel, c: Constraint, x: &[f64]) -> String {
+pub(crate) fn describe(hm: &HingeModel, c: Constraint, x: &[f64]) -> String {
     match c {
         Constraint::Cone(k) => {
             let name = &hm.program.cone_names[k];

@@ -108,7 +108,7 @@ pub struct LegExcess {
 impl LegExcess {
     /// The first quasi-static limit broken (stroke, joint angles), if any: what a pose at
     /// rest must respect.
-    pub fn first_static(&self) -> Option<LegLimit> {
+    pub(crate) fn first_static(&self) -> Option<LegLimit> {
         let beyond = |a: Option<AngleExcess>| a.is_some_and(|a| a.beyond);
         if self.retracted_m > 0.0 {
             Some(LegLimit::StrokeRetracted)
@@ -124,14 +124,14 @@ impl LegExcess {
     }
 
     /// Inside the usable stroke (margins kept).
-    pub fn within_usable_stroke(&self) -> bool {
+    pub(crate) fn within_usable_stroke(&self) -> bool {
         self.retracted_m <= 0.0 && self.extended_m <= 0.0
     }
 }
 
 /// `leg`'s excesses at state `s`.
 #[inline]
-pub fn leg_excess(leg: &Leg, s: &LegState) -> LegExcess {
+pub(crate) fn leg_excess(leg: &Leg, s: &LegState) -> LegExcess {
     let stroke = s.length - leg.min_length_m;
     let (lo, hi) = leg.usable_stroke_m();
     LegExcess {
@@ -146,7 +146,7 @@ pub fn leg_excess(leg: &Leg, s: &LegState) -> LegExcess {
 }
 
 /// Row i of the Jacobian J (n x 6): [u_i^T, (r_i x u_i)^T], so that l' = J [v; omega].
-pub fn jacobian_row(s: &LegState) -> [f64; 6] {
+pub(crate) fn jacobian_row(s: &LegState) -> [f64; 6] {
     let c = s.r.cross(&s.unit);
     [s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z]
 }
@@ -159,7 +159,7 @@ pub fn jacobian_row(s: &LegState) -> [f64; 6] {
 /// characteristic length L_c. Pivot: l' = ((R (p_i - c_p)) x u_i) . omega, with omega spanned
 /// by the joint's free axes e_j (universal: Ry(pitch) x and y; spherical: x, y, z of B), also
 /// divided by L_c.
-pub fn scaled_rows(model: &Platform, m: &Motion, data: &mut KinematicsData) {
+pub(crate) fn scaled_rows(model: &Platform, m: &Motion, data: &mut KinematicsData) {
     let inv_lc = 1.0 / model.characteristic_length_m;
     let legs = &data.legs;
     match model.mobility.pivot() {
@@ -192,7 +192,7 @@ pub fn condition_number(model: &Platform, m: &Motion, data: &mut KinematicsData)
 }
 
 /// The scaled-Jacobian condition number at a pose at rest (absolute coordinates).
-pub fn condition_number_at(model: &Platform, q: &Coords) -> f64 {
+pub(crate) fn condition_number_at(model: &Platform, q: &Coords) -> f64 {
     let m = model.at_rest(q);
     let mut d = KinematicsData::new(model);
     inverse(model, &m, &mut d);

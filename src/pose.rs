@@ -10,15 +10,10 @@ use nalgebra::{Matrix3, Vector3};
 pub type Coords = [f64; 6];
 
 /// Names of the six generalised coordinates, in order.
-pub const DOF_NAMES: [&str; 6] = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
-
-/// Whether coordinate `i` is an attitude angle.
-pub fn is_angle(i: usize) -> bool {
-    i >= 3
-}
+pub(crate) const DOF_NAMES: [&str; 6] = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll).
-pub fn rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+pub(crate) fn rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let (sf, cf) = roll.sin_cos();
     let (st, ct) = pitch.sin_cos();
     let (sp, cp) = yaw.sin_cos();
@@ -57,7 +52,7 @@ impl Motion {
     ///
     /// omega = psi' z + theta' (Rz(psi) y) + phi' (Rz(psi) Ry(theta) x)  (BRIEF section 2), i.e.
     /// omega = E(theta, psi) [phi', theta', psi']; its derivative alpha = E q'' + E' q'.
-    pub fn from_coords(q: &Coords, qd: &Coords, qdd: &Coords) -> Self {
+    pub(crate) fn from_coords(q: &Coords, qd: &Coords, qdd: &Coords) -> Self {
         let (st, ct) = q[4].sin_cos();
         let (sp, cp) = q[5].sin_cos();
         let rotation = rotation(q[3], q[4], q[5]);
@@ -85,15 +80,10 @@ impl Motion {
         }
     }
 
-    /// A pose at rest.
-    pub fn at_rest(q: &Coords) -> Self {
-        Self::from_coords(q, &[0.0; 6], &[0.0; 6])
-    }
-
     /// Replace the translation by the one a fixed pivot imposes: the platform point
     /// `c_p` (in P) stays at `c_b` (in B), so t = c_b - R c_p, v = -omega x (R c_p),
     /// a = -alpha x (R c_p) - omega x (omega x (R c_p)).
-    pub fn pin(&mut self, c_b: &Vector3<f64>, c_p: &Vector3<f64>) {
+    pub(crate) fn pin(&mut self, c_b: &Vector3<f64>, c_p: &Vector3<f64>) {
         let rc = self.rotation * c_p;
         let w = self.angular_velocity;
         self.position = c_b - rc;
@@ -103,7 +93,7 @@ impl Motion {
 }
 
 /// Roll, pitch, yaw (rad) of a rotation matrix R = Rz Ry Rx (pitch in [-pi/2, pi/2]).
-pub fn euler_angles(r: &Matrix3<f64>) -> [f64; 3] {
+pub(crate) fn euler_angles(r: &Matrix3<f64>) -> [f64; 3] {
     let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
     let roll = r[(2, 1)].atan2(r[(2, 2)]);
     let yaw = r[(1, 0)].atan2(r[(0, 0)]);

@@ -73,7 +73,7 @@ pub enum Binding {
 
 impl Binding {
     /// A solver that stopped undecided, not a limit.
-    pub fn is_solver(&self) -> bool {
+    pub(crate) fn is_solver(&self) -> bool {
         matches!(
             self,
             Binding::ForceSolver(_) | Binding::SupportSolver { .. }
@@ -119,9 +119,9 @@ impl std::fmt::Display for Binding {
 }
 
 /// Bracketing step along a direction (deg).
-pub const STEP_DEG: f64 = 2.0;
+pub(crate) const STEP_DEG: f64 = 2.0;
 /// Bisection width at which a limit is reported (deg).
-pub const TOLERANCE_DEG: f64 = 1e-6;
+pub(crate) const TOLERANCE_DEG: f64 = 1e-6;
 
 /// What the caller may choose.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -299,7 +299,7 @@ impl<'a> Tipover<'a> {
 
     /// The balance at one tilt: None when every limit holds, else the first broken one,
     /// named in detail (a full solve of an infeasible program, with its least excess).
-    pub fn evaluate(&mut self, phi: f64, theta: f64) -> Option<Binding> {
+    pub(crate) fn evaluate(&mut self, phi: f64, theta: f64) -> Option<Binding> {
         self.evaluate_with(phi, theta, true)
     }
 

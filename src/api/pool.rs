@@ -43,6 +43,13 @@ pub struct AppState {
     pub(crate) shutting_down: ShutdownFlag,
 }
 
+/// The state every handler clones and the limits every computation takes cross threads.
+const _: () = {
+    const fn shared<T: Send + Sync>() {}
+    shared::<AppState>();
+    shared::<Limits>();
+};
+
 /// What `/readyz` reads.
 #[derive(Debug, Clone, Copy)]
 pub struct Load {

@@ -41,7 +41,7 @@ pub struct StatusCounts {
 impl StatusCounts {
     /// Count one sample of `status`.
     #[inline]
-    pub fn add(&mut self, status: Status) {
+    pub(crate) fn add(&mut self, status: Status) {
         let n = match status {
             Status::Direct => &mut self.direct,
             Status::LeastSquares => &mut self.least_squares,
@@ -60,7 +60,7 @@ impl StatusCounts {
     }
 
     /// (label, count) of every status with samples, in declaration order.
-    pub fn nonzero(&self) -> Vec<(&'static str, usize)> {
+    pub(crate) fn nonzero(&self) -> Vec<(&'static str, usize)> {
         [
             (Status::Direct, self.direct),
             (Status::LeastSquares, self.least_squares),
@@ -79,11 +79,6 @@ impl StatusCounts {
         .filter(|(_, n)| *n > 0)
         .map(|(s, n)| (s.label(), n))
         .collect()
-    }
-
-    /// Samples the program could not decide.
-    pub fn undecided(&self) -> usize {
-        self.max_iterations + self.max_time + self.numerical_error
     }
 }
 
@@ -147,7 +142,7 @@ impl FeasibilityMonitor {
 
     /// Record one sample's outcome.
     #[inline]
-    pub fn step(&mut self, p: &ForceProgram, o: &Outcome, t: f64, sink: &mut Sink) {
+    pub(crate) fn step(&mut self, p: &ForceProgram, o: &Outcome, t: f64, sink: &mut Sink) {
         self.counts.add(o.status);
         if o.iterations > 0 {
             self.solver_calls += 1;
@@ -169,7 +164,13 @@ impl FeasibilityMonitor {
     /// Track the least capacity margin per axis and sign (`ForceData::margins`); zero on
     /// an infeasible sample. False when a margin is NaN (infinite is a margin no bound
     /// limits, NaN one that could not be computed).
-    pub fn margins(&mut self, p: &ForceProgram, d: &ForceData, feasible: bool, t: f64) -> bool {
+    pub(crate) fn margins(
+        &mut self,
+        p: &ForceProgram,
+        d: &ForceData,
+        feasible: bool,
+        t: f64,
+    ) -> bool {
         let m = d.margins(p, &mut self.response, feasible);
         let mut computed = true;
         for (j, &v) in m.iter().enumerate() {
@@ -290,7 +291,7 @@ impl<'a> HingeMonitor<'a> {
     /// Balance `load` on the supports and track their reactions; false when a reaction is
     /// not finite.
     #[inline]
-    pub fn step(&mut self, load: &Load, t: f64, sink: &mut Sink) -> bool {
+    pub(crate) fn step(&mut self, load: &Load, t: f64, sink: &mut Sink) -> bool {
         let o = hinges::balance(self.hm, load, &mut self.data);
         self.feasibility.step(&self.hm.program, &o, t, sink);
         let mut finite = true;

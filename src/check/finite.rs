@@ -78,7 +78,7 @@ impl NonFiniteMonitor {
 
     /// Feed this sample's flags to the trackers and clear them.
     #[inline]
-    pub fn end_sample(&mut self, t: f64, sink: &mut Sink) {
+    pub(crate) fn end_sample(&mut self, t: f64, sink: &mut Sink) {
         if !self.open {
             return;
         }

@@ -272,7 +272,7 @@ impl<'a> ForceMonitors<'a> {
     /// Solve the forces of this sample and feed the monitors; false if the system was
     /// singular (no finite forces: a non-finite sample).
     #[inline]
-    pub fn step(
+    pub(crate) fn step(
         &mut self,
         model: &Platform,
         m: &Motion,

@@ -2,11 +2,22 @@
 //! that keeps its start, end, peak and excess.
 
 use serde::Serialize;
+use strum::VariantArray;
 use utoipa::ToSchema;
 
 /// What a monitor watches.
 #[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, ToSchema, strum::IntoStaticStr,
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Serialize,
+    ToSchema,
+    strum::IntoStaticStr,
+    strum::VariantArray,
 )]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
@@ -52,7 +63,17 @@ pub enum ViolationKind {
 }
 
 /// A quantity the check monitors, named when it comes out non-finite.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Serialize,
+    ToSchema,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum Quantity {
@@ -81,21 +102,7 @@ pub enum Quantity {
 }
 
 impl Quantity {
-    /// Every quantity, in declaration order (`code` indexes it).
-    pub const ALL: [Quantity; 11] = [
-        Quantity::Length,
-        Quantity::Rate,
-        Quantity::Acceleration,
-        Quantity::JointAngle,
-        Quantity::Force,
-        Quantity::GasPressure,
-        Quantity::HingeReaction,
-        Quantity::SupportReaction,
-        Quantity::CapacityMargin,
-        Quantity::ValveFlow,
-        Quantity::SupplyPressure,
-    ];
-
+    /// Its position in `VARIANTS` (declaration order).
     pub fn code(self) -> usize {
         self as usize
     }
@@ -238,13 +245,20 @@ impl Tracker {
 
     /// Feed one sample: `excess` > 0 means the limit is exceeded by that much.
     #[inline]
-    pub fn step(&mut self, t: f64, value: f64, excess: f64, sink: &mut Sink) {
+    pub(crate) fn step(&mut self, t: f64, value: f64, excess: f64, sink: &mut Sink) {
         self.step_with(t, value, excess, usize::MAX, sink);
     }
 
     /// `step`, remembering `code` (an index into `info.binding_names`) at the peak.
     #[inline]
-    pub fn step_with(&mut self, t: f64, value: f64, excess: f64, code: usize, sink: &mut Sink) {
+    pub(crate) fn step_with(
+        &mut self,
+        t: f64,
+        value: f64,
+        excess: f64,
+        code: usize,
+        sink: &mut Sink,
+    ) {
         // A non-finite value or excess is no number to report: the non-finite monitor
         // fails that sample, and here it counts as a gap.
         if excess > 0.0 && (value + excess).is_finite() {
@@ -307,7 +321,11 @@ impl Tracker {
                 .and_then(|n| n.get(o.peak_code))
                 .cloned(),
             quantity: (i.kind == ViolationKind::NonFinite)
-                .then(|| Quantity::ALL.get(o.peak_code).copied())
+                .then(|| {
+                    <Quantity as VariantArray>::VARIANTS
+                        .get(o.peak_code)
+                        .copied()
+                })
                 .flatten(),
         });
     }
@@ -350,12 +368,18 @@ mod tests {
         assert_eq!(sink.kept[1].samples, 1);
     }
 
-    /// The label is the API's own name (one source: serde and strum agree).
+    /// Every label is the API's own name (one source: serde and strum agree).
     #[test]
-    fn quantity_labels_are_the_serde_names() {
-        for q in Quantity::ALL {
+    fn labels_are_the_serde_names() {
+        for &q in Quantity::VARIANTS {
             assert_eq!(serde_json::to_value(q).unwrap(), q.label());
-            assert_eq!(Quantity::ALL[q.code()], q);
+            assert_eq!(Quantity::VARIANTS[q.code()], q);
+        }
+        for &k in ViolationKind::VARIANTS {
+            assert_eq!(serde_json::to_value(k).unwrap(), k.label());
+        }
+        for &s in crate::feasibility::Status::VARIANTS {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.label());
         }
     }
 

@@ -6,8 +6,20 @@ use utoipa::ToSchema;
 use super::rows::FlatRows;
 
 /// Unit of attitude angles (and their rates) in requests and reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    ToSchema,
+    strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum AngleUnit {
     #[default]
     Deg,
@@ -24,10 +36,7 @@ impl AngleUnit {
     }
 
     pub fn label(self) -> &'static str {
-        match self {
-            AngleUnit::Deg => "deg",
-            AngleUnit::Rad => "rad",
-        }
+        self.into()
     }
 }
 

@@ -16,7 +16,12 @@ impl GasGroup {
 }
 
 /// The absolute pressure of every group at the strokes `kin` holds.
-pub fn pressures(model: &Platform, dm: &DynamicsModel, kin: &KinematicsData, out: &mut [f64]) {
+pub(crate) fn pressures(
+    model: &Platform,
+    dm: &DynamicsModel,
+    kin: &KinematicsData,
+    out: &mut [f64],
+) {
     for (k, g) in dm.gas.iter().enumerate() {
         let mut v = g.volume_m3;
         for (leg, s) in model.legs.iter().zip(&kin.legs) {

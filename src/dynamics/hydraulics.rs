@@ -6,7 +6,7 @@ use crate::model::{Hydraulic, Supply};
 
 /// A flow ratio with no flow available at all (the load is at or past the supply pressure):
 /// not a number the valve can meet, reported as this large finite ratio.
-pub const UNBOUNDED_RATIO: f64 = 1e12;
+pub(crate) const UNBOUNDED_RATIO: f64 = 1e12;
 
 impl Hydraulic {
     /// Flow needed over the flow the fully open valve passes at this load, for force `force`
@@ -14,7 +14,7 @@ impl Hydraulic {
     /// Extending, oil goes into the bore side against P_L = f / A_bore; retracting, into the
     /// annulus against P_L = -f / A_annulus. 1 is on the valve parabola.
     #[inline]
-    pub fn flow_ratio(&self, force: f64, rate: f64) -> Option<f64> {
+    pub(crate) fn flow_ratio(&self, force: f64, rate: f64) -> Option<f64> {
         let no_load = self.no_load_flow_m3_s?;
         let (area, load) = if rate >= 0.0 {
             (self.bore_m2, force / self.bore_m2)
@@ -35,7 +35,7 @@ impl Hydraulic {
     /// The oil flow the leg draws from the supply (m^3/s): A_bore l' extending, -A_annulus l'
     /// retracting.
     #[inline]
-    pub fn demand(&self, rate: f64) -> f64 {
+    pub(crate) fn demand(&self, rate: f64) -> f64 {
         if rate >= 0.0 {
             self.bore_m2 * rate
         } else {
@@ -70,19 +70,19 @@ impl Accumulators {
     }
 
     /// Usable oil when full (m^3).
-    pub fn usable_oil_m3(&self) -> f64 {
+    pub(crate) fn usable_oil_m3(&self) -> f64 {
         self.oil_max
     }
 
     /// Oil left (m^3).
-    pub fn oil_m3(&self) -> f64 {
+    pub(crate) fn oil_m3(&self) -> f64 {
         self.oil
     }
 
     /// Advance to time `t` with the legs drawing `demand` (m^3/s) since the last call; the
     /// supply pressure then (Pa; 0 once the accumulators are empty).
     #[inline]
-    pub fn step(&mut self, t: f64, demand: f64) -> f64 {
+    pub(crate) fn step(&mut self, t: f64, demand: f64) -> f64 {
         let dt = self.last_t.map_or(0.0, |last| t - last);
         self.last_t = Some(t);
         let s = &self.supply;

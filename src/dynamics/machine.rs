@@ -13,7 +13,7 @@ use crate::pose::Motion;
 
 /// The whole machine at rest at the neutral pose as one body (mass and centre of mass in B;
 /// no inertia): the scale of its feet's reactions.
-pub fn machine_body(model: &Platform, dm: &DynamicsModel) -> Body {
+pub(crate) fn machine_body(model: &Platform, dm: &DynamicsModel) -> Body {
     let m = model.at_rest(&model.neutral);
     let mut kin = KinematicsData::new(model);
     kinematics::inverse(model, &m, &mut kin);
@@ -29,7 +29,7 @@ pub fn machine_body(model: &Platform, dm: &DynamicsModel) -> Body {
 /// body (platform and payload, leg cylinders and rods, the fixed base) of m (a_c - g) and of
 /// c x m (a_c - g) + dH_c/dt, less the external wrench on the payload; with the machine's
 /// mass (kg) and centre of mass (m, in B).
-pub fn machine_wrench(
+pub(crate) fn machine_wrench(
     model: &Platform,
     dm: &DynamicsModel,
     ext: &WrenchDescription,
@@ -68,10 +68,11 @@ pub fn machine_wrench(
     (w, mass, com)
 }
 
+#[cfg(test)]
 /// Kinetic and potential energy of every body (J), for the power-balance check: platform body
 /// and leg bodies from their own velocities (recomputed here from the motion, independently
 /// of the force path); gas energy not included.
-pub fn mechanical_energy(
+pub(crate) fn mechanical_energy(
     model: &Platform,
     dm: &DynamicsModel,
     m: &Motion,

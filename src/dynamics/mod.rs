@@ -25,8 +25,10 @@ mod wrench;
 use nalgebra::{Vector3, Vector6};
 
 pub use gas::{Precharge, precharge};
-pub use machine::{machine_body, machine_wrench, mechanical_energy};
-pub use wrench::body_wrench;
+#[cfg(test)]
+pub(crate) use machine::mechanical_energy;
+pub(crate) use machine::{machine_body, machine_wrench};
+pub(crate) use wrench::body_wrench;
 pub(crate) use wrench::stack;
 
 use crate::description::{WrenchDescription, WrenchSeries};
@@ -176,7 +178,7 @@ impl DynamicsData {
 
     /// Set the external wrench for time `t` from the model's series, if it has one.
     #[inline]
-    pub fn set_time(&mut self, dm: &DynamicsModel, t: f64) {
+    pub(crate) fn set_time(&mut self, dm: &DynamicsModel, t: f64) {
         if let Some(s) = &dm.external_series {
             self.external = s.at(t, &mut self.series_cursor);
         }
@@ -310,7 +312,7 @@ pub fn distribute(
 
 /// `distribute` as a yes/no answer (`ForceData::decide`): cheaper, and the forces left are a
 /// feasible distribution, not the optimum.
-pub fn decide(
+pub(crate) fn decide(
     model: &Platform,
     dm: &DynamicsModel,
     kin: &KinematicsData,

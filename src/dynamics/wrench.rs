@@ -11,7 +11,7 @@ use crate::pose::Motion;
 
 impl WrenchDescription {
     /// Every component finite and within the ceilings (force, moment, position).
-    pub fn validate(&self, field: &str, e: &mut Errors) {
+    pub(crate) fn validate(&self, field: &str, e: &mut Errors) {
         e.bounded3(&format!("{field}.force_n"), self.force_n, c::FORCE_N, "N");
         e.bounded3(
             &format!("{field}.moment_n_m"),
@@ -30,7 +30,7 @@ impl WrenchDescription {
 
 impl WrenchSeries {
     /// Check lengths, order and values; at most `max` samples.
-    pub fn validate(&self, field: &str, max: usize) -> Result<()> {
+    pub(crate) fn validate(&self, field: &str, max: usize) -> Result<()> {
         let n = self.time_s.len();
         if n > max {
             return Err(Error::TooLarge(crate::FieldError::new(
@@ -131,7 +131,7 @@ pub(crate) fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
 /// The wrench (at P's origin, in B) a rigid body fixed to P needs to follow motion `m` under
 /// gravity `g` and the external wrench `ext` on it (Newton-Euler): F = m (a_c - g) - F_ext,
 /// M = I alpha + omega x I omega + (R c) x m (a_c - g) - (R p_ext) x F_ext - M_ext.
-pub fn body_wrench(
+pub(crate) fn body_wrench(
     b: &Body,
     gravity: &Vector3<f64>,
     ext: &WrenchDescription,

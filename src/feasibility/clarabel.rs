@@ -12,7 +12,7 @@ use nalgebra::Vector6;
 use super::{Cone, ForceData, ForceProgram, Status};
 
 /// clarabel's fixed settings as the reports state them (`settings` below).
-pub const SOLVER_SETTINGS: &str = "clarabel 0.11, presolve off, at most 100 iterations and \
+pub(crate) const SOLVER_SETTINGS: &str = "clarabel 0.11, presolve off, at most 100 iterations and \
      50 ms per solve, default tolerances (1e-8); called only where the least-squares forces \
      break a bound of a redundant system";
 

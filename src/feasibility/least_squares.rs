@@ -221,7 +221,7 @@ impl ForceData {
     /// least-squares response to a unit wrench. Exact for a square system; for a redundant
     /// one a lower bound (the optimum may redistribute). Infinite where no bound limits it,
     /// at most 0 on an infeasible sample; `resp` is scratch of 6 n.
-    pub fn margins(&self, p: &ForceProgram, resp: &mut [f64], feasible: bool) -> [f64; 12] {
+    pub(crate) fn margins(&self, p: &ForceProgram, resp: &mut [f64], feasible: bool) -> [f64; 12] {
         self.responses(p, resp);
         // min_i room_i / |d_ki| as 1 / max_i |d_ki| / room_i: two divisions per unknown and
         // one per axis instead of one per pair (no room: 1/0 = inf, so the margin is 0).

@@ -26,13 +26,13 @@ use nalgebra::Vector6;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-pub use self::clarabel::SOLVER_SETTINGS;
+pub(crate) use self::clarabel::SOLVER_SETTINGS;
 use self::clarabel::Solver;
 use least_squares::Factor;
 
 /// The wrench axes of the margins, with their units: forces at the balance point, moments
 /// about it.
-pub const AXES: [(&str, &str); 6] = [
+pub(crate) const AXES: [(&str, &str); 6] = [
     ("fx", "N"),
     ("fy", "N"),
     ("fz", "N"),
@@ -88,7 +88,17 @@ pub struct ForceProgram {
 }
 
 /// How a sample's program came out.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Serialize,
+    ToSchema,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum Status {
@@ -214,7 +224,7 @@ impl ForceProgram {
     }
 
     /// A message for a constraint.
-    pub fn describe(&self, c: Constraint) -> String {
+    pub(crate) fn describe(&self, c: Constraint) -> String {
         match c {
             Constraint::Upper(i) => format!("{} upper bound", self.unknowns[i].name),
             Constraint::Lower(i) => format!("{} lower bound", self.unknowns[i].name),
@@ -260,7 +270,7 @@ impl ForceProgram {
     }
 
     /// `describe` of every code (codes of absent bounds name the bound anyway).
-    pub fn code_names(&self) -> Vec<String> {
+    pub(crate) fn code_names(&self) -> Vec<String> {
         let n = self.len();
         (0..n)
             .flat_map(|i| [Constraint::Upper(i), Constraint::Lower(i)])
@@ -327,26 +337,27 @@ impl ForceData {
 
     /// Set column i of A: the wrench (at the balance point, in its frame) of a unit x_i.
     #[inline]
-    pub fn set_column(&mut self, i: usize, col: &Vector6<f64>) {
+    pub(crate) fn set_column(&mut self, i: usize, col: &Vector6<f64>) {
         self.a[6 * i..6 * i + 6].copy_from_slice(col.as_slice());
         self.factor_valid = false;
     }
 
     /// Column i of A.
+    #[cfg(test)]
     #[inline]
-    pub fn column(&self, i: usize) -> Vector6<f64> {
+    pub(crate) fn column(&self, i: usize) -> Vector6<f64> {
         Vector6::from_column_slice(&self.a[6 * i..6 * i + 6])
     }
 
     /// Set this sample's bounds of unknown i directly (N): finite where the program's are.
-    pub fn set_bounds(&mut self, i: usize, lo: f64, hi: f64) {
+    pub(crate) fn set_bounds(&mut self, i: usize, lo: f64, hi: f64) {
         self.lo[i] = lo;
         self.hi[i] = hi;
     }
 
     /// Reset the bounds to the program's, less `shift` (a force already known to add to
     /// x_i, such as friction: lo - s <= x <= hi - s).
-    pub fn shift_bounds(&mut self, p: &ForceProgram, i: usize, shift: f64) {
+    pub(crate) fn shift_bounds(&mut self, p: &ForceProgram, i: usize, shift: f64) {
         self.lo[i] = p.unknowns[i].lo - shift;
         self.hi[i] = p.unknowns[i].hi - shift;
     }
@@ -358,7 +369,7 @@ impl ForceData {
     /// contact's friction capacity mu n (spreading the tangential load where it fits; any
     /// point within the limits proves feasibility); then clarabel's verdict, without the
     /// least-excess program. `x` is a feasible point (not the optimum) when feasible.
-    pub fn decide(&mut self, p: &ForceProgram) -> Status {
+    pub(crate) fn decide(&mut self, p: &ForceProgram) -> Status {
         if let Err(s) = self.least_squares(p) {
             return s;
         }
@@ -424,7 +435,7 @@ impl ForceData {
     }
 
     /// `solve` after `least_squares` has run for this sample.
-    pub fn enforce(&mut self, p: &ForceProgram) -> Outcome {
+    pub(crate) fn enforce(&mut self, p: &ForceProgram) -> Outcome {
         self.active.clear();
         let tol = TOL * p.force_scale();
         let (worst, binding) = p.worst(&self.x, &self.lo, &self.hi);

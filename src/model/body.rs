@@ -15,14 +15,14 @@ pub struct Body {
 }
 
 impl Body {
-    pub const NONE: Body = Body {
+    pub(crate) const NONE: Body = Body {
         mass_kg: 0.0,
         com: Vector3::new(0.0, 0.0, 0.0),
         inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     };
 
     /// Two bodies as one (parallel-axis theorem).
-    pub fn combine(bodies: &[Body]) -> Body {
+    pub(crate) fn combine(bodies: &[Body]) -> Body {
         let mass: f64 = bodies.iter().map(|b| b.mass_kg).sum();
         if mass <= 0.0 {
             return Body::NONE;

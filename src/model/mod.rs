@@ -14,9 +14,9 @@ use crate::pose::{Coords, Motion};
 pub use body::Body;
 
 /// Most legs a platform may have (a 6x3 hexapod has 9; redundant machines a few more).
-pub const MAX_LEGS: usize = 64;
+pub(crate) const MAX_LEGS: usize = 64;
 /// Most points of a force-speed curve.
-pub const MAX_CURVE_POINTS: usize = 64;
+pub(crate) const MAX_CURVE_POINTS: usize = 64;
 
 /// A leg-end joint, ready for the hot loop.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +45,7 @@ impl Joint {
     /// The angle whose cosine is `cos` against this joint's limit; `None` when the angle is
     /// not monitored.
     #[inline]
-    pub fn angle_excess(&self, cos: f64) -> Option<AngleExcess> {
+    pub(crate) fn angle_excess(&self, cos: f64) -> Option<AngleExcess> {
         let max = self.max_angle_rad?;
         Some(if cos < self.max_angle_cos {
             let angle = cos.clamp(-1.0, 1.0).acos();
@@ -156,20 +156,20 @@ pub struct Leg {
 
 impl Leg {
     /// Full mechanical stroke (m).
-    pub fn stroke_m(&self) -> f64 {
+    pub(crate) fn stroke_m(&self) -> f64 {
         self.max_length_m - self.min_length_m
     }
 
     /// Push and pull capacity (N) of the actuator, when it has one (a gas spring has none:
     /// its force follows from the pose).
-    pub fn capacity_n(&self) -> Option<(f64, f64)> {
+    pub(crate) fn capacity_n(&self) -> Option<(f64, f64)> {
         self.actuator.capacity
     }
 
     /// Push and pull capacity (N) at leg rate `rate` (m/s): `capacity_n` capped by an
     /// electric actuator's force-speed curve.
     #[inline]
-    pub fn capacity_at(&self, rate: f64) -> Option<(f64, f64)> {
+    pub(crate) fn capacity_at(&self, rate: f64) -> Option<(f64, f64)> {
         let (push, pull) = self.capacity_n()?;
         if self.speed_dependent() {
             let cap = curve_at(&self.actuator.speed_curve, rate.abs());
@@ -181,14 +181,14 @@ impl Leg {
 
     /// Whether the capacity depends on speed.
     #[inline]
-    pub fn speed_dependent(&self) -> bool {
+    pub(crate) fn speed_dependent(&self) -> bool {
         !self.actuator.speed_curve.is_empty()
     }
 
     /// `capacity_at(rate)` for a leg whose capacity depends on speed; None for the others,
     /// whose constant `capacity_n` holds.
     #[inline]
-    pub fn derated_capacity(&self, rate: f64) -> Option<(f64, f64)> {
+    pub(crate) fn derated_capacity(&self, rate: f64) -> Option<(f64, f64)> {
         if self.speed_dependent() {
             self.capacity_at(rate)
         } else {
@@ -197,7 +197,7 @@ impl Leg {
     }
 
     /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
-    pub fn usable_stroke_m(&self) -> (f64, f64) {
+    pub(crate) fn usable_stroke_m(&self) -> (f64, f64) {
         (
             self.stroke_margin_retracted_m,
             self.stroke_m() - self.stroke_margin_extended_m,
@@ -205,7 +205,7 @@ impl Leg {
     }
 
     /// Inside the mechanical length range [min_length, max_length].
-    pub fn within_stroke(&self, length_m: f64) -> bool {
+    pub(crate) fn within_stroke(&self, length_m: f64) -> bool {
         length_m >= self.min_length_m && length_m <= self.max_length_m
     }
 }
@@ -243,7 +243,7 @@ pub enum Mobility {
 }
 
 /// Names of a pivot's reaction unknowns, in order (a spherical joint has the first three).
-pub const REACTION_NAMES: [&str; 4] = ["x", "y", "z", "cross-axis torque"];
+pub(crate) const REACTION_NAMES: [&str; 4] = ["x", "y", "z", "cross-axis torque"];
 
 impl Mobility {
     /// Which of the six coordinates a trajectory may move.
@@ -273,7 +273,7 @@ impl Mobility {
     /// Unit axes (in B) spanning the pivot's angular velocities, and how many there are (none
     /// for a free platform). An array, not a vector: the hot loop calls this per sample.
     #[inline]
-    pub fn axes(&self, m: &Motion) -> ([Vector3<f64>; 3], usize) {
+    pub(crate) fn axes(&self, m: &Motion) -> ([Vector3<f64>; 3], usize) {
         match self {
             Mobility::Free => ([Vector3::zeros(); 3], 0),
             // omega = pitch' y + roll' Ry(pitch) x: the second column of R is not it, but
@@ -287,7 +287,7 @@ impl Mobility {
     }
 
     /// Number of reaction unknowns the pivot adds to the force program.
-    pub fn reaction_count(&self) -> usize {
+    pub(crate) fn reaction_count(&self) -> usize {
         match self {
             Mobility::Free => 0,
             Mobility::Universal { .. } => 4,
@@ -299,7 +299,7 @@ impl Mobility {
     /// forces at the pivot point and, for a universal joint, the unit torque about the cross
     /// axis (perpendicular to both of its axes). Written into `out`; returns how many.
     #[inline]
-    pub fn reaction_columns(&self, m: &Motion, out: &mut [Vector6<f64>; 4]) -> usize {
+    pub(crate) fn reaction_columns(&self, m: &Motion, out: &mut [Vector6<f64>; 4]) -> usize {
         let Some((_, center_platform)) = self.pivot() else {
             return 0;
         };
@@ -371,7 +371,7 @@ impl Platform {
     }
 
     /// Number of free coordinates.
-    pub fn free_count(&self) -> usize {
+    pub(crate) fn free_count(&self) -> usize {
         self.free_dofs().iter().filter(|f| **f).count()
     }
 
@@ -386,7 +386,7 @@ impl Platform {
     }
 
     /// The motion state at rest at `q`.
-    pub fn at_rest(&self, q: &Coords) -> Motion {
+    pub(crate) fn at_rest(&self, q: &Coords) -> Motion {
         self.motion(q, &[0.0; 6], &[0.0; 6])
     }
 }

@@ -27,6 +27,7 @@ use crate::model::{Body, Platform};
 use crate::presets::{self, payloads};
 use crate::trajectory::TrajectoryLimits;
 
+pub use crate::advice::{Advice, SoftStartAdvice};
 pub use check::{CheckRequest, Report, check};
 pub use dynamics::{
     DynamicsRequest, DynamicsResponse, FeasibilityResponse, HingeReaction, HingeState, LegForce,
@@ -214,7 +215,7 @@ impl DynamicsInput {
     }
 
     /// The payload's hinge model, when hinges are given (here or by the payload preset).
-    pub fn hinge_model(&self, dm: Option<&DynamicsModel>) -> Result<Option<HingeModel>> {
+    pub(crate) fn hinge_model(&self, dm: Option<&DynamicsModel>) -> Result<Option<HingeModel>> {
         let payload = dm.map_or(Body::NONE, |d| d.payload);
         if !self.hinges.is_empty() {
             return HingeModel::new(&self.hinges, &payload, "dynamics.hinges").map(Some);

@@ -10,7 +10,7 @@ use crate::pose::{Coords, DOF_NAMES};
 use super::{Trajectory, TrajectoryLimits};
 
 /// Most sinusoids over all six DOF of one trajectory.
-pub const MAX_SINUSOIDS: usize = 64;
+pub(crate) const MAX_SINUSOIDS: usize = 64;
 
 impl SoftStart {
     /// (m, m', m'') at time t.
@@ -54,7 +54,7 @@ impl AnalyticTrajectory {
     /// Number of samples this trajectory makes: floor(duration * rate) + 1, where a product
     /// within 1e-9 below a whole number counts as that number (0.3 s at 10 Hz is 3 steps even
     /// though 0.3 * 10 rounds to 2.9999999999999996).
-    pub fn sample_count(&self) -> f64 {
+    pub(crate) fn sample_count(&self) -> f64 {
         let steps = self.duration_s * self.sample_rate_hz;
         (steps + 1e-9).floor() + 1.0
     }

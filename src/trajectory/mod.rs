@@ -87,7 +87,7 @@ impl Trajectory {
 
     /// `from_input`, giving up when `budget` runs out (sampling 600 000 samples of 64
     /// sinusoids takes most of a second).
-    pub fn from_input_within(
+    pub(crate) fn from_input_within(
         input: &TrajectoryInput,
         model: &Platform,
         limits: &TrajectoryLimits,
@@ -375,7 +375,7 @@ fn check_row(r: &[f64], i: usize, ceilings: &[(f64, f64, &'static str)]) -> Resu
 }
 
 /// "roll, pitch" for a universal pivot, and so on.
-pub fn free_names(free: &[bool; 6]) -> String {
+pub(crate) fn free_names(free: &[bool; 6]) -> String {
     (0..6)
         .filter(|&k| free[k])
         .map(|k| DOF_NAMES[k])

@@ -24,7 +24,7 @@ impl Trajectory {
     }
 
     /// The same path `k` times slower: t = t0 + k (t_0 - t0), q' = q0' / k, q'' = q0'' / k^2.
-    pub fn stretched(&self, k: f64) -> Trajectory {
+    pub(crate) fn stretched(&self, k: f64) -> Trajectory {
         let t0 = self.time_s.first().copied().unwrap_or(0.0);
         Trajectory {
             time_s: self.time_s.iter().map(|t| t0 + k * (t - t0)).collect(),
@@ -38,7 +38,7 @@ impl Trajectory {
     /// Offsets from `neutral` eased in over `length_s` by the quintic r(tau) = 10 tau^3 -
     /// 15 tau^4 + 6 tau^5 (C2: starts at rest): o = r o0, o' = r' o0 + r o0',
     /// o'' = r'' o0 + 2 r' o0' + r o0''.
-    pub fn soft_started(&self, neutral: &Coords, length_s: f64) -> Trajectory {
+    pub(crate) fn soft_started(&self, neutral: &Coords, length_s: f64) -> Trajectory {
         let t0 = self.time_s.first().copied().unwrap_or(0.0);
         let mut out = self.clone();
         for i in 0..self.len() {

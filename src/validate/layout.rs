@@ -11,7 +11,7 @@ use crate::error::Errors;
 /// angle a_k + s * sep_b / 2 on the base circle, with a_k = center + 120 k;
 /// platform joint: angle a_k + s * (60 - sep_p / 2) on the platform circle, so that the legs
 /// of neighbouring base pairs meet in platform pairs centred at a_k + 60.
-pub fn expand(layout: &SymmetricLayout) -> Vec<LegDescription> {
+pub(crate) fn expand(layout: &SymmetricLayout) -> Vec<LegDescription> {
     let prefix = layout.name_prefix.as_deref().unwrap_or("L");
     (0..6)
         .map(|i| {
@@ -30,7 +30,7 @@ pub fn expand(layout: &SymmetricLayout) -> Vec<LegDescription> {
 }
 
 /// The point at `angle_deg` on a circle of radius `r` in the z = 0 plane.
-pub fn on_circle(r: f64, angle_deg: f64) -> [f64; 3] {
+pub(crate) fn on_circle(r: f64, angle_deg: f64) -> [f64; 3] {
     let (s, c) = angle_deg.to_radians().sin_cos();
     [r * c, r * s, 0.0]
 }

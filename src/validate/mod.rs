@@ -19,7 +19,7 @@ use crate::kinematics::{self, KinematicsData};
 use crate::model::{Leg, MAX_LEGS, Mobility, Platform};
 use crate::pose::rotation;
 
-pub use layout::{expand, on_circle};
+pub(crate) use layout::{expand, on_circle};
 
 impl Platform {
     /// Validate a description into a model; all problems are reported together.
