@@ -110,7 +110,12 @@ fn bench_parse(c: &mut Criterion) {
     });
     g.bench_function("parse_csv", |b| {
         b.iter(|| {
-            hexguard::trajectory::csv::parse(csv.as_bytes(), &TrajectoryLimits::default()).unwrap()
+            hexguard::trajectory::csv::parse(
+                csv.as_bytes(),
+                &TrajectoryLimits::default(),
+                &Default::default(),
+            )
+            .unwrap()
         })
     });
     let req: CheckRequest = serde_json::from_str(&json).unwrap();

@@ -50,6 +50,10 @@ pub enum Error {
     /// The input is well formed but not acceptable (HTTP 422, CLI exit 2).
     #[error("invalid input: {}", list(.0))]
     Invalid(Vec<FieldError>),
+    /// The input cannot be read at all: not text, no line breaks, not the format it claims
+    /// (HTTP 400, CLI exit 2).
+    #[error("malformed input: {0}")]
+    Malformed(FieldError),
     /// The input is larger than the configured limits (HTTP 413, CLI exit 2).
     #[error("input too large: {0}")]
     TooLarge(FieldError),
@@ -81,10 +85,15 @@ impl Error {
         Error::Invalid(vec![FieldError::new(field, reason)])
     }
 
+    pub fn malformed(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Malformed(FieldError::new(field, reason))
+    }
+
     /// The same error with every field path put under `prefix`.
     pub fn within(self, prefix: &str) -> Self {
         match self {
             Error::Invalid(v) => Error::Invalid(v.into_iter().map(|e| e.within(prefix)).collect()),
+            Error::Malformed(e) => Error::Malformed(e.within(prefix)),
             Error::TooLarge(e) => Error::TooLarge(e.within(prefix)),
             Error::NotFound(e) => Error::NotFound(e.within(prefix)),
             other => other,
@@ -95,7 +104,7 @@ impl Error {
     pub(crate) fn field_errors(&self) -> Vec<FieldError> {
         match self {
             Error::Invalid(v) => v.clone(),
-            Error::TooLarge(e) | Error::NotFound(e) => vec![e.clone()],
+            Error::Malformed(e) | Error::TooLarge(e) | Error::NotFound(e) => vec![e.clone()],
             Error::DeadlineExceeded { .. } | Error::Cancelled => Vec::new(),
         }
     }

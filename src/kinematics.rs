@@ -100,23 +100,23 @@ pub struct LegExcess {
     /// |l'| - max speed (m/s) and |l''| - max acceleration (m/s^2).
     pub speed_m_s: f64,
     pub acceleration_m_s2: f64,
-    /// The base and platform joint angles against their limits, when monitored.
-    pub base_angle: Option<AngleExcess>,
-    pub platform_angle: Option<AngleExcess>,
+    /// The base and platform joint angles against their limits (never beyond an angle that
+    /// is not monitored).
+    pub base_angle: AngleExcess,
+    pub platform_angle: AngleExcess,
 }
 
 impl LegExcess {
     /// The first quasi-static limit broken (stroke, joint angles), if any: what a pose at
     /// rest must respect.
     pub(crate) fn first_static(&self) -> Option<LegLimit> {
-        let beyond = |a: Option<AngleExcess>| a.is_some_and(|a| a.beyond);
         if self.retracted_m > 0.0 {
             Some(LegLimit::StrokeRetracted)
         } else if self.extended_m > 0.0 {
             Some(LegLimit::StrokeExtended)
-        } else if beyond(self.base_angle) {
+        } else if self.base_angle.beyond {
             Some(LegLimit::BaseJointAngle)
-        } else if beyond(self.platform_angle) {
+        } else if self.platform_angle.beyond {
             Some(LegLimit::PlatformJointAngle)
         } else {
             None
@@ -130,7 +130,7 @@ impl LegExcess {
 }
 
 /// `leg`'s excesses at state `s`.
-#[inline]
+#[inline(always)]
 pub(crate) fn leg_excess(leg: &Leg, s: &LegState) -> LegExcess {
     let stroke = s.length - leg.min_length_m;
     let (lo, hi) = leg.usable_stroke_m();

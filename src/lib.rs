@@ -37,6 +37,7 @@ pub mod text;
 pub mod tipover;
 pub mod trajectory;
 pub(crate) mod validate;
+pub mod warning;
 
 pub use error::{Error, FieldError, Result};
 pub use model::Platform;

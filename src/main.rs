@@ -11,12 +11,13 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hexguard::api::{self, ServiceConfig};
 use hexguard::check::{CheckOptions, Verdict};
-use hexguard::description::{AngleUnit, PlatformDescription, TrajectoryInput};
+use hexguard::description::{AngleUnit, Axes, DerivativeMethod};
+use hexguard::presets::{self, payloads};
 use hexguard::requests::{
-    self, CheckRequest, Limits, PayloadRef, PlatformDetail, PlatformRef, PlatformSummary,
+    self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef, PlatformSummary,
 };
-use hexguard::trajectory::{self, TrajectoryLimits};
-use hexguard::{Error, presets, text};
+use hexguard::trajectory::TrajectoryLimits;
+use hexguard::{Error, text};
 
 #[derive(Parser)]
 #[command(
@@ -35,7 +36,7 @@ enum Command {
     Serve(ServeArgs),
     /// Check a trajectory file against a platform; exit 0 pass, 1 violations, 2 bad input.
     Check(CheckArgs),
-    /// List the built-in platforms, or print one's full description.
+    /// List the built-in platforms, or print one's description (which `--platform` reads).
     Platforms {
         /// A preset name.
         name: Option<String>,
@@ -175,10 +176,12 @@ enum Format {
 
 #[derive(Args)]
 struct CheckArgs {
-    /// A preset name, or a platform description file (.json).
+    /// A preset name, or a platform description file (JSON, as `hexguard platforms NAME`
+    /// prints it).
     #[arg(long)]
     platform: String,
-    /// Trajectory file: JSON (a trajectory object) or CSV (.csv); `-` reads JSON from stdin.
+    /// Trajectory file: CSV, a trajectory object or an array of rows (JSON), told apart by
+    /// content; `-` reads either from standard input.
     #[arg(long)]
     trajectory: PathBuf,
     #[arg(long, value_enum, default_value = "text")]
@@ -186,16 +189,30 @@ struct CheckArgs {
     /// The poses are absolute in B (overrides the file).
     #[arg(long)]
     absolute: bool,
-    /// Unit of attitude angles (overrides the file).
+    /// Unit of attitude angles without a unit suffix (overrides the file).
     #[arg(long, value_enum)]
     angle_unit: Option<Unit>,
-    /// Per-sample series every N samples (JSON output).
+    /// Axes the poses are written in (overrides the file): z_up (x forward, y left, z up) or
+    /// aerospace (x forward, y right, z down).
+    #[arg(long, value_enum)]
+    axes: Option<AxesArg>,
+    /// How rates and accelerations are estimated from poses (overrides the file).
+    #[arg(long, value_enum)]
+    derivative_method: Option<MethodArg>,
+    /// Cutoff of the smooth derivative (Hz, 0.001 to 10000; default 20).
+    #[arg(long, value_parser = number_in(0.001, 1e4))]
+    bandwidth_hz: Option<f64>,
+    /// CSV column names the aliases do not know: `name:target,...`, e.g.
+    /// `Zeit:t,HubMM:heave_mm,frame:ignore`.
     #[arg(long)]
+    columns: Option<String>,
+    /// Per-sample series every N samples (JSON output).
+    #[arg(long, value_parser = count_in(1, usize::MAX))]
     series_every: Option<usize>,
     /// Most violation intervals listed.
     #[arg(long, default_value_t = CheckOptions::default().max_violations)]
     max_violations: usize,
-    /// Payload: a preset name or a body description file (.json); adds forces to the report.
+    /// Payload: a preset name or a body description file (JSON); adds forces to the report.
     #[arg(long)]
     payload: Option<String>,
     /// Gravity (m/s^2), default 9.80665.
@@ -209,6 +226,20 @@ struct CheckArgs {
 enum Unit {
     Deg,
     Rad,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum AxesArg {
+    #[value(name = "z_up")]
+    ZUp,
+    Aerospace,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Smooth,
+    #[value(name = "three_point")]
+    ThreePoint,
 }
 
 fn main() -> ExitCode {
@@ -320,68 +351,50 @@ fn read(path: &PathBuf) -> Result<Vec<u8>, Error> {
     Ok(buf)
 }
 
-fn from_json<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result<T, Error> {
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let field = if path == "." {
-            what.to_string()
-        } else {
-            format!("{what}.{path}")
-        };
-        Error::invalid(field, e.into_inner().to_string())
-    })
+/// A preset name, or else a file with a description (JSON).
+fn named_or_file(arg: &str) -> Result<Option<Vec<u8>>, Error> {
+    let path = PathBuf::from(arg);
+    if presets::NAMES.contains(&arg) || payloads::NAMES.contains(&arg) || !path.exists() {
+        return Ok(None);
+    }
+    read(&path).map(Some)
 }
 
 fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
-    let platform = if presets::NAMES.contains(&args.platform.as_str()) {
-        PlatformRef::Preset(args.platform.clone())
-    } else if args.platform.ends_with(".json") {
-        let d: PlatformDescription = from_json(&read(&PathBuf::from(&args.platform))?, "platform")?;
-        PlatformRef::Inline(Box::new(d))
-    } else {
-        // Not a file: let the preset lookup name the known presets.
-        PlatformRef::Preset(args.platform.clone())
+    let platform = match named_or_file(&args.platform)? {
+        Some(bytes) => PlatformRef::from_text(&bytes)?,
+        None => PlatformRef::Preset(args.platform.clone()),
     };
-    let limits = args.limits.limits();
-    let bytes = read(&args.trajectory)?;
-    let is_csv = args
-        .trajectory
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    let mut trajectory: TrajectoryInput = if is_csv {
-        TrajectoryInput {
-            absolute: false,
-            angle_unit: AngleUnit::Deg,
-            rows: Some(
-                trajectory::csv::parse(&bytes, &limits.trajectory)
-                    .map_err(|e| e.within("trajectory"))?,
-            ),
-            analytic: None,
-        }
-    } else {
-        from_json(&bytes, "trajectory")?
-    };
-    if args.absolute {
-        trajectory.absolute = true;
-    }
-    if let Some(u) = args.angle_unit {
-        trajectory.angle_unit = match u {
-            Unit::Deg => AngleUnit::Deg,
-            Unit::Rad => AngleUnit::Rad,
-        };
-    }
     let payload = match &args.payload {
-        Some(p) if p.ends_with(".json") => Some(PayloadRef::Inline(from_json(
-            &read(&PathBuf::from(p))?,
-            "payload",
-        )?)),
-        Some(p) => Some(PayloadRef::Preset(p.clone())),
+        Some(p) => Some(match named_or_file(p)? {
+            Some(bytes) => PayloadRef::from_text(&bytes)?,
+            None => PayloadRef::Preset(p.clone()),
+        }),
         None => None,
     };
-    Ok(CheckRequest::new(platform, trajectory)
-        .with_listing(args.max_violations, args.series_every)
-        .with_payload(payload, args.gravity_m_s2))
+    let options = FileCheckOptions {
+        absolute: args.absolute.then_some(true),
+        angle_unit: args.angle_unit.map(|u| match u {
+            Unit::Deg => AngleUnit::Deg,
+            Unit::Rad => AngleUnit::Rad,
+        }),
+        axes: args.axes.map(|a| match a {
+            AxesArg::ZUp => Axes::ZUp,
+            AxesArg::Aerospace => Axes::Aerospace,
+        }),
+        derivative_method: args.derivative_method.map(|m| match m {
+            MethodArg::Smooth => DerivativeMethod::Smooth,
+            MethodArg::ThreePoint => DerivativeMethod::ThreePoint,
+        }),
+        bandwidth_hz: args.bandwidth_hz,
+        columns: args.columns.clone(),
+        series_every: args.series_every,
+        max_violations: Some(args.max_violations),
+        gravity_m_s2: args.gravity_m_s2,
+        ..FileCheckOptions::default()
+    };
+    let bytes = read(&args.trajectory)?;
+    requests::file_check(platform, payload, &bytes, &options, &args.limits.limits())
 }
 
 fn platforms(name: Option<&str>) -> ExitCode {
@@ -392,8 +405,9 @@ fn platforms(name: Option<&str>) -> ExitCode {
                 .map(PlatformSummary::of)
                 .collect::<Vec<_>>(),
         ),
+        // The description alone: what `--platform FILE` reads back.
         Some(n) => match presets::get(n) {
-            Ok(p) => serde_json::to_string_pretty(&PlatformDetail::of(p)),
+            Ok(p) => serde_json::to_string_pretty(&p.description),
             Err(e) => return bad_input(&e),
         },
     };

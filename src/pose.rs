@@ -12,6 +12,41 @@ pub type Coords = [f64; 6];
 /// Names of the six generalised coordinates, in order.
 pub(crate) const DOF_NAMES: [&str; 6] = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
 
+/// One of the six generalised coordinates.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    utoipa::ToSchema,
+    strum::IntoStaticStr,
+    strum::VariantArray,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum Dof {
+    Surge,
+    Sway,
+    Heave,
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+impl Dof {
+    /// In coordinate order.
+    pub const ALL: [Dof; 6] = [
+        Dof::Surge,
+        Dof::Sway,
+        Dof::Heave,
+        Dof::Roll,
+        Dof::Pitch,
+        Dof::Yaw,
+    ];
+}
+
 /// R = Rz(yaw) Ry(pitch) Rx(roll).
 pub(crate) fn rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let (sf, cf) = roll.sin_cos();

@@ -2,7 +2,10 @@
 
 use std::fmt::Write;
 
-use crate::check::{DynamicsSummary, FeasibilitySummary, HingeSummary, StatusCounts};
+use crate::check::{
+    DerivativesReport, DynamicsSummary, FeasibilitySummary, HingeSummary, LegDerivatives,
+    StatusCounts,
+};
 use crate::conditioning;
 use crate::requests::Report;
 use crate::tipover::{LimitStatus, TipoverReport};
@@ -12,9 +15,9 @@ use crate::tipover::{LimitStatus, TipoverReport};
 pub fn render(r: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", r.summary);
-    let _ = writeln!(s, "derivatives: {}", <&str>::from(r.derivatives));
+    let _ = writeln!(s, "derivatives: {}", derivatives(&r.derivatives));
     for w in &r.warnings {
-        let _ = writeln!(s, "warning: {w}");
+        let _ = writeln!(s, "warning: {}", w.message);
     }
     violations(&mut s, r);
     legs(&mut s, r);
@@ -44,6 +47,56 @@ pub fn render(r: &Report) -> String {
     s
 }
 
+/// "differenced, smooth to 20 Hz (mean window 0.28 s); leg acceleration noise floor 0.021
+/// to 0.024 m/s^2 (three-point: 180 to 200)".
+fn derivatives(d: &DerivativesReport) -> String {
+    let mut out = <&str>::from(d.source).to_string();
+    if let Some(m) = d.method {
+        let _ = write!(out, ", {}", <&str>::from(m).replace('_', "-"));
+    }
+    if let Some(b) = d.bandwidth_hz {
+        let window = d
+            .dofs
+            .iter()
+            .filter_map(|x| x.mean_window_s)
+            .fold(0.0, f64::max);
+        let _ = write!(out, " to {b} Hz (mean window up to {window:.3} s)");
+    }
+    let range = |f: &dyn Fn(&LegDerivatives) -> f64| {
+        let lo = d.legs.iter().map(f).fold(f64::INFINITY, f64::min);
+        let hi = d.legs.iter().map(f).fold(0.0, f64::max);
+        format!("{} to {}", sig3(lo), sig3(hi))
+    };
+    if !d.legs.is_empty() {
+        let _ = write!(
+            out,
+            "; leg acceleration noise floor {} m/s^2 (three-point: {})",
+            range(&|l| l.acceleration_noise_floor_m_s2),
+            range(&|l| l.three_point_acceleration_noise_floor_m_s2)
+        );
+    }
+    out
+}
+
+/// A table number: five decimals for everyday sizes, an exponent beyond them (a numerically
+/// singular condition number is 1e12, not 1000000000000.00000).
+fn cell(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{x:.4e}")
+    } else {
+        format!("{x:.5}")
+    }
+}
+
+/// Three significant digits, without an exponent for everyday sizes.
+fn sig3(x: f64) -> String {
+    if x == 0.0 || !(1e-4..1e6).contains(&x.abs()) {
+        return format!("{x:.3e}");
+    }
+    let decimals = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
 fn violations(s: &mut String, r: &Report) {
     if r.violations.is_empty() {
         return;
@@ -71,15 +124,15 @@ fn violations(s: &mut String, r: &Report) {
         };
         let _ = writeln!(
             s,
-            "  {:<21} {:<6} {:>10.3} {:>10.3} {:>12.5} {:>10.3} {:>12.5} {:>12.5}  {}{note}",
+            "  {:<21} {:<6} {:>10.3} {:>10.3} {:>12} {:>10.3} {:>12} {:>12}  {}{note}",
             v.kind.label(),
             v.leg_name.as_deref().unwrap_or("-"),
             v.start_s,
             v.end_s,
-            v.peak,
+            cell(v.peak),
             v.peak_time_s,
-            v.limit,
-            v.excess,
+            cell(v.limit),
+            cell(v.excess),
             v.unit,
         );
     }
@@ -268,5 +321,16 @@ pub fn tipover(s: &mut String, t: &TipoverReport) {
             s,
             "  Keep the tilt below {l:.2} deg in every direction; beyond it: {first}."
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn table_cells_keep_their_width() {
+        assert_eq!(super::cell(1e12), "1.0000e12");
+        assert_eq!(super::cell(0.1), "0.10000");
+        assert_eq!(super::cell(0.0), "0.00000");
+        assert_eq!(super::cell(123456.0), "123456.00000");
     }
 }

@@ -132,6 +132,7 @@ pub struct TipoverOptions {
     pub yaw_deg: f64,
     /// Steady acceleration of the platform in B (m/s^2), e.g. a sustained onset cue.
     /// Default none.
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default)]
     pub acceleration_m_s2: [f64; 3],
     /// Number of tilt directions in the sweep, evenly spread (4 to 360). Default 72.
@@ -185,8 +186,9 @@ pub struct DirectionLimit {
     /// The constraint that is lost first past the limit (or at zero tilt).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub binding: Option<String>,
-    /// The paper's alpha, beta, gamma at the limit (deg): per leg pair, the angle of its
-    /// resultant force out of the platform plane along the triangle height (six legs only).
+    /// The pair reaction angles alpha, beta, gamma at the limit (deg): per leg pair, the
+    /// angle of its resultant force out of the platform plane along the triangle height
+    /// (six legs only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pair_reaction_angles_deg: Option<Vec<f64>>,
 }
@@ -208,7 +210,7 @@ pub struct TipoverReport {
     pub least_limit_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub least_limit_direction_deg: Option<f64>,
-    /// For the operator, when the level attitude itself is infeasible (the paper's message).
+    /// For the operator, when the level attitude itself is infeasible.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub operator_message: Option<String>,
     /// Balance evaluations made.

@@ -136,3 +136,83 @@ fn openapi_and_platforms() {
     let o = hexguard(&["platforms", "missing"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `hexguard platforms NAME` prints a description that `--platform FILE` reads back, and it
+/// checks exactly like the preset.
+#[test]
+fn a_printed_platform_reads_back() {
+    let dir = std::env::temp_dir().join(format!("hexguard-roundtrip-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("p.json");
+    let o = hexguard(&["platforms", "hexapod-6x3"]);
+    assert_eq!(o.status.code(), Some(0));
+    std::fs::write(&file, o.stdout).unwrap();
+    let run = |platform: &str| {
+        let o = hexguard(&[
+            "check",
+            "--platform",
+            platform,
+            "--trajectory",
+            "examples/tc2.json",
+            "--format",
+            "json",
+        ]);
+        let mut r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        r.as_object_mut().unwrap().remove("advice");
+        r
+    };
+    assert_eq!(run(file.to_str().unwrap()), run("hexapod-6x3"));
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// A trajectory from standard input or from a file of any name is told CSV or JSON by its
+/// content.
+#[test]
+fn trajectories_are_sniffed_by_content() {
+    use std::io::Write;
+    let mut csv = String::from("t;heave_mm\n");
+    for i in 0..=200 {
+        csv.push_str(&format!(
+            "{};{}\n",
+            i as f64 / 100.0,
+            10.0 * (i as f64 / 100.0).sin()
+        ));
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hexguard"))
+        .args([
+            "check",
+            "--platform",
+            "hexapod-6x3",
+            "--trajectory",
+            "-",
+            "--axes",
+            "aerospace",
+        ])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(csv.as_bytes())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(stdout(&o).contains("no sway, roll, pitch, yaw") || stdout(&o).contains("taken as 0"));
+    // A JSON trajectory in a file not named .json.
+    let dir = std::env::temp_dir().join(format!("hexguard-sniff-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("export.txt");
+    std::fs::copy("examples/tc1.json", &file).unwrap();
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    std::fs::remove_dir_all(dir).ok();
+}

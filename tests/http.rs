@@ -162,7 +162,8 @@ async fn csv_and_json_rows_give_the_same_report() {
     // JSON numbers are parsed to within an ulp (serde_json's fast path), CSV numbers exactly:
     // the reports agree to rounding, amplified at most by the 1/h^2 of the differences.
     assert_close(&from_csv, &from_json, 1e-9);
-    assert_eq!(from_csv["derivatives"], "differenced");
+    assert_eq!(from_csv["derivatives"]["source"], "differenced");
+    assert_eq!(from_csv["derivatives"]["method"], "smooth");
 
     let (st, _, bad) = send(&s, "/v1/check", &csv, "text/csv").await;
     assert_eq!(st, 400, "{bad}");
@@ -300,7 +301,7 @@ async fn malformed_bodies_are_400_naming_the_field() {
     let res = client()
         .post(s.url("/v1/check"))
         .body("{}")
-        .header("content-type", "text/plain")
+        .header("content-type", "application/xml")
         .send()
         .await
         .unwrap();

@@ -40,3 +40,75 @@ fn every_response_has_a_description() {
             .is_empty()
     );
 }
+
+mod common;
+
+/// The example of every JSON request schema, posted to the served spec's own path, is
+/// answered with a 2xx: a client can start from the document alone.
+#[tokio::test]
+async fn every_request_example_works() {
+    let s = common::Server::default().await;
+    let spec: serde_json::Value = common::client()
+        .get(s.url("/openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let mut posted = 0;
+    for (path, item) in spec["paths"].as_object().unwrap() {
+        let Some(op) = item.get("post") else { continue };
+        let content = &op["requestBody"]["content"];
+        let reference = content["application/json"]["schema"]["$ref"]
+            .as_str()
+            .unwrap();
+        let name = reference.rsplit('/').next().unwrap();
+        let example = &spec["components"]["schemas"][name]["example"];
+        assert!(example.is_object(), "{name} has no example");
+        let (status, _, body) = common::post(&s, path, &example.to_string()).await;
+        assert!(
+            (200..300).contains(&status),
+            "{path} with {name}'s example: {status} {body}"
+        );
+        posted += 1;
+    }
+    assert_eq!(posted, 6);
+}
+
+/// Descriptions speak to a client: no references to internal documents, every 3-vector says
+/// it has three items, the document names its server.
+#[test]
+fn descriptions_and_shapes_are_for_clients() {
+    let text = hexguard::api::openapi().to_json().unwrap();
+    let spec: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for needle in [
+        "BRIEF",
+        "papers/",
+        "6x3 report",
+        "the paper",
+        "Figure 2",
+        "section 6",
+    ] {
+        assert!(!text.contains(needle), "the document mentions '{needle}'");
+    }
+    let schemas = &spec["components"]["schemas"];
+    for (schema, field) in [
+        ("LegDescription", "base_joint_m"),
+        ("HingeDescription", "position_m"),
+        ("WrenchDescription", "force_n"),
+        ("PivotDescription", "center_base_m"),
+    ] {
+        let f = &schemas[schema]["properties"][field];
+        assert_eq!(
+            (f["minItems"].as_u64(), f["maxItems"].as_u64()),
+            (Some(3), Some(3)),
+            "{schema}.{field}"
+        );
+    }
+    assert_eq!(
+        schemas["CheckOptions"]["properties"]["series_every"]["minimum"],
+        1
+    );
+    assert!(spec["servers"].as_array().is_some_and(|s| !s.is_empty()));
+}

@@ -45,6 +45,40 @@ pub fn json<T: DeserializeOwned>(headers: &HeaderMap, bytes: &Bytes) -> Result<T
     })
 }
 
+/// Media types a trajectory file may come as (its content tells CSV from JSON): `text/csv`,
+/// and what curl sends for `--data-binary @file` without a type.
+pub fn is_file_type(media_type: &str) -> bool {
+    matches!(
+        media_type,
+        "text/csv"
+            | "text/plain"
+            | "application/octet-stream"
+            | "application/x-www-form-urlencoded"
+    )
+}
+
+/// The caller prefers the text report: `text/plain` comes before any JSON type in `Accept`.
+pub fn wants_text(headers: &HeaderMap) -> bool {
+    let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
+        return false;
+    };
+    for t in accept.split(',') {
+        let t = t
+            .split(';')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_ascii_lowercase();
+        if t == "text/plain" {
+            return true;
+        }
+        if t == "application/json" || t.ends_with("+json") || t == "*/*" {
+            return false;
+        }
+    }
+    false
+}
+
 pub fn unsupported(got: &str, want: &str) -> Problem {
     Problem::new(
         axum::http::StatusCode::UNSUPPORTED_MEDIA_TYPE,

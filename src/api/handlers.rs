@@ -3,23 +3,20 @@
 use axum::Json;
 use axum::body::{Body, Bytes};
 use axum::extract::{Extension, Path, Query, State};
-use axum::http::{HeaderMap, StatusCode, Uri};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
-use serde::{Deserialize, Serialize};
-use utoipa::{IntoParams, ToSchema};
+use serde::Serialize;
+use utoipa::ToSchema;
 
 use super::body::{self, media_type};
 use super::problem::Problem;
-use super::{AppState, Arrival};
-use crate::check::CheckOptions;
-use crate::description::{AngleUnit, TrajectoryInput};
+use super::{AppState, Arrival, form, pool};
 use crate::presets;
 use crate::requests::{
-    self, CheckRequest, DynamicsRequest, DynamicsResponse, FeasibilityResponse, ForwardRequest,
-    ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
-    PlatformRef, PlatformSummary, Report, TipoverRequest, TipoverResponse,
+    self, CheckRequest, DynamicsRequest, DynamicsResponse, FeasibilityResponse, FileCheckOptions,
+    ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef,
+    PlatformDetail, PlatformRef, PlatformSummary, Report, TipoverRequest, TipoverResponse,
 };
-use crate::trajectory;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
@@ -114,39 +111,37 @@ pub async fn get_platform(Path(name): Path<String>) -> Response {
     }
 }
 
-/// Query parameters of a CSV check (`Content-Type: text/csv`).
-#[derive(Debug, Deserialize, IntoParams)]
-#[serde(deny_unknown_fields)]
-#[into_params(parameter_in = Query)]
-pub struct CsvCheckQuery {
-    /// Preset name (CSV bodies cannot carry an inline platform).
-    pub platform: Option<String>,
-    /// The CSV poses are absolute in B.
-    #[serde(default)]
-    pub absolute: bool,
-    /// deg (default) or rad.
-    #[serde(default)]
-    pub angle_unit: AngleUnit,
-    /// Per-sample series every N samples.
-    pub series_every: Option<usize>,
-    /// Most violation intervals listed.
-    pub max_violations: Option<usize>,
-    /// Payload preset name: with it the report has forces.
+/// A check as `multipart/form-data` (`curl -F platform=@my.json -F trajectory=@console.csv`):
+/// each part a file or a value.
+#[derive(Debug, ToSchema)]
+#[allow(dead_code)]
+pub struct CheckForm {
+    /// A preset name, or a platform description (JSON).
+    pub platform: String,
+    /// The trajectory: CSV, a trajectory object (JSON) or an array of rows (JSON).
+    #[schema(format = Binary)]
+    pub trajectory: String,
+    /// A payload preset name, or a body description (JSON).
     pub payload: Option<String>,
-    /// Gravity (m/s^2). Default 9.80665.
-    pub gravity_m_s2: Option<f64>,
+    /// Conventions and options (JSON): the query parameters of a CSV check, as an object.
+    pub options: Option<FileCheckOptions>,
 }
 
 /// Check a trajectory against every limit of a platform.
 ///
-/// The body is a JSON `CheckRequest`, or CSV text (`Content-Type: text/csv`) with the
-/// platform and options in the query string.
+/// The body is a JSON `CheckRequest`; or a trajectory file (CSV, or JSON rows or a
+/// trajectory object; `Content-Type: text/csv`) with the platform and options in the query
+/// string; or `multipart/form-data` with parts `platform`, `trajectory`, `payload` and
+/// `options`. The answer is JSON, or with `Accept: text/plain` the CLI's text report; either
+/// way the `hexguard-verdict` header carries `pass` or `fail`.
 #[utoipa::path(post, path = "/v1/check", tag = "check",
-    params(CsvCheckQuery),
-    request_body(description = "A check request (JSON), or a CSV trajectory",
-        content((CheckRequest = "application/json"), (String = "text/csv"))),
+    params(FileCheckOptions),
+    request_body(description = "A check request (JSON), a trajectory file (CSV), or a form",
+        content((CheckRequest = "application/json"), (String = "text/csv"), (CheckForm = "multipart/form-data"))),
     responses(
-        (status = 200, description = "The report (verdict pass or fail)", body = Report),
+        (status = 200, description = "The report (verdict pass or fail)",
+            headers(("hexguard-verdict" = String, description = "pass or fail")),
+            content((Report = "application/json"), (String = "text/plain"))),
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body or trajectory too large", body = Problem, content_type = "application/problem+json"),
@@ -165,14 +160,22 @@ pub async fn check(
         Ok(b) => b,
         Err(r) => return r,
     };
+    let text = body::wants_text(&headers);
+    let form = match media_type(&headers).as_str() {
+        "multipart/form-data" => match form::read(&headers, bytes.clone()).await {
+            Ok(f) => Some(f),
+            Err(p) => return p.into_response(),
+        },
+        _ => None,
+    };
     // Parsing a large body is CPU work too: it runs on the pool, not on the async threads.
     state
-        .run_cpu(arrival.0, move |limits| {
+        .run_response(arrival.0, move |limits| {
             let _room = room;
             let started = std::time::Instant::now();
-            let req = match media_type(&headers).as_str() {
-                "text/csv" => csv_request(&limits, &uri, &bytes)?,
-                _ => body::json::<CheckRequest>(&headers, &bytes)?,
+            let req = match form {
+                Some(f) => f.request(&limits)?,
+                None => check_request(&limits, &uri, &headers, &bytes)?,
             };
             drop(bytes);
             let parsed = started.elapsed();
@@ -180,43 +183,71 @@ pub async fn check(
             tracing::info!(
                 platform = %report.platform,
                 samples = report.samples,
-                verdict = ?report.verdict,
+                verdict = report.verdict.label(),
                 violations = report.violation_count,
                 parse_ms = parsed.as_secs_f64() * 1e3,
                 check_ms = (started.elapsed() - parsed).as_secs_f64() * 1e3,
                 "check done"
             );
-            Ok(report)
+            check_response(&report, text)
         })
         .await
 }
 
-fn csv_request(limits: &Limits, uri: &Uri, bytes: &Bytes) -> Result<CheckRequest, Problem> {
-    let q = Query::<CsvCheckQuery>::try_from_uri(uri)
+/// The request a body holds: a JSON check request, or a trajectory file with the platform
+/// and options in the query string.
+fn check_request(
+    limits: &Limits,
+    uri: &Uri,
+    headers: &HeaderMap,
+    bytes: &Bytes,
+) -> Result<CheckRequest, Problem> {
+    let mt = media_type(headers);
+    if !body::is_file_type(&mt) {
+        return body::json::<CheckRequest>(headers, bytes);
+    }
+    let q = Query::<FileCheckOptions>::try_from_uri(uri)
         .map_err(|e| Problem::bad_request("query", e.body_text()))?
         .0;
-    let platform = q.platform.ok_or_else(|| {
+    let platform = q.platform.clone().ok_or_else(|| {
         Problem::bad_request(
             "query.platform",
-            "a CSV check needs ?platform=<preset name>".into(),
+            "a trajectory file needs ?platform=<preset name>; send your own platform as \
+             multipart/form-data (curl -F platform=@my.json -F trajectory=@console.csv)"
+                .into(),
         )
     })?;
-    let rows = trajectory::csv::parse(bytes, &limits.trajectory)
-        .map_err(|e| Problem::from(e.within("trajectory")))?;
-    let trajectory = TrajectoryInput {
-        absolute: q.absolute,
-        angle_unit: q.angle_unit,
-        rows: Some(rows),
-        analytic: None,
-    };
-    Ok(CheckRequest::new(PlatformRef::Preset(platform), trajectory)
-        .with_listing(
-            q.max_violations
-                .unwrap_or(CheckOptions::default().max_violations),
-            q.series_every,
-        )
-        .with_payload(q.payload.map(PayloadRef::Preset), q.gravity_m_s2))
+    let payload = q.payload.clone().map(PayloadRef::Preset);
+    Ok(requests::file_check(
+        PlatformRef::Preset(platform),
+        payload,
+        bytes,
+        &q,
+        limits,
+    )?)
 }
+
+/// The report as JSON or text, with the verdict in a header.
+fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
+    let mut res = if text {
+        pool::finite_or_problem(report)?;
+        (
+            [(header::CONTENT_TYPE, "text/plain; charset=utf-8")],
+            crate::text::render(report),
+        )
+            .into_response()
+    } else {
+        pool::json_response(report)?
+    };
+    res.headers_mut().insert(
+        VERDICT_HEADER,
+        HeaderValue::from_static(report.verdict.label()),
+    );
+    Ok(res)
+}
+
+/// The header that carries a check's verdict, for scripts.
+pub const VERDICT_HEADER: &str = "hexguard-verdict";
 
 /// Inverse kinematics of one pose or a batch.
 #[utoipa::path(post, path = "/v1/kinematics/inverse", tag = "kinematics",

@@ -3,6 +3,7 @@
 //! (`pool`), answer. The connection loop with its timeouts is `server`.
 
 mod body;
+mod form;
 mod handlers;
 mod pool;
 pub mod problem;
@@ -91,6 +92,7 @@ pub struct Arrival(pub Instant);
         (name = "platforms", description = "Built-in reference platforms"),
         (name = "service", description = "Service health"),
     ),
+    servers((url = "/", description = "This service (paths are relative to where the document is served)")),
     components(schemas(Problem))
 )]
 struct ApiDoc;

@@ -153,6 +153,15 @@ impl AppState {
         T: Serialize + Send + 'static,
         F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
     {
+        self.run_response(arrival, move |limits| json_response(&f(limits)?))
+            .await
+    }
+
+    /// `run_cpu` for work that builds its own response (text, headers) on the pool.
+    pub async fn run_response<F>(&self, arrival: Instant, f: F) -> Response
+    where
+        F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
+    {
         let deadline = self.deadline(arrival);
         self.waiting.fetch_add(1, Ordering::Relaxed);
         let permit =
@@ -173,8 +182,7 @@ impl AppState {
             // answer left: the pool size bounds the cores in use.
             let _permit = permit;
             limits.budget.check().map_err(Problem::from)?;
-            let value = f(limits)?;
-            json_response(&value)
+            f(limits)
         });
         let out = task.await;
         guard.disarm();
@@ -195,18 +203,24 @@ impl AppState {
     }
 }
 
-/// The value as a JSON answer, unless it holds a number JSON cannot carry (NaN or
-/// infinite): then a 422 naming where, never a `null` the schema does not allow.
-fn json_response<T: Serialize>(value: &T) -> std::result::Result<Response, Problem> {
-    if let Some(path) = crate::finite::first_non_finite(value) {
-        return Err(Problem::from(crate::error::Error::invalid(
+/// Ok unless the value holds a number an answer cannot carry (NaN or infinite): then a
+/// 422 naming where, never a `null` the schema does not allow.
+pub(crate) fn finite_or_problem<T: Serialize>(value: &T) -> std::result::Result<(), Problem> {
+    match crate::finite::first_non_finite(value) {
+        None => Ok(()),
+        Some(path) => Err(Problem::from(crate::error::Error::invalid(
             path.clone(),
             format!(
                 "the result at `{path}` is not a finite number: the input is beyond what the \
                  computation can represent"
             ),
-        )));
+        ))),
     }
+}
+
+/// The value as a JSON answer, unless it holds a non-finite number.
+pub(crate) fn json_response<T: Serialize>(value: &T) -> std::result::Result<Response, Problem> {
+    finite_or_problem(value)?;
     let bytes = serde_json::to_vec(value).map_err(Problem::from)?;
     let mut res = (StatusCode::OK, Body::from(bytes)).into_response();
     res.headers_mut().insert(

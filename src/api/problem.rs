@@ -79,6 +79,7 @@ impl From<Error> for Problem {
     fn from(e: Error) -> Self {
         let (status, slug) = match &e {
             Error::Invalid(_) => (StatusCode::UNPROCESSABLE_ENTITY, "invalid-input"),
+            Error::Malformed(_) => (StatusCode::BAD_REQUEST, "malformed-request"),
             Error::TooLarge(_) => (StatusCode::PAYLOAD_TOO_LARGE, "too-large"),
             Error::NotFound(_) => (StatusCode::NOT_FOUND, "not-found"),
             Error::DeadlineExceeded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "timeout"),

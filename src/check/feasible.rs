@@ -231,7 +231,7 @@ pub struct HingeUse {
     pub max_friction_use: Option<f64>,
 }
 
-/// The payload hinges along the trajectory (BRIEF section 7).
+/// The payload hinges along the trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct HingeSummary {
     pub hinges: Vec<HingeUse>,

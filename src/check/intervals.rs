@@ -244,13 +244,13 @@ impl Tracker {
     }
 
     /// Feed one sample: `excess` > 0 means the limit is exceeded by that much.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn step(&mut self, t: f64, value: f64, excess: f64, sink: &mut Sink) {
         self.step_with(t, value, excess, usize::MAX, sink);
     }
 
     /// `step`, remembering `code` (an index into `info.binding_names`) at the peak.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn step_with(
         &mut self,
         t: f64,

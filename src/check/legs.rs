@@ -154,13 +154,16 @@ pub(super) fn step(
         lm.speed.step(t, s.rate.abs(), e.speed_m_s, sink);
         lm.accel
             .step(t, s.acceleration.abs(), e.acceleration_m_s2, sink);
-        for (tr, a) in [
-            (&mut lm.base_angle, e.base_angle),
-            (&mut lm.platform_angle, e.platform_angle),
-        ] {
-            if let (Some(tr), Some(a)) = (tr, a) {
-                tr.step(t, a.angle_rad, a.excess_rad, sink);
-            }
+        if let Some(tr) = &mut lm.base_angle {
+            tr.step(t, e.base_angle.angle_rad, e.base_angle.excess_rad, sink);
+        }
+        if let Some(tr) = &mut lm.platform_angle {
+            tr.step(
+                t,
+                e.platform_angle.angle_rad,
+                e.platform_angle.excess_rad,
+                sink,
+            );
         }
     }
 }

@@ -4,6 +4,7 @@
 //! `run` is the hot loop. It allocates only per call (the workspace) and when a violation
 //! interval closes; per sample it reuses the workspace.
 
+mod derivatives;
 mod feasible;
 mod finite;
 mod forces;
@@ -23,6 +24,7 @@ use crate::machine::Machine;
 use crate::model::Platform;
 use crate::trajectory::Trajectory;
 
+pub use derivatives::{DerivativesReport, DofDerivatives, LegDerivatives};
 pub use feasible::{AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, StatusCounts};
 pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
 pub use intervals::{Quantity, Violation, ViolationKind};
@@ -37,12 +39,13 @@ use legs::{LegMonitors, LegStats};
 pub struct CheckOptions {
     /// Return per-sample series, every `series_every`-th sample (1 = all). Absent: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
     pub series_every: Option<usize>,
     /// At most this many violation intervals are listed (all are counted). Default 1000.
     #[serde(default = "default_max_violations")]
     pub max_violations: usize,
     /// With dynamics: enforce the actuator capacities on the force distribution at every
-    /// sample (BRIEF section 6) and report its outcome and capacity margins. Default true;
+    /// sample and report its outcome and capacity margins. Default true;
     /// false gives the least-squares forces alone.
     #[serde(default = "default_true")]
     pub feasibility: bool,
@@ -55,7 +58,7 @@ pub struct CheckOptions {
     /// whole check by bisection, about 20 times). Default true.
     #[serde(default = "default_true")]
     pub advice: bool,
-    /// Soft-start length the advice tries (s). Default 5, the 6x3 report's.
+    /// Soft-start length the advice tries (s). Default 5.
     #[serde(default = "default_soft_start")]
     pub soft_start_s: f64,
 }

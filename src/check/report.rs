@@ -4,13 +4,15 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::derivatives::{self, DerivativesReport};
 use super::{CheckOptions, CheckWorkspace, RunLimits, Violation};
 use crate::conditioning;
-use crate::description::AngleUnit;
+use crate::description::{AngleUnit, Axes};
 use crate::error::{Error, FieldError, Result};
 use crate::kinematics::KinematicsData;
 use crate::model::Platform;
-use crate::trajectory::{DerivativeSource, Trajectory};
+use crate::trajectory::Trajectory;
+use crate::warning::Warning;
 
 /// Rows of equal width in one buffer (no allocation per row), written as an array of arrays;
 /// a row of NaN (a sample without that quantity) is written as an empty array.
@@ -70,11 +72,19 @@ impl Serialize for Rows {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum Verdict {
     Pass,
     Fail,
+}
+
+impl Verdict {
+    /// `pass` or `fail`, as the API spells it.
+    pub fn label(self) -> &'static str {
+        self.into()
+    }
 }
 
 /// A peak of a watched value, and its distance to the limit.
@@ -255,10 +265,12 @@ pub struct CheckReport {
     pub samples: usize,
     pub start_s: f64,
     pub duration_s: f64,
-    /// How the rates and accelerations were obtained.
-    pub derivatives: DerivativeSource,
+    /// How the rates and accelerations were obtained, and the error they may carry.
+    pub derivatives: DerivativesReport,
     /// Unit of every joint angle in this report.
     pub angle_unit: AngleUnit,
+    /// The axes the trajectory was written in (and this report's poses and directions).
+    pub axes: Axes,
     /// Number of violation intervals found (all of them).
     pub violation_count: usize,
     /// The intervals, in order of start time; at most `options.max_violations`.
@@ -269,7 +281,7 @@ pub struct CheckReport {
     pub singularity: SingularitySummary,
     /// Things to know that are not limit violations (e.g. a trajectory that starts moving).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
     /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<super::DynamicsSummary>,
@@ -318,17 +330,23 @@ pub(super) fn build(
         samples: tr.len(),
         start_s: tr.time_s.first().copied().unwrap_or(0.0),
         duration_s: tr.duration_s(),
-        derivatives: tr.derivatives.unwrap_or(DerivativeSource::Given),
+        derivatives: DerivativesReport::new(model, tr, unit),
         angle_unit: unit,
+        axes: tr.axes,
         violation_count: count,
         violations_truncated: violations.len() < count,
         violations,
         legs,
         singularity,
-        warnings: start_warnings(tr),
+        warnings: tr.warnings.clone(),
         dynamics,
         series,
     };
+    report
+        .warnings
+        .extend(derivatives::start_warnings(tr, unit));
+    let noise = report.derivatives.warnings(&report.legs);
+    report.warnings.extend(noise);
     report.summary = summary_line(&report);
     report
 }
@@ -466,31 +484,4 @@ fn tightest_margin(r: &CheckReport) -> String {
         ),
     );
     best.map(|b| b.1).unwrap_or_default()
-}
-
-/// A trajectory whose first sample already moves asks a platform at rest for a step in
-/// velocity (an unbounded acceleration): the 6x3 report's start-up transient. Say so.
-fn start_warnings(tr: &Trajectory) -> Vec<String> {
-    let Some(v0) = tr.qd.first() else {
-        return Vec::new();
-    };
-    let moving: Vec<String> = (0..6)
-        .filter(|&k| v0[k].abs() > 1e-9)
-        .map(|k| {
-            let (v, unit) = if k >= 3 {
-                (v0[k].to_degrees(), "deg/s")
-            } else {
-                (v0[k], "m/s")
-            };
-            format!("{} {v:.4} {unit}", crate::pose::DOF_NAMES[k])
-        })
-        .collect();
-    if moving.is_empty() {
-        return Vec::new();
-    }
-    vec![format!(
-        "the trajectory starts moving ({}): from rest that is a step in velocity, an unbounded \
-         acceleration the check cannot see; start from rest or add a soft start",
-        moving.join(", ")
-    )]
 }

@@ -26,12 +26,7 @@ fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
             phase: 0.0,
         }],
     });
-    TrajectoryInput {
-        absolute: false,
-        angle_unit: AngleUnit::Deg,
-        rows: None,
-        analytic: Some(a),
-    }
+    TrajectoryInput::from_analytic(a)
 }
 
 /// The kinematic check of a platform (no dynamics).
@@ -71,7 +66,7 @@ fn a_trajectory_that_starts_moving_is_warned_about() {
     let mut input = heave(0.05, 1.0, 2.0);
     let r = check("hexapod-6x3", &input, &CheckOptions::default());
     assert!(
-        r.warnings[0].contains("heave 0.0500 m/s"),
+        r.warnings[0].message.contains("heave 0.0500 m/s"),
         "{:?}",
         r.warnings
     );
@@ -330,15 +325,10 @@ fn accumulators_give_the_swept_oil() {
             r
         })
         .collect();
-    let input = TrajectoryInput {
-        absolute: false,
-        angle_unit: AngleUnit::Deg,
-        rows: Some(crate::description::FlatRows {
-            width: 19,
-            data: rows,
-        }),
-        analytic: None,
-    };
+    let input = TrajectoryInput::from_rows(crate::description::FlatRows {
+        width: 19,
+        data: rows,
+    });
     let tr = Trajectory::from_input(&input, &model, &TrajectoryLimits::default()).unwrap();
     let body = crate::model::Body {
         mass_kg: 1000.0,

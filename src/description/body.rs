@@ -12,10 +12,12 @@ pub struct BodyDescription {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
     /// Centre of mass in P (m). Default the origin.
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub com_m: Option<[f64; 3]>,
     /// Inertia tensor about the centre of mass, in P axes (kg m^2), rows of a symmetric
     /// positive-definite 3x3 matrix. Default zero (a point mass).
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertia_kg_m2: Option<[[f64; 3]; 3]>,
     /// Parts, combined with the parallel-axis theorem.

@@ -26,16 +26,19 @@ pub struct HingeDescription {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Hinge point in P (m).
+    #[schema(min_items = 3, max_items = 3)]
     pub position_m: [f64; 3],
     pub kind: HingeType,
     /// Static friction coefficient (> 0) of a resting hinge.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction_coefficient: Option<f64>,
     /// Normal of a bipod's strut plane, in P.
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plane_normal_p: Option<[f64; 3]>,
     /// Support normal in P, pointing into the payload (the direction the platform pushes).
     /// Default +z of P.
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default = "up")]
     pub normal_p: [f64; 3],
     /// Largest reaction magnitude (N); absent: unlimited.

@@ -12,9 +12,11 @@ pub struct LegDescription {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Base joint centre in B (m).
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base_joint_m: Option<[f64; 3]>,
     /// Platform joint centre in P (m).
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub platform_joint_m: Option<[f64; 3]>,
     /// Length between joint centres with the actuator fully retracted (m).
@@ -89,11 +91,12 @@ pub struct JointDescription {
     pub max_angle_deg: Option<f64>,
     /// Reference axis (in B for a base joint, in P for a platform joint), pointing along the
     /// leg from base to platform. Default: the leg's direction at the neutral pose.
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis: Option<[f64; 3]>,
 }
 
-/// The actuator block of a leg (used for forces and capacity; BRIEF section 5).
+/// The actuator block of a leg (used for forces and capacity).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ActuatorDescription {

@@ -25,7 +25,8 @@ pub use platform::{
 pub use pose::{Dof6, PoseInput};
 pub use rows::{FlatRows, WIDTHS};
 pub use trajectory::{
-    AnalyticTrajectory, AngleUnit, DofMotion, RampShape, Sinusoid, SoftStart, TrajectoryInput,
+    AnalyticTrajectory, AngleUnit, Axes, DerivativeMethod, DerivativeOptions, DofMotion, RampShape,
+    Sinusoid, SoftStart, TrajectoryInput, default_bandwidth_hz,
 };
 pub use wrench::{WrenchDescription, WrenchSeries};
 

@@ -28,7 +28,8 @@ pub struct PlatformDescription {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub legs: Vec<LegDescription>,
     /// Neutral pose, absolute in B. Default: zero attitude at the symmetric layout's
-    /// `neutral_height_m` (required when there is no symmetric layout).
+    /// `neutral_height_m`, or else at the height where the legs are at mid-stroke on
+    /// average (a platform with a pivot: at the pivot).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub neutral_pose: Option<PoseDescription>,
     /// A fixed pivot (universal or spherical joint) that removes degrees of freedom.
@@ -69,7 +70,7 @@ pub struct BaseSupportsDescription {
     pub feet: Vec<HingeDescription>,
 }
 
-/// Pumps and accumulators feeding the hydraulic legs (the 6x3 report's ring main). The demand
+/// Pumps and accumulators feeding the hydraulic legs on a ring main. The demand
 /// is sum_i A_i |l'_i| (bore area when extending, annulus when retracting); what the pumps do
 /// not deliver comes out of the accumulators, whose gas (isothermal, p V = p_0 V_0) sets the
 /// supply pressure.
@@ -90,7 +91,7 @@ pub struct HydraulicSupplyDescription {
 }
 
 /// A gas reservoir shared by gas-spring legs: p = p_0 (V_0 / V)^n, V = V_0 + sum_k A_k s_k,
-/// with the strokes s_k measured from the retracted ends (BRIEF section 4).
+/// with the strokes s_k measured from the retracted ends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GasGroupDescription {
@@ -152,8 +153,10 @@ pub struct SymmetricLayout {
     /// Angle of the first base pair's centre line (deg). Default 0.
     #[serde(default)]
     pub base_pair_center_deg: f64,
-    /// Height of P's origin above B's at the neutral pose (m).
-    pub neutral_height_m: f64,
+    /// Height of P's origin above B's at the neutral pose (m). Default: the height at which
+    /// the legs are at mid-stroke.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neutral_height_m: Option<f64>,
     /// Prefix of the generated leg names (`<prefix>1` ... `<prefix>6`). Default `L`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name_prefix: Option<String>,
@@ -179,7 +182,9 @@ pub enum PivotKind {
 pub struct PivotDescription {
     pub kind: PivotKind,
     /// Joint centre in B (m).
+    #[schema(min_items = 3, max_items = 3)]
     pub center_base_m: [f64; 3],
     /// The same point in P (m).
+    #[schema(min_items = 3, max_items = 3)]
     pub center_platform_m: [f64; 3],
 }

@@ -40,6 +40,99 @@ impl AngleUnit {
     }
 }
 
+/// The axes a caller's poses are written in. Both are right-handed with x forward and the
+/// attitude Rz(yaw) Ry(pitch) Rx(roll); they differ by a half turn about x.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    ToSchema,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum Axes {
+    /// x forward, y left, z up: positive heave up, positive roll right side down, positive
+    /// pitch nose down, positive yaw nose left.
+    #[default]
+    ZUp,
+    /// Aerospace body axes, x forward, y right, z down: positive sway right, positive heave
+    /// down, positive roll right wing down, positive pitch nose up, positive yaw nose right.
+    Aerospace,
+}
+
+impl Axes {
+    /// The sign each coordinate (and its rates) takes from z-up to these axes: a half turn
+    /// about x flips y and z, so sway, heave, pitch and yaw change sign.
+    pub fn signs(self) -> [f64; 6] {
+        match self {
+            Axes::ZUp => [1.0; 6],
+            Axes::Aerospace => [1.0, -1.0, -1.0, 1.0, -1.0, -1.0],
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        self.into()
+    }
+}
+
+/// How rates and accelerations are estimated from sampled rows that do not carry them.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    ToSchema,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum DerivativeMethod {
+    /// Local quartic least-squares fits (Savitzky-Golay on the actual grid), the window
+    /// chosen per sample from the data's resolution and noise: cutoff `bandwidth_hz`, wider
+    /// windows (to a quarter of it) only where the data show no motion they would flatten.
+    #[default]
+    Smooth,
+    /// Three-point differences of neighbouring samples: exact on clean data, dominated by
+    /// the rounding of an export (a 0.1 mm step at 1 kHz is 100 m/s^2 of acceleration noise).
+    ThreePoint,
+}
+
+/// The derivative estimate of sampled rows.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DerivativeOptions {
+    #[serde(default)]
+    pub method: DerivativeMethod,
+    /// Cutoff of the smooth method (Hz): accelerations at this frequency keep 71 % (-3 dB),
+    /// at half of it 97 %. Default 20: motion bases follow little above 10 to 20 Hz.
+    #[serde(default = "default_bandwidth_hz")]
+    #[schema(minimum = 0.001, maximum = 10000, example = 20.0)]
+    pub bandwidth_hz: f64,
+}
+
+impl Default for DerivativeOptions {
+    fn default() -> Self {
+        Self {
+            method: DerivativeMethod::default(),
+            bandwidth_hz: default_bandwidth_hz(),
+        }
+    }
+}
+
+pub fn default_bandwidth_hz() -> f64 {
+    20.0
+}
+
 /// A trajectory as a caller sends it: `rows` or `analytic`, exactly one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -50,6 +143,12 @@ pub struct TrajectoryInput {
     /// Unit of roll, pitch, yaw and their rates and accelerations.
     #[serde(default)]
     pub angle_unit: AngleUnit,
+    /// The axes the poses are written in (and the answer's poses are given back in).
+    #[serde(default)]
+    pub axes: Axes,
+    /// How rates and accelerations are estimated for rows without them.
+    #[serde(default)]
+    pub derivatives: DerivativeOptions,
     /// Sampled rows `[t, surge, sway, heave, roll, pitch, yaw]` (s, m, angle unit),
     /// optionally followed by the 6 rates and then the 6 accelerations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -71,7 +170,8 @@ pub struct AnalyticTrajectory {
     pub duration_s: f64,
     /// Sampling rate (Hz).
     pub sample_rate_hz: f64,
-    /// Ramp of the sinusoids from 0 to full amplitude (the 6x3 report recommends 5 s).
+    /// Ramp of the sinusoids from 0 to full amplitude (a few seconds keeps a hexapod's
+    /// start-up transient small).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub soft_start: Option<SoftStart>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -133,4 +233,28 @@ pub struct SoftStart {
     pub duration_s: f64,
     #[serde(default)]
     pub shape: RampShape,
+}
+
+impl TrajectoryInput {
+    /// Sampled rows with every convention at its default (offsets, degrees, z up, smooth
+    /// derivatives).
+    pub fn from_rows(rows: FlatRows) -> Self {
+        Self {
+            absolute: false,
+            angle_unit: AngleUnit::default(),
+            axes: Axes::default(),
+            derivatives: DerivativeOptions::default(),
+            rows: Some(rows),
+            analytic: None,
+        }
+    }
+
+    /// Sinusoids with every convention at its default.
+    pub fn from_analytic(analytic: AnalyticTrajectory) -> Self {
+        Self {
+            rows: None,
+            analytic: Some(analytic),
+            ..Self::from_rows(FlatRows::default())
+        }
+    }
 }

@@ -8,12 +8,15 @@ use utoipa::ToSchema;
 #[serde(deny_unknown_fields)]
 pub struct WrenchDescription {
     /// Force in B (N).
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default)]
     pub force_n: [f64; 3],
     /// Moment in B (N m), besides the force's own moment.
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default)]
     pub moment_n_m: [f64; 3],
     /// Point of application in P (m).
+    #[schema(min_items = 3, max_items = 3)]
     #[serde(default)]
     pub point_m: [f64; 3],
 }
@@ -33,5 +36,6 @@ pub struct WrenchSeries {
     pub moment_n_m: Vec<[f64; 3]>,
     /// Point of application in P (m).
     #[serde(default)]
+    #[schema(min_items = 3, max_items = 3)]
     pub point_m: [f64; 3],
 }

@@ -34,7 +34,7 @@ pub(crate) fn pressures(
 }
 
 /// The reservoir pressure of a gas group that leaves the least static load on the actuated
-/// legs at the neutral pose (the 6x3 report's Figure 21 for one payload).
+/// legs at the neutral pose, for one payload.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, utoipa::ToSchema)]
 pub struct Precharge {
     pub group: String,

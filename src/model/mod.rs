@@ -26,7 +26,8 @@ pub struct Joint {
     pub axis: Vector3<f64>,
     /// Largest allowed angle to the reference axis (rad), if monitored.
     pub max_angle_rad: Option<f64>,
-    /// Its cosine (1 when not monitored): angles compare as cosines.
+    /// Its cosine (-inf when not monitored, so that no angle is beyond it): angles compare
+    /// as cosines.
     pub max_angle_cos: f64,
 }
 
@@ -42,17 +43,16 @@ pub struct AngleExcess {
 }
 
 impl Joint {
-    /// The angle whose cosine is `cos` against this joint's limit; `None` when the angle is
-    /// not monitored.
-    #[inline]
-    pub(crate) fn angle_excess(&self, cos: f64) -> Option<AngleExcess> {
-        let max = self.max_angle_rad?;
-        Some(if cos < self.max_angle_cos {
+    /// The angle whose cosine is `cos` against this joint's limit (never beyond when the
+    /// angle is not monitored).
+    #[inline(always)]
+    pub(crate) fn angle_excess(&self, cos: f64) -> AngleExcess {
+        if cos < self.max_angle_cos {
             let angle = cos.clamp(-1.0, 1.0).acos();
             AngleExcess {
                 beyond: true,
                 angle_rad: angle,
-                excess_rad: angle - max,
+                excess_rad: angle - self.max_angle_rad.unwrap_or(std::f64::consts::PI),
             }
         } else {
             AngleExcess {
@@ -60,7 +60,7 @@ impl Joint {
                 angle_rad: 0.0,
                 excess_rad: -1.0,
             }
-        })
+        }
     }
 }
 
@@ -142,6 +142,9 @@ pub struct Leg {
     pub stroke_margin_retracted_m: f64,
     /// Stroke kept free at the extended end (m).
     pub stroke_margin_extended_m: f64,
+    /// The usable stroke [margin_retracted, stroke - margin_extended] (m), resolved once:
+    /// the hot loop compares against it every sample.
+    pub usable_stroke_m: (f64, f64),
     pub max_speed_m_s: f64,
     pub max_acceleration_m_s2: f64,
     pub base_joint: Joint,
@@ -197,11 +200,9 @@ impl Leg {
     }
 
     /// Usable stroke range [margin_retracted, stroke - margin_extended] (m).
+    #[inline(always)]
     pub(crate) fn usable_stroke_m(&self) -> (f64, f64) {
-        (
-            self.stroke_margin_retracted_m,
-            self.stroke_m() - self.stroke_margin_extended_m,
-        )
+        self.usable_stroke_m
     }
 
     /// Inside the mechanical length range [min_length, max_length].

@@ -146,11 +146,11 @@ fn wood(stroke_m: f64) -> PlatformDescription {
         base_pair_separation_deg: 20.0,
         platform_pair_separation_deg: 20.0,
         base_pair_center_deg: 0.0,
-        neutral_height_m: 0.0,
+        neutral_height_m: None,
         name_prefix: None,
         leg: l,
     };
-    layout.neutral_height_m = height_for_length(&layout, min + stroke_m / 2.0);
+    layout.neutral_height_m = Some(height_for_length(&layout, min + stroke_m / 2.0));
     PlatformDescription {
         name: format!("wood-pneumatic-{stroke_m}"),
         source: Some(
@@ -196,7 +196,7 @@ fn natural_frequency() -> PlatformDescription {
         base_pair_separation_deg: 21.0,
         platform_pair_separation_deg: 21.0,
         base_pair_center_deg: 0.0,
-        neutral_height_m: 2.5,
+        neutral_height_m: Some(2.5),
         name_prefix: None,
         leg: leg(0.0, 0.0, 1.0, 10.0),
     };
@@ -298,7 +298,7 @@ fn hexapod_6x3() -> PlatformDescription {
         platform_pair_separation_deg: 2.0 * 2.61,
         // x passes between a platform pair, so platform pairs at 0/120/240, base at 60/180/300.
         base_pair_center_deg: 60.0,
-        neutral_height_m: INITIAL_HEIGHT_M,
+        neutral_height_m: Some(INITIAL_HEIGHT_M),
         name_prefix: Some("H".into()),
         leg: hyd,
     };
@@ -501,11 +501,11 @@ fn flight_simulator() -> PlatformDescription {
         base_pair_separation_deg: 18.0,
         platform_pair_separation_deg: 12.0,
         base_pair_center_deg: 0.0,
-        neutral_height_m: 0.0,
+        neutral_height_m: None,
         name_prefix: None,
         leg: l,
     };
-    layout.neutral_height_m = height_for_length(&layout, MIN_M + STROKE_M / 2.0);
+    layout.neutral_height_m = Some(height_for_length(&layout, MIN_M + STROKE_M / 2.0));
     PlatformDescription {
         name: "flight-simulator".into(),
         source: Some(

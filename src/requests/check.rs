@@ -7,17 +7,26 @@ use utoipa::ToSchema;
 use super::{DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, machine};
 use crate::advice::{self, Advice};
 use crate::check::{
-    self, CheckOptions, CheckReport, DynamicsSummary, LegSummary, RunLimits, Series,
-    SingularitySummary, Verdict, Violation,
+    self, CheckOptions, CheckReport, DerivativesReport, DynamicsSummary, LegSummary, RunLimits,
+    Series, SingularitySummary, Verdict, Violation,
 };
-use crate::description::{AngleUnit, TrajectoryInput};
+use crate::description::{AngleUnit, Axes, TrajectoryInput};
 use crate::error::{Error, Result};
 use crate::tipover::{self, TipoverOptions, TipoverReport};
-use crate::trajectory::{DerivativeSource, Trajectory};
+use crate::trajectory::Trajectory;
+use crate::warning::Warning;
 
 /// POST /v1/check.
 #[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "platform": "hexapod-6x3",
+    "trajectory": {"analytic": {"duration_s": 10, "sample_rate_hz": 100,
+        "soft_start": {"duration_s": 2},
+        "heave": {"sinusoids": [{"amplitude": 0.1, "frequency_hz": 0.5}]},
+        "pitch": {"sinusoids": [{"amplitude": 2.0, "frequency_hz": 0.5}]}}},
+    "dynamics": {"payload": "6x3-top-assembly"}
+}))]
 pub struct CheckRequest {
     pub platform: PlatformRef,
     pub trajectory: TrajectoryInput,
@@ -26,6 +35,9 @@ pub struct CheckRequest {
     /// Payload, gravity and external wrench: with a payload the report has forces.
     #[serde(default)]
     pub dynamics: DynamicsInput,
+    /// What reading the request's files noticed (CSV columns ignored or missing).
+    #[serde(skip)]
+    pub notes: Vec<Warning>,
 }
 
 impl CheckRequest {
@@ -37,6 +49,7 @@ impl CheckRequest {
             trajectory,
             options: CheckOptions::default(),
             dynamics: DynamicsInput::default(),
+            notes: Vec::new(),
         }
     }
 
@@ -66,10 +79,12 @@ pub struct Report {
     pub samples: usize,
     pub start_s: f64,
     pub duration_s: f64,
-    /// How the rates and accelerations were obtained.
-    pub derivatives: DerivativeSource,
+    /// How the rates and accelerations were obtained, and the error they may carry.
+    pub derivatives: DerivativesReport,
     /// Unit of every joint angle in this report.
     pub angle_unit: AngleUnit,
+    /// The axes the trajectory was written in (and this report's poses and directions).
+    pub axes: Axes,
     /// Number of violation intervals found (all of them).
     pub violation_count: usize,
     /// The intervals, in order of start time; at most `options.max_violations`.
@@ -80,7 +95,7 @@ pub struct Report {
     pub singularity: SingularitySummary,
     /// Things to know that are not limit violations (e.g. a trajectory that starts moving).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
     /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<DynamicsSummary>,
@@ -107,6 +122,7 @@ impl Report {
             duration_s: r.duration_s,
             derivatives: r.derivatives,
             angle_unit: r.angle_unit,
+            axes: r.axes,
             violation_count: r.violation_count,
             violations: r.violations,
             violations_truncated: r.violations_truncated,
@@ -151,7 +167,10 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
                 ..TipoverOptions::default()
             };
             tipover::limits(&machine, &options, &limits.budget)
+                .map(|r| super::tipover::in_axes(r, req.trajectory.axes))
         })
         .transpose()?;
-    Ok(Report::of(report, tipover, advice))
+    let mut out = Report::of(report, tipover, advice);
+    out.warnings.splice(0..0, req.notes.iter().cloned());
+    Ok(out)
 }

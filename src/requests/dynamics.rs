@@ -4,9 +4,9 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::kinematics::{batch, item_field, motion_of};
+use super::kinematics::{Frame, batch, item_field, motion_of};
 use super::{DynamicsInput, Forces, Limits, PlatformRef, machine};
-use crate::description::{AngleUnit, PoseInput};
+use crate::description::{AngleUnit, Axes, PoseInput};
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::error::{Error, Result};
 use crate::feasibility::{AXES, ForceData, ForceProgram, SOLVER_SETTINGS, Status};
@@ -19,6 +19,11 @@ use crate::pose::Motion;
 /// POST /v1/dynamics/inverse: the forces for one motion state (`state`) or a batch (`states`).
 #[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "platform": "hexapod-6x3",
+    "dynamics": {"payload": "6x3-top-assembly"},
+    "state": {"pose": {"heave": 0.1}, "acceleration": {"heave": 1.0}}
+}))]
 pub struct DynamicsRequest {
     pub platform: PlatformRef,
     #[serde(default)]
@@ -28,13 +33,16 @@ pub struct DynamicsRequest {
     pub absolute: bool,
     #[serde(default)]
     pub angle_unit: AngleUnit,
+    /// The axes the poses are written in.
+    #[serde(default)]
+    pub axes: Axes,
     #[serde(default)]
     pub state: Option<PoseInput>,
     #[serde(default)]
     pub states: Option<Vec<PoseInput>>,
-    /// /v1/dynamics/inverse: payload masses (kg) for a pre-charge curve (the 6x3 report's
-    /// Figure 21): the payload scaled to each mass, centre of mass kept, inertia in
-    /// proportion. At most 1000.
+    /// /v1/dynamics/inverse: payload masses (kg) for a pre-charge curve (the gas pressure
+    /// that best balances each payload): the payload scaled to each mass, centre of mass
+    /// kept, inertia in proportion. At most 1000.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precharge_masses_kg: Option<Vec<f64>>,
 }
@@ -172,7 +180,13 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let (_, m) = motion_of(model, p, req.absolute, req.angle_unit, &field)?;
+        let (_, m) = motion_of(
+            model,
+            p,
+            req.absolute,
+            Frame::new(req.angle_unit, req.axes),
+            &field,
+        )?;
         kinematics::inverse(model, &m, &mut kin);
         dynamics::inverse(model, dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
         results.push(state_forces(model, &out));
@@ -327,7 +341,13 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let (_, m) = motion_of(model, p, req.absolute, req.angle_unit, &field)?;
+        let (_, m) = motion_of(
+            model,
+            p,
+            req.absolute,
+            Frame::new(req.angle_unit, req.axes),
+            &field,
+        )?;
         kinematics::inverse(model, &m, &mut kin);
         dynamics::inverse(model, dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
         let o = dynamics::distribute(model, dm, &kin, &mut out);

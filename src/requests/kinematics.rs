@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::{Limits, PlatformRef};
-use crate::description::{AngleUnit, Dof6, PoseInput};
+use crate::description::{AngleUnit, Axes, Dof6, PoseInput};
 use crate::error::{Error, Result};
 use crate::forward;
 use crate::kinematics::{self, KinematicsData};
@@ -13,34 +13,61 @@ use crate::model::Platform;
 use crate::pose::{Coords, DOF_NAMES, Motion};
 use crate::trajectory::free_names;
 
-/// Six values of a caller's in SI (angles from `unit` to rad), and back.
+/// How a caller writes six values: the angle unit and the axes. Conversions happen here, at
+/// the edge; inside everything is SI in z-up axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Frame {
+    pub unit: AngleUnit,
+    pub axes: Axes,
+}
+
+impl Frame {
+    pub fn new(unit: AngleUnit, axes: Axes) -> Self {
+        Self { unit, axes }
+    }
+
+    /// The factor from the caller's units and axes to SI z-up, per coordinate (its own
+    /// inverse's reciprocal: the axes' signs are their own inverse).
+    fn factors(self) -> Coords {
+        let (s, a) = (self.unit.to_rad(), self.axes.signs());
+        std::array::from_fn(|k| a[k] * if k >= 3 { s } else { 1.0 })
+    }
+
+    /// Six values written in this frame, in SI z-up.
+    pub fn si(self, v: &Coords) -> Coords {
+        let f = self.factors();
+        std::array::from_fn(|k| v[k] * f[k])
+    }
+
+    /// Six SI z-up values, written in this frame.
+    pub fn written(self, q: &Coords) -> Coords {
+        let f = self.factors();
+        std::array::from_fn(|k| q[k] / f[k])
+    }
+}
+
+/// Six values of a caller's in SI z-up, and back.
 pub(super) trait Si {
-    fn to_si(self, unit: AngleUnit) -> Coords;
-    fn from_si(q: &Coords, unit: AngleUnit) -> Self;
+    fn to_si(self, frame: Frame) -> Coords;
+    fn from_si(q: &Coords, frame: Frame) -> Self;
 }
 
 impl Si for Dof6 {
-    fn to_si(self, unit: AngleUnit) -> Coords {
-        let s = unit.to_rad();
-        [
-            self.surge,
-            self.sway,
-            self.heave,
-            self.roll * s,
-            self.pitch * s,
-            self.yaw * s,
-        ]
+    fn to_si(self, frame: Frame) -> Coords {
+        frame.si(&[
+            self.surge, self.sway, self.heave, self.roll, self.pitch, self.yaw,
+        ])
     }
 
-    fn from_si(q: &Coords, unit: AngleUnit) -> Self {
-        let s = 1.0 / unit.to_rad();
+    fn from_si(q: &Coords, frame: Frame) -> Self {
+        let v = frame.written(q);
         Dof6 {
-            surge: q[0],
-            sway: q[1],
-            heave: q[2],
-            roll: q[3] * s,
-            pitch: q[4] * s,
-            yaw: q[5] * s,
+            surge: v[0],
+            sway: v[1],
+            heave: v[2],
+            roll: v[3],
+            pitch: v[4],
+            yaw: v[5],
         }
     }
 }
@@ -48,6 +75,11 @@ impl Si for Dof6 {
 /// POST /v1/kinematics/inverse: `pose` (one) or `poses` (a batch).
 #[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "platform": "hexapod-6x3",
+    "poses": [{"pose": {"heave": 0.1, "pitch": 2.0}},
+              {"pose": {"surge": 0.2}, "velocity": {"surge": 0.3}}]
+}))]
 pub struct InverseRequest {
     pub platform: PlatformRef,
     /// Poses are absolute in B rather than offsets from neutral.
@@ -55,6 +87,9 @@ pub struct InverseRequest {
     pub absolute: bool,
     #[serde(default)]
     pub angle_unit: AngleUnit,
+    /// The axes the poses are written in (and given back in).
+    #[serde(default)]
+    pub axes: Axes,
     #[serde(default)]
     pub pose: Option<PoseInput>,
     #[serde(default)]
@@ -106,6 +141,8 @@ pub struct PoseKinematics {
 pub struct InverseResponse {
     pub platform: String,
     pub angle_unit: AngleUnit,
+    /// The axes the poses are given in (the Jacobian and unit vectors are in B, z up).
+    pub axes: Axes,
     pub results: Vec<PoseKinematics>,
 }
 
@@ -163,10 +200,10 @@ fn rates(
     model: &Platform,
     v: &Option<Dof6>,
     order: Order,
-    unit: AngleUnit,
+    frame: Frame,
     field: &str,
 ) -> Result<Coords> {
-    let c = v.map_or([0.0; 6], |d| d.to_si(unit));
+    let c = v.map_or([0.0; 6], |d| d.to_si(frame));
     check_dofs(model, &c, order, field, |k| c[k] != 0.0)?;
     Ok(c)
 }
@@ -239,12 +276,12 @@ pub(super) fn motion_of(
     model: &Platform,
     p: &PoseInput,
     absolute: bool,
-    unit: AngleUnit,
+    frame: Frame,
     field: &str,
 ) -> Result<(Coords, Motion)> {
     let q = absolute_coords(
         model,
-        &p.pose.to_si(unit),
+        &p.pose.to_si(frame),
         absolute,
         &format!("{field}.pose"),
     )?;
@@ -252,14 +289,14 @@ pub(super) fn motion_of(
         model,
         &p.velocity,
         Order::Rate,
-        unit,
+        frame,
         &format!("{field}.velocity"),
     )?;
     let qdd = rates(
         model,
         &p.acceleration,
         Order::Acceleration,
-        unit,
+        frame,
         &format!("{field}.acceleration"),
     )?;
     Ok((q, model.motion(&q, &qd, &qdd)))
@@ -270,13 +307,14 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
     let model = req.platform.resolve()?;
     let items = batch(&req.pose, &req.poses, ("pose", "poses"), limits.max_batch)?;
     let unit = req.angle_unit;
+    let frame = Frame::new(unit, req.axes);
     let scale = 1.0 / unit.to_rad();
     let mut data = KinematicsData::new(&model);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.pose.is_some(), "pose", "poses", i);
-        let (q, m) = motion_of(&model, p, req.absolute, unit, &field)?;
+        let (q, m) = motion_of(&model, p, req.absolute, frame, &field)?;
         kinematics::inverse(&model, &m, &mut data);
         let kappa = kinematics::condition_number(&model, &m, &mut data);
         let legs = model
@@ -301,8 +339,8 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
         let mut abs = q;
         abs[..3].copy_from_slice(m.position.as_slice());
         results.push(PoseKinematics {
-            absolute: Dof6::from_si(&abs, unit),
-            offset: Dof6::from_si(&std::array::from_fn(|k| abs[k] - model.neutral[k]), unit),
+            absolute: Dof6::from_si(&abs, frame),
+            offset: Dof6::from_si(&std::array::from_fn(|k| abs[k] - model.neutral[k]), frame),
             legs,
             jacobian: data.legs.iter().map(kinematics::jacobian_row).collect(),
             condition_number: kappa,
@@ -312,6 +350,7 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
     Ok(InverseResponse {
         platform: model.name.clone(),
         angle_unit: unit,
+        axes: req.axes,
         results,
     })
 }
@@ -319,6 +358,10 @@ pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse>
 /// POST /v1/kinematics/forward: `lengths_m` (one set) or `batch` (several).
 #[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "platform": "two-dof-universal",
+    "lengths_m": [0.2437005963612084, 0.241565763197209]
+}))]
 pub struct ForwardRequest {
     pub platform: PlatformRef,
     /// Leg lengths (m): one per leg, or one per actuated leg.
@@ -334,6 +377,9 @@ pub struct ForwardRequest {
     pub absolute: bool,
     #[serde(default)]
     pub angle_unit: AngleUnit,
+    /// The axes the poses are written in (and given back in).
+    #[serde(default)]
+    pub axes: Axes,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -352,6 +398,8 @@ pub struct ForwardResult {
 pub struct ForwardResponse {
     pub platform: String,
     pub angle_unit: AngleUnit,
+    /// The axes the poses are given in.
+    pub axes: Axes,
     /// Convergence tolerance on the length residual (m).
     pub tolerance_m: f64,
     pub results: Vec<ForwardResult>,
@@ -367,10 +415,11 @@ pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse>
         limits.max_batch,
     )?;
     let unit = req.angle_unit;
+    let frame = Frame::new(unit, req.axes);
     let start = match &req.start {
         Some(s) => Some(absolute_coords(
             &model,
-            &s.to_si(unit),
+            &s.to_si(frame),
             req.absolute,
             "start",
         )?),
@@ -387,8 +436,8 @@ pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse>
             }
         })?;
         results.push(ForwardResult {
-            absolute: Dof6::from_si(&sol.q, unit),
-            offset: Dof6::from_si(&std::array::from_fn(|k| sol.q[k] - model.neutral[k]), unit),
+            absolute: Dof6::from_si(&sol.q, frame),
+            offset: Dof6::from_si(&std::array::from_fn(|k| sol.q[k] - model.neutral[k]), frame),
             iterations: sol.iterations,
             residual_m: sol.residual_m,
         });
@@ -396,6 +445,7 @@ pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse>
     Ok(ForwardResponse {
         platform: model.name.clone(),
         angle_unit: unit,
+        axes: req.axes,
         tolerance_m: forward::TOLERANCE_M,
         results,
     })

@@ -5,6 +5,7 @@
 
 mod check;
 mod dynamics;
+mod file;
 mod kinematics;
 mod platforms;
 mod tipover;
@@ -33,6 +34,7 @@ pub use dynamics::{
     DynamicsRequest, DynamicsResponse, FeasibilityResponse, HingeReaction, HingeState, LegForce,
     PrechargePoint, StateFeasibility, StateForces, StateMargin, feasibility, inverse_dynamics,
 };
+pub use file::{FileCheckOptions, FileKind, file_check};
 pub use kinematics::{
     ForwardRequest, ForwardResponse, ForwardResult, InverseRequest, InverseResponse, LegKinematics,
     PoseKinematics, forward, inverse,
@@ -60,6 +62,31 @@ impl Default for Limits {
             budget: Budget::unlimited(),
         }
     }
+}
+
+/// Parse JSON into `T`; a syntax or type error names its field under `what` (HTTP 400,
+/// CLI exit 2).
+pub fn from_json<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result<T> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." {
+            what.to_string()
+        } else {
+            crate::error::join_path(what, &path)
+        };
+        Error::malformed(field, e.into_inner().to_string())
+    })
+}
+
+/// Text that is a JSON object, or else a name (a form field, a CLI argument's file).
+fn name_or_json<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result<NameOr<T>> {
+    if FileKind::sniff(bytes) == FileKind::Json {
+        return from_json(bytes, what).map(NameOr::Object);
+    }
+    let name = std::str::from_utf8(bytes)
+        .map_err(|_| Error::malformed(what, "is neither a JSON object nor a name in UTF-8"))?;
+    Ok(NameOr::Name(name.trim().to_string()))
 }
 
 /// A platform by preset name (a string) or inline (a `PlatformDescription` object).
@@ -134,6 +161,11 @@ impl<'de> Deserialize<'de> for PayloadRef {
 }
 
 impl PayloadRef {
+    /// A preset name, or a body description as JSON.
+    pub fn from_text(bytes: &[u8]) -> Result<Self> {
+        Ok(name_or_json(bytes, "payload")?.either(PayloadRef::Preset, PayloadRef::Inline))
+    }
+
     pub fn resolve(&self) -> Result<Body> {
         match self {
             PayloadRef::Preset(name) => {
@@ -232,6 +264,12 @@ impl DynamicsInput {
 }
 
 impl PlatformRef {
+    /// A preset name, or a platform description as JSON.
+    pub fn from_text(bytes: &[u8]) -> Result<Self> {
+        Ok(name_or_json(bytes, "platform")?
+            .either(PlatformRef::Preset, |d| PlatformRef::Inline(Box::new(d))))
+    }
+
     /// The preset, or the inline description validated; errors name fields under `platform`.
     pub fn resolve(&self) -> Result<Cow<'static, Platform>> {
         match self {

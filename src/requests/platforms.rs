@@ -5,7 +5,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::kinematics::Si;
-use crate::description::{AngleUnit, Dof6, PlatformDescription};
+use crate::description::{Dof6, PlatformDescription};
 use crate::kinematics;
 use crate::model::Platform;
 use crate::pose::DOF_NAMES;
@@ -39,7 +39,7 @@ impl PlatformSummary {
                 .filter(|&k| free[k])
                 .map(|k| DOF_NAMES[k].to_string())
                 .collect(),
-            neutral: Dof6::from_si(&p.neutral, AngleUnit::Deg),
+            neutral: Dof6::from_si(&p.neutral, super::kinematics::Frame::default()),
             condition_number_at_neutral: kinematics::condition_number_at(p, &p.neutral),
             singularity_limit: p.singularity_limit,
         }

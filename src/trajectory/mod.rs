@@ -4,6 +4,10 @@
 pub mod analytic;
 pub mod csv;
 pub mod differentiate;
+mod estimate;
+mod plausibility;
+mod resolution;
+mod smooth;
 mod transform;
 
 use serde::Serialize;
@@ -15,7 +19,11 @@ use crate::error::{Error, FieldError, Result};
 use crate::model::Platform;
 use crate::pose::{Coords, DOF_NAMES};
 
-use crate::description::{AngleUnit, FlatRows, TrajectoryInput};
+use crate::description::{AngleUnit, Axes, FlatRows, TrajectoryInput};
+use crate::warning::Warning;
+
+pub(crate) use estimate::dof_amount;
+pub use estimate::{DerivativeEstimate, DofEstimate};
 
 /// Size limits on one trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,9 +52,9 @@ pub enum DerivativeSource {
     Analytic,
     /// Rates and accelerations were given.
     Given,
-    /// Rates given, accelerations by three-point differences of the rates.
+    /// Rates given, accelerations estimated from them (see the estimate's method).
     GivenRatesDifferencedAccelerations,
-    /// Both by three-point (uneven-grid) differences of the poses.
+    /// Both estimated from the poses (see the estimate's method).
     Differenced,
 }
 
@@ -58,6 +66,12 @@ pub struct Trajectory {
     pub qd: Vec<Coords>,
     pub qdd: Vec<Coords>,
     pub derivatives: Option<DerivativeSource>,
+    /// How estimated derivatives were obtained and the error they may carry.
+    pub estimate: Option<DerivativeEstimate>,
+    /// What the input looked like it meant, where that may not be what it said.
+    pub warnings: Vec<Warning>,
+    /// The axes the caller wrote the poses in (the coordinates here are z-up).
+    pub axes: Axes,
 }
 
 impl Trajectory {
@@ -98,6 +112,7 @@ impl Trajectory {
         match (&input.rows, &input.analytic) {
             (Some(rows), None) => {
                 tr.fill_from_rows(rows, scale, limits)?;
+                tr.estimate_derivatives(rows, input, budget)?;
             }
             (None, Some(a)) => {
                 a.sample(scale, limits, budget, &mut tr)
@@ -111,8 +126,26 @@ impl Trajectory {
                 ));
             }
         }
+        tr.axes = input.axes;
+        tr.convert_to_z_up(input.axes.signs());
         tr.make_absolute(model, input.absolute, input.angle_unit)?;
+        let plausible = plausibility::warnings(&tr, model, input);
+        tr.warnings.extend(plausible);
         Ok(tr)
+    }
+
+    /// Coordinates from the caller's axes to z-up (each sign is its own inverse).
+    fn convert_to_z_up(&mut self, signs: [f64; 6]) {
+        if signs == [1.0; 6] {
+            return;
+        }
+        for v in [&mut self.q, &mut self.qd, &mut self.qdd] {
+            for c in v.iter_mut() {
+                for k in 0..6 {
+                    c[k] *= signs[k];
+                }
+            }
+        }
     }
 
     fn fill_from_rows(
@@ -125,7 +158,6 @@ impl Trajectory {
         self.push_rows(rows, scale)?;
         self.check_span(limits)?;
         self.check_angle_jumps()?;
-        self.derivatives = Some(self.differentiate(rows.width));
         Ok(())
     }
 
@@ -185,24 +217,6 @@ impl Trajectory {
             )));
         }
         Ok(())
-    }
-
-    /// The rates and accelerations the rows did not carry, by three-point differences.
-    fn differentiate(&mut self, width: usize) -> DerivativeSource {
-        match width {
-            7 => {
-                differentiate::first(&self.time_s, &self.q, &mut self.qd);
-                differentiate::second(&self.time_s, &self.q, &mut self.qdd);
-                DerivativeSource::Differenced
-            }
-            13 => {
-                let mut tmp = Vec::new();
-                differentiate::first(&self.time_s, &self.qd, &mut tmp);
-                self.qdd = tmp;
-                DerivativeSource::GivenRatesDifferencedAccelerations
-            }
-            _ => DerivativeSource::Given,
-        }
     }
 
     /// A jump of more than half a turn between samples is a wrapped angle, not a motion.
@@ -389,15 +403,10 @@ mod tests {
     use crate::presets;
 
     fn rows(data: Vec<[f64; 7]>) -> TrajectoryInput {
-        TrajectoryInput {
-            absolute: false,
-            angle_unit: AngleUnit::Deg,
-            rows: Some(FlatRows {
-                width: 7,
-                data: data.concat(),
-            }),
-            analytic: None,
-        }
+        TrajectoryInput::from_rows(FlatRows {
+            width: 7,
+            data: data.concat(),
+        })
     }
 
     fn build(input: &TrajectoryInput, preset: &str) -> Result<Trajectory> {

@@ -5,6 +5,18 @@ use super::Trajectory;
 use crate::pose::Coords;
 
 impl Trajectory {
+    /// A trajectory with no samples but this one's description: derivative source,
+    /// estimate, warnings and axes.
+    fn metadata(&self) -> Trajectory {
+        Trajectory {
+            derivatives: self.derivatives,
+            estimate: self.estimate.clone(),
+            warnings: self.warnings.clone(),
+            axes: self.axes,
+            ..Trajectory::default()
+        }
+    }
+
     /// Offsets from `neutral` scaled by `s`: q = n + s (q0 - n), q' = s q0', q'' = s q0''.
     pub fn scaled(&self, neutral: &Coords, s: f64) -> Trajectory {
         let map = |v: &Coords, f: &dyn Fn(usize, f64) -> f64| -> Coords {
@@ -19,7 +31,7 @@ impl Trajectory {
                 .collect(),
             qd: self.qd.iter().map(|v| map(v, &|_, x| s * x)).collect(),
             qdd: self.qdd.iter().map(|v| map(v, &|_, x| s * x)).collect(),
-            derivatives: self.derivatives,
+            ..self.metadata()
         }
     }
 
@@ -31,7 +43,7 @@ impl Trajectory {
             q: self.q.clone(),
             qd: self.qd.iter().map(|v| v.map(|x| x / k)).collect(),
             qdd: self.qdd.iter().map(|v| v.map(|x| x / (k * k))).collect(),
-            derivatives: self.derivatives,
+            ..self.metadata()
         }
     }
 
@@ -78,6 +90,7 @@ mod tests {
             qdd: time_s.iter().map(|t| [-t.sin(); 6]).collect(),
             time_s,
             derivatives: Some(DerivativeSource::Analytic),
+            ..Trajectory::default()
         }
     }
 

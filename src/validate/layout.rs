@@ -39,11 +39,13 @@ pub(crate) fn on_circle(r: f64, angle_deg: f64) -> [f64; 3] {
 pub(super) fn validate_layout(l: &SymmetricLayout, errs: &mut Errors) -> bool {
     let mut ok = true;
     for (f, v) in [
-        ("symmetric.base_radius_m", l.base_radius_m),
-        ("symmetric.platform_radius_m", l.platform_radius_m),
+        ("symmetric.base_radius_m", Some(l.base_radius_m)),
+        ("symmetric.platform_radius_m", Some(l.platform_radius_m)),
         ("symmetric.neutral_height_m", l.neutral_height_m),
     ] {
-        ok &= errs.positive_bounded(f, v, c::POSITION_M, "m");
+        if let Some(v) = v {
+            ok &= errs.positive_bounded(f, v, c::POSITION_M, "m");
+        }
     }
     ok &= errs.bounded(
         "symmetric.base_pair_center_deg",

@@ -60,6 +60,10 @@ pub(super) fn leg(
         max_length_m: d.max_length_m,
         stroke_margin_retracted_m: d.stroke_margin_retracted_m,
         stroke_margin_extended_m: d.stroke_margin_extended_m,
+        usable_stroke_m: (
+            d.stroke_margin_retracted_m,
+            d.max_length_m - d.min_length_m - d.stroke_margin_extended_m,
+        ),
         max_speed_m_s: d.max_speed_m_s,
         max_acceleration_m_s2: d.max_acceleration_m_s2,
         base_joint,
@@ -147,7 +151,7 @@ fn joint(d: &JointDescription, field: &str, errs: &mut Errors) -> Joint {
         kind: d.kind,
         axis,
         max_angle_rad,
-        max_angle_cos: max_angle_rad.map_or(1.0, f64::cos),
+        max_angle_cos: max_angle_rad.map_or(f64::NEG_INFINITY, f64::cos),
     }
 }
 

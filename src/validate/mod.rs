@@ -42,7 +42,7 @@ impl Platform {
             }
         };
         let mobility = desc.pivot.as_ref().and_then(|p| parts::pivot(p, &mut errs));
-        let neutral = parts::neutral_pose(desc, mobility.as_ref(), &mut errs);
+        let neutral = parts::neutral_pose(desc, &leg_descs, mobility.as_ref(), &mut errs);
         let legs: Vec<Leg> = leg_descs
             .iter()
             .enumerate()

@@ -6,8 +6,8 @@ use nalgebra::Vector3;
 use super::validate_name;
 use crate::ceilings as c;
 use crate::description::{
-    BaseSupportsDescription, GasGroupDescription, HydraulicSupplyDescription, PivotDescription,
-    PivotKind, PlatformDescription, PoseDescription,
+    BaseSupportsDescription, GasGroupDescription, HydraulicSupplyDescription, LegDescription,
+    PivotDescription, PivotKind, PlatformDescription, PoseDescription,
 };
 use crate::error::Errors;
 use crate::model::{Body, GasGroup, Mobility, Supply};
@@ -38,21 +38,33 @@ pub(super) fn pivot(p: &PivotDescription, errs: &mut Errors) -> Option<Mobility>
 }
 
 /// The pose the description gives (or implies) for neutral, its fields checked.
-fn given_neutral(desc: &PlatformDescription, errs: &mut Errors) -> PoseDescription {
-    let p = match (desc.neutral_pose, &desc.symmetric) {
+fn given_neutral(
+    desc: &PlatformDescription,
+    legs: &[LegDescription],
+    errs: &mut Errors,
+) -> PoseDescription {
+    let height = desc.symmetric.as_ref().and_then(|l| l.neutral_height_m);
+    let p = match (desc.neutral_pose, height) {
         (Some(p), _) => p,
-        (None, Some(l)) => PoseDescription {
-            z_m: l.neutral_height_m,
+        (None, Some(z)) => PoseDescription {
+            z_m: z,
             ..Default::default()
         },
         (None, None) if desc.pivot.is_some() => PoseDescription::default(),
-        (None, None) => {
-            errs.push(
-                "neutral_pose",
-                "required when the platform has no symmetric layout",
-            );
-            PoseDescription::default()
-        }
+        (None, None) => match mid_stroke_height(legs) {
+            Some(z) => PoseDescription {
+                z_m: z,
+                ..Default::default()
+            },
+            None => {
+                errs.push(
+                    "neutral_pose",
+                    "no height puts the legs at mid-stroke on average: give neutral_pose \
+                     (or the layout's neutral_height_m)",
+                );
+                PoseDescription::default()
+            }
+        },
     };
     for (f, v) in [
         ("neutral_pose.x_m", p.x_m),
@@ -74,10 +86,11 @@ fn given_neutral(desc: &PlatformDescription, errs: &mut Errors) -> PoseDescripti
 /// The neutral pose in absolute coordinates (m, rad); a pivot fixes its translation.
 pub(super) fn neutral_pose(
     desc: &PlatformDescription,
+    legs: &[LegDescription],
     pivot: Option<&Mobility>,
     errs: &mut Errors,
 ) -> Coords {
-    let p = given_neutral(desc, errs);
+    let p = given_neutral(desc, legs, errs);
     let mut q = [
         p.x_m,
         p.y_m,
@@ -213,4 +226,90 @@ pub(super) fn bodies(desc: &PlatformDescription, errs: &mut Errors) -> (Body, Op
             take(Body::from_description(&b.base, "base_supports.base"))
         });
     (body, base)
+}
+
+/// The height z of P's origin (zero attitude, no sway or surge) at which the legs' strokes
+/// are at their middle on average: the root of sum_i (|p_i + z e_z - b_i| - mid_i) / stroke_i,
+/// increasing in z once every platform joint is above its base joint, found by bisection.
+/// None when the joints are missing or invalid, or no such height exists.
+pub(super) fn mid_stroke_height(legs: &[LegDescription]) -> Option<f64> {
+    let joints: Vec<([f64; 3], [f64; 3], f64, f64)> = legs
+        .iter()
+        .map(|l| {
+            let (b, p) = (l.base_joint_m?, l.platform_joint_m?);
+            let stroke = l.max_length_m - l.min_length_m;
+            (stroke.is_finite() && stroke > 0.0).then_some((
+                b,
+                p,
+                0.5 * (l.min_length_m + l.max_length_m),
+                stroke,
+            ))
+        })
+        .collect::<Option<_>>()?;
+    let f = |z: f64| -> f64 {
+        joints
+            .iter()
+            .map(|(b, p, mid, stroke)| {
+                let d = [p[0] - b[0], p[1] - b[1], p[2] + z - b[2]];
+                ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - mid) / stroke
+            })
+            .sum()
+    };
+    let lo = joints
+        .iter()
+        .map(|(b, p, ..)| b[2] - p[2])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = lo + 2.0 * joints.iter().map(|j| j.2).fold(0.0, f64::max);
+    let (mut a, mut b) = (lo, hi);
+    if joints.is_empty() || !(f(a) < 0.0 && f(b) > 0.0) {
+        return None;
+    }
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if f(m) < 0.0 { a = m } else { b = m }
+    }
+    Some(0.5 * (a + b))
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::kinematics::{self, KinematicsData};
+    use crate::model::Platform;
+
+    fn platform(desc: serde_json::Value) -> crate::Result<Platform> {
+        Platform::from_description(&serde_json::from_value(desc).unwrap())
+    }
+
+    /// Without `neutral_height_m` a symmetric layout stands at mid-stroke: every leg (they
+    /// are equal) is at the middle of its length range, to the bisection's precision.
+    #[test]
+    fn the_neutral_height_defaults_to_mid_stroke() {
+        let p = platform(serde_json::json!({
+            "name": "mid",
+            "symmetric": {
+                "base_radius_m": 1.0, "platform_radius_m": 0.6,
+                "base_pair_separation_deg": 20, "platform_pair_separation_deg": 20,
+                "leg": {"min_length_m": 0.7, "max_length_m": 1.3, "max_speed_m_s": 1,
+                        "max_acceleration_m_s2": 10}
+            }
+        }))
+        .unwrap();
+        let mut data = KinematicsData::new(&p);
+        kinematics::inverse(&p, &p.at_rest(&p.neutral), &mut data);
+        for s in &data.legs {
+            assert!((s.length - 1.0).abs() < 1e-9, "{}", s.length);
+        }
+        // Legs too short to reach any height: a clear error, not a guess.
+        let e = platform(serde_json::json!({
+            "name": "short",
+            "symmetric": {
+                "base_radius_m": 3.0, "platform_radius_m": 0.5,
+                "base_pair_separation_deg": 20, "platform_pair_separation_deg": 20,
+                "leg": {"min_length_m": 0.5, "max_length_m": 0.7, "max_speed_m_s": 1,
+                        "max_acceleration_m_s2": 10}
+            }
+        }))
+        .unwrap_err();
+        assert!(e.to_string().contains("mid-stroke"), "{e}");
+    }
 }

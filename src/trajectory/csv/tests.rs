@@ -1,0 +1,151 @@
+use super::*;
+
+fn read(text: &str) -> Result<CsvRows> {
+    parse(
+        text.as_bytes(),
+        &TrajectoryLimits::default(),
+        &CsvOptions::default(),
+    )
+}
+
+fn kinds(r: &CsvRows) -> Vec<WarningKind> {
+    r.warnings.iter().map(|w| w.kind).collect()
+}
+
+#[test]
+fn reads_columns_in_any_order() {
+    let r = read("yaw,t,surge,sway,heave,roll,pitch\n1,0,2,3,4,5,6\n1,0.1,2,3,4,5,6\n").unwrap();
+    assert_eq!(r.rows.width, 7);
+    assert_eq!(r.rows.row(1), &[0.1, 2.0, 3.0, 4.0, 5.0, 6.0, 1.0]);
+    assert!(r.warnings.is_empty());
+}
+
+#[test]
+fn names_bad_fields() {
+    let e = read("t,surge,sway,heave,roll,pitch,yaw\n0,1,2,x,4,5,6\n").unwrap_err();
+    assert!(e.to_string().contains("csv.line[2].heave"), "{e}");
+    let e = read("t,surge,sway,heave,roll,pitch,yaw\n0,1,2,3,4,5\n").unwrap_err();
+    assert!(e.to_string().contains("has 6 fields"), "{e}");
+    let e = read("t,heave_deg\n0,1\n").unwrap_err();
+    assert!(e.to_string().contains("_m, _mm, _cm"), "{e}");
+    let e = read("heave,pitch\n0,1\n").unwrap_err();
+    assert!(e.to_string().contains("time column is missing"), "{e}");
+    let e = read("t,foo\n0,1\n").unwrap_err();
+    assert!(e.to_string().contains("among foo"), "{e}");
+}
+
+#[test]
+fn aliases_and_unit_suffixes_set_each_column() {
+    let r = read("time_ms,x_mm,y,z_cm,phi_rad,theta,psi_deg\n0,1,2,3,0.5,5,6\n10,1,2,3,0.5,5,6\n")
+        .unwrap();
+    let row = r.rows.row(1);
+    assert_eq!(row[0], 0.01);
+    assert_eq!(row[1], 1e-3);
+    assert_eq!(row[2], 2.0);
+    assert!((row[3] - 0.03).abs() < 1e-15);
+    assert!((row[4] - 0.5f64.to_degrees()).abs() < 1e-12);
+    assert_eq!((row[5], row[6]), (5.0, 6.0));
+    let rad = parse(
+        b"t,roll_deg\n0,90\n1,90\n",
+        &TrajectoryLimits::default(),
+        &CsvOptions {
+            angle_unit: AngleUnit::Rad,
+            ..CsvOptions::default()
+        },
+    )
+    .unwrap();
+    assert!((rad.rows.row(0)[4] - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+}
+
+#[test]
+fn rates_and_accelerations_come_whole_or_not_at_all() {
+    let head = "t,surge,sway,heave,roll,pitch,yaw,v_surge,v_sway,v_heave,v_roll,v_pitch,v_yaw_rad";
+    let r = read(&format!("{head}\n0,0,0,0,0,0,0,1,2,3,4,5,0.1\n")).unwrap();
+    assert_eq!(r.rows.width, 13);
+    assert!((r.rows.row(0)[12] - 0.1f64.to_degrees()).abs() < 1e-12);
+    let e = read("t,heave,v_heave\n0,0,1\n").unwrap_err();
+    assert!(e.to_string().contains("'v_surge' is missing"), "{e}");
+}
+
+#[test]
+fn separators_decimal_commas_bom_and_crlf() {
+    let semicolon = "\u{feff}t;heave;pitch\r\n0,000;0,5;1,25\r\n0,001;0,6;1,5\r\n";
+    let r = read(semicolon).unwrap();
+    assert_eq!(r.rows.row(1)[0], 0.001);
+    assert_eq!((r.rows.row(1)[3], r.rows.row(1)[5]), (0.6, 1.5));
+    let tab = read("t\theave\n0\t0.5\n0.001\t0.6\n").unwrap();
+    assert_eq!(tab.rows.row(1)[3], 0.6);
+    let spaces = read("# exported\n  t   heave\n\n 0   0.5\n 0.001  0.6\n").unwrap();
+    assert_eq!(spaces.rows.row(1)[3], 0.6);
+    let comma = read("t,heave\n0,0.5\n0.001,0.6\n").unwrap();
+    assert_eq!(comma.rows.row(1)[3], 0.6);
+}
+
+#[test]
+fn extra_columns_are_ignored_and_missing_dof_are_zero_with_warnings() {
+    let r = read("frame,t,heave,comment\n1,0,0.5,a\n2,0.001,0.6,b\n").unwrap();
+    assert_eq!(r.rows.row(1), &[0.001, 0.0, 0.0, 0.6, 0.0, 0.0, 0.0]);
+    assert_eq!(
+        kinds(&r),
+        [WarningKind::ColumnsMissing, WarningKind::ColumnsIgnored]
+    );
+    assert!(
+        r.warnings[1].message.contains("frame, comment"),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        r.warnings[0]
+            .message
+            .contains("surge, sway, roll, pitch, yaw")
+    );
+}
+
+#[test]
+fn without_a_header_the_columns_are_positional() {
+    let r = read("0,1,2,3,4,5,6\n0.1,1,2,3,4,5,6\n").unwrap();
+    assert_eq!((r.rows.width, r.rows.len()), (7, 2));
+    assert!(r.warnings.is_empty());
+    let extra = read("0 1 2 3 4 5 6 7 8\n0.1 1 2 3 4 5 6 7 8\n").unwrap();
+    assert_eq!(extra.rows.width, 7);
+    assert_eq!(kinds(&extra), [WarningKind::ColumnsIgnored]);
+    let e = read("0,1,2\n0.1,1,2\n").unwrap_err();
+    assert!(e.to_string().contains("at least 7 numbers"), "{e}");
+}
+
+#[test]
+fn a_mapping_names_any_column() {
+    let options = CsvOptions {
+        columns: parse_columns("Zeit:t, HubMM:heave_mm ,Nick=pitch,frame:ignore").unwrap(),
+        ..CsvOptions::default()
+    };
+    let r = parse(
+        b"frame;Zeit;HubMM;Nick\n1;0;1,5;2\n2;0,01;1,5;2\n",
+        &TrajectoryLimits::default(),
+        &options,
+    )
+    .unwrap();
+    assert_eq!(r.rows.row(1)[..6], [0.01, 0.0, 0.0, 1.5e-3, 0.0, 2.0]);
+    assert_eq!(kinds(&r), [WarningKind::ColumnsMissing]);
+    let bad = CsvOptions {
+        columns: parse_columns("Zeit:when").unwrap(),
+        ..CsvOptions::default()
+    };
+    let e = parse(b"Zeit,heave\n0,1\n", &TrajectoryLimits::default(), &bad).unwrap_err();
+    assert!(e.to_string().contains("not a column"), "{e}");
+    assert!(parse_columns("Zeit").is_err());
+}
+
+#[test]
+fn a_body_without_line_breaks_says_how_to_send_it() {
+    let e = read("t,surge,sway,heave,roll,pitch,yaw0.000,0,0,0,0,0,0").unwrap_err();
+    assert!(matches!(e, Error::Malformed(_)), "{e}");
+    assert!(e.to_string().contains("--data-binary"), "{e}");
+    let e = parse(
+        b"t,heave\n\xff\n",
+        &TrajectoryLimits::default(),
+        &CsvOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("not UTF-8"), "{e}");
+}

@@ -1,0 +1,187 @@
+//! What motion consoles send, over HTTP: exports in their own dialects, a description of
+//! their own platform beside them, and scripts that want the verdict without parsing JSON.
+
+mod common;
+
+use common::{Server, assert_problem, client, send};
+use reqwest::multipart::{Form, Part};
+
+/// A gentle heave at 100 Hz over 3 s written as `line(t, heave_m)`, after `header`.
+fn export(header: &str, line: impl Fn(f64, f64) -> String) -> String {
+    let mut out = String::from(header);
+    for i in 0..=300 {
+        let t = i as f64 / 100.0;
+        out.push_str(&line(t, 0.05 * (1.0 - (t * 2.0).cos())));
+    }
+    out
+}
+
+async fn check_csv(s: &Server, query: &str, body: &str) -> (u16, String, serde_json::Value) {
+    send(
+        s,
+        &format!("/v1/check?platform=hexapod-6x3{query}"),
+        body,
+        "text/csv",
+    )
+    .await
+}
+
+fn peak(r: &serde_json::Value) -> f64 {
+    r["legs"][0]["stroke"]["max_m"].as_f64().unwrap()
+}
+
+/// One motion in four dialects (comma and header, semicolons with decimal commas, a
+/// headerless file in millimetres with a mapping, whitespace with aliases) gives one report.
+#[tokio::test]
+async fn console_dialects_read_the_same() {
+    let s = Server::default().await;
+    let comma = export("t,surge,sway,heave,roll,pitch,yaw\n", |t, z| {
+        format!("{t:.2},0,0,{z:.6},0,0,0\n")
+    });
+    let semicolon = export("\u{feff}Zeit;Hub_mm;Bild\r\n", |t, z| {
+        format!(
+            "{};{};{}\r\n",
+            format!("{t:.2}").replace('.', ","),
+            format!("{:.3}", z * 1e3).replace('.', ","),
+            t as i64
+        )
+    });
+    let spaces = export("# console 7\n time_ms   z   theta\n", |t, z| {
+        format!(" {:.0}   {z:.6}   0\n", t * 1e3)
+    });
+    let (st, _, a) = check_csv(&s, "", &comma).await;
+    assert_eq!(st, 200, "{a}");
+    let (st, _, b) = check_csv(
+        &s,
+        "&columns=Zeit:t,Hub_mm:heave_mm,Bild:ignore",
+        &semicolon,
+    )
+    .await;
+    assert_eq!(st, 200, "{b}");
+    let (st, _, c) = check_csv(&s, "", &spaces).await;
+    assert_eq!(st, 200, "{c}");
+    for r in [&b, &c] {
+        assert!(
+            (peak(r) - peak(&a)).abs() < 1e-6,
+            "{} vs {}",
+            peak(r),
+            peak(&a)
+        );
+    }
+    // Missing DOF and the mapping are reported, never silent.
+    let kinds: Vec<&str> = b["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["kind"].as_str().unwrap())
+        .collect();
+    assert!(kinds.contains(&"columns_missing"), "{kinds:?}");
+    let extra = export("frame,t,heave\n", |t, z| {
+        format!("{},{t},{z}\n", (t * 100.0) as i64)
+    });
+    let (_, _, d) = check_csv(&s, "", &extra).await;
+    assert!(
+        d["warnings"]
+            .to_string()
+            .contains("columns not used: frame"),
+        "{d}"
+    );
+}
+
+/// `curl --data-binary @file` without a type arrives as a form-urlencoded body and is read
+/// by content; `curl -d`, which strips the line breaks, gets a 400 that says what to do.
+#[tokio::test]
+async fn curl_defaults_are_understood() {
+    let s = Server::default().await;
+    let csv = export("t,heave\n", |t, z| format!("{t},{z}\n"));
+    let (st, _, r) = send(
+        &s,
+        "/v1/check?platform=hexapod-6x3",
+        &csv,
+        "application/x-www-form-urlencoded",
+    )
+    .await;
+    assert_eq!(st, 200, "{r}");
+    let stripped = csv.replace('\n', "");
+    assert_problem(&check_csv(&s, "", &stripped).await, 400, "--data-binary");
+}
+
+/// A description of one's own platform goes with the export as multipart/form-data, with
+/// options as JSON; the same check by JSON body agrees.
+#[tokio::test]
+async fn own_platform_with_a_csv_as_a_form() {
+    let s = Server::default().await;
+    let platform = serde_json::json!({
+        "name": "my-hexapod",
+        "symmetric": {
+            "base_radius_m": 1.0, "platform_radius_m": 0.6,
+            "base_pair_separation_deg": 20, "platform_pair_separation_deg": 20,
+            "leg": {"min_length_m": 0.7, "max_length_m": 1.3, "max_speed_m_s": 1,
+                    "max_acceleration_m_s2": 10}
+        }
+    });
+    let csv = export("t,z_mm\n", |t, z| format!("{t},{:.3}\n", z * 1e3));
+    let form = Form::new()
+        .part(
+            "platform",
+            Part::text(platform.to_string()).file_name("my.json"),
+        )
+        .part(
+            "trajectory",
+            Part::text(csv.clone()).file_name("console.csv"),
+        )
+        .text("options", r#"{"axes": "aerospace", "max_violations": 5}"#);
+    let res = client()
+        .post(s.url("/v1/check"))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    assert_eq!(res.headers()["hexguard-verdict"], "pass");
+    let r: serde_json::Value = res.json().await.unwrap();
+    assert_eq!(r["platform"], "my-hexapod");
+    assert_eq!(r["axes"], "aerospace");
+    // Aerospace heave is down: the legs shorten from mid-stroke (0.3 m).
+    let stroke_min = r["legs"][0]["stroke"]["min_m"].as_f64().unwrap();
+    assert!(stroke_min < 0.3 - 0.05, "{stroke_min}");
+    let bad = Form::new()
+        .text("platform", "hexapod-6x3")
+        .text("trajectroy", csv);
+    let res = client()
+        .post(s.url("/v1/check"))
+        .multipart(bad)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 400);
+    let body: serde_json::Value = res.json().await.unwrap();
+    assert!(body.to_string().contains("trajectroy"), "{body}");
+}
+
+/// Every check answer carries the verdict in a header; `Accept: text/plain` gives the CLI's
+/// text report.
+#[tokio::test]
+async fn scripts_get_the_verdict_in_a_header_and_text_on_request() {
+    let s = Server::default().await;
+    for (amplitude, verdict) in [(0.05, "pass"), (2.0, "fail")] {
+        let res = client()
+            .post(s.url("/v1/check"))
+            .header("content-type", "application/json")
+            .header("accept", "text/plain")
+            .body(common::heave_request("hexapod-6x3", amplitude, 5.0))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 200);
+        assert_eq!(res.headers()["hexguard-verdict"], verdict);
+        assert!(
+            res.headers()["content-type"]
+                .to_str()
+                .unwrap()
+                .starts_with("text/plain")
+        );
+        let text = res.text().await.unwrap();
+        assert!(text.starts_with(&verdict.to_uppercase()), "{text}");
+    }
+}
