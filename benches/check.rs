@@ -119,10 +119,16 @@ fn bench_parse(c: &mut Criterion) {
         })
     });
     let req: CheckRequest = serde_json::from_str(&json).unwrap();
+    // The default: smooth derivatives (adaptive local quartic fits, three windows a sample).
     g.bench_function("build_trajectory", |b| {
         b.iter(|| {
             Trajectory::from_input(&req.trajectory, model, &TrajectoryLimits::default()).unwrap()
         })
+    });
+    let mut three = req.trajectory.clone();
+    three.derivatives.method = hexguard::description::DerivativeMethod::ThreePoint;
+    g.bench_function("build_trajectory_three_point", |b| {
+        b.iter(|| Trajectory::from_input(&three, model, &TrajectoryLimits::default()).unwrap())
     });
     g.finish();
 }

@@ -55,12 +55,20 @@ fn derivatives(d: &DerivativesReport) -> String {
         let _ = write!(out, ", {}", <&str>::from(m).replace('_', "-"));
     }
     if let Some(b) = d.bandwidth_hz {
-        let window = d
+        // Windows of the DOF that move (a constant channel takes the widest, meaninglessly).
+        let windows: Vec<f64> = d
             .dofs
             .iter()
+            .filter(|x| x.three_point_acceleration_noise_floor > 0.0)
             .filter_map(|x| x.mean_window_s)
-            .fold(0.0, f64::max);
-        let _ = write!(out, " to {b} Hz (mean window up to {window:.3} s)");
+            .collect();
+        let _ = write!(out, " to {b} Hz");
+        if let (Some(lo), Some(hi)) = (
+            windows.iter().copied().reduce(f64::min),
+            windows.iter().copied().reduce(f64::max),
+        ) {
+            let _ = write!(out, " (mean windows {lo:.3} to {hi:.3} s)");
+        }
     }
     let range = |f: &dyn Fn(&LegDerivatives) -> f64| {
         let lo = d.legs.iter().map(f).fold(f64::INFINITY, f64::min);

@@ -47,6 +47,6 @@ def hard_landing(t):
     return [0.0, 0.0, -0.2 + drop * ease(t, 1.0), 0.0, 2.0 * ease(t, 3.0), 0.0]
 
 
-write("examples/console/takeoff-roll.csv", ",", ".", takeoff_roll)
-write("examples/console/turbulence.csv", ";", ",", turbulence)
-write("examples/console/hard-landing.csv", ",", ".", hard_landing)
+write("examples/console/1-takeoff-roll.csv", ",", ".", takeoff_roll)
+write("examples/console/2-turbulence.csv", ";", ",", turbulence)
+write("examples/console/3-hard-landing.csv", ",", ".", hard_landing)

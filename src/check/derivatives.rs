@@ -6,7 +6,7 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::report::LegSummary;
+use super::summary::LegSummary;
 use crate::description::{AngleUnit, DerivativeMethod};
 use crate::kinematics::{self, KinematicsData};
 use crate::model::Platform;

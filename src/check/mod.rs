@@ -11,6 +11,7 @@ mod forces;
 pub mod intervals;
 mod legs;
 mod report;
+mod summary;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;

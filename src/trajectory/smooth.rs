@@ -69,6 +69,9 @@ struct Weights {
     /// (the leverage: the residual there has variance sigma^2 (1 - leverage)).
     value: Vec<f64>,
     leverage: f64,
+    /// Centred on an even grid: the first-derivative weights are odd about the centre and
+    /// the second's even, so `apply` folds the window in two.
+    centred: bool,
 }
 
 impl Weights {
@@ -122,20 +125,52 @@ impl Weights {
         true
     }
 
-    /// The residual x_i - p(t_i) of one channel at the sample `i` the weights were made for,
-    /// scaled to the deviation of the sample noise.
-    fn residual(&self, x: &[f64], i: usize) -> f64 {
+    /// The residuals x_i - p(t_i) of the six channels at the sample `i` the weights were
+    /// made for, scaled to the deviation of the sample noise.
+    fn residual(&self, x: &[Coords], i: usize) -> Coords {
         let s = &x[self.start..self.start + self.value.len()];
-        let fit: f64 = self.value.iter().zip(s).map(|(a, b)| a * b).sum();
-        (x[i] - fit) / (1.0 - self.leverage).max(1e-6).sqrt()
+        let mut fit = [0.0; 6];
+        for (w, c) in self.value.iter().zip(s) {
+            for k in 0..6 {
+                fit[k] += w * c[k];
+            }
+        }
+        let scale = (1.0 - self.leverage).max(1e-6).sqrt().recip();
+        std::array::from_fn(|k| (x[i][k] - fit[k]) * scale)
     }
 
-    /// (x', x'') of one channel.
+    /// (x', x'') of all six channels at once: each weight is loaded once for the six
+    /// coordinates of its sample, which lie side by side (and vectorise).
     #[inline]
-    fn apply(&self, x: &[f64]) -> (f64, f64) {
+    fn apply(&self, x: &[Coords]) -> (Coords, Coords) {
         let s = &x[self.start..self.start + self.d[0].len()];
-        let dot = |w: &[f64]| w.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
-        (dot(&self.d[0]), dot(&self.d[1]))
+        if self.centred {
+            return self.apply_folded(s);
+        }
+        let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
+        for ((w1, w2), c) in self.d[0].iter().zip(&self.d[1]).zip(s) {
+            for k in 0..6 {
+                a[k] += w1 * c[k];
+                b[k] += w2 * c[k];
+            }
+        }
+        (a, b)
+    }
+
+    /// `apply` for centred weights: x' = sum_j w1_j (x_{c+j} - x_{c-j}), x'' = w2_0 x_c +
+    /// sum_j w2_j (x_{c+j} + x_{c-j}), j = 1..m: half the weights, the same sums.
+    fn apply_folded(&self, s: &[Coords]) -> (Coords, Coords) {
+        let m = s.len() / 2;
+        let (w1, w2) = (&self.d[0][m + 1..], &self.d[1][m + 1..]);
+        let (lo, hi) = (&s[..m], &s[m + 1..]);
+        let (mut a, mut b) = ([0.0; 6], s[m].map(|v| v * self.d[1][m]));
+        for (j, (p, q)) in hi.iter().zip(lo.iter().rev()).enumerate() {
+            for k in 0..6 {
+                a[k] += w1[j] * (p[k] - q[k]);
+                b[k] += w2[j] * (p[k] + q[k]);
+            }
+        }
+        (a, b)
     }
 }
 
@@ -196,6 +231,7 @@ impl<'a> Levels<'a> {
                 if 2 * m < n {
                     let grid: Vec<f64> = (0..=2 * m).map(|k| k as f64 * step).collect();
                     w.fit(&grid, 0, 2 * m + 1, m as f64 * step);
+                    w.centred = true;
                 }
                 (w, m)
             })
@@ -232,13 +268,13 @@ impl<'a> Levels<'a> {
 /// it should: the estimates do not follow it either.
 pub(crate) fn noise(t: &[f64], x: &[Coords], bandwidth_hz: f64) -> [f64; 6] {
     let n = t.len();
-    let channels: [Vec<f64>; 6] = std::array::from_fn(|k| x.iter().map(|q| q[k]).collect());
     let mut levels = Levels::new(t, bandwidth_hz);
     let mut r: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(n));
     for i in 0..n {
         let Some(w) = levels.at(i, 0) else { continue };
+        let res = w.residual(x, i);
         for k in 0..6 {
-            r[k].push(w.residual(&channels[k], i).abs());
+            r[k].push(res[k].abs());
         }
     }
     std::array::from_fn(|k| 1.4826 * median(&mut r[k]))
@@ -273,7 +309,6 @@ pub(crate) fn differentiate(
     budget: &Budget,
 ) -> Result<[ChannelFloor; 6]> {
     let n = t.len();
-    let channels: [Vec<f64>; 6] = std::array::from_fn(|k| x.iter().map(|q| q[k]).collect());
     let (d1, d2) = out;
     d1.clear();
     d2.clear();
@@ -300,10 +335,10 @@ pub(crate) fn differentiate(
                 )
             })?;
             width[j] = t[w.start + w.d[0].len() - 1] - t[w.start];
+            let (a1, a2) = w.apply(x);
             for k in 0..6 {
-                let (a1, a2) = w.apply(&channels[k]);
-                est[k][0][j] = (a1, errors[k].bound(w.l1[0], w.l2[0]));
-                est[k][1][j] = (a2, errors[k].bound(w.l1[1], w.l2[1]));
+                est[k][0][j] = (a1[k], errors[k].bound(w.l1[0], w.l2[0]));
+                est[k][1][j] = (a2[k], errors[k].bound(w.l1[1], w.l2[1]));
             }
         }
         for k in 0..6 {
@@ -375,8 +410,7 @@ mod tests {
             let (t, x) = sampled(20_001, 1e-4, |s| (w * (s - 1.0)).cos());
             let mut levels = Levels::new(&t, b);
             let wt = levels.at(10_000, 0).unwrap().clone();
-            let ch: Vec<f64> = x.iter().map(|q| q[0]).collect();
-            let a = wt.apply(&ch).1;
+            let a = wt.apply(&x).1[0];
             let gain = a / (-w * w);
             assert!((lo..hi).contains(&gain), "gain {gain} at {f} Hz");
         }
@@ -422,6 +456,24 @@ mod tests {
         }
         let sigma = noise(&t, &x, 20.0)[1];
         assert!((sigma / 1e-3 - 1.0).abs() < 0.1, "{sigma}");
+    }
+
+    /// Folding the centred window gives the plain sums.
+    #[test]
+    fn folded_sums_equal_plain_ones() {
+        let (t, x) = sampled(2000, 1e-3, |s| (7.0 * s).sin() + s * s);
+        let mut levels = Levels::new(&t, 20.0);
+        let w = levels.at(1000, 2).unwrap().clone();
+        assert!(w.centred);
+        let plain = Weights {
+            centred: false,
+            ..w.clone()
+        };
+        let (a, b) = (w.apply(&x), plain.apply(&x));
+        assert!(
+            (a.0[0] - b.0[0]).abs() < 1e-9 && (a.1[0] - b.1[0]).abs() < 1e-6,
+            "{a:?} {b:?}"
+        );
     }
 
     /// The 2-norm from v^T G^-1 v equals the weights' own.
