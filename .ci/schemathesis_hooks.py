@@ -122,6 +122,25 @@ def map_body(ctx, body):
         masses = body.get("precharge_masses_kg")
         if isinstance(masses, list):
             body["precharge_masses_kg"] = [abs(small(m, 1e5)) for m in masses[:5]]
+    elif path == "/v1/envelope":
+        # The datasheet of a preset: a short chart and coarse polygons keep each call brief.
+        body["dynamics"] = dynamics(body.get("dynamics"), platform, choice)
+        env = body.get("envelope") if isinstance(body.get("envelope"), dict) else {}
+        freqs = env.get("frequencies_hz") if isinstance(env.get("frequencies_hz"), list) else []
+        body["envelope"] = {"frequencies_hz": sorted({abs(small(f, 5.0)) or 1.0 for f in freqs[:2]}),
+                            "directions": 8}
+        if platform == "hydraulic-natural-frequency":
+            body["envelope"]["pairs"] = [["surge", "pitch"]]
+    elif path == "/v1/frequencies":
+        body["platform"] = "hydraulic-natural-frequency" if choice % 2 else "hexapod-6x3"
+        body["dynamics"] = dynamics(body.get("dynamics"), body["platform"], choice)
+        body.pop("poses", None)
+        body.pop("absolute", None)
+        body["pose"] = pose(body.get("pose"))
+    elif path == "/v1/workspace/scan":
+        body["dynamics"] = dynamics(body.get("dynamics"), platform, choice)
+        scan = body.get("scan") if isinstance(body.get("scan"), dict) else {}
+        body["scan"] = {"points_per_dof": 3, "refine": bool(scan.get("refine", False))}
     elif path == "/v1/tipover":
         body["platform"] = "flight-simulator"
         body["dynamics"] = {"payload": "flight-simulator-cabin"}

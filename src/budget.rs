@@ -3,7 +3,7 @@
 //! long loop polls it, so abandoned work stops within a few milliseconds and frees its core.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
@@ -16,6 +16,26 @@ pub struct Budget {
     /// The whole budget (s), for the message.
     total_s: f64,
     cancel: Option<Arc<AtomicBool>>,
+    /// Where long loops count the work they do, for whoever watches (a progress bar, a job).
+    progress: Option<Arc<Progress>>,
+}
+
+/// Work announced and done, in units the loops choose (samples checked, poses evaluated):
+/// `total` grows as work is announced, so `done / total` is the fraction of what is known.
+#[derive(Debug, Default)]
+pub struct Progress {
+    total: AtomicU64,
+    done: AtomicU64,
+}
+
+impl Progress {
+    /// (done, total) so far.
+    pub fn get(&self) -> (u64, u64) {
+        (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        )
+    }
 }
 
 impl Budget {
@@ -30,6 +50,29 @@ impl Budget {
             deadline: Some(start + total),
             total_s: total.as_secs_f64(),
             cancel: None,
+            progress: None,
+        }
+    }
+
+    /// The same budget, counting its work in `progress`.
+    pub fn with_progress(mut self, progress: Arc<Progress>) -> Self {
+        self.progress = Some(progress);
+        self
+    }
+
+    /// Announce `units` more work to come.
+    #[inline]
+    pub fn announce(&self, units: u64) {
+        if let Some(p) = &self.progress {
+            p.total.fetch_add(units, Ordering::Relaxed);
+        }
+    }
+
+    /// Count `units` of work done.
+    #[inline]
+    pub fn advance(&self, units: u64) {
+        if let Some(p) = &self.progress {
+            p.done.fetch_add(units, Ordering::Relaxed);
         }
     }
 

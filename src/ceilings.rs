@@ -44,6 +44,10 @@ pub(crate) const MIN_TIME_STEP_S: f64 = 1e-6;
 pub(crate) const OMEGA_RAD_S: f64 = 1e6;
 /// Any friction coefficient (dimensionless).
 pub(crate) const FRICTION_COEFFICIENT: f64 = 1e2;
+/// Any bulk modulus (Pa): steel is 1.6e11.
+pub(crate) const BULK_MODULUS_PA: f64 = 1e12;
+/// Any stiffness (N/m).
+pub(crate) const STIFFNESS_N_M: f64 = 1e13;
 /// Any viscous coefficient (N s/m).
 pub(crate) const VISCOUS_N_S_M: f64 = 1e10;
 /// Shortest length that scales rotations or smooths friction (m, m/s).

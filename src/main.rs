@@ -17,7 +17,10 @@ use hexguard::requests::{
     self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef, PlatformSummary,
 };
 use hexguard::trajectory::TrajectoryLimits;
+use hexguard::workers::Workers;
 use hexguard::{Error, text};
+
+mod cli;
 
 #[derive(Parser)]
 #[command(
@@ -41,6 +44,14 @@ enum Command {
         /// A preset name.
         name: Option<String>,
     },
+    /// The datasheet: excursion, velocity and acceleration per DOF, the amplitude-frequency
+    /// chart and combined-DOF envelopes.
+    Envelope(cli::datasheet::EnvelopeArgs),
+    /// The six natural frequencies and mode shapes at one or more poses.
+    Frequencies(cli::datasheet::FrequenciesArgs),
+    /// Worst condition number, joint angle, force, tip-over margin and natural frequency over
+    /// the workspace; exit 0 pass, 1 a limit broken, 2 bad input.
+    Scan(cli::datasheet::ScanArgs),
     /// Print the OpenAPI document.
     Openapi,
 }
@@ -218,8 +229,16 @@ struct CheckArgs {
     /// Gravity (m/s^2), default 9.80665.
     #[arg(long)]
     gravity_m_s2: Option<f64>,
+    /// Cores the advice's searches may use (1 to 1024; default: every core).
+    #[arg(long, value_parser = count_in(1, 1024))]
+    workers: Option<usize>,
     #[command(flatten)]
     limits: LimitArgs,
+}
+
+/// `--workers N`, or every core.
+fn workers(n: Option<usize>) -> Workers {
+    n.map_or_else(Workers::all_cores, Workers::fixed)
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -250,6 +269,9 @@ fn main() -> ExitCode {
         Some(Command::Serve(args)) => serve(args),
         Some(Command::Check(args)) => check(&args),
         Some(Command::Platforms { name }) => platforms(name.as_deref()),
+        Some(Command::Envelope(args)) => cli::datasheet::envelope(&args),
+        Some(Command::Frequencies(args)) => cli::datasheet::frequencies(&args),
+        Some(Command::Scan(args)) => cli::datasheet::scan(&args),
         Some(Command::Openapi) => {
             println!("{}", openapi_json());
             ExitCode::SUCCESS
@@ -320,7 +342,13 @@ fn check(args: &CheckArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return bad_input(&e),
     };
-    let report = match requests::check(&req, &args.limits.limits()) {
+    let (budget, _shown) = cli::progress::budget("check");
+    let limits = Limits {
+        budget,
+        workers: workers(args.workers),
+        ..args.limits.limits()
+    };
+    let report = match requests::check(&req, &limits) {
         Ok(r) => r,
         Err(e) => return bad_input(&e),
     };

@@ -20,6 +20,7 @@ pub(crate) const DOF_NAMES: [&str; 6] = ["surge", "sway", "heave", "roll", "pitc
     PartialEq,
     Eq,
     serde::Serialize,
+    serde::Deserialize,
     utoipa::ToSchema,
     strum::IntoStaticStr,
     strum::VariantArray,

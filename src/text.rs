@@ -2,12 +2,15 @@
 
 use std::fmt::Write;
 
+mod datasheet;
+pub use datasheet::{envelope, frequencies, scan};
+
 use crate::check::{
     DerivativesReport, DynamicsSummary, FeasibilitySummary, HingeSummary, LegDerivatives,
     StatusCounts,
 };
 use crate::conditioning;
-use crate::requests::Report;
+use crate::requests::{NaturalFrequencySummary, Report};
 use crate::tipover::{LimitStatus, TipoverReport};
 
 /// The report as a few aligned tables: summary, violations, legs, forces, feasibility,
@@ -38,6 +41,9 @@ pub fn render(r: &Report) -> String {
         g.max_time_s,
         g.limit
     );
+    if let Some(n) = &r.natural_frequency {
+        natural_frequency(&mut s, n);
+    }
     if let Some(t) = &r.tipover {
         tipover(&mut s, t);
     }
@@ -84,6 +90,23 @@ fn derivatives(d: &DerivativesReport) -> String {
         );
     }
     out
+}
+
+/// "natural frequency: lowest 19.85 Hz (surge) at t = 1.250 s; content up to 0.50 Hz,
+/// below half of it".
+fn natural_frequency(s: &mut String, n: &NaturalFrequencySummary) {
+    let content = match (n.content_hz, n.below_half) {
+        (Some(c), Some(true)) => format!("; content up to {c:.2} Hz, below half of it"),
+        (Some(c), _) => format!("; content up to {c:.2} Hz, ABOVE half of it"),
+        _ => "; content not known".to_string(),
+    };
+    let _ = writeln!(
+        s,
+        "natural frequency: lowest {:.2} Hz ({}) at t = {:.3} s{content}",
+        n.lowest_hz,
+        <&str>::from(n.dominant),
+        n.time_s
+    );
 }
 
 /// A table number: five decimals for everyday sizes, an exponent beyond them (a numerically

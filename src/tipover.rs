@@ -19,104 +19,12 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::budget::Budget;
-use crate::dynamics::{self, DynamicsData, DynamicsModel};
 use crate::error::{Error, Errors, Result};
-use crate::feasibility::Status;
-use crate::hinges::{self, HingeData, HingeModel, Load};
-use crate::kinematics::{self, KinematicsData, LegLimit};
 use crate::machine::Machine;
 use crate::model::{Mobility, Platform};
-use crate::pose::{Motion, euler_angles};
-
-/// Which body's supports give way.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Held {
-    /// The payload on its hinges.
-    Payload,
-    /// The whole machine on its feet.
-    Machine,
-}
-
-impl Held {
-    fn prefix(self) -> &'static str {
-        match self {
-            Held::Payload => "",
-            Held::Machine => "machine on its feet: ",
-        }
-    }
-}
-
-/// What stops the balance at a tilt: the first limit broken. Its `Display` is the text the
-/// report gives in `binding`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Binding {
-    /// A leg leaves its usable stroke, or a joint its angle.
-    Leg { leg: String, limit: LegLimit },
-    /// The pose is too near a singularity.
-    Singularity { condition_number: f64, limit: f64 },
-    /// No finite actuator forces exist.
-    SingularForces,
-    /// The actuators cannot balance it: the force program's constraint with the largest
-    /// excess (a full solve).
-    Actuator { constraint: String },
-    /// The actuators cannot balance it (a yes/no decision, with its status).
-    Actuators(Status),
-    /// The force solver could not decide.
-    ForceSolver(Status),
-    /// A support gives way: lift-off, slip or overload (a full solve).
-    Support { held: Held, what: String },
-    /// The supports cannot hold it (a yes/no decision, with its status).
-    Supports { held: Held, status: Status },
-    /// The support solver could not decide.
-    SupportSolver { held: Held, status: Status },
-}
-
-impl Binding {
-    /// A solver that stopped undecided, not a limit.
-    pub(crate) fn is_solver(&self) -> bool {
-        matches!(
-            self,
-            Binding::ForceSolver(_) | Binding::SupportSolver { .. }
-        )
-    }
-}
-
-impl std::fmt::Display for Binding {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Binding::Leg { leg, limit } => {
-                let what = match limit {
-                    LegLimit::StrokeRetracted => "stroke (retracted end)",
-                    LegLimit::StrokeExtended => "stroke (extended end)",
-                    LegLimit::Speed => "speed",
-                    LegLimit::Acceleration => "acceleration",
-                    LegLimit::BaseJointAngle => "base joint angle",
-                    LegLimit::PlatformJointAngle => "platform joint angle",
-                };
-                write!(f, "leg {leg} {what}")
-            }
-            Binding::Singularity {
-                condition_number,
-                limit,
-            } => write!(
-                f,
-                "singularity (condition number {} > {limit})",
-                crate::conditioning::format(*condition_number)
-            ),
-            Binding::SingularForces => f.write_str("singular force system"),
-            Binding::Actuator { constraint } => write!(f, "actuator force: {constraint}"),
-            Binding::Actuators(s) => write!(f, "actuator force ({})", s.label()),
-            Binding::ForceSolver(s) => write!(f, "force solver {}", s.label()),
-            Binding::Support { held, what } => write!(f, "{}{what}", held.prefix()),
-            Binding::Supports { held, status } => {
-                write!(f, "{}supports ({})", held.prefix(), status.label())
-            }
-            Binding::SupportSolver { held, status } => {
-                write!(f, "{}support solver {}", held.prefix(), status.label())
-            }
-        }
-    }
-}
+use crate::pose::euler_angles;
+use crate::statics::Statics;
+pub use crate::statics::{Binding, Held};
 
 /// Bracketing step along a direction (deg).
 pub(crate) const STEP_DEG: f64 = 2.0;
@@ -217,19 +125,12 @@ pub struct TipoverReport {
     pub evaluations: usize,
 }
 
-/// Everything one balance evaluation needs, with its workspaces (the Data).
+/// The tilt search: the static balance of a pose, turned by a yaw and tilted per direction.
 pub struct Tipover<'a> {
+    statics: Statics<'a>,
     model: &'a Platform,
-    dm: &'a DynamicsModel,
-    hinges: Option<&'a HingeModel>,
-    feet: Option<&'a HingeModel>,
     yaw: f64,
     accel: Vector3<f64>,
-    kin: KinematicsData,
-    dyn_data: DynamicsData,
-    hinge_data: Option<HingeData>,
-    feet_data: Option<HingeData>,
-    evaluations: usize,
 }
 
 /// The options checked (the caller's fields under `tipover`).
@@ -269,25 +170,18 @@ impl<'a> Tipover<'a> {
     /// The search for `machine` (which must have dynamics) with `options`.
     pub fn new(machine: &'a Machine, options: &TipoverOptions) -> Result<Self> {
         let model: &'a Platform = &machine.platform;
-        let dm = machine.dynamics.as_ref().ok_or_else(|| {
-            Error::invalid(
+        if machine.dynamics.is_none() {
+            return Err(Error::invalid(
                 "dynamics.payload",
                 "tip-over limits need a payload (or a platform body) with mass",
-            )
-        })?;
+            ));
+        }
         validate(model, options)?;
         Ok(Self {
+            statics: Statics::new(machine),
             model,
-            dm,
-            hinges: machine.hinges.as_ref(),
-            feet: machine.feet.as_ref(),
             yaw: options.yaw_deg.to_radians(),
             accel: Vector3::from(options.acceleration_m_s2),
-            kin: KinematicsData::new(model),
-            dyn_data: DynamicsData::new(model, dm),
-            hinge_data: machine.hinges.as_ref().map(HingeData::new),
-            feet_data: machine.feet.as_ref().map(HingeData::new),
-            evaluations: 0,
         })
     }
 
@@ -307,81 +201,13 @@ impl<'a> Tipover<'a> {
 
     /// `evaluate`; without `detail` a yes/no decision names only the program.
     fn evaluate_with(&mut self, phi: f64, theta: f64, detail: bool) -> Option<Binding> {
-        self.evaluations += 1;
-        let model = self.model;
         let [roll, pitch, yaw] = euler_angles(&self.rotation(phi, theta));
-        let mut q = model.neutral;
+        let mut q = self.model.neutral;
         q[3] = roll;
         q[4] = pitch;
         q[5] = yaw;
-        let mut m: Motion = model.at_rest(&q);
-        m.acceleration += self.accel;
-        kinematics::inverse(model, &m, &mut self.kin);
-        if let Some(b) = self.kinematic_limit() {
-            return Some(b);
-        }
-        let kappa = kinematics::condition_number(model, &m, &mut self.kin);
-        if !(kappa <= model.singularity_limit) {
-            return Some(Binding::Singularity {
-                condition_number: kappa,
-                limit: model.singularity_limit,
-            });
-        }
-        if dynamics::inverse(model, self.dm, &m, &self.kin, &mut self.dyn_data).is_err() {
-            return Some(Binding::SingularForces);
-        }
-        self.actuators(detail).or_else(|| self.supports(&m, detail))
-    }
-
-    /// The actuators' force distribution at the state `evaluate` set up.
-    fn actuators(&mut self, detail: bool) -> Option<Binding> {
-        let (model, dm) = (self.model, self.dm);
-        if !detail {
-            let s = dynamics::decide(model, dm, &self.kin, &mut self.dyn_data);
-            return (!s.feasible()).then_some(Binding::Actuators(s));
-        }
-        let o = dynamics::distribute(model, dm, &self.kin, &mut self.dyn_data);
-        if o.status.feasible() {
-            return None;
-        }
-        Some(match o.binding {
-            Some(c) if o.status.infeasible() => Binding::Actuator {
-                constraint: dm.program.describe(c),
-            },
-            _ => Binding::ForceSolver(o.status),
-        })
-    }
-
-    /// The payload's hinges, then the machine's feet.
-    fn supports(&mut self, m: &Motion, detail: bool) -> Option<Binding> {
-        let (model, dm) = (self.model, self.dm);
-        if let (Some(hm), Some(hd)) = (self.hinges, self.hinge_data.as_mut()) {
-            let load = Load::payload(hm, &dm.gravity, &dm.external, m);
-            if let Some(b) = support(hm, &load, hd, detail, Held::Payload) {
-                return Some(b);
-            }
-        }
-        if let (Some(feet), Some(fd)) = (self.feet, self.feet_data.as_mut()) {
-            let load = Load::machine(model, dm, &dm.external, m, &self.kin);
-            return support(feet, &load, fd, detail, Held::Machine);
-        }
-        None
-    }
-
-    /// The first leg outside its usable stroke or joint-angle limits.
-    fn kinematic_limit(&self) -> Option<Binding> {
-        self.model
-            .legs
-            .iter()
-            .zip(&self.kin.legs)
-            .find_map(|(leg, s)| {
-                kinematics::leg_excess(leg, s)
-                    .first_static()
-                    .map(|limit| Binding::Leg {
-                        leg: leg.name.clone(),
-                        limit,
-                    })
-            })
+        let a = [self.accel.x, self.accel.y, self.accel.z, 0.0, 0.0, 0.0];
+        self.statics.evaluate(&q, &a, detail)
     }
 
     /// The limit along direction `phi` (rad), given the level answer.
@@ -461,8 +287,8 @@ impl<'a> Tipover<'a> {
             / 6.0;
         let mut angles = Vec::with_capacity(3);
         for (a, b) in pairs(model) {
-            let f = self.kin.legs[a].unit * self.dyn_data.forces[a]
-                + self.kin.legs[b].unit * self.dyn_data.forces[b];
+            let (kin, forces) = (self.statics.kinematics(), self.statics.forces());
+            let f = kin.legs[a].unit * forces[a] + kin.legs[b].unit * forces[b];
             let vertex = (model.legs[a].platform + model.legs[b].platform) / 2.0;
             let h = r * (centroid - vertex);
             let h = (h - n * n.dot(&h)).try_normalize(1e-12)?;
@@ -514,37 +340,9 @@ impl<'a> Tipover<'a> {
             least_limit_deg: least.map(|l| l.0),
             least_limit_direction_deg: least.map(|l| l.1),
             operator_message,
-            evaluations: self.evaluations,
+            evaluations: self.statics.evaluations,
         })
     }
-}
-
-/// The supports' balance: None when they hold, else what gives way.
-fn support(
-    hm: &HingeModel,
-    load: &Load,
-    d: &mut HingeData,
-    detail: bool,
-    held: Held,
-) -> Option<Binding> {
-    if !detail {
-        let status = hinges::decide(hm, load, d);
-        return (!status.feasible()).then_some(Binding::Supports { held, status });
-    }
-    let o = hinges::balance(hm, load, d);
-    if o.status.feasible() {
-        return None;
-    }
-    Some(match o.binding {
-        Some(c) if o.status.infeasible() => Binding::Support {
-            held,
-            what: hinges::describe(hm, c, &d.program.x),
-        },
-        _ => Binding::SupportSolver {
-            held,
-            status: o.status,
-        },
-    })
 }
 
 /// Six actuated legs paired by nearest platform joints (the legs that meet at one upper hinge).

@@ -39,6 +39,9 @@ pub enum WarningKind {
     ColumnsIgnored,
     /// DOF columns absent from a CSV, taken as zero.
     ColumnsMissing,
+    /// The trajectory's content reaches half the platform's lowest natural frequency, above
+    /// which a servo loop cannot follow it well.
+    NearNaturalFrequency,
 }
 
 impl WarningKind {

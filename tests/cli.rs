@@ -216,3 +216,93 @@ fn trajectories_are_sniffed_by_content() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// The datasheet commands: readable tables, exit 1 when the scan finds a limit broken, and
+/// exit 2 with the field for a bad flag.
+#[test]
+fn datasheet_commands_print_tables() {
+    let o = hexguard(&[
+        "envelope",
+        "--platform",
+        "hexapod-6x3",
+        "--frequencies-hz",
+        "0.5,2",
+        "--pairs",
+        "surge:pitch",
+        "--directions",
+        "8",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.starts_with("envelope of hexapod-6x3 (kinematic only)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("heave ") && out.contains("combined surge-pitch: 8 vertices"),
+        "{out}"
+    );
+    assert!(
+        stderr(&o).is_empty(),
+        "no progress bar off a terminal: {}",
+        stderr(&o)
+    );
+
+    let o = hexguard(&[
+        "frequencies",
+        "--platform",
+        "hydraulic-natural-frequency",
+        "--pose",
+        "heave=0.2",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["results"][0]["frequencies_hz"].as_array().unwrap().len(),
+        6
+    );
+
+    let o = hexguard(&[
+        "scan",
+        "--platform",
+        "hexapod-6x3",
+        "--payload",
+        "6x3-top-assembly",
+        "--points-per-dof",
+        "9",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.starts_with("FAIL: workspace scan of hexapod-6x3: 531441 grid poses"),
+        "{out}"
+    );
+    assert!(out.contains("joint_angle") && out.contains("FAIL"), "{out}");
+
+    for args in [
+        &[
+            "frequencies",
+            "--platform",
+            "hydraulic-natural-frequency",
+            "--pose",
+            "heave=x",
+        ][..],
+        &[
+            "scan",
+            "--platform",
+            "hexapod-6x3",
+            "--points-per-dof",
+            "99",
+        ][..],
+    ] {
+        let o = hexguard(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stdout(&o));
+        assert!(
+            stderr(&o).starts_with("error: invalid input: "),
+            "{}",
+            stderr(&o)
+        );
+    }
+}

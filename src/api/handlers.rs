@@ -13,9 +13,11 @@ use super::problem::Problem;
 use super::{AppState, Arrival, form, pool};
 use crate::presets;
 use crate::requests::{
-    self, CheckRequest, DynamicsRequest, DynamicsResponse, FeasibilityResponse, FileCheckOptions,
-    ForwardRequest, ForwardResponse, InverseRequest, InverseResponse, Limits, PayloadRef,
-    PlatformDetail, PlatformRef, PlatformSummary, Report, TipoverRequest, TipoverResponse,
+    self, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest, EnvelopeResponse,
+    FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse, FrequenciesRequest,
+    FrequenciesResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
+    PlatformRef, PlatformSummary, Report, ScanRequest, ScanResponse, TipoverRequest,
+    TipoverResponse,
 };
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -361,5 +363,77 @@ pub async fn tipover(
 ) -> Response {
     state
         .run_json(arrival.0, headers, body, requests::tipover_limits)
+        .await
+}
+
+/// The motion envelope as a datasheet gives it: per DOF the excursions, velocity and
+/// acceleration and what binds them, the amplitude-frequency chart, and combined-DOF
+/// polygons.
+#[utoipa::path(post, path = "/v1/envelope", tag = "datasheet",
+    request_body(content = EnvelopeRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "The datasheet of the platform (with the payload, if given)", body = EnvelopeResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn envelope(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    state
+        .run_json(arrival.0, headers, body, requests::envelope)
+        .await
+}
+
+/// The six generalised natural frequencies and mode shapes at one pose or a batch.
+#[utoipa::path(post, path = "/v1/frequencies", tag = "datasheet",
+    request_body(content = FrequenciesRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "Per pose the frequencies, lowest first, and the modes with their dominant DOF", body = FrequenciesResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input, or a leg without stiffness data", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn frequencies(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    state
+        .run_json(arrival.0, headers, body, requests::frequencies)
+        .await
+}
+
+/// The workspace safety scan: the worst condition number, joint angle, force against
+/// capacity, force-angle stability and natural frequency over the reachable workspace.
+#[utoipa::path(post, path = "/v1/workspace/scan", tag = "datasheet",
+    request_body(content = ScanRequest, content_type = "application/json"),
+    responses(
+        (status = 200, description = "Each worst value with its pose and its verdict", body = ScanResponse),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn workspace_scan(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    state
+        .run_json(arrival.0, headers, body, requests::workspace_scan)
         .await
 }

@@ -89,6 +89,7 @@ pub struct Arrival(pub Instant);
         (name = "check", description = "Trajectory envelope checks"),
         (name = "kinematics", description = "Inverse and forward kinematics"),
         (name = "dynamics", description = "Inverse dynamics: actuator forces"),
+        (name = "datasheet", description = "Motion envelope, natural frequencies and workspace scan"),
         (name = "platforms", description = "Built-in reference platforms"),
         (name = "service", description = "Service health"),
     ),
@@ -108,6 +109,9 @@ fn routes(state: AppState) -> (Router, Router, utoipa::openapi::OpenApi) {
         .routes(routes!(handlers::inverse_dynamics))
         .routes(routes!(handlers::feasibility))
         .routes(routes!(handlers::tipover))
+        .routes(routes!(handlers::envelope))
+        .routes(routes!(handlers::frequencies))
+        .routes(routes!(handlers::workspace_scan))
         .with_state(state.clone())
         .split_for_parts();
     let (probes, api) = OpenApiRouter::with_openapi(ApiDoc::openapi())

@@ -175,6 +175,7 @@ impl AppState {
         let (guard, flag) = CancelOnDrop::new();
         let limits = Limits {
             budget: Budget::from(arrival, self.timeout).with_cancel(flag),
+            workers: crate::workers::Workers::from_pool(self.cpu.clone(), self.cpu_workers),
             ..self.limits.clone()
         };
         let task = tokio::task::spawn_blocking(move || {

@@ -118,6 +118,16 @@ impl ViolationKind {
     pub fn label(self) -> &'static str {
         self.into()
     }
+
+    /// It depends on the pose alone (stroke, joint angles, conditioning), so the same poses
+    /// break it at any speed.
+    pub fn pose_only(self) -> bool {
+        use ViolationKind::*;
+        matches!(
+            self,
+            StrokeMin | StrokeMax | BaseJointAngle | PlatformJointAngle | Singularity
+        )
+    }
 }
 
 /// One interval during which a limit was exceeded.

@@ -96,6 +96,8 @@ pub struct RunLimits {
     pub budget: Budget,
     /// Most per-sample series rows.
     pub max_series_rows: usize,
+    /// The workers the advice may share its searches with.
+    pub workers: crate::workers::Workers,
 }
 
 impl Default for RunLimits {
@@ -103,6 +105,7 @@ impl Default for RunLimits {
         Self {
             budget: Budget::unlimited(),
             max_series_rows: 100_000,
+            workers: Default::default(),
         }
     }
 }
@@ -201,9 +204,13 @@ pub fn run(
         .dynamics
         .as_ref()
         .map(|dm| forces::ForceMonitors::new(model, machine, dm, options.feasibility));
+    limits.budget.announce(tr.len() as u64);
     for i in 0..tr.len() {
         if i % BUDGET_STRIDE == 0 {
             limits.budget.check()?;
+            if i > 0 {
+                limits.budget.advance(BUDGET_STRIDE as u64);
+            }
         }
         let t = tr.time_s[i];
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
@@ -232,6 +239,9 @@ pub fn run(
             s.push(t, &ws.kin, kappa, f);
         }
     }
+    // The samples since the last stride, so that done reaches what was announced.
+    let counted = tr.len().saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
+    limits.budget.advance((tr.len() - counted) as u64);
     ws.close();
     let dynamics = forces.as_mut().map(|f| {
         f.close(&mut ws.sink);

@@ -49,6 +49,32 @@ pub struct LegDescription {
     /// Friction in the leg, added to the force it needs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionDescription>,
+    /// Axial stiffness, for the natural frequencies: the oil columns of a hydraulic
+    /// cylinder, or a given value. A gas-spring leg needs none (its reservoir sets it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<StiffnessDescription>,
+}
+
+/// A leg's axial stiffness.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StiffnessDescription {
+    /// The oil in both chambers of the leg's hydraulic cylinder (its areas from the
+    /// actuator): k = beta (A1^2 / V1 + A2^2 / V2), V1 = V1_0 + A1 s, V2 = V2_0 + A2 (S - s),
+    /// s the stroke, S the full stroke; so k depends on the stroke.
+    Oil {
+        /// Effective bulk modulus of the oil (Pa), gas and hose compliance included.
+        bulk_modulus_pa: f64,
+        /// Oil volume on the bore side with the piston fully retracted: valve block,
+        /// pipes, dead space (m^3).
+        #[serde(default)]
+        dead_volume_bore_m3: f64,
+        /// The same on the rod side with the piston fully extended (m^3).
+        #[serde(default)]
+        dead_volume_annulus_m3: f64,
+    },
+    /// A constant stiffness (N/m): a ball screw, a measured value.
+    Given { stiffness_n_m: f64 },
 }
 
 /// Coulomb plus viscous friction, smoothed: F = coulomb tanh(l' / smoothing) + viscous l'.

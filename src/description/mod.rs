@@ -16,7 +16,7 @@ pub use body::BodyDescription;
 pub use hinge::{HingeDescription, HingeType, up};
 pub use leg::{
     ActuatorDescription, FrictionDescription, JointDescription, JointKind, LegDescription,
-    LegMassDescription, LegPartDescription,
+    LegMassDescription, LegPartDescription, StiffnessDescription,
 };
 pub use platform::{
     BaseSupportsDescription, GasGroupDescription, HydraulicSupplyDescription, PivotDescription,

@@ -20,14 +20,17 @@ mod gas;
 pub mod hydraulics;
 mod legs;
 mod machine;
+mod mass;
 mod wrench;
 
 use nalgebra::{Vector3, Vector6};
 
+pub(crate) use gas::pressures as gas_pressures;
 pub use gas::{Precharge, precharge};
 #[cfg(test)]
 pub(crate) use machine::mechanical_energy;
 pub(crate) use machine::{machine_body, machine_wrench};
+pub(crate) use mass::mass_matrix;
 pub(crate) use wrench::body_wrench;
 pub(crate) use wrench::stack;
 

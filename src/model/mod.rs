@@ -112,6 +112,42 @@ pub struct LegInertia {
     pub transverse_kg_m2: f64,
 }
 
+/// A leg's axial stiffness, resolved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LegStiffness {
+    /// Oil columns: k = beta (A1^2 / (V1_0 + A1 s) + A2^2 / (V2_0 + A2 (S - s))).
+    Oil {
+        bulk_pa: f64,
+        bore_m2: f64,
+        annulus_m2: f64,
+        dead_bore_m3: f64,
+        dead_annulus_m3: f64,
+    },
+    /// A constant (N/m).
+    Given(f64),
+}
+
+impl LegStiffness {
+    /// The stiffness (N/m) at stroke `s` of a full stroke `full` (m).
+    #[inline]
+    pub fn at(&self, s: f64, full: f64) -> f64 {
+        match *self {
+            LegStiffness::Oil {
+                bulk_pa,
+                bore_m2,
+                annulus_m2,
+                dead_bore_m3,
+                dead_annulus_m3,
+            } => {
+                let v1 = dead_bore_m3 + bore_m2 * s.clamp(0.0, full);
+                let v2 = dead_annulus_m3 + annulus_m2 * (full - s).clamp(0.0, full);
+                bulk_pa * (bore_m2 * bore_m2 / v1 + annulus_m2 * annulus_m2 / v2)
+            }
+            LegStiffness::Given(k) => k,
+        }
+    }
+}
+
 /// F = coulomb tanh(l'/smoothing) + viscous l'.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
@@ -155,6 +191,8 @@ pub struct Leg {
     /// `None` for a massless leg.
     pub inertia: Option<LegInertia>,
     pub friction: Option<Friction>,
+    /// Axial stiffness, when described (natural frequencies).
+    pub stiffness: Option<LegStiffness>,
 }
 
 impl Leg {

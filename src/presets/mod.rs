@@ -122,6 +122,7 @@ fn leg(min_m: f64, max_m: f64, speed: f64, accel: f64) -> LegDescription {
         actuator: None,
         mass: None,
         friction: None,
+        stiffness: None,
     }
 }
 
@@ -207,6 +208,20 @@ fn natural_frequency() -> PlatformDescription {
         cylinder: part(350.0, 1.1, 1.75, 350.0 * 2.2 * 2.2 / 12.0),
         rod: part(200.0, 1.15, 1.0, 200.0 * 2.3 * 2.3 / 12.0),
     });
+    let bore = std::f64::consts::PI * (NF_BORE_M / 2.0).powi(2);
+    let annulus = bore - std::f64::consts::PI * (NF_ROD_M / 2.0).powi(2);
+    layout.leg.actuator = Some(ActuatorDescription::Hydraulic {
+        bore_area_m2: bore,
+        annulus_area_m2: annulus,
+        supply_pressure_pa: 21e6,
+        tank_pressure_pa: 0.0,
+        no_load_flow_m3_s: None,
+    });
+    layout.leg.stiffness = Some(StiffnessDescription::Oil {
+        bulk_modulus_pa: OIL_BULK_MODULUS_PA,
+        dead_volume_bore_m3: bore * NF_DEAD_COLUMN_M,
+        dead_volume_annulus_m3: annulus * NF_DEAD_COLUMN_M,
+    });
     PlatformDescription {
         name: "hydraulic-natural-frequency".into(),
         source: Some(
@@ -226,6 +241,18 @@ fn natural_frequency() -> PlatformDescription {
             "cylinder centre of mass 1.1 m from its joint, piston 1.15 m (half their lengths), \
              slender-rod transverse inertia, axial inertia of a 0.1 m radius solid cylinder"
                 .into(),
+            "the moving platform (300 kg) as a uniform disc of the 2.1 m upper diameter".into(),
+            format!(
+                "hydraulic cylinders (the paper gives no areas): bore {NF_BORE_M} m, rod \
+                 {NF_ROD_M} m, 21 MPa supply; the bore is chosen so that the lowest natural \
+                 frequency at the initial pose is the paper's 19.85 Hz (its other five are then \
+                 a comparison, not a fit)"
+            ),
+            format!(
+                "oil: effective bulk modulus 1.4 GPa (the paper's 7.0e9 N/m^2 reads as a \
+                 misprint of 7.0e8, the usual range is 0.7 to 1.7 GPa); dead volume on each side \
+                 a {NF_DEAD_COLUMN_M} m column of its area (valve block and pipes)"
+            ),
         ],
         symmetric: Some(layout),
         legs: Vec::new(),
@@ -233,12 +260,30 @@ fn natural_frequency() -> PlatformDescription {
         pivot: None,
         singularity_limit: default_singularity_limit(),
         characteristic_length_m: None,
-        body: None,
+        body: Some(BodyDescription {
+            mass_kg: Some(300.0),
+            com_m: Some([0.0; 3]),
+            inertia_kg_m2: Some(disc_inertia(300.0, 1.05)),
+            parts: Vec::new(),
+        }),
         gas_groups: Vec::new(),
         base_supports: None,
         hydraulic_supply: None,
     }
 }
+
+/// A uniform disc of `mass` and `radius` about its centre, axis z (kg m^2).
+fn disc_inertia(mass: f64, radius: f64) -> [[f64; 3]; 3] {
+    let (a, c) = (mass * radius * radius / 4.0, mass * radius * radius / 2.0);
+    [[a, 0.0, 0.0], [0.0, a, 0.0], [0.0, 0.0, c]]
+}
+
+/// Effective bulk modulus of the presets' hydraulic oil (Pa).
+const OIL_BULK_MODULUS_PA: f64 = 1.4e9;
+/// The large hydraulic hexapod's cylinders (m): see its assumptions.
+const NF_BORE_M: f64 = 0.11828;
+const NF_ROD_M: f64 = 0.05914;
+const NF_DEAD_COLUMN_M: f64 = 0.2;
 
 /// 6 hydraulic + 3 pneumatic legs (papers/hydraulic-pneumatic-6x3-platform-control-report.md).
 /// The 6x3 platform with its three pneumatic legs driven by valves instead of sharing a
@@ -288,6 +333,11 @@ fn hexapod_6x3() -> PlatformDescription {
     hyd.mass = Some(LegMassDescription {
         cylinder: part(242.79, 3.5013, 1.7012, 799.4521),
         rod: part(107.2, 1.0, 0.1557, 25.34625),
+    });
+    hyd.stiffness = Some(StiffnessDescription::Oil {
+        bulk_modulus_pa: OIL_BULK_MODULUS_PA,
+        dead_volume_bore_m3: 0.015394 * 0.15,
+        dead_volume_annulus_m3: 0.015394 * 0.15,
     });
     let mut layout = SymmetricLayout {
         base_radius_m: 4.3,
@@ -365,6 +415,10 @@ fn hexapod_6x3() -> PlatformDescription {
                 .into(),
             "all joints universal (clevis), 30 deg maximum angle (not in the report)".into(),
             "annulus area from an assumed 100 mm rod; tank pressure 0 (gauge)".into(),
+            "oil stiffness (natural frequencies): effective bulk modulus 1.4 GPa (mineral oil \
+             with a little air and hose compliance); dead volume on each side 15 cm of the \
+             bore's column (valve block and pipes); not in the report"
+                .into(),
             "upper leg (rod) centres of mass 1.0 m from the platform joint (not in the report)"
                 .into(),
             "supply: the pumps' 5550 l/min taken as constant (the report gives it at 72 bar, \

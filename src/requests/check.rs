@@ -106,6 +106,10 @@ pub struct Report {
     /// How to make a failing trajectory pass (unless `options.advice` is false).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub advice: Option<Advice>,
+    /// The lowest natural frequency along the trajectory, when the platform gives every
+    /// leg's stiffness and there is something to move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub natural_frequency: Option<NaturalFrequencySummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
@@ -132,6 +136,7 @@ impl Report {
             dynamics: r.dynamics,
             tipover,
             advice,
+            natural_frequency: None,
             series: r.series,
         }
     }
@@ -154,6 +159,7 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
     let run = RunLimits {
         budget: limits.budget.clone(),
         max_series_rows: limits.max_series_rows,
+        workers: limits.workers.clone(),
     };
     let unit = req.trajectory.angle_unit;
     let report = check::run(&machine, &tr, &req.options, unit, &run)?;
@@ -172,5 +178,74 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
         .transpose()?;
     let mut out = Report::of(report, tipover, advice);
     out.warnings.splice(0..0, req.notes.iter().cloned());
+    if let Some((nf, warning)) = natural_frequency(&machine, &tr, &limits.budget)? {
+        out.natural_frequency = Some(nf);
+        out.warnings.extend(warning);
+    }
     Ok(out)
+}
+
+/// The platform's lowest natural frequency along a check's trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct NaturalFrequencySummary {
+    /// The lowest of the six generalised natural frequencies along the trajectory (Hz).
+    pub lowest_hz: f64,
+    pub time_s: f64,
+    /// The DOF that mode mostly moves.
+    pub dominant: crate::pose::Dof,
+    /// The highest frequency of the trajectory's content (Hz): its fastest sinusoid, or where
+    /// 99 % of its acceleration energy lies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub content_hz: Option<f64>,
+    /// The content stays below half the lowest natural frequency (the usual bound of a
+    /// servo-hydraulic control bandwidth); absent when the content is not known (too few
+    /// samples for a spectrum).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub below_half: Option<bool>,
+}
+
+/// The natural-frequency section and its warning, when the machine has masses and every leg
+/// a stiffness (skipped quietly otherwise: the platform says nothing about them).
+fn natural_frequency(
+    machine: &crate::machine::Machine,
+    tr: &Trajectory,
+    budget: &crate::budget::Budget,
+) -> Result<Option<(NaturalFrequencySummary, Option<Warning>)>> {
+    use crate::frequencies::{self, Modal};
+    let Some(dm) = machine.dynamics.as_ref() else {
+        return Ok(None);
+    };
+    let Ok((modal, mut data)) = Modal::new(&machine.platform, dm) else {
+        return Ok(None);
+    };
+    let (mode, time_s) = frequencies::lowest_along(&modal, &mut data, tr, budget)?;
+    let content_hz = tr.content_hz.or_else(|| {
+        crate::trajectory::spectrum::spectrum(tr)
+            .as_ref()
+            .and_then(crate::trajectory::spectrum::content_hz)
+    });
+    let half = mode.frequency_hz / 2.0;
+    let below_half = content_hz.map(|c| c < half);
+    let warning = (below_half == Some(false)).then(|| {
+        Warning::new(
+            crate::warning::WarningKind::NearNaturalFrequency,
+            format!(
+                "the trajectory's content reaches {:.2} Hz, above half the lowest natural \
+                 frequency ({} at t = {time_s:.3} s): a servo loop follows little there and the \
+                 motion may excite the structure",
+                content_hz.unwrap_or(0.0),
+                frequencies::describe(&mode)
+            ),
+        )
+    });
+    Ok(Some((
+        NaturalFrequencySummary {
+            lowest_hz: mode.frequency_hz,
+            time_s,
+            dominant: mode.dominant,
+            content_hz,
+            below_half,
+        },
+        warning,
+    )))
 }

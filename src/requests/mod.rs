@@ -4,6 +4,7 @@
 //! resolves its `Machine` once (`machine`), then runs the core on it.
 
 mod check;
+mod datasheet;
 mod dynamics;
 mod file;
 mod kinematics;
@@ -29,7 +30,11 @@ use crate::presets::{self, payloads};
 use crate::trajectory::TrajectoryLimits;
 
 pub use crate::advice::{Advice, SoftStartAdvice};
-pub use check::{CheckRequest, Report, check};
+pub use check::{CheckRequest, NaturalFrequencySummary, Report, check};
+pub use datasheet::{
+    EnvelopeRequest, EnvelopeResponse, FrequenciesRequest, FrequenciesResponse, PoseModes,
+    ScanRequest, ScanResponse, envelope, frequencies, workspace_scan,
+};
 pub use dynamics::{
     DynamicsRequest, DynamicsResponse, FeasibilityResponse, HingeReaction, HingeState, LegForce,
     PrechargePoint, StateFeasibility, StateForces, StateMargin, feasibility, inverse_dynamics,
@@ -51,6 +56,8 @@ pub struct Limits {
     pub max_batch: usize,
     /// When the call must give up (a request's deadline, or its caller gone).
     pub budget: Budget,
+    /// The CPU workers one call may spread its independent evaluations over.
+    pub workers: crate::workers::Workers,
 }
 
 impl Default for Limits {
@@ -60,6 +67,7 @@ impl Default for Limits {
             max_series_rows: 100_000,
             max_batch: 10_000,
             budget: Budget::unlimited(),
+            workers: Default::default(),
         }
     }
 }

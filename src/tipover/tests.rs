@@ -1,7 +1,8 @@
 use super::*;
 use crate::description::{HingeDescription, PlatformDescription};
-use crate::dynamics::STANDARD_GRAVITY;
+use crate::dynamics::{self, DynamicsModel, STANDARD_GRAVITY};
 use crate::hinges::HingeKind;
+use crate::hinges::HingeModel;
 use crate::model::Body;
 use std::borrow::Cow;
 

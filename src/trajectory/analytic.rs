@@ -112,6 +112,12 @@ impl AnalyticTrajectory {
             qd.push(xd);
             qdd.push(xdd);
         }
+        out.content_hz = waves
+            .iter()
+            .flatten()
+            .filter(|w| w.amplitude != 0.0)
+            .map(|w| w.omega.abs() / std::f64::consts::TAU)
+            .reduce(f64::max);
         Ok(())
     }
 

@@ -8,6 +8,7 @@ mod estimate;
 mod plausibility;
 mod resolution;
 mod smooth;
+pub mod spectrum;
 mod transform;
 
 use serde::Serialize;
@@ -72,6 +73,9 @@ pub struct Trajectory {
     pub warnings: Vec<Warning>,
     /// The axes the caller wrote the poses in (the coordinates here are z-up).
     pub axes: Axes,
+    /// The highest frequency of the motion's content (Hz): the fastest sinusoid of an
+    /// analytic trajectory; for samples, see `spectrum::content_hz`.
+    pub content_hz: Option<f64>,
 }
 
 impl Trajectory {

@@ -5,46 +5,58 @@ use super::Trajectory;
 use crate::pose::Coords;
 
 impl Trajectory {
-    /// A trajectory with no samples but this one's description: derivative source,
-    /// estimate, warnings and axes.
-    fn metadata(&self) -> Trajectory {
-        Trajectory {
-            derivatives: self.derivatives,
-            estimate: self.estimate.clone(),
-            warnings: self.warnings.clone(),
-            axes: self.axes,
-            ..Trajectory::default()
-        }
-    }
-
     /// Offsets from `neutral` scaled by `s`: q = n + s (q0 - n), q' = s q0', q'' = s q0''.
     pub fn scaled(&self, neutral: &Coords, s: f64) -> Trajectory {
-        let map = |v: &Coords, f: &dyn Fn(usize, f64) -> f64| -> Coords {
-            std::array::from_fn(|k| f(k, v[k]))
-        };
-        Trajectory {
-            time_s: self.time_s.clone(),
-            q: self
-                .q
+        let mut out = Trajectory::default();
+        self.scaled_into(neutral, s, &mut out);
+        out
+    }
+
+    /// `scaled` into `out`, reusing its buffers (the advice's bisections allocate once).
+    pub(crate) fn scaled_into(&self, neutral: &Coords, s: f64, out: &mut Trajectory) {
+        out.clone_metadata(self);
+        out.time_s.extend_from_slice(&self.time_s);
+        out.q.extend(
+            self.q
                 .iter()
-                .map(|q| map(q, &|k, x| neutral[k] + s * (x - neutral[k])))
-                .collect(),
-            qd: self.qd.iter().map(|v| map(v, &|_, x| s * x)).collect(),
-            qdd: self.qdd.iter().map(|v| map(v, &|_, x| s * x)).collect(),
-            ..self.metadata()
-        }
+                .map(|q| std::array::from_fn(|k| neutral[k] + s * (q[k] - neutral[k]))),
+        );
+        out.qd.extend(self.qd.iter().map(|v| v.map(|x| s * x)));
+        out.qdd.extend(self.qdd.iter().map(|v| v.map(|x| s * x)));
     }
 
     /// The same path `k` times slower: t = t0 + k (t_0 - t0), q' = q0' / k, q'' = q0'' / k^2.
+    #[cfg(test)]
     pub(crate) fn stretched(&self, k: f64) -> Trajectory {
+        let mut out = Trajectory::default();
+        self.stretched_into(k, &mut out);
+        out
+    }
+
+    /// `stretched` into `out`, reusing its buffers.
+    pub(crate) fn stretched_into(&self, k: f64, out: &mut Trajectory) {
         let t0 = self.time_s.first().copied().unwrap_or(0.0);
-        Trajectory {
-            time_s: self.time_s.iter().map(|t| t0 + k * (t - t0)).collect(),
-            q: self.q.clone(),
-            qd: self.qd.iter().map(|v| v.map(|x| x / k)).collect(),
-            qdd: self.qdd.iter().map(|v| v.map(|x| x / (k * k))).collect(),
-            ..self.metadata()
-        }
+        out.clone_metadata(self);
+        out.time_s
+            .extend(self.time_s.iter().map(|t| t0 + k * (t - t0)));
+        out.q.extend_from_slice(&self.q);
+        out.qd.extend(self.qd.iter().map(|v| v.map(|x| x / k)));
+        out.qdd
+            .extend(self.qdd.iter().map(|v| v.map(|x| x / (k * k))));
+    }
+
+    /// Empty samples (capacity kept) and this one's description: derivative source,
+    /// estimate, warnings and axes.
+    fn clone_metadata(&mut self, from: &Trajectory) {
+        self.time_s.clear();
+        self.q.clear();
+        self.qd.clear();
+        self.qdd.clear();
+        self.derivatives = from.derivatives;
+        self.estimate.clone_from(&from.estimate);
+        self.warnings.clone_from(&from.warnings);
+        self.axes = from.axes;
+        self.content_hz = from.content_hz;
     }
 
     /// Offsets from `neutral` eased in over `length_s` by the quintic r(tau) = 10 tau^3 -

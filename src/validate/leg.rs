@@ -7,10 +7,12 @@ use super::validate_name;
 use crate::ceilings as c;
 use crate::description::{
     ActuatorDescription, FrictionDescription, JointDescription, LegDescription, LegMassDescription,
+    StiffnessDescription,
 };
 use crate::error::Errors;
 use crate::model::{
-    Actuator, Friction, GasGroup, GasSpring, Hydraulic, Joint, Leg, LegInertia, MAX_CURVE_POINTS,
+    Actuator, Friction, GasGroup, GasSpring, Hydraulic, Joint, Leg, LegInertia, LegStiffness,
+    MAX_CURVE_POINTS,
 };
 
 /// Validate leg `index` (field path `path`); `None` when any of its fields is wrong (all are
@@ -49,6 +51,10 @@ pub(super) fn leg(
         .friction
         .as_ref()
         .map(|fr| friction(fr, &f("friction"), errs));
+    let stiffness = d
+        .stiffness
+        .as_ref()
+        .and_then(|st| stiffness(st, &actuator, &f("stiffness"), errs));
     if errs.len() != before {
         return None;
     }
@@ -75,7 +81,67 @@ pub(super) fn leg(
         actuator,
         inertia,
         friction,
+        stiffness,
     })
+}
+
+/// A leg's stiffness; oil columns take their areas from the leg's hydraulic actuator.
+fn stiffness(
+    d: &StiffnessDescription,
+    actuator: &Actuator,
+    path: &str,
+    errs: &mut Errors,
+) -> Option<LegStiffness> {
+    let f = |name: &str| format!("{path}.{name}");
+    match *d {
+        StiffnessDescription::Oil {
+            bulk_modulus_pa,
+            dead_volume_bore_m3,
+            dead_volume_annulus_m3,
+        } => {
+            let ok = errs.positive_bounded(
+                &f("bulk_modulus_pa"),
+                bulk_modulus_pa,
+                c::BULK_MODULUS_PA,
+                "Pa",
+            ) & errs.non_negative_bounded(
+                &f("dead_volume_bore_m3"),
+                dead_volume_bore_m3,
+                c::VOLUME_M3,
+                "m^3",
+            ) & errs.non_negative_bounded(
+                &f("dead_volume_annulus_m3"),
+                dead_volume_annulus_m3,
+                c::VOLUME_M3,
+                "m^3",
+            );
+            let Some(h) = actuator.hydraulic else {
+                errs.push(
+                    path,
+                    "oil stiffness needs the leg's actuator to be hydraulic (its areas)",
+                );
+                return None;
+            };
+            if dead_volume_bore_m3 <= 0.0 || dead_volume_annulus_m3 <= 0.0 {
+                errs.push(
+                    path,
+                    "give both dead volumes (> 0): with none, a chamber at its end holds no \
+                     oil and the stiffness is infinite",
+                );
+                return None;
+            }
+            ok.then_some(LegStiffness::Oil {
+                bulk_pa: bulk_modulus_pa,
+                bore_m2: h.bore_m2,
+                annulus_m2: h.annulus_m2,
+                dead_bore_m3: dead_volume_bore_m3,
+                dead_annulus_m3: dead_volume_annulus_m3,
+            })
+        }
+        StiffnessDescription::Given { stiffness_n_m } => errs
+            .positive_bounded(&f("stiffness_n_m"), stiffness_n_m, c::STIFFNESS_N_M, "N/m")
+            .then_some(LegStiffness::Given(stiffness_n_m)),
+    }
 }
 
 fn joint_centre(p: Option<[f64; 3]>, field: &str, errs: &mut Errors) -> Vector3<f64> {

@@ -1,0 +1,4 @@
+//! The datasheet subcommands and the progress bar, apart from `main`'s serve and check.
+
+pub mod datasheet;
+pub mod progress;
