@@ -101,7 +101,7 @@ def map_body(ctx, body):
     choice = pick(body, 240)
     platform = PLATFORMS[choice % len(PLATFORMS)]
     body["platform"] = platform
-    if path == "/v1/check":
+    if path in ("/v1/check", "/v1/checks"):
         body["trajectory"] = trajectory(body.get("trajectory"))
         body["dynamics"] = dynamics(body.get("dynamics"), platform, choice)
         body["options"] = {"advice": choice % 5 == 0, "tipover": False, "max_violations": 50}

@@ -70,6 +70,13 @@ pub enum Error {
     /// computation was abandoned (HTTP 503 if anyone still listens).
     #[error("the computation was cancelled: nobody waits for its answer any more")]
     Cancelled,
+    /// The request conflicts with what is stored (a read-only preset, a finished job; HTTP
+    /// 409).
+    #[error("conflict: {0}")]
+    Conflict(FieldError),
+    /// The database could not be read or written (HTTP 503): nothing was decided.
+    #[error("storage unavailable: {0}")]
+    Storage(String),
 }
 
 fn list(errors: &[FieldError]) -> String {
@@ -104,8 +111,10 @@ impl Error {
     pub(crate) fn field_errors(&self) -> Vec<FieldError> {
         match self {
             Error::Invalid(v) => v.clone(),
-            Error::Malformed(e) | Error::TooLarge(e) | Error::NotFound(e) => vec![e.clone()],
-            Error::DeadlineExceeded { .. } | Error::Cancelled => Vec::new(),
+            Error::Malformed(e) | Error::TooLarge(e) | Error::NotFound(e) | Error::Conflict(e) => {
+                vec![e.clone()]
+            }
+            Error::DeadlineExceeded { .. } | Error::Cancelled | Error::Storage(_) => Vec::new(),
         }
     }
 }

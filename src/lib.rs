@@ -34,7 +34,9 @@ pub mod pose;
 pub mod presets;
 pub mod requests;
 pub mod scan;
+pub mod site;
 pub mod statics;
+pub mod store;
 #[cfg(test)]
 mod test_support;
 pub mod text;

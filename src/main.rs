@@ -136,6 +136,32 @@ struct ServeArgs {
     #[arg(long, env = "HEXGUARD_SHUTDOWN_GRACE_S", default_value_t = 30.0,
           value_parser = number_in(0.0, 3600.0))]
     shutdown_grace_s: f64,
+    /// Database of the registry, the records and the jobs: sqlite://FILE (created on first
+    /// start), sqlite::memory: (gone with the process) or postgres://USER@HOST/DB.
+    #[arg(
+        long,
+        env = "HEXGUARD_DATABASE",
+        default_value = "sqlite://hexguard.db"
+    )]
+    database: String,
+    /// Record every check, not only those that ask with `"record": true`.
+    #[arg(long, env = "HEXGUARD_RECORD_ALL")]
+    record_all: bool,
+    /// Bearer tokens: a JSON array of {name, sha256, scopes}; without it only a loopback
+    /// address is served.
+    #[arg(long, env = "HEXGUARD_TOKENS")]
+    tokens: Option<PathBuf>,
+    /// Serve a non-loopback address without tokens (a network you trust).
+    #[arg(long)]
+    insecure_no_auth: bool,
+    /// Time budget of one check job from when it starts running (s, 1 to 604800).
+    #[arg(long, env = "HEXGUARD_JOB_TIMEOUT_S", default_value_t = 3600.0,
+          value_parser = number_in(1.0, 604_800.0))]
+    job_timeout_s: f64,
+    /// Check jobs queued or running at once, service-wide (1 to 100000); more get 429.
+    #[arg(long, env = "HEXGUARD_MAX_JOBS", default_value_t = 64,
+          value_parser = count_in(1, 100_000))]
+    max_jobs: usize,
     #[command(flatten)]
     limits: LimitArgs,
 }
@@ -232,6 +258,13 @@ struct CheckArgs {
     /// Cores the advice's searches may use (1 to 1024; default: every core).
     #[arg(long, value_parser = count_in(1, 1024))]
     workers: Option<usize>,
+    /// Write a screening record into `--database` (and resolve registered names there).
+    #[arg(long)]
+    record: bool,
+    /// The service's database (sqlite://FILE or postgres://...): registered platforms and
+    /// payloads by name, and the records.
+    #[arg(long, env = "HEXGUARD_DATABASE")]
+    database: Option<String>,
     #[command(flatten)]
     limits: LimitArgs,
 }
@@ -300,6 +333,15 @@ fn serve(args: ServeArgs) -> ExitCode {
         return ExitCode::from(2);
     }
     let defaults = ServiceConfig::default();
+    let tokens = match args
+        .tokens
+        .as_deref()
+        .map(hexguard::api::auth::Tokens::from_file)
+    {
+        None => None,
+        Some(Ok(t)) => Some(std::sync::Arc::new(t)),
+        Some(Err(e)) => return bad_input(&e),
+    };
     let config = ServiceConfig {
         addr: args.addr,
         max_body_bytes: args.max_body_bytes,
@@ -311,6 +353,12 @@ fn serve(args: ServeArgs) -> ExitCode {
         header_read_timeout: Duration::from_secs_f64(args.header_timeout_s),
         shutdown_grace: Duration::from_secs_f64(args.shutdown_grace_s),
         limits: args.limits.limits(),
+        database: Some(args.database.clone()),
+        record_all: args.record_all,
+        tokens,
+        insecure_no_auth: args.insecure_no_auth,
+        job_timeout: Duration::from_secs_f64(args.job_timeout_s),
+        max_jobs: args.max_jobs,
     };
     let rt = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,
@@ -338,17 +386,41 @@ fn bad_input(e: &Error) -> ExitCode {
 }
 
 fn check(args: &CheckArgs) -> ExitCode {
-    let req = match check_request(args) {
-        Ok(r) => r,
-        Err(e) => return bad_input(&e),
+    let rt = match tokio::runtime::Runtime::new() {
+        Ok(rt) => rt,
+        Err(e) => return bad_input(&Error::Storage(format!("cannot start the runtime: {e}"))),
+    };
+    let catalog = match &args.database {
+        None if args.record => {
+            return bad_input(&Error::invalid("--record", "needs --database URL"));
+        }
+        None => requests::Catalog::default(),
+        Some(url) => match rt.block_on(hexguard::store::Store::open(url, 2)) {
+            Ok(store) => requests::Catalog {
+                services: Some(hexguard::site::StoreServices::new(
+                    store,
+                    rt.handle().clone(),
+                )),
+                requester: std::env::var("USER").ok().map(|u| format!("cli:{u}")),
+            },
+            Err(e) => return bad_input(&e),
+        },
     };
     let (budget, _shown) = cli::progress::budget("check");
     let limits = Limits {
         budget,
         workers: workers(args.workers),
+        catalog,
         ..args.limits.limits()
     };
-    let report = match requests::check(&req, &limits) {
+    let req = match check_request(args, &limits) {
+        Ok(mut r) => {
+            r.record |= args.record;
+            r
+        }
+        Err(e) => return bad_input(&e),
+    };
+    let report = match requests::check_and_record(&req, &limits, false) {
         Ok(r) => r,
         Err(e) => return bad_input(&e),
     };
@@ -388,7 +460,7 @@ fn named_or_file(arg: &str) -> Result<Option<Vec<u8>>, Error> {
     read(&path).map(Some)
 }
 
-fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
+fn check_request(args: &CheckArgs, limits: &Limits) -> Result<CheckRequest, Error> {
     let platform = match named_or_file(&args.platform)? {
         Some(bytes) => PlatformRef::from_text(&bytes)?,
         None => PlatformRef::Preset(args.platform.clone()),
@@ -422,7 +494,7 @@ fn check_request(args: &CheckArgs) -> Result<CheckRequest, Error> {
         ..FileCheckOptions::default()
     };
     let bytes = read(&args.trajectory)?;
-    requests::file_check(platform, payload, &bytes, &options, &args.limits.limits())
+    requests::file_check(platform, payload, &bytes, &options, limits)
 }
 
 fn platforms(name: Option<&str>) -> ExitCode {

@@ -161,7 +161,21 @@ fn a_printed_platform_reads_back() {
         r.as_object_mut().unwrap().remove("advice");
         r
     };
-    assert_eq!(run(file.to_str().unwrap()), run("hexapod-6x3"));
+    let (mut from_file, mut preset) = (run(file.to_str().unwrap()), run("hexapod-6x3"));
+    // The same description hashes alike; the file has no revision, the preset is revision 0.
+    let (a, b) = (
+        from_file["sources"]["platform"].take(),
+        preset["sources"]["platform"].take(),
+    );
+    assert_eq!(
+        (
+            a["sha256"].clone(),
+            a.get("revision"),
+            b["revision"].clone()
+        ),
+        (b["sha256"].clone(), None, serde_json::json!(0))
+    );
+    assert_eq!(from_file, preset);
     std::fs::remove_dir_all(dir).ok();
 }
 

@@ -573,9 +573,10 @@ mod huge_inputs {
             if report.verdict != Verdict::Pass {
                 return Ok(());
             }
-            let model = req.platform.resolve().unwrap();
+            let catalog = hexguard::requests::Catalog::default();
+            let (model, _) = req.platform.resolve(&catalog).unwrap();
             let tr = Trajectory::from_input(&req.trajectory, &model, &Default::default()).unwrap();
-            let dm = req.dynamics.model(&model, 1).unwrap();
+            let (dm, _) = req.dynamics.model(&model, 1, &catalog).unwrap();
             let mut kin = KinematicsData::new(&model);
             let mut out = DynamicsData::new(&model, &dm);
             for i in 0..tr.len() {

@@ -381,7 +381,7 @@ async fn bad_trajectories_are_422() {
     assert_problem(
         &post(&s, "/v1/check", &heave_request("nope", 0.1, 1.0)).await,
         404,
-        "no preset named 'nope'",
+        "no platform named 'nope' is registered or built in",
     );
 }
 

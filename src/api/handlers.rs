@@ -2,7 +2,7 @@
 
 use axum::Json;
 use axum::body::{Body, Bytes};
-use axum::extract::{Extension, Path, Query, State};
+use axum::extract::{Extension, Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
@@ -11,13 +11,11 @@ use utoipa::ToSchema;
 use super::body::{self, media_type};
 use super::problem::Problem;
 use super::{AppState, Arrival, form, pool};
-use crate::presets;
 use crate::requests::{
     self, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest, EnvelopeResponse,
     FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse, FrequenciesRequest,
-    FrequenciesResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformDetail,
-    PlatformRef, PlatformSummary, Report, ScanRequest, ScanResponse, TipoverRequest,
-    TipoverResponse,
+    FrequenciesResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformRef, Report,
+    ScanRequest, ScanResponse, TipoverRequest, TipoverResponse,
 };
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -88,31 +86,6 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
     (code, Json(body)).into_response()
 }
 
-/// The built-in platforms.
-#[utoipa::path(get, path = "/v1/platforms", tag = "platforms",
-    responses(
-        (status = 200, description = "Every preset with its key figures", body = [PlatformSummary]),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
-    ))]
-pub async fn list_platforms() -> Json<Vec<PlatformSummary>> {
-    Json(presets::all().iter().map(PlatformSummary::of).collect())
-}
-
-/// One built-in platform, every leg written out.
-#[utoipa::path(get, path = "/v1/platforms/{name}", tag = "platforms",
-    params(("name" = String, Path, description = "Preset name, e.g. hexapod-6x3")),
-    responses(
-        (status = 200, description = "The preset's summary and full description", body = PlatformDetail),
-        (status = 404, description = "No preset of that name", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
-    ))]
-pub async fn get_platform(Path(name): Path<String>) -> Response {
-    match presets::get(&name) {
-        Ok(p) => Json(PlatformDetail::of(p)).into_response(),
-        Err(e) => e.into_response(),
-    }
-}
-
 /// A check as `multipart/form-data` (`curl -F platform=@my.json -F trajectory=@console.csv`):
 /// each part a file or a value.
 #[derive(Debug, ToSchema)]
@@ -170,6 +143,7 @@ pub async fn check(
         },
         _ => None,
     };
+    let record_all = state.record_all;
     // Parsing a large body is CPU work too: it runs on the pool, not on the async threads.
     state
         .run_response(arrival.0, move |limits| {
@@ -181,7 +155,7 @@ pub async fn check(
             };
             drop(bytes);
             let parsed = started.elapsed();
-            let report = requests::check(&req, &limits)?;
+            let report = requests::check_and_record(&req, &limits, record_all)?;
             tracing::info!(
                 platform = %report.platform,
                 samples = report.samples,

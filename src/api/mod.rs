@@ -2,11 +2,14 @@
 //! document. A thin shell: handlers read the body, run a `requests` call on the CPU pool
 //! (`pool`), answer. The connection loop with its timeouts is `server`.
 
+pub mod auth;
 mod body;
 mod form;
 mod handlers;
+mod jobs;
 mod pool;
 pub mod problem;
+mod registry;
 mod server;
 
 use std::sync::Arc;
@@ -57,6 +60,18 @@ pub struct ServiceConfig {
     /// closed.
     pub shutdown_grace: Duration,
     pub limits: Limits,
+    /// The database URL (`sqlite://FILE`, `postgres://...`); None: an in-memory SQLite
+    /// database that lives as long as the process.
+    pub database: Option<String>,
+    /// Record every check, not only those that ask (`"record": true`).
+    pub record_all: bool,
+    /// Bearer tokens; None: no authentication (refused off loopback unless `insecure_no_auth`).
+    pub tokens: Option<std::sync::Arc<auth::Tokens>>,
+    pub insecure_no_auth: bool,
+    /// Time budget of one check job (from when it starts running).
+    pub job_timeout: Duration,
+    /// Jobs queued or running at once, service-wide; more are answered 429.
+    pub max_jobs: usize,
 }
 
 impl Default for ServiceConfig {
@@ -72,6 +87,12 @@ impl Default for ServiceConfig {
             header_read_timeout: Duration::from_secs(10),
             shutdown_grace: Duration::from_secs(30),
             limits: Limits::default(),
+            database: None,
+            record_all: false,
+            tokens: None,
+            insecure_no_auth: false,
+            job_timeout: Duration::from_secs(3600),
+            max_jobs: 64,
         }
     }
 }
@@ -101,8 +122,23 @@ struct ApiDoc;
 /// The routes that do work, and the probes, each with its OpenAPI description.
 fn routes(state: AppState) -> (Router, Router, utoipa::openapi::OpenApi) {
     let (work, work_api) = OpenApiRouter::new()
-        .routes(routes!(handlers::list_platforms))
-        .routes(routes!(handlers::get_platform))
+        .routes(routes!(registry::list_platforms))
+        .routes(routes!(
+            registry::get_platform,
+            registry::put_platform,
+            registry::delete_platform
+        ))
+        .routes(routes!(registry::platform_revisions))
+        .routes(routes!(registry::list_payloads))
+        .routes(routes!(
+            registry::get_payload,
+            registry::put_payload,
+            registry::delete_payload
+        ))
+        .routes(routes!(registry::payload_revisions))
+        .routes(routes!(jobs::list, jobs::submit))
+        .routes(routes!(jobs::get, jobs::cancel))
+        .routes(routes!(jobs::events))
         .routes(routes!(handlers::check))
         .routes(routes!(handlers::inverse))
         .routes(routes!(handlers::forward))
@@ -152,6 +188,10 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
         .merge(work)
         .merge(probes)
         .merge(docs)
+        .layer(axum::middleware::from_fn_with_state(
+            config.tokens.clone(),
+            auth::authenticate,
+        ))
         .layer(axum::middleware::map_response(problem::normalize))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(

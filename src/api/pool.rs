@@ -41,6 +41,12 @@ pub struct AppState {
     waiting: Arc<AtomicUsize>,
     body_kib: Arc<Semaphore>,
     pub(crate) shutting_down: ShutdownFlag,
+    /// The database behind the registry, records and jobs (None: the OpenAPI document's
+    /// state, which serves nothing).
+    services: Option<Arc<crate::site::StoreServices>>,
+    /// Record every check, not only those that ask.
+    pub(crate) record_all: bool,
+    pub(crate) jobs: super::jobs::JobConfig,
 }
 
 /// The state every handler clones and the limits every computation takes cross threads.
@@ -73,6 +79,38 @@ impl AppState {
                 config.max_buffered_body_bytes.max(config.max_body_bytes) / KIB + 1,
             )),
             shutting_down: Default::default(),
+            services: None,
+            record_all: config.record_all,
+            jobs: super::jobs::JobConfig::of(config, workers),
+        }
+    }
+
+    /// The same state with its database.
+    pub fn with_services(mut self, services: Arc<crate::site::StoreServices>) -> Self {
+        self.services = Some(services);
+        self
+    }
+
+    pub fn services(&self) -> Option<&Arc<crate::site::StoreServices>> {
+        self.services.as_ref()
+    }
+
+    pub(crate) fn cpu(&self) -> &Arc<Semaphore> {
+        &self.cpu
+    }
+
+    pub(crate) fn cpu_workers(&self) -> usize {
+        self.cpu_workers
+    }
+
+    /// The catalog of a call: the database, and the caller.
+    pub(crate) fn catalog(&self) -> crate::requests::Catalog {
+        crate::requests::Catalog {
+            services: self
+                .services
+                .clone()
+                .map(|s| s as Arc<dyn crate::requests::Services>),
+            requester: super::auth::caller(),
         }
     }
 
@@ -176,6 +214,7 @@ impl AppState {
         let limits = Limits {
             budget: Budget::from(arrival, self.timeout).with_cancel(flag),
             workers: crate::workers::Workers::from_pool(self.cpu.clone(), self.cpu_workers),
+            catalog: self.catalog(),
             ..self.limits.clone()
         };
         let task = tokio::task::spawn_blocking(move || {

@@ -84,6 +84,8 @@ impl From<Error> for Problem {
             Error::NotFound(_) => (StatusCode::NOT_FOUND, "not-found"),
             Error::DeadlineExceeded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "timeout"),
             Error::Cancelled => (StatusCode::SERVICE_UNAVAILABLE, "cancelled"),
+            Error::Conflict(_) => (StatusCode::CONFLICT, "conflict"),
+            Error::Storage(_) => (StatusCode::SERVICE_UNAVAILABLE, "storage-unavailable"),
         };
         Problem::new(status, slug, e.to_string(), e.field_errors())
     }

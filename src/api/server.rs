@@ -49,7 +49,8 @@ pub async fn serve_on(
     config: &ServiceConfig,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    let state = AppState::new(config);
+    let state = open_state(config, listener.local_addr()?).await?;
+    let runner = super::jobs::spawn_runner(state.clone());
     let service = TowerToHyperService::new(app(state.clone(), config));
     let limit = connection_limit(config);
     if limit < config.max_connections {
@@ -114,7 +115,45 @@ pub async fn serve_on(
     // Dropping a connection drops its request's future, which cancels its computation.
     tasks.abort_all();
     while tasks.join_next().await.is_some() {}
+    // Jobs still running here go back to the queue for this or another replica to run again
+    // (a job that finishes after this is not ours any more: its result is not stored twice).
+    runner.abort();
+    release_jobs(&state).await;
     Ok(())
+}
+
+/// The state of a service on `addr`: refused off loopback without tokens; the database
+/// opened (a bad URL, an unreachable server or a corrupt file is an error here).
+async fn open_state(
+    config: &ServiceConfig,
+    addr: std::net::SocketAddr,
+) -> std::io::Result<AppState> {
+    if config.tokens.is_none() && !addr.ip().is_loopback() && !config.insecure_no_auth {
+        return Err(std::io::Error::other(format!(
+            "refusing to serve on {addr} without tokens: give --tokens FILE (or \
+             --insecure-no-auth, on a network you trust)"
+        )));
+    }
+    let url = config.database.as_deref().unwrap_or("sqlite::memory:");
+    let pool_size = u32::try_from(config.cpu_workers.max(1) * 2 + 2).unwrap_or(u32::MAX);
+    let store = crate::store::Store::open(url, pool_size)
+        .await
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    tracing::info!(backend = store.backend, "database open");
+    let services = crate::site::StoreServices::new(store, tokio::runtime::Handle::current());
+    let state = AppState::new(config).with_services(services);
+    Ok(state)
+}
+
+/// Put this replica's running jobs back in the queue.
+async fn release_jobs(state: &AppState) {
+    if let Some(s) = state.services() {
+        match s.store.release(&state.jobs.replica).await {
+            Ok(n) if n > 0 => tracing::info!(jobs = n, "running jobs put back in the queue"),
+            Ok(_) => {}
+            Err(e) => tracing::warn!(error = %e, "running jobs left to the heartbeat recovery"),
+        }
+    }
 }
 
 async fn shutdown_signal() {

@@ -4,7 +4,9 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, machine};
+use super::{
+    DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, Sources, machine_with_sources,
+};
 use crate::advice::{self, Advice};
 use crate::check::{
     self, CheckOptions, CheckReport, DerivativesReport, DynamicsSummary, LegSummary, RunLimits,
@@ -35,6 +37,10 @@ pub struct CheckRequest {
     /// Payload, gravity and external wrench: with a payload the report has forces.
     #[serde(default)]
     pub dynamics: DynamicsInput,
+    /// Keep a screening record of this check (`GET /v1/checks`); the server may record
+    /// every check anyway.
+    #[serde(default)]
+    pub record: bool,
     /// What reading the request's files noticed (CSV columns ignored or missing).
     #[serde(skip)]
     pub notes: Vec<Warning>,
@@ -49,6 +55,7 @@ impl CheckRequest {
             trajectory,
             options: CheckOptions::default(),
             dynamics: DynamicsInput::default(),
+            record: false,
             notes: Vec::new(),
         }
     }
@@ -112,11 +119,24 @@ pub struct Report {
     pub natural_frequency: Option<NaturalFrequencySummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// What it ran against: names, revisions and the SHA-256 of their descriptions.
+    pub sources: Sources,
+    /// The trajectory as sent, canonical, hashed (SHA-256, hex): the same motion sent again
+    /// gives the same hash.
+    pub trajectory_sha256: String,
+    /// The screening record written for this check, when one was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub record_id: Option<String>,
 }
 
 impl Report {
     /// The check's report with the tip-over limits and the advice, in the published order.
-    fn of(r: CheckReport, tipover: Option<TipoverReport>, advice: Option<Advice>) -> Self {
+    fn of(
+        r: CheckReport,
+        tipover: Option<TipoverReport>,
+        advice: Option<Advice>,
+        sources: Sources,
+    ) -> Self {
         Self {
             verdict: r.verdict,
             summary: r.summary,
@@ -138,6 +158,9 @@ impl Report {
             advice,
             natural_frequency: None,
             series: r.series,
+            sources,
+            trajectory_sha256: String::new(),
+            record_id: None,
         }
     }
 }
@@ -151,7 +174,8 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
             format!("must be a finite number of seconds >= 0, got {s}"),
         ));
     }
-    let machine = machine(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
+    let (machine, sources) =
+        machine_with_sources(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
     let model = &machine.platform;
     let tr =
         Trajectory::from_input_within(&req.trajectory, model, &limits.trajectory, &limits.budget)
@@ -176,13 +200,62 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
                 .map(|r| super::tipover::in_axes(r, req.trajectory.axes))
         })
         .transpose()?;
-    let mut out = Report::of(report, tipover, advice);
+    let mut out = Report::of(report, tipover, advice, sources);
     out.warnings.splice(0..0, req.notes.iter().cloned());
     if let Some((nf, warning)) = natural_frequency(&machine, &tr, &limits.budget)? {
         out.natural_frequency = Some(nf);
         out.warnings.extend(warning);
     }
+    out.trajectory_sha256 = super::description_sha256(&req.trajectory);
     Ok(out)
+}
+
+/// The check, and its record when the request or the server asks for one (`record_all`).
+pub fn check_and_record(req: &CheckRequest, limits: &Limits, record_all: bool) -> Result<Report> {
+    let mut report = check(req, limits)?;
+    if !(req.record || record_all) {
+        return Ok(report);
+    }
+    let Some(services) = &limits.catalog.services else {
+        return Err(Error::invalid(
+            "record",
+            "no database to record into: start the service (or the CLI) with --database",
+        ));
+    };
+    let written = services.record(record_of(req, &report, limits, None))?;
+    report.record_id = Some(written.id);
+    Ok(report)
+}
+
+/// The record of a finished check (id and time set by the store unless given).
+pub fn record_of(
+    req: &CheckRequest,
+    report: &Report,
+    limits: &Limits,
+    job_id: Option<String>,
+) -> crate::store::Record {
+    let s = &report.sources;
+    crate::store::Record {
+        summary: crate::store::RecordSummary {
+            id: String::new(),
+            created_at: String::new(),
+            requester: limits.catalog.requester.clone(),
+            platform: s.platform.name.clone(),
+            platform_revision: s.platform.revision,
+            platform_sha256: s.platform.sha256.clone(),
+            payload: s.payload.as_ref().map(|p| p.name.clone()),
+            payload_revision: s.payload.as_ref().and_then(|p| p.revision),
+            payload_sha256: s.payload.as_ref().map(|p| p.sha256.clone()),
+            trajectory_sha256: report.trajectory_sha256.clone(),
+            duration_s: report.duration_s,
+            verdict: <&str>::from(report.verdict).to_string(),
+            summary: report.summary.clone(),
+            violation_count: report.violation_count as i64,
+            job_id,
+        },
+        options: serde_json::to_value(&req.options).unwrap_or_default(),
+        report: serde_json::to_value(report).unwrap_or_default(),
+    }
 }
 
 /// The platform's lowest natural frequency along a check's trajectory.

@@ -118,7 +118,7 @@ fn precharge_curve(
         )));
     }
     let base = match &req.dynamics.payload {
-        Some(p) => p.resolve().map_err(|e| e.within("dynamics"))?,
+        Some(_) => dm.payload,
         None => {
             return Err(Error::invalid(
                 "dynamics.payload",

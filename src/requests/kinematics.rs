@@ -304,7 +304,7 @@ pub(super) fn motion_of(
 
 /// Answer an inverse-kinematics request.
 pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse> {
-    let model = req.platform.resolve()?;
+    let (model, _) = req.platform.resolve(&limits.catalog)?;
     let items = batch(&req.pose, &req.poses, ("pose", "poses"), limits.max_batch)?;
     let unit = req.angle_unit;
     let frame = Frame::new(unit, req.axes);
@@ -407,7 +407,7 @@ pub struct ForwardResponse {
 
 /// Answer a forward-kinematics request.
 pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse> {
-    let model = req.platform.resolve()?;
+    let (model, _) = req.platform.resolve(&limits.catalog)?;
     let sets = batch(
         &req.lengths_m,
         &req.batch,

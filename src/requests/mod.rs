@@ -3,6 +3,7 @@
 //! here is plain library code; `api` and the CLI only parse, dispatch and format. Each call
 //! resolves its `Machine` once (`machine`), then runs the core on it.
 
+mod catalog;
 mod check;
 mod datasheet;
 mod dynamics;
@@ -30,7 +31,10 @@ use crate::presets::{self, payloads};
 use crate::trajectory::TrajectoryLimits;
 
 pub use crate::advice::{Advice, SoftStartAdvice};
-pub use check::{CheckRequest, NaturalFrequencySummary, Report, check};
+pub use catalog::{Catalog, Services, Source, description_sha256, split_revision};
+pub use check::{
+    CheckRequest, NaturalFrequencySummary, Report, check, check_and_record, record_of,
+};
 pub use datasheet::{
     EnvelopeRequest, EnvelopeResponse, FrequenciesRequest, FrequenciesResponse, PoseModes,
     ScanRequest, ScanResponse, envelope, frequencies, workspace_scan,
@@ -58,6 +62,8 @@ pub struct Limits {
     pub budget: Budget,
     /// The CPU workers one call may spread its independent evaluations over.
     pub workers: crate::workers::Workers,
+    /// The registry and the records, and who calls.
+    pub catalog: Catalog,
 }
 
 impl Default for Limits {
@@ -68,6 +74,7 @@ impl Default for Limits {
             max_batch: 10_000,
             budget: Budget::unlimited(),
             workers: Default::default(),
+            catalog: Catalog::default(),
         }
     }
 }
@@ -174,23 +181,20 @@ impl PayloadRef {
         Ok(name_or_json(bytes, "payload")?.either(PayloadRef::Preset, PayloadRef::Inline))
     }
 
-    pub fn resolve(&self) -> Result<Body> {
-        match self {
-            PayloadRef::Preset(name) => {
-                let p = payloads::get(name).ok_or_else(|| {
-                    Error::NotFound(crate::FieldError::new(
-                        "payload",
-                        format!(
-                            "no payload preset named '{}'; the payload presets are: {}",
-                            crate::error::truncate(name, crate::ceilings::ECHO_CHARS),
-                            payloads::NAMES.join(", ")
-                        ),
-                    ))
-                })?;
-                Body::from_description(&p.body, "payload")
+    /// The payload's mass properties and where they came from: a preset (revision 0), a
+    /// registered revision (`name`, `name@N`), or the description sent inline.
+    pub fn resolve(&self, catalog: &Catalog) -> Result<(Body, Source)> {
+        let (d, source) = match self {
+            PayloadRef::Preset(full) => {
+                let (name, revision) = split_revision(full);
+                match payloads::get(name).filter(|_| revision.unwrap_or(0) == 0) {
+                    Some(p) => (p.body, preset_source(name)),
+                    None => registered_payload(catalog, full, name, revision)?,
+                }
             }
-            PayloadRef::Inline(d) => Body::from_description(d, "payload"),
-        }
+            PayloadRef::Inline(d) => (d.clone(), inline_source("payload", d)),
+        };
+        Ok((Body::from_description(&d, "payload")?, source))
     }
 }
 
@@ -228,13 +232,19 @@ impl DynamicsInput {
 
     /// The dynamics model (gravity by default the standard one); a wrench series may have at
     /// most `max_series_samples` samples.
-    pub fn model(&self, platform: &Platform, max_series_samples: usize) -> Result<DynamicsModel> {
-        let payload = self
+    pub fn model(
+        &self,
+        platform: &Platform,
+        max_series_samples: usize,
+        catalog: &Catalog,
+    ) -> Result<(DynamicsModel, Option<Source>)> {
+        let resolved = self
             .payload
             .as_ref()
-            .map(PayloadRef::resolve)
+            .map(|p| p.resolve(catalog))
             .transpose()
             .map_err(|e| e.within("dynamics"))?;
+        let (payload, source) = resolved.map_or((None, None), |(b, s)| (Some(b), Some(s)));
         let mut dm = DynamicsModel::new(
             platform,
             payload.as_ref(),
@@ -251,7 +261,7 @@ impl DynamicsInput {
             series.validate("dynamics.external_wrench_series", max_series_samples)?;
             dm.external_series = Some(series.clone());
         }
-        Ok(dm)
+        Ok((dm, source))
     }
 
     /// The payload's hinge model, when hinges are given (here or by the payload preset).
@@ -261,7 +271,12 @@ impl DynamicsInput {
             return HingeModel::new(&self.hinges, &payload, "dynamics.hinges").map(Some);
         }
         let preset = match &self.payload {
-            Some(PayloadRef::Preset(name)) => payloads::get(name).map(|p| p.hinges),
+            Some(PayloadRef::Preset(name)) => {
+                let (base, revision) = split_revision(name);
+                payloads::get(base)
+                    .filter(|_| revision.unwrap_or(0) == 0)
+                    .map(|p| p.hinges)
+            }
             _ => None,
         };
         match preset {
@@ -278,13 +293,34 @@ impl PlatformRef {
             .either(PlatformRef::Preset, |d| PlatformRef::Inline(Box::new(d))))
     }
 
-    /// The preset, or the inline description validated; errors name fields under `platform`.
-    pub fn resolve(&self) -> Result<Cow<'static, Platform>> {
+    /// The preset (revision 0), a registered revision (`name` the latest, `name@N`), or the
+    /// inline description validated; errors name fields under `platform`.
+    pub fn resolve(&self, catalog: &Catalog) -> Result<(Cow<'static, Platform>, Source)> {
         match self {
-            PlatformRef::Preset(name) => presets::get(name).map(Cow::Borrowed),
-            PlatformRef::Inline(d) => Platform::from_description(d)
-                .map(Cow::Owned)
-                .map_err(|e| e.within("platform")),
+            PlatformRef::Preset(full) => {
+                let (name, revision) = split_revision(full);
+                if revision.unwrap_or(0) == 0
+                    && let Ok(p) = presets::get(name)
+                {
+                    return Ok((Cow::Borrowed(p), preset_source(name)));
+                }
+                let found = match &catalog.services {
+                    Some(s) => s.platform(name, revision)?,
+                    None => None,
+                };
+                match found {
+                    Some((p, source)) => Ok((Cow::Owned((*p).clone()), source)),
+                    None if catalog.services.is_none() => {
+                        presets::get(full).map(|p| (Cow::Borrowed(p), preset_source(full)))
+                    }
+                    None => Err(not_registered("platform", full, revision)),
+                }
+            }
+            PlatformRef::Inline(d) => {
+                let p = Platform::from_description(d).map_err(|e| e.within("platform"))?;
+                let source = inline_source(&d.name, &p.description);
+                Ok((Cow::Owned(p), source))
+            }
         }
     }
 }
@@ -306,15 +342,86 @@ fn machine(
     limits: &Limits,
     forces: Forces,
 ) -> Result<Machine> {
-    let platform = platform.resolve()?;
+    Ok(machine_with_sources(platform, dynamics, limits, forces)?.0)
+}
+
+/// What a call ran against: the platform and the payload.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Sources {
+    pub platform: Source,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub payload: Option<Source>,
+}
+
+/// `machine`, and where its platform and payload came from.
+fn machine_with_sources(
+    platform: &PlatformRef,
+    dynamics: &DynamicsInput,
+    limits: &Limits,
+    forces: Forces,
+) -> Result<(Machine, Sources)> {
+    let (platform, source) = platform.resolve(&limits.catalog)?;
+    let mut sources = Sources {
+        platform: source,
+        payload: None,
+    };
     if forces == Forces::IfMoving && !dynamics.moves(&platform) {
         if !dynamics.hinges.is_empty() {
             // Hinges with nothing to hold: the hinge model says so.
             dynamics.hinge_model(None)?;
         }
-        return Ok(Machine::kinematic(platform));
+        return Ok((Machine::kinematic(platform), sources));
     }
-    let dm = dynamics.model(&platform, limits.trajectory.max_samples)?;
+    let (dm, payload) =
+        dynamics.model(&platform, limits.trajectory.max_samples, &limits.catalog)?;
+    sources.payload = payload;
     let hinges = dynamics.hinge_model(Some(&dm))?;
-    Machine::with_dynamics(platform, dm, hinges)
+    Ok((Machine::with_dynamics(platform, dm, hinges)?, sources))
+}
+
+fn preset_source(name: &str) -> Source {
+    Source {
+        name: name.to_string(),
+        revision: Some(0),
+        sha256: catalog::preset_sha256(name),
+    }
+}
+
+fn inline_source<T: Serialize>(name: &str, d: &T) -> Source {
+    Source {
+        name: name.to_string(),
+        revision: None,
+        sha256: description_sha256(d),
+    }
+}
+
+/// A 404 for a name that is neither a preset nor registered (or retired, or without that
+/// revision).
+fn not_registered(what: &str, full: &str, revision: Option<i64>) -> Error {
+    let names = if what == "platform" {
+        presets::NAMES.join(", ")
+    } else {
+        payloads::NAMES.join(", ")
+    };
+    let rev = revision.map_or(String::new(), |r| format!(" (revision {r})"));
+    Error::NotFound(crate::FieldError::new(
+        what,
+        format!(
+            "no {what} named '{}'{rev} is registered or built in; the built-in ones are: {names}",
+            crate::error::truncate(full, crate::ceilings::ECHO_CHARS),
+        ),
+    ))
+}
+
+fn registered_payload(
+    catalog: &Catalog,
+    full: &str,
+    name: &str,
+    revision: Option<i64>,
+) -> Result<(BodyDescription, Source)> {
+    let found = match &catalog.services {
+        Some(s) => s.payload(name, revision)?,
+        None => None,
+    };
+    found.ok_or_else(|| not_registered("payload", full, revision))
 }

@@ -50,13 +50,25 @@ impl PlatformSummary {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct PlatformDetail {
     pub summary: PlatformSummary,
+    /// 0 for a built-in preset; 1, 2, ... for registered revisions.
+    pub revision: i64,
+    /// SHA-256 (hex) of `description` as printed here (canonical JSON).
+    pub sha256: String,
     pub description: PlatformDescription,
 }
 
 impl PlatformDetail {
+    /// A preset (revision 0).
     pub fn of(p: &Platform) -> Self {
+        Self::at(p, 0)
+    }
+
+    /// `p` as revision `revision`.
+    pub fn at(p: &Platform, revision: i64) -> Self {
         PlatformDetail {
             summary: PlatformSummary::of(p),
+            revision,
+            sha256: super::description_sha256(&p.description),
             description: p.description.clone(),
         }
     }

@@ -112,6 +112,12 @@ impl Process {
         let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hexguard"))
             .args(["serve", "--addr", "127.0.0.1:0"])
             .args(args)
+            // A database of its own unless the test names one.
+            .args(if args.contains(&"--database") {
+                &[][..]
+            } else {
+                &["--database", "sqlite::memory:"][..]
+            })
             .env("RUST_LOG", "info")
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::inherit())

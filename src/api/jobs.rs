@@ -1,0 +1,455 @@
+//! Check jobs and screening records over HTTP: `POST /v1/checks` (202 and a Location),
+//! `GET /v1/checks/{id}` (a job's state and progress, or a record), `DELETE` (cancel),
+//! `GET /v1/checks/{id}/events` (server-sent progress), `GET /v1/checks` (the records), and
+//! the runner that claims queued jobs from the database.
+//!
+//! Policy: jobs use the same CPU workers as synchronous requests, at most half of them at
+//! once (at least one), so a long screening never holds every core; a job's budget is its
+//! own (`--job-timeout-s`, from when it starts). A replica that dies leaves its jobs
+//! `running` with a stopped heartbeat: after `STALE` any replica puts them back in the queue
+//! and they run again (a check has no side effects, so a re-run gives the same report), up
+//! to `MAX_ATTEMPTS`; then they fail with the reason.
+
+use std::convert::Infallible;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use axum::Json;
+use axum::body::Body;
+use axum::extract::{Extension, Path, Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::problem::Problem;
+use super::{AppState, Arrival, ServiceConfig};
+use crate::budget::{Budget, CancelOnDrop, Progress};
+use crate::error::{Error, FieldError};
+use crate::requests::{self, CheckRequest, Limits};
+use crate::store::{Job, JobState, NewJob, Record, RecordFilter, RecordSummary};
+
+/// A running job's heartbeat is this old: its replica is gone.
+const STALE: Duration = Duration::from_secs(15);
+/// Runs of one job before it is given up.
+const MAX_ATTEMPTS: i64 = 3;
+const HEARTBEAT: Duration = Duration::from_secs(1);
+
+/// What the jobs may use.
+#[derive(Debug, Clone)]
+pub struct JobConfig {
+    pub timeout: Duration,
+    pub max_open: usize,
+    pub parallel: usize,
+    pub replica: String,
+}
+
+impl JobConfig {
+    pub fn of(config: &ServiceConfig, cpu_workers: usize) -> Self {
+        Self {
+            timeout: config.job_timeout,
+            max_open: config.max_jobs,
+            parallel: (cpu_workers / 2).max(1),
+            replica: uuid::Uuid::new_v4().to_string(),
+        }
+    }
+}
+
+/// Progress of a running job.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobProgress {
+    /// Work done of the work known so far, 0 to 1.
+    pub fraction: f64,
+    /// Units done and known (samples checked, and the advice's and tip-over's work).
+    pub done: i64,
+    pub total: i64,
+    /// Since it started running (s).
+    pub elapsed_s: f64,
+}
+
+/// A job's state, as `GET /v1/checks/{id}` gives it.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobStatus {
+    pub id: String,
+    pub state: JobState,
+    pub created_at: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub started_at: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub finished_at: Option<String>,
+    /// Runs so far (more than one after a replica stopped under it).
+    pub attempts: i64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub progress: Option<JobProgress>,
+    /// The report, when done.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    pub report: Option<serde_json::Value>,
+    /// The problem, when failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    pub problem: Option<serde_json::Value>,
+}
+
+fn elapsed_since(rfc3339: &str) -> f64 {
+    humantime::parse_rfc3339_weak(rfc3339)
+        .ok()
+        .and_then(|t| SystemTime::now().duration_since(t).ok())
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+impl JobStatus {
+    fn of(j: &Job) -> Self {
+        let progress = (j.state == JobState::Running).then(|| JobProgress {
+            fraction: if j.total_units > 0 {
+                (j.done_units as f64 / j.total_units as f64).min(1.0)
+            } else {
+                0.0
+            },
+            done: j.done_units,
+            total: j.total_units,
+            elapsed_s: j.started_at.as_deref().map_or(0.0, elapsed_since),
+        });
+        let parse = |t: &Option<String>| t.as_deref().and_then(|t| serde_json::from_str(t).ok());
+        JobStatus {
+            id: j.id.clone(),
+            state: j.state,
+            created_at: j.created_at.clone(),
+            started_at: j.started_at.clone(),
+            finished_at: j.finished_at.clone(),
+            attempts: j.attempts,
+            progress,
+            report: parse(&j.result),
+            problem: parse(&j.problem),
+        }
+    }
+}
+
+fn services(state: &AppState) -> Result<Arc<crate::site::StoreServices>, Problem> {
+    state
+        .services()
+        .cloned()
+        .ok_or_else(|| Error::Storage("this service runs without a database".into()).into())
+}
+
+fn location(id: &str) -> HeaderValue {
+    HeaderValue::from_str(&format!("/v1/checks/{id}"))
+        .unwrap_or(HeaderValue::from_static("/v1/checks"))
+}
+
+/// Accept a check as a job: the same body as `POST /v1/check` (JSON).
+#[utoipa::path(post, path = "/v1/checks", tag = "jobs",
+    request_body(content = CheckRequest, content_type = "application/json"),
+    responses(
+        (status = 202, description = "Accepted: watch it at the Location", body = JobStatus,
+            headers(("location" = String, description = "/v1/checks/{id}"))),
+        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "The token lacks the check scope", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "Too many jobs queued or running; retry later", body = Problem, content_type = "application/problem+json",
+            headers(("retry-after" = String, description = "Seconds"))),
+        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn submit(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    let (bytes, _room) = match state.read_body(arrival.0, &headers, body).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
+    let run = async {
+        let services = services(&state)?;
+        let text = String::from_utf8(bytes.to_vec())
+            .map_err(|_| Problem::bad_request("", "the body is not UTF-8 text".into()))?;
+        let (req, text) = tokio::task::spawn_blocking(move || {
+            super::body::json::<CheckRequest>(&headers, &bytes).map(|r| (r, text))
+        })
+        .await
+        .map_err(|_| Problem::from(Error::Storage("the body could not be read".into())))??;
+        let job = NewJob {
+            request: text,
+            record: req.record || state.record_all,
+            requester: super::auth::caller(),
+        };
+        let Some(job) = services.store.enqueue(job, state.jobs.max_open).await? else {
+            let mut r = Problem::new(
+                StatusCode::TOO_MANY_REQUESTS,
+                "too-many-jobs",
+                format!(
+                    "{} jobs are queued or running already; retry later",
+                    state.jobs.max_open
+                ),
+                vec![],
+            )
+            .into_response();
+            r.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static("10"));
+            return Ok(r);
+        };
+        let mut r = (StatusCode::ACCEPTED, Json(JobStatus::of(&job))).into_response();
+        r.headers_mut().insert(header::LOCATION, location(&job.id));
+        Ok::<_, Problem>(r)
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// A job's state (with its report when done), or a recorded check.
+#[utoipa::path(get, path = "/v1/checks/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "A job's or a record's id")),
+    responses(
+        (status = 200, description = "The job's state, or the record", body = JobStatus),
+        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "The token lacks the read scope", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job or record", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    let run = async {
+        let s = services(&state)?;
+        if let Some(j) = s.store.job(&id).await? {
+            return Ok(Json(JobStatus::of(&j)).into_response());
+        }
+        match s.store.get_record(&id).await? {
+            Some(r) => Ok(Json::<Record>(r).into_response()),
+            None => Err(not_found(&id)),
+        }
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+fn not_found(id: &str) -> Problem {
+    Error::NotFound(FieldError::new(
+        "id",
+        format!("no job or record '{}'", crate::error::truncate(id, 64)),
+    ))
+    .into()
+}
+
+/// Cancel a queued or running job.
+#[utoipa::path(delete, path = "/v1/checks/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "A job's id")),
+    responses(
+        (status = 200, description = "Cancelled (or the state it had already reached)", body = JobStatus),
+        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "The token lacks the check scope", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job had finished", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    let run = async {
+        let s = services(&state)?;
+        let before = s.store.job(&id).await?.ok_or_else(|| not_found(&id))?;
+        if before.state.is_final() && before.state != JobState::Cancelled {
+            return Err(Error::Conflict(FieldError::new(
+                "id",
+                format!("the job is {} already", <&str>::from(before.state)),
+            ))
+            .into());
+        }
+        s.store.cancel(&id).await?;
+        let j = s.store.job(&id).await?.ok_or_else(|| not_found(&id))?;
+        Ok::<_, Problem>(Json(JobStatus::of(&j)).into_response())
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// A job's progress as server-sent events: `progress` every half second while it is
+/// queued or running, then one `done`, `failed` or `cancelled` with its final state.
+#[utoipa::path(get, path = "/v1/checks/{id}/events", tag = "jobs",
+    params(("id" = String, Path, description = "A job's id")),
+    responses(
+        (status = 200, description = "Server-sent events, each a JobStatus as JSON", content_type = "text/event-stream", body = JobEvent),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn events(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    let s = match services(&state) {
+        Ok(s) => s,
+        Err(p) => return p.into_response(),
+    };
+    match s.store.job(&id).await {
+        Ok(Some(_)) => {}
+        Ok(None) => return not_found(&id).into_response(),
+        Err(e) => return e.into_response(),
+    }
+    let stream = async_stream(s, id);
+    Sse::new(stream)
+        .keep_alive(KeepAlive::default())
+        .into_response()
+}
+
+/// The event stream of one job, polled from the database (so any replica can serve it).
+fn async_stream(
+    s: Arc<crate::site::StoreServices>,
+    id: String,
+) -> impl futures_util::Stream<Item = Result<Event, Infallible>> {
+    let state = (s, id, false);
+    futures_util::stream::unfold(state, |(s, id, ended)| async move {
+        if ended {
+            return None;
+        }
+        let job = s.store.job(&id).await.ok().flatten()?;
+        let status = JobStatus::of(&job);
+        let name: &str = match job.state {
+            JobState::Queued | JobState::Running => "progress",
+            other => other.into(),
+        };
+        let event = Event::default()
+            .event(name)
+            .json_data(&status)
+            .unwrap_or_else(|_| Event::default().event(name));
+        if !job.state.is_final() {
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+        Some((Ok(event), (s, id, job.state.is_final())))
+    })
+}
+
+/// One server-sent event of a job (the schema of each event of the stream).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[allow(dead_code)]
+pub struct JobEvent {
+    /// `progress`, then one of `done`, `failed`, `cancelled`.
+    pub event: String,
+    /// The job's `JobStatus` as JSON text.
+    pub data: String,
+}
+
+/// A page of records.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RecordPage {
+    pub records: Vec<RecordSummary>,
+    /// Give it as `cursor` for the next page; absent on the last.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub next: Option<String>,
+}
+
+/// The screening records, newest first.
+#[utoipa::path(get, path = "/v1/checks", tag = "jobs",
+    params(RecordFilter),
+    responses(
+        (status = 200, description = "A page of records", body = RecordPage),
+        (status = 400, description = "A query that cannot be read", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "The token lacks the read scope", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A filter that cannot be read", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list(State(state): State<AppState>, Query(f): Query<RecordFilter>) -> Response {
+    let run = async {
+        let (records, next) = services(&state)?.store.records(&f).await?;
+        Ok::<_, Problem>(Json(RecordPage { records, next }).into_response())
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// Start the runner: it claims queued jobs while fewer than `parallel` run here, and puts
+/// jobs of stopped replicas back in the queue.
+pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        let Some(s) = state.services().cloned() else {
+            return;
+        };
+        let running = Arc::new(tokio::sync::Semaphore::new(state.jobs.parallel));
+        let mut last_sweep = Instant::now() - STALE;
+        loop {
+            if last_sweep.elapsed() >= Duration::from_secs(5) {
+                last_sweep = Instant::now();
+                let stale = SystemTime::now() - STALE;
+                let before = humantime::format_rfc3339_micros(stale).to_string();
+                if let Ok((requeued, failed)) = s.store.recover(&before, MAX_ATTEMPTS).await
+                    && requeued + failed > 0
+                {
+                    tracing::warn!(requeued, failed, "jobs of a stopped replica recovered");
+                }
+            }
+            let Ok(slot) = running.clone().acquire_owned().await else {
+                return;
+            };
+            match s.store.claim(&state.jobs.replica).await {
+                Ok(Some(job)) => {
+                    let st = state.clone();
+                    tokio::spawn(async move {
+                        run_job(st, job).await;
+                        drop(slot);
+                    });
+                }
+                Ok(None) | Err(_) => {
+                    drop(slot);
+                    tokio::time::sleep(Duration::from_millis(200)).await;
+                }
+            }
+        }
+    })
+}
+
+/// Run one claimed job to its end: done (report, and record in the same transaction),
+/// failed (problem), or stopped when cancelled.
+async fn run_job(state: AppState, job: Job) {
+    let Some(s) = state.services().cloned() else {
+        return;
+    };
+    let replica = state.jobs.replica.clone();
+    let Ok(permit) = state.cpu().clone().acquire_owned().await else {
+        return;
+    };
+    let (guard, flag) = CancelOnDrop::new();
+    let progress = Arc::new(Progress::default());
+    let limits = Limits {
+        budget: Budget::from(Instant::now(), state.jobs.timeout)
+            .with_cancel(flag.clone())
+            .with_progress(progress.clone()),
+        workers: crate::workers::Workers::from_pool(state.cpu().clone(), state.cpu_workers()),
+        catalog: crate::requests::Catalog {
+            requester: job.requester.clone(),
+            ..state.catalog()
+        },
+        ..state.limits().clone()
+    };
+    let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
+    let work = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        let req: CheckRequest = requests::from_json(request.as_bytes(), "")?;
+        let report = requests::check(&req, &limits)?;
+        let rec = record.then(|| {
+            let mut r = requests::record_of(&req, &report, &limits, Some(id.clone()));
+            r.summary.id = uuid::Uuid::new_v4().to_string();
+            r.summary.created_at = crate::store::now();
+            r
+        });
+        let mut report = report;
+        report.record_id = rec.as_ref().map(|r| r.summary.id.clone());
+        Ok::<_, Error>((serde_json::to_string(&report).unwrap_or_default(), rec))
+    });
+    tokio::pin!(work);
+    let outcome = loop {
+        tokio::select! {
+            done = &mut work => break done,
+            _ = tokio::time::sleep(HEARTBEAT) => {
+                let (d, t) = progress.get();
+                if !s.store.heartbeat(&job.id, &replica, d, t).await.unwrap_or(true) {
+                    flag.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+        }
+    };
+    guard.disarm();
+    let outcome = match outcome {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(Error::Cancelled)) => return,
+        Ok(Err(e)) => Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()),
+        Err(_) => Err(r#"{"type":"https://hexguard.dev/problems/internal","title":"Internal Server Error","status":500,"detail":"the computation failed unexpectedly","errors":[]}"#.to_string()),
+    };
+    match s.store.finish(&job.id, &replica, outcome).await {
+        Ok(true) => tracing::info!(job = %job.id, "job finished"),
+        Ok(false) => tracing::info!(job = %job.id, "job was cancelled"),
+        Err(e) => tracing::error!(job = %job.id, error = %e, "job result not stored"),
+    }
+}

@@ -1,0 +1,292 @@
+//! Check jobs: accepted durably, claimed by one replica at a time (a conditional update:
+//! the same on SQLite and PostgreSQL), kept alive by a heartbeat, finished in the same
+//! transaction as their record.
+
+use serde::{Deserialize, Serialize};
+use sqlx::Row;
+use utoipa::ToSchema;
+
+use super::records::{Record, insert};
+use super::{Store, now, storage};
+use crate::error::Result;
+
+/// Where a job is.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema, strum::IntoStaticStr,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum JobState {
+    Queued,
+    Running,
+    Done,
+    Failed,
+    Cancelled,
+}
+
+impl JobState {
+    fn parse(s: &str) -> JobState {
+        match s {
+            "queued" => JobState::Queued,
+            "running" => JobState::Running,
+            "done" => JobState::Done,
+            "cancelled" => JobState::Cancelled,
+            _ => JobState::Failed,
+        }
+    }
+
+    /// It will not change any more.
+    pub fn is_final(self) -> bool {
+        matches!(
+            self,
+            JobState::Done | JobState::Failed | JobState::Cancelled
+        )
+    }
+}
+
+/// A job as stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    pub id: String,
+    pub created_at: String,
+    pub requester: Option<String>,
+    pub state: JobState,
+    /// The check request (JSON text).
+    pub request: String,
+    pub record: bool,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+    pub done_units: i64,
+    pub total_units: i64,
+    pub attempts: i64,
+    /// The report (JSON text) when done.
+    pub result: Option<String>,
+    /// The problem (JSON text) when failed.
+    pub problem: Option<String>,
+}
+
+/// A job to accept.
+#[derive(Debug, Clone)]
+pub struct NewJob {
+    pub request: String,
+    pub record: bool,
+    pub requester: Option<String>,
+}
+
+const COLUMNS: &str = "id, created_at, requester, state, request, record, started_at, \
+    finished_at, done_units, total_units, attempts, result, problem";
+
+fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
+    let state: String = r.try_get("state")?;
+    let record: i64 = r.try_get("record")?;
+    Ok(Job {
+        id: r.try_get("id")?,
+        created_at: r.try_get("created_at")?,
+        requester: r.try_get("requester")?,
+        state: JobState::parse(&state),
+        request: r.try_get("request")?,
+        record: record != 0,
+        started_at: r.try_get("started_at")?,
+        finished_at: r.try_get("finished_at")?,
+        done_units: r.try_get("done_units")?,
+        total_units: r.try_get("total_units")?,
+        attempts: r.try_get("attempts")?,
+        result: r.try_get("result")?,
+        problem: r.try_get("problem")?,
+    })
+}
+
+impl Store {
+    /// Accept a job unless `max_open` are already queued or running (None then).
+    pub async fn enqueue(&self, job: NewJob, max_open: usize) -> Result<Option<Job>> {
+        let open: i64 = sqlx::query_scalar(
+            "SELECT COUNT(*) FROM jobs WHERE state = 'queued' OR state = 'running'",
+        )
+        .fetch_one(self.pool())
+        .await
+        .map_err(storage)?;
+        if open >= max_open as i64 {
+            return Ok(None);
+        }
+        let id = uuid::Uuid::new_v4().to_string();
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        sqlx::query(
+            "INSERT INTO jobs (id, created_at, requester, state, request, record, done_units, \
+             total_units, attempts) VALUES ($1, $2, $3, 'queued', $4, $5, 0, 0, 0)",
+        )
+        .bind(&id)
+        .bind(now())
+        .bind(&job.requester)
+        .bind(&job.request)
+        .bind(i64::from(job.record))
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?;
+        tx.commit().await.map_err(storage)?;
+        self.job(&id).await
+    }
+
+    pub async fn job(&self, id: &str) -> Result<Option<Job>> {
+        let row = sqlx::query(&format!("SELECT {COLUMNS} FROM jobs WHERE id = $1"))
+            .bind(id)
+            .fetch_optional(self.pool())
+            .await
+            .map_err(storage)?;
+        row.as_ref().map(job_of).transpose().map_err(storage)
+    }
+
+    /// Claim the oldest queued job for `replica` (None when there is none).
+    pub async fn claim(&self, replica: &str) -> Result<Option<Job>> {
+        loop {
+            let id: Option<String> = sqlx::query_scalar(
+                "SELECT id FROM jobs WHERE state = 'queued' ORDER BY created_at, id LIMIT 1",
+            )
+            .fetch_optional(self.pool())
+            .await
+            .map_err(storage)?;
+            let Some(id) = id else { return Ok(None) };
+            let t = now();
+            let mut tx = self.pool().begin().await.map_err(storage)?;
+            let claimed = sqlx::query(
+                "UPDATE jobs SET state = 'running', claimed_by = $1, heartbeat_at = $2, \
+                 started_at = $2, attempts = attempts + 1 WHERE id = $3 AND state = 'queued'",
+            )
+            .bind(replica)
+            .bind(&t)
+            .bind(&id)
+            .execute(&mut *tx)
+            .await
+            .map_err(storage)?
+            .rows_affected();
+            tx.commit().await.map_err(storage)?;
+            if claimed == 1 {
+                return self.job(&id).await;
+            }
+            // Another replica took it first: look again.
+        }
+    }
+
+    /// Progress of a running job; false when it is no longer ours to run (cancelled).
+    pub async fn heartbeat(&self, id: &str, replica: &str, done: u64, total: u64) -> Result<bool> {
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        let n = sqlx::query(
+            "UPDATE jobs SET heartbeat_at = $1, done_units = $2, total_units = $3 \
+             WHERE id = $4 AND claimed_by = $5 AND state = 'running'",
+        )
+        .bind(now())
+        .bind(done as i64)
+        .bind(total as i64)
+        .bind(id)
+        .bind(replica)
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?
+        .rows_affected();
+        tx.commit().await.map_err(storage)?;
+        Ok(n == 1)
+    }
+
+    /// Finish a running job as done (with its report and, when asked, its record: both in
+    /// one transaction) or failed (with its problem). False when it was cancelled meanwhile.
+    pub async fn finish(
+        &self,
+        id: &str,
+        replica: &str,
+        outcome: std::result::Result<(String, Option<Record>), String>,
+    ) -> Result<bool> {
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        let (state, result, problem, record) = match outcome {
+            Ok((report, record)) => ("done", Some(report), None, record),
+            Err(problem) => ("failed", None, Some(problem), None),
+        };
+        let n = sqlx::query(
+            "UPDATE jobs SET state = $1, result = $2, problem = $3, finished_at = $4, \
+             done_units = total_units WHERE id = $5 AND claimed_by = $6 AND state = 'running'",
+        )
+        .bind(state)
+        .bind(result)
+        .bind(problem)
+        .bind(now())
+        .bind(id)
+        .bind(replica)
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?
+        .rows_affected();
+        if n != 1 {
+            tx.rollback().await.map_err(storage)?;
+            return Ok(false);
+        }
+        if let Some(r) = record {
+            insert(&mut tx, &r).await.map_err(storage)?;
+        }
+        tx.commit().await.map_err(storage)?;
+        Ok(true)
+    }
+
+    /// Cancel a queued or running job; its state after (None: no such job).
+    pub async fn cancel(&self, id: &str) -> Result<Option<JobState>> {
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        sqlx::query(
+            "UPDATE jobs SET state = 'cancelled', finished_at = $1 WHERE id = $2 AND \
+             (state = 'queued' OR state = 'running')",
+        )
+        .bind(now())
+        .bind(id)
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?;
+        tx.commit().await.map_err(storage)?;
+        Ok(self.job(id).await?.map(|j| j.state))
+    }
+
+    /// Running jobs whose heartbeat stopped before `stale_before` (their replica died): back
+    /// to the queue to be run again, or failed after `max_attempts`. How many of each.
+    pub async fn recover(&self, stale_before: &str, max_attempts: i64) -> Result<(u64, u64)> {
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        let failed = sqlx::query(
+            "UPDATE jobs SET state = 'failed', finished_at = $1, problem = $2 WHERE \
+             state = 'running' AND heartbeat_at < $3 AND attempts >= $4",
+        )
+        .bind(now())
+        .bind(STOPPED_TOO_OFTEN)
+        .bind(stale_before)
+        .bind(max_attempts)
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?
+        .rows_affected();
+        let requeued = sqlx::query(
+            "UPDATE jobs SET state = 'queued', claimed_by = NULL WHERE state = 'running' AND \
+             heartbeat_at < $1",
+        )
+        .bind(stale_before)
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?
+        .rows_affected();
+        tx.commit().await.map_err(storage)?;
+        Ok((requeued, failed))
+    }
+}
+
+impl Store {
+    /// Give the running jobs of `replica` back to the queue (it is shutting down).
+    pub async fn release(&self, replica: &str) -> Result<u64> {
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        let n = sqlx::query(
+            "UPDATE jobs SET state = 'queued', claimed_by = NULL WHERE state = 'running' AND \
+             claimed_by = $1",
+        )
+        .bind(replica)
+        .execute(&mut *tx)
+        .await
+        .map_err(storage)?
+        .rows_affected();
+        tx.commit().await.map_err(storage)?;
+        Ok(n)
+    }
+}
+
+/// The problem of a job whose replica stopped under it every time it ran.
+const STOPPED_TOO_OFTEN: &str = r#"{"type":"https://hexguard.dev/problems/job-lost","title":"Job lost","status":500,"detail":"the service stopped while running this job on each of its attempts","errors":[]}"#;

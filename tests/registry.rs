@@ -1,0 +1,429 @@
+//! The registry, records, jobs and tokens over HTTP, against the real server; the crash
+//! test kills a real `hexguard serve` process under queued and running jobs.
+
+use std::time::{Duration, Instant};
+
+use hexguard::api::ServiceConfig;
+use hexguard::api::auth::{Scope, TokenEntry, Tokens};
+use serde_json::{Value, json};
+
+mod common;
+
+struct Http {
+    base: String,
+    token: Option<String>,
+}
+
+impl Http {
+    async fn send(
+        &self,
+        method: reqwest::Method,
+        path: &str,
+        body: Option<Value>,
+    ) -> (u16, Value, reqwest::header::HeaderMap) {
+        let mut r = common::client().request(method, format!("{}{path}", self.base));
+        if let Some(t) = &self.token {
+            r = r.bearer_auth(t);
+        }
+        if let Some(b) = body {
+            r = r
+                .header("content-type", "application/json")
+                .body(b.to_string());
+        }
+        let res = r.send().await.unwrap();
+        let (status, headers) = (res.status().as_u16(), res.headers().clone());
+        let text = res.text().await.unwrap();
+        (
+            status,
+            serde_json::from_str(&text).unwrap_or(Value::String(text)),
+            headers,
+        )
+    }
+    async fn get(&self, path: &str) -> (u16, Value) {
+        let (s, v, _) = self.send(reqwest::Method::GET, path, None).await;
+        (s, v)
+    }
+    async fn put(&self, path: &str, body: Value) -> (u16, Value) {
+        let (s, v, _) = self.send(reqwest::Method::PUT, path, Some(body)).await;
+        (s, v)
+    }
+    async fn post(&self, path: &str, body: Value) -> (u16, Value, reqwest::header::HeaderMap) {
+        self.send(reqwest::Method::POST, path, Some(body)).await
+    }
+    async fn delete(&self, path: &str) -> (u16, Value) {
+        let (s, v, _) = self.send(reqwest::Method::DELETE, path, None).await;
+        (s, v)
+    }
+}
+
+fn flight_simulator() -> Value {
+    let p = hexguard::presets::get("flight-simulator").unwrap();
+    serde_json::to_value(&p.description).unwrap()
+}
+
+fn heave(platform: &str, amplitude: f64) -> Value {
+    json!({"platform": platform, "trajectory": {"analytic": {"duration_s": 5, "sample_rate_hz": 200,
+        "soft_start": {"duration_s": 1},
+        "heave": {"sinusoids": [{"amplitude": amplitude, "frequency_hz": 0.5}]}}}})
+}
+
+/// Register, re-register, revise, resolve `name` and `name@N` in checks, retire.
+#[tokio::test]
+async fn platforms_are_registered_as_revisions() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let mut d = flight_simulator();
+    let (st, r1) = h.put("/v1/platforms/bay-3", d.clone()).await;
+    assert_eq!(
+        (st, r1["revision"].clone(), r1["created"].clone()),
+        (201, json!(1), json!(true)),
+        "{r1}"
+    );
+    let (st, same) = h.put("/v1/platforms/bay-3", d.clone()).await;
+    assert_eq!(
+        (st, same["revision"].clone()),
+        (200, json!(1)),
+        "identical: the existing revision"
+    );
+    d["legs"][0]["max_speed_m_s"] = json!(0.2);
+    let (st, r2) = h.put("/v1/platforms/bay-3", d.clone()).await;
+    assert_eq!((st, r2["revision"].clone()), (201, json!(2)));
+    assert_ne!(r1["sha256"], r2["sha256"]);
+    let (_, latest) = h.get("/v1/platforms/bay-3").await;
+    assert_eq!(
+        (latest["revision"].clone(), latest["sha256"].clone()),
+        (json!(2), r2["sha256"].clone())
+    );
+    let (_, first) = h.get("/v1/platforms/bay-3?revision=1").await;
+    assert_eq!(first["description"]["legs"][0]["max_speed_m_s"], json!(0.8));
+
+    // The slower leg of revision 2 fails where revision 1 passes; the report says which ran.
+    let (_, c1, _) = h.post("/v1/check", heave("bay-3@1", 0.1)).await;
+    let (_, c2, _) = h.post("/v1/check", heave("bay-3", 0.1)).await;
+    assert_eq!(
+        (c1["verdict"].as_str(), c2["verdict"].as_str()),
+        (Some("pass"), Some("fail")),
+        "{} / {}",
+        c1["summary"],
+        c2["summary"]
+    );
+    assert_eq!(
+        c1["sources"]["platform"],
+        json!({"name": "bay-3", "revision": 1, "sha256": r1["sha256"]})
+    );
+    assert_eq!(c2["sources"]["platform"]["revision"], 2);
+    let (_, preset) = h
+        .post("/v1/check", heave("flight-simulator", 0.1))
+        .await
+        .1
+        .clone()
+        .pipe(|v| (0, v));
+    assert_eq!(preset["sources"]["platform"]["revision"], 0);
+    let (_, detail) = h.get("/v1/platforms/flight-simulator").await;
+    assert_eq!(
+        preset["sources"]["platform"]["sha256"], detail["sha256"],
+        "the description GET gives, hashed"
+    );
+    assert_eq!(detail["revision"], 0);
+
+    let (st, e) = h.put("/v1/platforms/hexapod-6x3", d.clone()).await;
+    assert_eq!(st, 409, "{e}");
+    let (st, _) = h.put("/v1/platforms/bad%20name", d.clone()).await;
+    assert_eq!(st, 422);
+    let (_, revs) = h.get("/v1/platforms/bay-3/revisions").await;
+    assert_eq!(revs["revisions"].as_array().unwrap().len(), 2);
+    assert_eq!(h.delete("/v1/platforms/bay-3").await.0, 204);
+    assert_eq!(h.get("/v1/platforms/bay-3").await.0, 404, "retired");
+    assert_eq!(
+        h.get("/v1/platforms/bay-3?revision=2").await.0,
+        200,
+        "its revisions stay readable"
+    );
+    assert_eq!(h.post("/v1/check", heave("bay-3", 0.1)).await.0, 404);
+    assert_eq!(h.post("/v1/check", heave("bay-3@1", 0.1)).await.0, 200);
+    assert_eq!(h.delete("/v1/platforms/hexapod-6x3").await.0, 409);
+
+    let (st, p) = h
+        .put(
+            "/v1/payloads/cab-12t",
+            json!({"mass_kg": 12000, "com_m": [0, 0, 1.5]}),
+        )
+        .await;
+    assert_eq!((st, p["revision"].clone()), (201, json!(1)), "{p}");
+    let mut req = heave("flight-simulator", 0.05);
+    req["dynamics"] = json!({"payload": "cab-12t@1"});
+    let (_, c, _) = h.post("/v1/check", req).await;
+    assert_eq!(c["sources"]["payload"]["name"], "cab-12t", "{c}");
+    assert!(c["dynamics"].is_object());
+}
+
+trait Pipe: Sized {
+    fn pipe<T>(self, f: impl FnOnce(Self) -> T) -> T {
+        f(self)
+    }
+}
+impl<T> Pipe for T {}
+
+/// A recorded check is listed and read back; filters and pages work.
+#[tokio::test]
+async fn checks_leave_records() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let mut ids = Vec::new();
+    for a in [0.05, 0.1, 2.0] {
+        let mut req = heave("flight-simulator", a);
+        req["record"] = json!(true);
+        let (st, r, _) = h.post("/v1/check", req).await;
+        assert_eq!(st, 200, "{r}");
+        ids.push(r["record_id"].as_str().unwrap().to_string());
+    }
+    let (_, unrecorded, _) = h.post("/v1/check", heave("flight-simulator", 0.05)).await;
+    assert!(unrecorded.get("record_id").is_none());
+    let (_, all) = h.get("/v1/checks").await;
+    assert_eq!(all["records"].as_array().unwrap().len(), 3);
+    let (_, fails) = h
+        .get("/v1/checks?verdict=fail&platform=flight-simulator")
+        .await;
+    assert_eq!(fails["records"].as_array().unwrap().len(), 1);
+    let (_, one) = h.get(&format!("/v1/checks/{}", ids[0])).await;
+    assert_eq!(
+        one["report"]["record_id"].as_str(),
+        None,
+        "the report as it was when recorded"
+    );
+    let sha = one["trajectory_sha256"].as_str().unwrap().to_string();
+    let (_, same) = h.get(&format!("/v1/checks?trajectory_sha256={sha}")).await;
+    assert_eq!(same["records"][0]["id"].as_str(), Some(ids[0].as_str()));
+    let (_, page) = h.get("/v1/checks?limit=2").await;
+    let next = page["next"].as_str().unwrap();
+    let (_, rest) = h
+        .get(&format!("/v1/checks?limit=2&cursor={}", urlencode(next)))
+        .await;
+    assert_eq!(rest["records"].as_array().unwrap().len(), 1);
+    assert_eq!(h.get("/v1/checks?since=yesterday").await.0, 422);
+    assert_eq!(h.get("/v1/checks/none").await.0, 404);
+}
+
+fn urlencode(s: &str) -> String {
+    s.replace(':', "%3A")
+        .replace('|', "%7C")
+        .replace('+', "%2B")
+}
+
+async fn wait_final(h: &Http, id: &str, within: Duration) -> Value {
+    let end = Instant::now() + within;
+    loop {
+        let (_, j) = h.get(&format!("/v1/checks/{id}")).await;
+        if ["done", "failed", "cancelled"].contains(&j["state"].as_str().unwrap_or("")) {
+            return j;
+        }
+        assert!(Instant::now() < end, "job {id} still {j}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// A job is accepted, runs, is done with its report and record; a cancelled one stops; a
+/// full queue answers 429.
+#[tokio::test]
+async fn jobs_run_report_and_cancel() {
+    let s = common::Server::start(ServiceConfig {
+        max_jobs: 2,
+        cpu_workers: 2,
+        ..ServiceConfig::default()
+    })
+    .await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let mut req = heave("flight-simulator", 0.1);
+    req["record"] = json!(true);
+    let (st, j, headers) = h.post("/v1/checks", req).await;
+    assert_eq!(st, 202, "{j}");
+    let id = j["id"].as_str().unwrap().to_string();
+    assert_eq!(
+        headers["location"].to_str().unwrap(),
+        format!("/v1/checks/{id}")
+    );
+    let done = wait_final(&h, &id, Duration::from_secs(30)).await;
+    assert_eq!(done["state"], "done", "{done}");
+    assert_eq!(done["report"]["verdict"], "pass");
+    let record = done["report"]["record_id"].as_str().unwrap();
+    let (_, r) = h.get(&format!("/v1/checks/{record}")).await;
+    assert_eq!(r["job_id"].as_str(), Some(id.as_str()));
+
+    // A long one, cancelled while it runs; then the queue bound.
+    let long = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
+        "trajectory": {"analytic": {"duration_s": 600, "sample_rate_hz": 1000,
+            "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
+    let (_, j, _) = h.post("/v1/checks", long.clone()).await;
+    let long_id = j["id"].as_str().unwrap().to_string();
+    let (_, j2, _) = h.post("/v1/checks", long.clone()).await;
+    let (st, full, headers) = h.post("/v1/checks", long).await;
+    assert_eq!(st, 429, "{full}");
+    assert!(headers.contains_key("retry-after"));
+    let (st, c) = h.delete(&format!("/v1/checks/{long_id}")).await;
+    assert_eq!((st, c["state"].as_str()), (200, Some("cancelled")));
+    let id2 = j2["id"].as_str().unwrap();
+    assert_eq!(h.delete(&format!("/v1/checks/{id2}")).await.0, 200);
+    assert_eq!(
+        h.delete(&format!("/v1/checks/{id}")).await.0,
+        409,
+        "done stays done"
+    );
+    assert_eq!(h.post("/v1/checks", json!({"platform": 1})).await.0, 400);
+}
+
+/// Each scope against the routes that need it; a wrong, a missing and an under-scoped token.
+#[tokio::test]
+async fn tokens_and_scopes() {
+    let entry = |name: &str, token: &str, scopes: Vec<Scope>| TokenEntry {
+        name: name.into(),
+        sha256: hexguard::store::sha256_hex(token.as_bytes()),
+        scopes,
+    };
+    let tokens = Tokens::new(vec![
+        entry("viewer", "r-token", vec![Scope::Read]),
+        entry("console", "c-token", vec![Scope::Check]),
+        entry("ops", "a-token", vec![Scope::Admin]),
+    ])
+    .unwrap();
+    let s = common::Server::start(ServiceConfig {
+        tokens: Some(std::sync::Arc::new(tokens)),
+        ..ServiceConfig::default()
+    })
+    .await;
+    let as_ = |t: Option<&str>| Http {
+        base: s.base.clone(),
+        token: t.map(str::to_string),
+    };
+    let (anon, read, check, admin) = (
+        as_(None),
+        as_(Some("r-token")),
+        as_(Some("c-token")),
+        as_(Some("a-token")),
+    );
+    assert_eq!(anon.get("/healthz").await.0, 200, "probes are open");
+    assert_eq!(anon.get("/openapi.json").await.0, 200);
+    let (st, p) = anon.get("/v1/platforms").await;
+    assert_eq!((st, p["status"].clone()), (401, json!(401)));
+    assert_eq!(as_(Some("wrong")).get("/v1/platforms").await.0, 401);
+    assert_eq!(read.get("/v1/platforms").await.0, 200);
+    assert_eq!(read.get("/v1/checks").await.0, 200);
+    assert_eq!(
+        read.post("/v1/check", heave("flight-simulator", 0.05))
+            .await
+            .0,
+        403
+    );
+    assert_eq!(check.get("/v1/checks").await.0, 403);
+    let mut req = heave("flight-simulator", 0.05);
+    req["record"] = json!(true);
+    let (st, r, _) = check.post("/v1/check", req).await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(
+        check.put("/v1/platforms/rig", flight_simulator()).await.0,
+        403
+    );
+    assert_eq!(
+        read.put("/v1/platforms/rig", flight_simulator()).await.0,
+        403
+    );
+    assert_eq!(
+        admin.put("/v1/platforms/rig", flight_simulator()).await.0,
+        201
+    );
+    assert_eq!(admin.delete("/v1/platforms/rig").await.0, 204);
+    assert_eq!(
+        check
+            .post("/v1/checks", heave("flight-simulator", 0.05))
+            .await
+            .0,
+        202
+    );
+    // The record names the token, never the token itself.
+    let (_, rec) = admin
+        .get(&format!("/v1/checks/{}", r["record_id"].as_str().unwrap()))
+        .await;
+    assert_eq!(rec["requester"], "console");
+    let (_, revs) = admin.get("/v1/platforms/rig/revisions").await;
+    assert_eq!(revs["revisions"][0]["created_by"], "ops");
+}
+
+#[tokio::test]
+async fn no_tokens_only_on_loopback() {
+    let listener = tokio::net::TcpListener::bind("0.0.0.0:0").await.unwrap();
+    let e = hexguard::api::serve_on(listener, &ServiceConfig::default(), async {})
+        .await
+        .unwrap_err();
+    assert!(e.to_string().contains("without tokens"), "{e}");
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let bad = ServiceConfig {
+        database: Some("sqlite:///nonexistent-dir/x/y.db".into()),
+        ..ServiceConfig::default()
+    };
+    let e = hexguard::api::serve_on(listener, &bad, async {})
+        .await
+        .unwrap_err();
+    assert!(e.to_string().contains("cannot open the database"), "{e}");
+}
+
+/// SIGKILL under queued and running jobs; a restart on the same database ends every accepted
+/// job done (or failed), each done one with its record.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn jobs_survive_a_crash() {
+    let dir = std::env::temp_dir().join(format!("hexguard-crash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = format!("sqlite://{}", dir.join("jobs.db").display());
+    let args = ["--database", db.as_str(), "--cpu-workers", "2"];
+    let mut p = common::Process::start(&args);
+    let h = Http {
+        base: p.base.clone(),
+        token: None,
+    };
+    let mut req = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}, "record": true,
+        "options": {"tipover": false},
+        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
+            "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
+    let mut ids = Vec::new();
+    for _ in 0..4 {
+        let (st, j, _) = h.post("/v1/checks", req.clone()).await;
+        assert_eq!(st, 202, "{j}");
+        ids.push(j["id"].as_str().unwrap().to_string());
+    }
+    req["record"] = json!(false);
+    tokio::time::sleep(Duration::from_millis(700)).await;
+    let (_, first) = h.get(&format!("/v1/checks/{}", ids[0])).await;
+    assert_eq!(
+        first["state"], "running",
+        "killed while it runs: {}",
+        first["problem"]
+    );
+    p.child.kill().unwrap();
+    p.child.wait().unwrap();
+    let p2 = common::Process::start(&args);
+    let h2 = Http {
+        base: p2.base.clone(),
+        token: None,
+    };
+    for id in &ids {
+        let j = wait_final(&h2, id, Duration::from_secs(90)).await;
+        assert_eq!(j["state"], "done", "{}", j["problem"]);
+        let rec = j["report"]["record_id"].as_str().expect("recorded");
+        assert_eq!(h2.get(&format!("/v1/checks/{rec}")).await.0, 200);
+    }
+    let (_, all) = h2.get("/v1/checks").await;
+    assert_eq!(
+        all["records"].as_array().unwrap().len(),
+        4,
+        "one record per job, none twice"
+    );
+    drop(p2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
