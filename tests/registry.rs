@@ -260,7 +260,7 @@ async fn jobs_run_report_and_cancel() {
 
     // A long one, cancelled while it runs; then the queue bound.
     let long = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
-        "trajectory": {"analytic": {"duration_s": 600, "sample_rate_hz": 1000,
+        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
     let (_, j, _) = h.post("/v1/checks", long.clone()).await;
     let long_id = j["id"].as_str().unwrap().to_string();
