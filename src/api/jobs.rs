@@ -199,11 +199,19 @@ pub async fn submit(
     run.await.unwrap_or_else(IntoResponse::into_response)
 }
 
+/// What `GET /v1/checks/{id}` finds: a job, or a record.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum CheckEntry {
+    Job(JobStatus),
+    Record(Record),
+}
+
 /// A job's state (with its report when done), or a recorded check.
 #[utoipa::path(get, path = "/v1/checks/{id}", tag = "jobs",
     params(("id" = String, Path, description = "A job's or a record's id")),
     responses(
-        (status = 200, description = "The job's state, or the record", body = JobStatus),
+        (status = 200, description = "The job's state, or the record", body = CheckEntry),
         (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "The token lacks the read scope", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job or record", body = Problem, content_type = "application/problem+json"),
@@ -213,10 +221,10 @@ pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> Respo
     let run = async {
         let s = services(&state)?;
         if let Some(j) = s.store.job(&id).await? {
-            return Ok(Json(JobStatus::of(&j)).into_response());
+            return Ok(Json(CheckEntry::Job(JobStatus::of(&j))).into_response());
         }
         match s.store.get_record(&id).await? {
-            Some(r) => Ok(Json::<Record>(r).into_response()),
+            Some(r) => Ok(Json(CheckEntry::Record(r)).into_response()),
             None => Err(not_found(&id)),
         }
     };
