@@ -77,6 +77,9 @@ pub enum Error {
     /// The database could not be read or written (HTTP 503): nothing was decided.
     #[error("storage unavailable: {0}")]
     Storage(String),
+    /// A chart could not be drawn (HTTP 500): a defect, never the caller's input.
+    #[error("drawing failed: {0}")]
+    Drawing(String),
 }
 
 fn list(errors: &[FieldError]) -> String {
@@ -114,7 +117,10 @@ impl Error {
             Error::Malformed(e) | Error::TooLarge(e) | Error::NotFound(e) | Error::Conflict(e) => {
                 vec![e.clone()]
             }
-            Error::DeadlineExceeded { .. } | Error::Cancelled | Error::Storage(_) => Vec::new(),
+            Error::DeadlineExceeded { .. }
+            | Error::Cancelled
+            | Error::Storage(_)
+            | Error::Drawing(_) => Vec::new(),
         }
     }
 }

@@ -16,6 +16,7 @@ pub(crate) mod advice;
 pub mod api;
 pub mod budget;
 pub(crate) mod ceilings;
+pub mod chart;
 pub mod check;
 pub(crate) mod conditioning;
 pub mod description;

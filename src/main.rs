@@ -261,6 +261,10 @@ struct CheckArgs {
     /// Write a screening record into `--database` (and resolve registered names there).
     #[arg(long)]
     record: bool,
+    /// Draw every chart this check has into DIR as SVG (strokes.svg, speeds.svg, ...;
+    /// DIR is created).
+    #[arg(long, value_name = "DIR")]
+    charts: Option<PathBuf>,
     /// The service's database (sqlite://FILE or postgres://...): registered platforms and
     /// payloads by name, and the records.
     #[arg(long, env = "HEXGUARD_DATABASE")]
@@ -420,7 +424,11 @@ fn check(args: &CheckArgs) -> ExitCode {
         }
         Err(e) => return bad_input(&e),
     };
-    let report = match requests::check_and_record(&req, &limits, false) {
+    let report = match &args.charts {
+        None => requests::check_and_record(&req, &limits, false),
+        Some(dir) => check_with_charts(&req, &limits, dir),
+    };
+    let report = match report {
         Ok(r) => r,
         Err(e) => return bad_input(&e),
     };
@@ -436,6 +444,24 @@ fn check(args: &CheckArgs) -> ExitCode {
     } else {
         ExitCode::from(1)
     }
+}
+
+/// The check with every chart it has written into `dir` (one SVG per chart, named by kind).
+fn check_with_charts(
+    req: &CheckRequest,
+    limits: &Limits,
+    dir: &std::path::Path,
+) -> Result<requests::Report, Error> {
+    let (report, charts) =
+        hexguard::chart::run_check(req, limits, false, hexguard::chart::Wanted::All, "--charts")?;
+    let cannot = |e: std::io::Error| Error::invalid("--charts", format!("{}: {e}", dir.display()));
+    std::fs::create_dir_all(dir).map_err(cannot)?;
+    for c in &charts {
+        let path = dir.join(format!("{}.svg", c.kind.label()));
+        std::fs::write(&path, &c.chart.svg).map_err(cannot)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(report)
 }
 
 fn read(path: &PathBuf) -> Result<Vec<u8>, Error> {

@@ -427,3 +427,62 @@ async fn jobs_survive_a_crash() {
     drop(p2);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A finished job (and the record it wrote) draws its charts again against the revision it
+/// ran on, after the name has a newer one; a synchronous record and a kind it has not are
+/// refused by field.
+#[tokio::test]
+async fn a_job_and_its_record_draw_their_charts() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    assert_eq!(
+        h.put("/v1/platforms/bay-9", flight_simulator()).await.0,
+        201
+    );
+    let mut req = heave("bay-9", 0.1);
+    req["record"] = json!(true);
+    let (_, j, _) = h.post("/v1/checks", req.clone()).await;
+    let id = j["id"].as_str().unwrap().to_string();
+    let done = wait_final(&h, &id, Duration::from_secs(30)).await;
+    assert_eq!(done["report"]["sources"]["platform"]["revision"], 1);
+    let record = done["report"]["record_id"].as_str().unwrap().to_string();
+    // A second revision with a shorter speed limit: the chart still shows revision 1's.
+    let mut slower = flight_simulator();
+    for leg in slower["legs"].as_array_mut().unwrap() {
+        leg["max_speed_m_s"] = json!(0.05);
+    }
+    let (st, rev) = h.put("/v1/platforms/bay-9", slower).await;
+    assert_eq!((st, rev["revision"].as_i64()), (201, Some(2)), "{rev}");
+    for who in [&id, &record] {
+        let res = common::client()
+            .get(format!("{}/v1/checks/{who}?chart=speeds", s.base))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 200);
+        assert_eq!(res.headers()["content-type"], "image/svg+xml");
+        assert_eq!(
+            res.headers()["hexguard-verdict"],
+            "pass",
+            "revision 1 passes"
+        );
+        let svg = res.text().await.unwrap();
+        assert!(svg.contains("PASS - bay-9 - leg speeds"), "{}", &svg[..400]);
+    }
+    // Checked now, the name means revision 2, which fails: the chart was pinned.
+    let (_, now, _) = h.post("/v1/check", heave("bay-9", 0.1)).await;
+    assert_eq!(now["verdict"], "fail", "{now}");
+    let (st, p) = h.get(&format!("/v1/checks/{id}?chart=forces")).await;
+    assert_eq!(st, 422, "{p}");
+    assert!(p.to_string().contains("query.chart"));
+    // A synchronous check's record keeps no trajectory.
+    let (_, sync, _) = h.post("/v1/check", req).await;
+    let sync_id = sync["record_id"].as_str().unwrap();
+    let (st, p) = h.get(&format!("/v1/checks/{sync_id}?chart=strokes")).await;
+    assert_eq!(st, 409, "{p}");
+    assert!(p.to_string().contains("jobs"), "{p}");
+    assert_eq!(h.get("/v1/checks/nope?chart=strokes").await.0, 404);
+}

@@ -1,12 +1,28 @@
 //! Request bodies: JSON parsed with the path of any error (`trajectory.rows[3][2]`), or CSV
-//! for trajectories.
+//! for trajectories; what the caller accepts; the verdict header and SVG answers.
 
 use axum::body::Bytes;
-use axum::http::{HeaderMap, header};
+use axum::http::{HeaderMap, HeaderValue, header};
+use axum::response::{IntoResponse, Response};
 use serde::de::DeserializeOwned;
 
 use super::problem::Problem;
 use crate::error::Error;
+
+/// The header that carries a check's verdict, for scripts.
+pub const VERDICT_HEADER: &str = "hexguard-verdict";
+
+/// `res` with the verdict in its header.
+pub fn with_verdict(mut res: Response, verdict: crate::check::Verdict) -> Response {
+    res.headers_mut()
+        .insert(VERDICT_HEADER, HeaderValue::from_static(verdict.label()));
+    res
+}
+
+/// A chart as `image/svg+xml`.
+pub fn svg(svg: String) -> Response {
+    ([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response()
+}
 
 /// The media type of a request, lower-cased without parameters.
 pub fn media_type(headers: &HeaderMap) -> String {
@@ -55,6 +71,22 @@ pub fn is_file_type(media_type: &str) -> bool {
             | "application/octet-stream"
             | "application/x-www-form-urlencoded"
     )
+}
+
+/// `Accept` names `media_type` (exactly; parameters and weights aside).
+pub fn accepts(headers: &HeaderMap, media_type: &str) -> bool {
+    headers
+        .get_all(header::ACCEPT)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .any(|t| {
+            t.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .eq_ignore_ascii_case(media_type)
+        })
 }
 
 /// The caller prefers the text report: `text/plain` comes before any JSON type in `Accept`.

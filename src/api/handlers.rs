@@ -3,14 +3,15 @@
 use axum::Json;
 use axum::body::{Body, Bytes};
 use axum::extract::{Extension, Query, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
+use axum::http::{HeaderMap, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::body::{self, media_type};
 use super::problem::Problem;
 use super::{AppState, Arrival, form, pool};
+use crate::chart::{self, ChartKind, ChartedReport, Wanted};
 use crate::requests::{
     self, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest, EnvelopeResponse,
     FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse, FrequenciesRequest,
@@ -107,8 +108,10 @@ pub struct CheckForm {
 /// The body is a JSON `CheckRequest`; or a trajectory file (CSV, or JSON rows or a
 /// trajectory object; `Content-Type: text/csv`) with the platform and options in the query
 /// string; or `multipart/form-data` with parts `platform`, `trajectory`, `payload` and
-/// `options`. The answer is JSON, or with `Accept: text/plain` the CLI's text report; either
-/// way the `hexguard-verdict` header carries `pass` or `fail`.
+/// `options`. The answer is JSON, or with `Accept: text/plain` the CLI's text report, or
+/// with `?chart=strokes|speeds|forces|hinges|tipover|frequencies` that chart as SVG, or
+/// with `?charts=true` the report and every chart the check has (JSON); either way the
+/// `hexguard-verdict` header carries `pass` or `fail`.
 #[utoipa::path(post, path = "/v1/check", tag = "check",
     params(FileCheckOptions),
     request_body(description = "A check request (JSON), a trajectory file (CSV), or a form",
@@ -116,7 +119,7 @@ pub struct CheckForm {
     responses(
         (status = 200, description = "The report (verdict pass or fail)",
             headers(("hexguard-verdict" = String, description = "pass or fail")),
-            content((Report = "application/json"), (String = "text/plain"))),
+            content((ChartedReport = "application/json"), (String = "text/plain"), (String = "image/svg+xml"))),
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body or trajectory too large", body = Problem, content_type = "application/problem+json"),
@@ -136,6 +139,10 @@ pub async fn check(
         Err(r) => return r,
     };
     let text = body::wants_text(&headers);
+    let answer = match Answer::of(&uri, &headers) {
+        Ok(a) => a,
+        Err(p) => return p.into_response(),
+    };
     let form = match media_type(&headers).as_str() {
         "multipart/form-data" => match form::read(&headers, bytes.clone()).await {
             Ok(f) => Some(f),
@@ -155,7 +162,13 @@ pub async fn check(
             };
             drop(bytes);
             let parsed = started.elapsed();
-            let report = requests::check_and_record(&req, &limits, record_all)?;
+            let (report, charts) = match answer {
+                Answer::Report => (requests::check_and_record(&req, &limits, record_all)?, None),
+                Answer::Charts(w) => {
+                    let (r, c) = chart::run_check(&req, &limits, record_all, w, "query.chart")?;
+                    (r, Some(c))
+                }
+            };
             tracing::info!(
                 platform = %report.platform,
                 samples = report.samples,
@@ -165,9 +178,66 @@ pub async fn check(
                 check_ms = (started.elapsed() - parsed).as_secs_f64() * 1e3,
                 "check done"
             );
-            check_response(&report, text)
+            match (answer, charts) {
+                (Answer::Charts(Wanted::One(_)), Some(mut c)) => Ok(body::with_verdict(
+                    body::svg(c.remove(0).chart.svg),
+                    report.verdict,
+                )),
+                (_, Some(charts)) => {
+                    let verdict = report.verdict;
+                    let res = pool::json_response(&ChartedReport {
+                        report,
+                        charts: Some(charts),
+                    })?;
+                    Ok(body::with_verdict(res, verdict))
+                }
+                _ => check_response(&report, text),
+            }
         })
         .await
+}
+
+/// What a check answers with, from its query and `Accept`.
+#[derive(Debug, Clone, Copy)]
+enum Answer {
+    Report,
+    Charts(Wanted),
+}
+
+/// The chart choice of a check's query (any body; a file body's options are read apart).
+#[derive(Debug, Default, Deserialize)]
+struct ChartQuery {
+    #[serde(default)]
+    chart: Option<ChartKind>,
+    #[serde(default)]
+    charts: Option<bool>,
+}
+
+impl Answer {
+    fn of(uri: &Uri, headers: &HeaderMap) -> Result<Self, Problem> {
+        let q = Query::<ChartQuery>::try_from_uri(uri)
+            .map_err(|e| Problem::bad_request("query", e.body_text()))?
+            .0;
+        let svg = body::accepts(headers, "image/svg+xml");
+        Ok(match (q.chart, q.charts.unwrap_or(false)) {
+            (Some(_), true) => {
+                return Err(Problem::bad_request(
+                    "query.charts",
+                    "ask for one chart (?chart=) or all of them (?charts=true), not both".into(),
+                ));
+            }
+            (Some(k), false) => Answer::Charts(Wanted::One(k)),
+            (None, true) => Answer::Charts(Wanted::All),
+            (None, false) if svg => {
+                return Err(Problem::bad_request(
+                    "query.chart",
+                    "an SVG answer needs ?chart=strokes|speeds|forces|hinges|tipover|frequencies"
+                        .into(),
+                ));
+            }
+            (None, false) => Answer::Report,
+        })
+    }
 }
 
 /// The request a body holds: a JSON check request, or a trajectory file with the platform
@@ -205,7 +275,7 @@ fn check_request(
 
 /// The report as JSON or text, with the verdict in a header.
 fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
-    let mut res = if text {
+    let res = if text {
         pool::finite_or_problem(report)?;
         (
             [(header::CONTENT_TYPE, "text/plain; charset=utf-8")],
@@ -215,15 +285,8 @@ fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
     } else {
         pool::json_response(report)?
     };
-    res.headers_mut().insert(
-        VERDICT_HEADER,
-        HeaderValue::from_static(report.verdict.label()),
-    );
-    Ok(res)
+    Ok(body::with_verdict(res, report.verdict))
 }
-
-/// The header that carries a check's verdict, for scripts.
-pub const VERDICT_HEADER: &str = "hexguard-verdict";
 
 /// Inverse kinematics of one pose or a batch.
 #[utoipa::path(post, path = "/v1/kinematics/inverse", tag = "kinematics",
@@ -342,11 +405,13 @@ pub async fn tipover(
 
 /// The motion envelope as a datasheet gives it: per DOF the excursions, velocity and
 /// acceleration and what binds them, the amplitude-frequency chart, and combined-DOF
-/// polygons.
+/// polygons; with `?chart=envelope|polygons` that chart as SVG.
 #[utoipa::path(post, path = "/v1/envelope", tag = "datasheet",
+    params(EnvelopeQuery),
     request_body(content = EnvelopeRequest, content_type = "application/json"),
     responses(
-        (status = 200, description = "The datasheet of the platform (with the payload, if given)", body = EnvelopeResponse),
+        (status = 200, description = "The datasheet of the platform (with the payload, if given), or one of its charts",
+            content((EnvelopeResponse = "application/json"), (String = "image/svg+xml"))),
         (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
@@ -357,12 +422,42 @@ pub async fn tipover(
 pub async fn envelope(
     State(state): State<AppState>,
     Extension(arrival): Extension<Arrival>,
+    uri: Uri,
     headers: HeaderMap,
     body: Body,
 ) -> Response {
+    let q = match Query::<EnvelopeQuery>::try_from_uri(&uri) {
+        Ok(q) => q.0,
+        Err(e) => return Problem::bad_request("query", e.body_text()).into_response(),
+    };
+    let Some(kind) = q.chart else {
+        return state
+            .run_json(arrival.0, headers, body, requests::envelope)
+            .await;
+    };
+    let (bytes, room) = match state.read_body(arrival.0, &headers, body).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
     state
-        .run_json(arrival.0, headers, body, requests::envelope)
+        .run_response(arrival.0, move |limits| {
+            let _room = room;
+            let req = body::json::<EnvelopeRequest>(&headers, &bytes)?;
+            let e = requests::envelope(&req, &limits)?;
+            let c = chart::for_envelope(&e.platform, &e.envelope, kind, "query.chart")?;
+            Ok(body::svg(c.svg))
+        })
         .await
+}
+
+/// The chart choice of `/v1/envelope`.
+#[derive(Debug, Default, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct EnvelopeQuery {
+    /// Answer with this chart as SVG: `envelope` (amplitude-frequency) or `polygons`.
+    #[serde(default)]
+    pub chart: Option<ChartKind>,
 }
 
 /// The six generalised natural frequencies and mode shapes at one pose or a batch.

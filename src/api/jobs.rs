@@ -207,17 +207,31 @@ pub enum CheckEntry {
     Record(Record),
 }
 
-/// A job's state (with its report when done), or a recorded check.
+/// A job's state (with its report when done), or a recorded check; with `?chart=` a chart
+/// of a finished job (or of the record a job wrote) as SVG, drawn by running its request
+/// again against the revisions it ran against.
 #[utoipa::path(get, path = "/v1/checks/{id}", tag = "jobs",
-    params(("id" = String, Path, description = "A job's or a record's id")),
+    params(("id" = String, Path, description = "A job's or a record's id"), EntryQuery),
     responses(
-        (status = 200, description = "The job's state, or the record", body = CheckEntry),
+        (status = 200, description = "The job's state, or the record, or a chart of it",
+            content((CheckEntry = "application/json"), (String = "image/svg+xml"))),
+        (status = 400, description = "Malformed query (an unknown chart)", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "The token lacks the read scope", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job or record", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "A chart of a job not done, or of a record no job wrote (it keeps no trajectory)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A chart the check has not", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+pub async fn get(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    Path(id): Path<String>,
+    Query(q): Query<EntryQuery>,
+) -> Response {
+    if let Some(kind) = q.chart {
+        return chart(state, arrival, id, kind).await;
+    }
     let run = async {
         let s = services(&state)?;
         if let Some(j) = s.store.job(&id).await? {
@@ -229,6 +243,88 @@ pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> Respo
         }
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// The chart choice of `GET /v1/checks/{id}`.
+#[derive(Debug, Default, serde::Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct EntryQuery {
+    /// Answer with this chart of the check as SVG.
+    #[serde(default)]
+    pub chart: Option<crate::chart::ChartKind>,
+}
+
+/// The finished job behind `id` (a job's id, or a record's that a job wrote).
+async fn finished_job(s: &crate::site::StoreServices, id: &str) -> Result<Job, Problem> {
+    let job_id = match s.store.job(id).await? {
+        Some(j) => j.id,
+        None => match s.store.get_record(id).await? {
+            Some(r) => r.summary.job_id.ok_or_else(|| {
+                conflict(
+                    "this record was written by a synchronous check, which keeps no \
+                          trajectory: submit checks as jobs (POST /v1/checks) to chart them \
+                          later, or ask POST /v1/check?chart=",
+                )
+            })?,
+            None => return Err(not_found(id)),
+        },
+    };
+    let job = s.store.job(&job_id).await?.ok_or_else(|| not_found(id))?;
+    if job.state != JobState::Done {
+        return Err(conflict(&format!(
+            "the job is {}, not done",
+            <&str>::from(job.state)
+        )));
+    }
+    Ok(job)
+}
+
+fn conflict(reason: &str) -> Problem {
+    Error::Conflict(FieldError::new("id", reason)).into()
+}
+
+/// Chart `kind` of a finished job: its request pinned to the revisions it ran against, run
+/// again on the CPU pool; refused when the run does not see what the job saw.
+async fn chart(
+    state: AppState,
+    arrival: Arrival,
+    id: String,
+    kind: crate::chart::ChartKind,
+) -> Response {
+    let found = async {
+        let s = services(&state)?;
+        let job = finished_job(&s, &id).await?;
+        let report: serde_json::Value = serde_json::from_str(job.result.as_deref().unwrap_or(""))
+            .map_err(|_| {
+            Problem::from(Error::Storage("the job's report is unreadable".into()))
+        })?;
+        let sources: requests::Sources = serde_json::from_value(report["sources"].clone())
+            .map_err(|_| {
+                Problem::from(Error::Storage("the job's sources are unreadable".into()))
+            })?;
+        Ok::<_, Problem>((job, report, sources))
+    };
+    let (job, report, sources) = match found.await {
+        Ok(f) => f,
+        Err(p) => return p.into_response(),
+    };
+    state
+        .run_response(arrival.0, move |limits| {
+            let req: CheckRequest = requests::from_json(job.request.as_bytes(), "")?;
+            let mut req = req.pinned(&sources);
+            req.record = false;
+            let wanted = crate::chart::Wanted::One(kind);
+            let (again, mut charts) = crate::chart::run_check(&req, &limits, false, wanted, "query.chart")?;
+            if serde_json::to_value(&again.sources).ok().as_ref() != Some(&report["sources"])
+                || report["trajectory_sha256"] != again.trajectory_sha256.as_str()
+            {
+                return Err(conflict("the platform, payload or trajectory no longer hash as they did when the job ran"));
+            }
+            let svg = super::body::svg(charts.remove(0).chart.svg);
+            Ok(super::body::with_verdict(svg, again.verdict))
+        })
+        .await
 }
 
 fn not_found(id: &str) -> Problem {

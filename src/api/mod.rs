@@ -4,6 +4,7 @@
 
 pub mod auth;
 mod body;
+mod console;
 mod form;
 mod handlers;
 mod jobs;
@@ -184,10 +185,15 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
         .url("/openapi.json", api)
         // The validator badge would send the spec's address to an outside service.
         .config(Config::default().validator_url("none"));
+    let console = Router::new()
+        .route("/", axum::routing::get(console::index))
+        .route("/console.css", axum::routing::get(console::css))
+        .route("/console.js", axum::routing::get(console::js));
     Router::new()
         .merge(work)
         .merge(probes)
         .merge(docs)
+        .merge(console)
         .layer(axum::middleware::from_fn_with_state(
             config.tokens.clone(),
             auth::authenticate,

@@ -86,6 +86,7 @@ impl From<Error> for Problem {
             Error::Cancelled => (StatusCode::SERVICE_UNAVAILABLE, "cancelled"),
             Error::Conflict(_) => (StatusCode::CONFLICT, "conflict"),
             Error::Storage(_) => (StatusCode::SERVICE_UNAVAILABLE, "storage-unavailable"),
+            Error::Drawing(_) => (StatusCode::INTERNAL_SERVER_ERROR, "drawing-failed"),
         };
         Problem::new(status, slug, e.to_string(), e.field_errors())
     }

@@ -256,6 +256,9 @@ pub(super) struct HingeMonitor<'a> {
     uses: Vec<HingeUse>,
     lift_off: (f64, f64),
     angle: (f64, f64),
+    /// This sample's least resting normal reaction (N) and stability measure (rad); NaN
+    /// where there is none (the series write them as null).
+    sample: (f64, f64),
 }
 
 impl<'a> HingeMonitor<'a> {
@@ -280,7 +283,15 @@ impl<'a> HingeMonitor<'a> {
             uses,
             lift_off: (f64::INFINITY, 0.0),
             angle: (f64::INFINITY, 0.0),
+            sample: (f64::NAN, f64::NAN),
         }
+    }
+
+    /// This sample's least resting normal reaction (N) and force-angle measure (deg), for
+    /// the series; `None` where there is none.
+    pub fn sample(&self) -> (Option<f64>, Option<f64>) {
+        let some = |x: f64| x.is_finite().then_some(x);
+        (some(self.sample.0), some(self.sample.1.to_degrees()))
     }
 
     /// The supports' model.
@@ -295,6 +306,7 @@ impl<'a> HingeMonitor<'a> {
         let o = hinges::balance(self.hm, load, &mut self.data);
         self.feasibility.step(&self.hm.program, &o, t, sink);
         let mut finite = true;
+        self.sample = (f64::INFINITY, self.data.stability_rad.unwrap_or(f64::NAN));
         for ((h, r), u) in self
             .hm
             .hinges
@@ -320,6 +332,7 @@ impl<'a> HingeMonitor<'a> {
                 if n < self.lift_off.0 {
                     self.lift_off = (n, t);
                 }
+                self.sample.0 = self.sample.0.min(n);
                 let use_ = if n > 0.0 {
                     tang / (mu * n)
                 } else {

@@ -269,6 +269,15 @@ impl<'a> ForceMonitors<'a> {
         }
     }
 
+    /// This sample's payload hinges and base feet: least resting normal reaction (N) and
+    /// force-angle measure (deg), for the series.
+    pub(crate) fn supports_sample(&self) -> [Option<(Option<f64>, Option<f64>)>; 2] {
+        [
+            self.hinges.as_ref().map(HingeMonitor::sample),
+            self.feet.as_ref().map(HingeMonitor::sample),
+        ]
+    }
+
     /// Solve the forces of this sample and feed the monitors; false if the system was
     /// singular (no finite forces: a non-finite sample).
     #[inline]

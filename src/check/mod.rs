@@ -29,7 +29,10 @@ pub use derivatives::{DerivativesReport, DofDerivatives, LegDerivatives};
 pub use feasible::{AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, StatusCounts};
 pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
 pub use intervals::{Quantity, Violation, ViolationKind};
-pub use report::{CheckReport, LegSummary, Peak, Series, SingularitySummary, StrokeUse, Verdict};
+pub use report::{
+    CheckReport, LegSummary, Peak, Rows, Series, SingularitySummary, StrokeUse, SupportSeries,
+    Verdict,
+};
 
 use intervals::{MonitorInfo, Sink, Tracker};
 use legs::{LegMonitors, LegStats};
@@ -62,6 +65,11 @@ pub struct CheckOptions {
     /// Soft-start length the advice tries (s). Default 5.
     #[serde(default = "default_soft_start")]
     pub soft_start_s: f64,
+    /// Not an API option: false lets a series (kept only for drawing charts, never sent)
+    /// carry the rigorous condition-number bound where the exact value is not needed,
+    /// instead of an exact evaluation at every sample.
+    #[serde(skip, default = "default_true")]
+    pub series_exact_condition: bool,
 }
 
 fn default_soft_start() -> f64 {
@@ -85,6 +93,7 @@ impl Default for CheckOptions {
             tipover: true,
             advice: true,
             soft_start_s: default_soft_start(),
+            series_exact_condition: true,
         }
     }
 }
@@ -192,13 +201,14 @@ pub fn run(
     limits: &RunLimits,
 ) -> Result<CheckReport> {
     let model: &Platform = &machine.platform;
-    let mut series = report::Series::plan(
-        tr,
-        options,
-        limits,
-        model.legs.len(),
-        machine.dynamics.is_some(),
-    )?;
+    let dynamics = machine.dynamics.is_some();
+    let shape = report::SeriesShape {
+        legs: model.legs.len(),
+        forces: dynamics,
+        hinges: dynamics && machine.hinges.is_some(),
+        feet: dynamics && machine.feet.is_some(),
+    };
+    let mut series = report::Series::plan(tr, options, limits, shape)?;
     let mut ws = CheckWorkspace::new(model, options, unit);
     let mut forces = machine
         .dynamics
@@ -226,7 +236,7 @@ pub fn run(
         );
         kinematics::scaled_rows(model, &m, &mut ws.kin);
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
-        let kappa = ws.condition(model, t, wants_series);
+        let kappa = ws.condition(model, t, wants_series && options.series_exact_condition);
         let solved = match forces.as_mut() {
             Some(f) => f.step(model, &m, &ws.kin, t, &mut ws.sink, &mut ws.finite),
             None => false,
@@ -236,7 +246,12 @@ pub fn run(
             let f = forces
                 .as_ref()
                 .map(|f| solved.then_some(f.data.forces.as_slice()));
-            s.push(t, &ws.kin, kappa, f);
+            // A singular force system skipped the supports this sample: none, not the last.
+            let supports = forces
+                .as_ref()
+                .filter(|_| solved)
+                .map_or([None, None], |f| f.supports_sample());
+            s.push(t, &ws.kin, kappa, f, supports);
         }
     }
     // The samples since the last stride, so that done reaches what was announced.

@@ -109,6 +109,46 @@ pub struct Series {
     #[serde(skip_serializing_if = "Rows::is_empty")]
     #[schema(value_type = Vec<Vec<f64>>)]
     pub force_n: Rows,
+    /// Per row, the payload hinges' state, when hinges are described.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hinges: Option<SupportSeries>,
+    /// Per row, the base feet's state, when the platform describes them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_supports: Option<SupportSeries>,
+}
+
+/// Per row, how firmly the supports hold: null where a sample has no such value.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, ToSchema)]
+pub struct SupportSeries {
+    /// Least normal reaction over the resting supports (N): the lift-off margin.
+    pub lift_off_margin_n: Vec<Option<f64>>,
+    /// Force-angle stability measure over their support polygon (deg; <= 0 tips).
+    pub force_angle_deg: Vec<Option<f64>>,
+}
+
+impl SupportSeries {
+    fn with_capacity(rows: usize) -> Self {
+        Self {
+            lift_off_margin_n: Vec::with_capacity(rows),
+            force_angle_deg: Vec::with_capacity(rows),
+        }
+    }
+
+    fn push(&mut self, (lift_off, angle): (Option<f64>, Option<f64>)) {
+        self.lift_off_margin_n.push(lift_off);
+        self.force_angle_deg.push(angle);
+    }
+}
+
+/// The payload hinges' and the feet's (lift-off margin, force angle) of one sample.
+pub(super) type SupportsSample = [Option<(Option<f64>, Option<f64>)>; 2];
+
+/// Which optional columns a series has.
+pub(super) struct SeriesShape {
+    pub legs: usize,
+    pub forces: bool,
+    pub hinges: bool,
+    pub feet: bool,
 }
 
 impl Series {
@@ -117,9 +157,14 @@ impl Series {
         tr: &Trajectory,
         options: &CheckOptions,
         limits: &RunLimits,
-        legs: usize,
-        forces: bool,
+        shape: SeriesShape,
     ) -> Result<Option<Series>> {
+        let SeriesShape {
+            legs,
+            forces,
+            hinges,
+            feet,
+        } = shape;
         let Some(every) = options.series_every else {
             return Ok(None);
         };
@@ -148,6 +193,8 @@ impl Series {
             acceleration_m_s2: Rows::with_capacity(legs, rows),
             condition_number: Vec::with_capacity(rows),
             force_n: Rows::with_capacity(legs, if forces { rows } else { 0 }),
+            hinges: hinges.then(|| SupportSeries::with_capacity(rows)),
+            base_supports: feet.then(|| SupportSeries::with_capacity(rows)),
         }))
     }
 
@@ -156,14 +203,23 @@ impl Series {
     }
 
     /// One row; `forces` is `Some(None)` for a sample of a check with dynamics whose force
-    /// system was singular (an empty row), `None` for a check without dynamics.
+    /// system was singular (an empty row), `None` for a check without dynamics; `supports`
+    /// the payload hinges' and the feet's values of this sample.
     pub(super) fn push(
         &mut self,
         t: f64,
         kin: &KinematicsData,
         kappa: f64,
         forces: Option<Option<&[f64]>>,
+        supports: SupportsSample,
     ) {
+        let none = (None, None);
+        if let Some(h) = &mut self.hinges {
+            h.push(supports[0].unwrap_or(none));
+        }
+        if let Some(f) = &mut self.base_supports {
+            f.push(supports[1].unwrap_or(none));
+        }
         let n = kin.legs.len();
         match forces {
             Some(Some(f)) => self.force_n.push(f.iter().copied()),

@@ -4,6 +4,7 @@
 //! `hinges` the supports, `dynamics` the wrenches). Imports nothing of the crate.
 
 mod body;
+mod chart;
 mod hinge;
 mod leg;
 mod platform;
@@ -13,6 +14,7 @@ mod trajectory;
 mod wrench;
 
 pub use body::BodyDescription;
+pub use chart::ChartKind;
 pub use hinge::{HingeDescription, HingeType, up};
 pub use leg::{
     ActuatorDescription, FrictionDescription, JointDescription, JointKind, LegDescription,

@@ -32,6 +32,19 @@ impl Hydraulic {
         })
     }
 
+    /// The leg's point on the valve chart: (P_L / P_s, |Q| / Q_0), with P_L and Q as in
+    /// `flow_ratio`; the flow ratio is y / sqrt(1 - x) (1 on the parabola y = sqrt(1 - x)).
+    /// `None` without a no-load flow.
+    pub(crate) fn load_point(&self, force: f64, rate: f64) -> Option<(f64, f64)> {
+        let no_load = self.no_load_flow_m3_s?;
+        let (area, load) = if rate >= 0.0 {
+            (self.bore_m2, force / self.bore_m2)
+        } else {
+            (self.annulus_m2, -force / self.annulus_m2)
+        };
+        Some((load / self.supply_pa, area * rate.abs() / no_load))
+    }
+
     /// The oil flow the leg draws from the supply (m^3/s): A_bore l' extending, -A_annulus l'
     /// retracting.
     #[inline]

@@ -15,7 +15,7 @@ use crate::store::{Record, RecordSummary};
 
 /// What a report ran against: a name, its revision (0 for a preset, absent for a
 /// description sent inline) and the SHA-256 of its canonical description.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, ToSchema)]
 pub struct Source {
     pub name: String,
     #[serde(skip_serializing_if = "Option::is_none")]

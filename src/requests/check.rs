@@ -167,6 +167,40 @@ impl Report {
 
 /// Run a check; `limits.budget` stops it early.
 pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
+    Ok(check_with(req, limits, false)?.report)
+}
+
+/// A check with what its charts are drawn from.
+pub struct Checked {
+    /// The report; with `charts`, its series holds every sample (every k-th of a trajectory
+    /// longer than the series limit) whatever the request asked.
+    pub report: Report,
+    pub machine: crate::machine::Machine,
+    pub trajectory: Trajectory,
+}
+
+impl Checked {
+    /// The six natural frequencies (Hz) at the pose of the lowest one along the trajectory.
+    pub fn natural_hz(&self) -> Option<[f64; 6]> {
+        let nf = self.report.natural_frequency.as_ref()?;
+        let dm = self.machine.dynamics.as_ref()?;
+        let (modal, mut data) = crate::frequencies::Modal::new(&self.machine.platform, dm).ok()?;
+        let tr = &self.trajectory;
+        let i = tr.time_s.iter().position(|&t| t >= nf.time_s).unwrap_or(0);
+        let modes = modal.modes(&tr.q[i], &mut data).ok()?;
+        Some(modes.map(|m| m.frequency_hz))
+    }
+}
+
+/// The series stride that keeps every sample of `tr` the limit allows.
+fn chart_stride(req: &CheckRequest, tr: &Trajectory, limits: &Limits) -> usize {
+    let least = tr.len().div_ceil(limits.max_series_rows.max(1)).max(1);
+    req.options.series_every.unwrap_or(1).max(least)
+}
+
+/// Run a check and keep its machine and trajectory; with `charts` the series the charts
+/// need is kept too.
+pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<Checked> {
     let s = req.options.soft_start_s;
     if !(s.is_finite() && s >= 0.0) {
         return Err(Error::invalid(
@@ -186,7 +220,14 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
         workers: limits.workers.clone(),
     };
     let unit = req.trajectory.angle_unit;
-    let report = check::run(&machine, &tr, &req.options, unit, &run)?;
+    let mut options = req.options.clone();
+    if charts {
+        options.series_every = Some(chart_stride(req, &tr, limits));
+        // No chart draws the condition number: unless the caller asked for the series too,
+        // the per-sample exact evaluation (an SVD) is skipped.
+        options.series_exact_condition = req.options.series_every.is_some();
+    }
+    let report = check::run(&machine, &tr, &options, unit, &run)?;
     let advice = (report.verdict == Verdict::Fail && req.options.advice)
         .then(|| advice::advise(&machine, &tr, &report, &req.options, unit, &run))
         .transpose()?;
@@ -207,14 +248,48 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
         out.warnings.extend(warning);
     }
     out.trajectory_sha256 = super::description_sha256(&req.trajectory);
-    Ok(out)
+    Ok(Checked {
+        report: out,
+        machine,
+        trajectory: tr,
+    })
+}
+
+impl CheckRequest {
+    /// The same request naming the registered revisions `sources` found when it ran, so
+    /// that running it again checks against those revisions, not the latest ones.
+    pub fn pinned(mut self, sources: &Sources) -> Self {
+        let pin = |name: &str, rev: Option<i64>| match rev {
+            Some(r) if r > 0 => format!("{}@{r}", super::split_revision(name).0),
+            _ => name.to_string(),
+        };
+        if let PlatformRef::Preset(n) = &self.platform {
+            self.platform = PlatformRef::Preset(pin(n, sources.platform.revision));
+        }
+        if let (Some(PayloadRef::Preset(n)), Some(src)) = (&self.dynamics.payload, &sources.payload)
+        {
+            self.dynamics.payload = Some(PayloadRef::Preset(pin(n, src.revision)));
+        }
+        self
+    }
 }
 
 /// The check, and its record when the request or the server asks for one (`record_all`).
 pub fn check_and_record(req: &CheckRequest, limits: &Limits, record_all: bool) -> Result<Report> {
     let mut report = check(req, limits)?;
+    record(req, &mut report, limits, record_all)?;
+    Ok(report)
+}
+
+/// Write the record of `report` when the request or the server asks for one.
+pub fn record(
+    req: &CheckRequest,
+    report: &mut Report,
+    limits: &Limits,
+    record_all: bool,
+) -> Result<()> {
     if !(req.record || record_all) {
-        return Ok(report);
+        return Ok(());
     }
     let Some(services) = &limits.catalog.services else {
         return Err(Error::invalid(
@@ -222,9 +297,9 @@ pub fn check_and_record(req: &CheckRequest, limits: &Limits, record_all: bool) -
             "no database to record into: start the service (or the CLI) with --database",
         ));
     };
-    let written = services.record(record_of(req, &report, limits, None))?;
+    let written = services.record(record_of(req, report, limits, None))?;
     report.record_id = Some(written.id);
-    Ok(report)
+    Ok(())
 }
 
 /// The record of a finished check (id and time set by the store unless given).

@@ -54,6 +54,12 @@ pub struct FileCheckOptions {
     /// Gravity (m/s^2). Default 9.80665.
     #[serde(default)]
     pub gravity_m_s2: Option<f64>,
+    /// Answer with this chart as SVG instead of the report (any body, not only a file).
+    #[serde(default)]
+    pub chart: Option<crate::description::ChartKind>,
+    /// Answer with the report and every chart the check has (JSON; any body).
+    #[serde(default)]
+    pub charts: Option<bool>,
 }
 
 impl FileCheckOptions {

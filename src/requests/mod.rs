@@ -33,7 +33,8 @@ use crate::trajectory::TrajectoryLimits;
 pub use crate::advice::{Advice, SoftStartAdvice};
 pub use catalog::{Catalog, Services, Source, description_sha256, split_revision};
 pub use check::{
-    CheckRequest, NaturalFrequencySummary, Report, check, check_and_record, record_of,
+    CheckRequest, Checked, NaturalFrequencySummary, Report, check, check_and_record, check_with,
+    record, record_of,
 };
 pub use datasheet::{
     EnvelopeRequest, EnvelopeResponse, FrequenciesRequest, FrequenciesResponse, PoseModes,
@@ -346,7 +347,7 @@ fn machine(
 }
 
 /// What a call ran against: the platform and the payload.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Sources {
     pub platform: Source,
     #[serde(skip_serializing_if = "Option::is_none")]

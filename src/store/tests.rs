@@ -13,7 +13,12 @@ async fn sqlite() -> (Store, tempdir::Dir) {
 /// A fresh PostgreSQL database, or None with the reason printed.
 pub(crate) async fn postgres() -> Option<Store> {
     let Ok(base) = std::env::var("HEXGUARD_TEST_POSTGRES") else {
-        eprintln!("skipped on PostgreSQL: set HEXGUARD_TEST_POSTGRES=postgres://... to run it");
+        // Straight to the terminal: the test harness would hide an eprintln! of a passing test.
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED on PostgreSQL: set HEXGUARD_TEST_POSTGRES=postgres://... to run it"
+        );
         return None;
     };
     let admin = Store::open(&base, 1)
