@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
+use axum::http::HeaderValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hexguard::api::{self, ServiceConfig};
@@ -162,6 +163,11 @@ struct ServeArgs {
     #[arg(long, env = "HEXGUARD_MAX_JOBS", default_value_t = 64,
           value_parser = count_in(1, 100_000))]
     max_jobs: usize,
+    /// An origin whose browser pages may call the API (CORS), `https://host[:port]`;
+    /// repeat it for several (default: none).
+    #[arg(long = "allowed-origin", env = "HEXGUARD_ALLOWED_ORIGINS", value_delimiter = ',',
+          value_parser = api::parse_origin)]
+    allowed_origins: Vec<HeaderValue>,
     #[command(flatten)]
     limits: LimitArgs,
 }
@@ -363,6 +369,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         insecure_no_auth: args.insecure_no_auth,
         job_timeout: Duration::from_secs_f64(args.job_timeout_s),
         max_jobs: args.max_jobs,
+        allowed_origins: args.allowed_origins.clone(),
     };
     let rt = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,

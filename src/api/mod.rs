@@ -22,6 +22,10 @@ use axum::http::{HeaderValue, StatusCode};
 use axum::middleware::Next;
 use axum::response::Response;
 use tower::limit::GlobalConcurrencyLimitLayer;
+use tower_http::compression::CompressionLayer;
+use tower_http::compression::predicate::{NotForContentType, Predicate, SizeAbove};
+use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::decompression::RequestDecompressionLayer;
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
@@ -73,6 +77,9 @@ pub struct ServiceConfig {
     pub job_timeout: Duration,
     /// Jobs queued or running at once, service-wide; more are answered 429.
     pub max_jobs: usize,
+    /// Origins (`https://console.site:8443`) whose browser pages may call the API (CORS);
+    /// empty: none, the default.
+    pub allowed_origins: Vec<HeaderValue>,
 }
 
 impl Default for ServiceConfig {
@@ -94,6 +101,7 @@ impl Default for ServiceConfig {
             insecure_no_auth: false,
             job_timeout: Duration::from_secs(3600),
             max_jobs: 64,
+            allowed_origins: Vec::new(),
         }
     }
 }
@@ -174,6 +182,9 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
     let work = work
         .layer(DefaultBodyLimit::disable())
         .layer(RequestBodyLimitLayer::new(config.max_body_bytes))
+        // Outside the body limit, so that the limit counts the bytes a compressed body
+        // expands to (a 1 MB gzip of zeros is still refused past --max-body-bytes).
+        .layer(RequestDecompressionLayer::new())
         .layer(GlobalConcurrencyLimitLayer::new(
             config.max_concurrent_requests,
         ))
@@ -189,7 +200,7 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
         .route("/", axum::routing::get(console::index))
         .route("/console.css", axum::routing::get(console::css))
         .route("/console.js", axum::routing::get(console::js));
-    Router::new()
+    let app = Router::new()
         .merge(work)
         .merge(probes)
         .merge(docs)
@@ -199,7 +210,12 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
             auth::authenticate,
         ))
         .layer(axum::middleware::map_response(problem::normalize))
-        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(CompressionLayer::new().compress_when(compressible()));
+    let app = match cors(&config.allowed_origins) {
+        Some(c) => app.layer(c),
+        None => app,
+    };
+    app.layer(PropagateRequestIdLayer::x_request_id())
         .layer(
             TraceLayer::new_for_http()
                 .make_span_with(|req: &Request<_>| {
@@ -214,6 +230,56 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
         )
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
         .layer(axum::middleware::from_fn(stamp))
+}
+
+/// Answers worth compressing: above 1 KiB, never a server-sent event stream (each event
+/// must reach the caller as it happens) nor gRPC.
+fn compressible() -> impl Predicate {
+    SizeAbove::new(1024)
+        .and(NotForContentType::GRPC)
+        .and(NotForContentType::SSE)
+}
+
+/// The CORS policy for `origins` (none: no CORS headers at all, so no browser page of
+/// another origin may read an answer).
+fn cors(origins: &[HeaderValue]) -> Option<CorsLayer> {
+    use axum::http::{Method, header};
+    if origins.is_empty() {
+        return None;
+    }
+    Some(
+        CorsLayer::new()
+            .allow_origin(AllowOrigin::list(origins.iter().cloned()))
+            .allow_methods([Method::GET, Method::POST, Method::PUT, Method::DELETE])
+            .allow_headers([
+                header::CONTENT_TYPE,
+                header::CONTENT_ENCODING,
+                header::AUTHORIZATION,
+                header::ACCEPT,
+                header::HeaderName::from_static("x-request-id"),
+            ])
+            .expose_headers([
+                header::HeaderName::from_static(body::VERDICT_HEADER),
+                header::HeaderName::from_static("x-request-id"),
+                header::LOCATION,
+                header::RETRY_AFTER,
+            ])
+            .max_age(Duration::from_secs(600)),
+    )
+}
+
+/// An `--allowed-origin`: `scheme://host[:port]` exactly, as a browser sends `Origin`.
+pub fn parse_origin(s: &str) -> Result<HeaderValue, String> {
+    let rest = s
+        .strip_prefix("https://")
+        .or_else(|| s.strip_prefix("http://"))
+        .ok_or_else(|| format!("'{s}' must start with https:// or http://"))?;
+    if rest.is_empty() || rest.contains(['/', '?', '#', '*', ' ']) || s.ends_with(':') {
+        return Err(format!(
+            "'{s}' must be scheme://host[:port] with no path and no wildcard"
+        ));
+    }
+    HeaderValue::from_str(s).map_err(|_| format!("'{s}' is not a valid origin"))
 }
 
 /// Longest request id taken from a caller (characters).

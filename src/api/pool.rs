@@ -292,8 +292,9 @@ fn shutting_down() -> Response {
 }
 
 fn too_large_or_broken(e: &axum::Error) -> Response {
-    let too_large =
-        std::error::Error::source(e).is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
+    // Anywhere in the chain: a decompressed body reports the limit through its decoder.
+    let too_large = std::iter::successors(std::error::Error::source(e), |s| s.source())
+        .any(|s| s.is::<http_body_util::LengthLimitError>());
     if too_large {
         return Problem::new(
             StatusCode::PAYLOAD_TOO_LARGE,
