@@ -163,6 +163,15 @@ struct ServeArgs {
     #[arg(long, env = "HEXGUARD_MAX_JOBS", default_value_t = 64,
           value_parser = count_in(1, 100_000))]
     max_jobs: usize,
+    /// A job whose replica has not renewed its lease for this long (s, 2 to 3600) is taken
+    /// back and run again by any replica.
+    #[arg(long, env = "HEXGUARD_JOB_LEASE_S", default_value_t = 15.0,
+          value_parser = number_in(2.0, 3600.0))]
+    job_lease_s: f64,
+    /// This replica's name in job states and logs (default: the host name; a random
+    /// suffix is added).
+    #[arg(long, env = "HEXGUARD_REPLICA")]
+    replica: Option<String>,
     /// An origin whose browser pages may call the API (CORS), `https://host[:port]`;
     /// repeat it for several (default: none).
     #[arg(long = "allowed-origin", env = "HEXGUARD_ALLOWED_ORIGINS", value_delimiter = ',',
@@ -369,6 +378,8 @@ fn serve(args: ServeArgs) -> ExitCode {
         insecure_no_auth: args.insecure_no_auth,
         job_timeout: Duration::from_secs_f64(args.job_timeout_s),
         max_jobs: args.max_jobs,
+        job_lease: Duration::from_secs_f64(args.job_lease_s),
+        replica: args.replica.clone(),
         allowed_origins: args.allowed_origins.clone(),
     };
     let rt = match tokio::runtime::Runtime::new() {

@@ -130,14 +130,23 @@ impl Services for StoreServices {
 
     fn record(&self, record: Record) -> Result<RecordSummary> {
         let written = self.runtime.block_on(self.store.record(record))?;
-        tracing::info!(
-            record = %written.id,
-            platform = %written.platform,
-            revision = ?written.platform_revision,
-            trajectory_sha256 = %written.trajectory_sha256,
-            verdict = %written.verdict,
-            "check recorded"
-        );
+        log_record(&written);
         Ok(written)
+    }
+}
+
+/// The log line of a recorded check, wherever it was written (a check or a job).
+/// An inline platform has no revision: the field is left out then.
+pub fn log_record(r: &RecordSummary) {
+    let (id, platform, hash, verdict) = (&r.id, &r.platform, &r.trajectory_sha256, &r.verdict);
+    match r.platform_revision {
+        Some(revision) => tracing::info!(
+            record = %id, platform = %platform, platform_revision = revision,
+            trajectory_sha256 = %hash, verdict = %verdict, "check recorded"
+        ),
+        None => tracing::info!(
+            record = %id, platform = %platform, trajectory_sha256 = %hash, verdict = %verdict,
+            "check recorded"
+        ),
     }
 }

@@ -22,7 +22,7 @@ fn every_response_has_a_description() {
     let spec: serde_json::Value =
         serde_json::from_str(&hexguard::api::openapi().to_json().unwrap()).unwrap();
     let paths = spec["paths"].as_object().unwrap();
-    assert_eq!(paths.len(), 20);
+    assert_eq!(paths.len(), 21);
     for (path, item) in paths {
         for (method, op) in item.as_object().unwrap() {
             for (code, res) in op["responses"].as_object().unwrap() {

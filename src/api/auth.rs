@@ -169,7 +169,8 @@ pub async fn authenticate(
         return refuse(StatusCode::FORBIDDEN, "forbidden", &detail);
     }
     let name = name.to_string();
-    tracing::debug!(caller = %name, "authenticated");
+    // The token's name (never the token) on every later line of this request.
+    tracing::Span::current().record("caller", name.as_str());
     CALLER.scope(Some(name), next.run(req)).await
 }
 

@@ -5,9 +5,10 @@
 //!
 //! Policy: jobs use the same CPU workers as synchronous requests, at most half of them at
 //! once (at least one), so a long screening never holds every core; a job's budget is its
-//! own (`--job-timeout-s`, from when it starts). A replica that dies leaves its jobs
-//! `running` with a stopped heartbeat: after `STALE` any replica puts them back in the queue
-//! and they run again (a check has no side effects, so a re-run gives the same report), up
+//! own (`--job-timeout-s`, from when it starts). A claim is a lease in the database,
+//! renewed by a heartbeat every second: a replica that dies leaves its jobs `running` with a
+//! stopped heartbeat; once the lease (`--job-lease-s`, 15 s) has run out any replica puts
+//! them back in the queue and they run again (a check has no side effects, so a re-run gives the same report), up
 //! to `MAX_ATTEMPTS`; then they fail with the reason.
 
 use std::convert::Infallible;
@@ -28,10 +29,11 @@ use super::{AppState, Arrival, ServiceConfig};
 use crate::budget::{Budget, CancelOnDrop, Progress};
 use crate::error::{Error, FieldError};
 use crate::requests::{self, CheckRequest, Limits};
+use crate::site::log_record;
 use crate::store::{Job, JobState, NewJob, Record, RecordFilter, RecordSummary};
 
-/// A running job's heartbeat is this old: its replica is gone.
-const STALE: Duration = Duration::from_secs(15);
+/// A running job's heartbeat is this old: its replica is gone (the default lease).
+pub const LEASE: Duration = Duration::from_secs(15);
 /// Runs of one job before it is given up.
 const MAX_ATTEMPTS: i64 = 3;
 const HEARTBEAT: Duration = Duration::from_secs(1);
@@ -42,7 +44,9 @@ pub struct JobConfig {
     pub timeout: Duration,
     pub max_open: usize,
     pub parallel: usize,
+    /// This process's name in the jobs table: unique among the replicas.
     pub replica: String,
+    pub lease: Duration,
 }
 
 impl JobConfig {
@@ -51,9 +55,20 @@ impl JobConfig {
             timeout: config.job_timeout,
             max_open: config.max_jobs,
             parallel: (cpu_workers / 2).max(1),
-            replica: uuid::Uuid::new_v4().to_string(),
+            replica: replica_name(config.replica.as_deref()),
+            lease: config.job_lease,
         }
     }
+}
+
+/// `NAME-xxxxxxxx`: the configured name (else the host's) and a random suffix, so that two
+/// processes given one name still hold distinct leases.
+fn replica_name(configured: Option<&str>) -> String {
+    let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
+    let base = configured.unwrap_or(host.trim());
+    let base = if base.is_empty() { "hexguard" } else { base };
+    let suffix = uuid::Uuid::new_v4().simple().to_string();
+    format!("{}-{}", crate::error::truncate(base, 48), &suffix[..8])
 }
 
 /// Progress of a running job.
@@ -80,6 +95,9 @@ pub struct JobStatus {
     pub finished_at: Option<String>,
     /// Runs so far (more than one after a replica stopped under it).
     pub attempts: i64,
+    /// The replica running it, or that finished it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replica: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub progress: Option<JobProgress>,
     /// The report, when done.
@@ -119,6 +137,7 @@ impl JobStatus {
             started_at: j.started_at.clone(),
             finished_at: j.finished_at.clone(),
             attempts: j.attempts,
+            replica: j.claimed_by.clone(),
             progress,
             report: parse(&j.result),
             problem: parse(&j.problem),
@@ -192,6 +211,8 @@ pub async fn submit(
                 .insert(header::RETRY_AFTER, HeaderValue::from_static("10"));
             return Ok(r);
         };
+        metrics::counter!("hexguard_jobs_submitted_total").increment(1);
+        tracing::info!(job = %job.id, record = job.record, "job accepted");
         let mut r = (StatusCode::ACCEPTED, Json(JobStatus::of(&job))).into_response();
         r.headers_mut().insert(header::LOCATION, location(&job.id));
         Ok::<_, Problem>(r)
@@ -462,11 +483,13 @@ pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
             return;
         };
         let running = Arc::new(tokio::sync::Semaphore::new(state.jobs.parallel));
-        let mut last_sweep = Instant::now() - STALE;
+        let lease = state.jobs.lease;
+        let sweep_every = (lease / 3).min(Duration::from_secs(5));
+        let mut last_sweep = Instant::now() - lease;
         loop {
-            if last_sweep.elapsed() >= Duration::from_secs(5) {
+            if last_sweep.elapsed() >= sweep_every {
                 last_sweep = Instant::now();
-                let stale = SystemTime::now() - STALE;
+                let stale = SystemTime::now() - lease;
                 let before = humantime::format_rfc3339_micros(stale).to_string();
                 if let Ok((requeued, failed)) = s.store.recover(&before, MAX_ATTEMPTS).await
                     && requeued + failed > 0
@@ -494,9 +517,23 @@ pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
     })
 }
 
+/// Run one claimed job to its end (`run_claimed`), every log line of it, on the CPU pool
+/// too, in a span with the job's id, its attempt and who submitted it.
+async fn run_job(state: AppState, job: Job) {
+    use tracing::Instrument;
+    let span = tracing::info_span!(
+        "job",
+        job = %job.id,
+        attempt = job.attempts,
+        replica = %state.jobs.replica,
+        caller = job.requester.as_deref().unwrap_or("-"),
+    );
+    run_claimed(state, job).instrument(span).await;
+}
+
 /// Run one claimed job to its end: done (report, and record in the same transaction),
 /// failed (problem), or stopped when cancelled.
-async fn run_job(state: AppState, job: Job) {
+async fn run_claimed(state: AppState, job: Job) {
     let Some(s) = state.services().cloned() else {
         return;
     };
@@ -518,8 +555,10 @@ async fn run_job(state: AppState, job: Job) {
         ..state.limits().clone()
     };
     let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
+    let span = tracing::Span::current();
     let work = tokio::task::spawn_blocking(move || {
         let _permit = permit;
+        let _span = span.entered();
         let req: CheckRequest = requests::from_json(request.as_bytes(), "")?;
         let report = requests::check(&req, &limits)?;
         let rec = record.then(|| {
@@ -547,13 +586,27 @@ async fn run_job(state: AppState, job: Job) {
     guard.disarm();
     let outcome = match outcome {
         Ok(Ok(v)) => Ok(v),
-        Ok(Err(Error::Cancelled)) => return,
+        Ok(Err(Error::Cancelled)) => {
+            metrics::counter!("hexguard_jobs_finished_total", "state" => "cancelled").increment(1);
+            return;
+        }
         Ok(Err(e)) => Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()),
         Err(_) => Err(r#"{"type":"https://hexguard.dev/problems/internal","title":"Internal Server Error","status":500,"detail":"the computation failed unexpectedly","errors":[]}"#.to_string()),
     };
+    let recorded = match &outcome {
+        Ok((_, Some(r))) => Some(r.summary.clone()),
+        _ => None,
+    };
+    let state_label = if outcome.is_ok() { "done" } else { "failed" };
     match s.store.finish(&job.id, &replica, outcome).await {
-        Ok(true) => tracing::info!(job = %job.id, "job finished"),
-        Ok(false) => tracing::info!(job = %job.id, "job was cancelled"),
-        Err(e) => tracing::error!(job = %job.id, error = %e, "job result not stored"),
+        Ok(true) => {
+            metrics::counter!("hexguard_jobs_finished_total", "state" => state_label).increment(1);
+            tracing::info!(state = state_label, "job finished");
+            if let Some(r) = recorded {
+                log_record(&r);
+            }
+        }
+        Ok(false) => tracing::info!("job was cancelled"),
+        Err(e) => tracing::error!(error = %e, "job result not stored"),
     }
 }

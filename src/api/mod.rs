@@ -8,6 +8,7 @@ mod console;
 mod form;
 mod handlers;
 mod jobs;
+mod metrics;
 mod pool;
 pub mod problem;
 mod registry;
@@ -77,6 +78,11 @@ pub struct ServiceConfig {
     pub job_timeout: Duration,
     /// Jobs queued or running at once, service-wide; more are answered 429.
     pub max_jobs: usize,
+    /// A job claimed by a replica that has not renewed its lease this long is run again.
+    pub job_lease: Duration,
+    /// This replica's name in the jobs table and the log (default: the host name); a random
+    /// suffix is added.
+    pub replica: Option<String>,
     /// Origins (`https://console.site:8443`) whose browser pages may call the API (CORS);
     /// empty: none, the default.
     pub allowed_origins: Vec<HeaderValue>,
@@ -101,6 +107,8 @@ impl Default for ServiceConfig {
             insecure_no_auth: false,
             job_timeout: Duration::from_secs(3600),
             max_jobs: 64,
+            job_lease: jobs::LEASE,
+            replica: None,
             allowed_origins: Vec::new(),
         }
     }
@@ -162,6 +170,7 @@ fn routes(state: AppState) -> (Router, Router, utoipa::openapi::OpenApi) {
     let (probes, api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(handlers::healthz))
         .routes(routes!(handlers::readyz))
+        .routes(routes!(metrics::render))
         .with_state(state)
         .split_for_parts();
     let mut api = api;
@@ -215,7 +224,8 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
         Some(c) => app.layer(c),
         None => app,
     };
-    app.layer(PropagateRequestIdLayer::x_request_id())
+    app.layer(axum::middleware::from_fn(metrics::track))
+        .layer(PropagateRequestIdLayer::x_request_id())
         .layer(
             TraceLayer::new_for_http()
                 .make_span_with(|req: &Request<_>| {
@@ -224,7 +234,7 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
                         .get("x-request-id")
                         .and_then(|v| v.to_str().ok())
                         .unwrap_or("-");
-                    tracing::info_span!("request", method = %req.method(), uri = %crate::error::truncate(&req.uri().to_string(), 256), request_id = %id)
+                    tracing::info_span!("request", method = %req.method(), uri = %crate::error::truncate(&req.uri().to_string(), 256), request_id = %id, caller = tracing::field::Empty)
                 })
                 .on_response(DefaultOnResponse::new().level(Level::INFO)),
         )

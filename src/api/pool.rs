@@ -202,9 +202,11 @@ impl AppState {
     {
         let deadline = self.deadline(arrival);
         self.waiting.fetch_add(1, Ordering::Relaxed);
+        let queued = Instant::now();
         let permit =
             tokio::time::timeout_at(deadline.into(), self.cpu.clone().acquire_owned()).await;
         self.waiting.fetch_sub(1, Ordering::Relaxed);
+        metrics::histogram!("hexguard_cpu_pool_wait_seconds").record(queued.elapsed());
         let permit = match permit {
             Err(_) => return timed_out(),
             Ok(Err(_)) => return shutting_down().into_response(),
@@ -217,7 +219,10 @@ impl AppState {
             catalog: self.catalog(),
             ..self.limits.clone()
         };
+        // The request's span goes with the work, so its log lines carry the request id.
+        let span = tracing::Span::current();
         let task = tokio::task::spawn_blocking(move || {
+            let _span = span.entered();
             // The worker is free only when the work is done (or has stopped), not when an
             // answer left: the pool size bounds the cores in use.
             let _permit = permit;

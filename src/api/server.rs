@@ -51,6 +51,7 @@ pub async fn serve_on(
 ) -> std::io::Result<()> {
     let state = open_state(config, listener.local_addr()?).await?;
     let runner = super::jobs::spawn_runner(state.clone());
+    let upkeep = spawn_metrics_upkeep();
     let service = TowerToHyperService::new(app(state.clone(), config));
     let limit = connection_limit(config);
     if limit < config.max_connections {
@@ -118,6 +119,7 @@ pub async fn serve_on(
     // Jobs still running here go back to the queue for this or another replica to run again
     // (a job that finishes after this is not ours any more: its result is not stored twice).
     runner.abort();
+    upkeep.abort();
     release_jobs(&state).await;
     Ok(())
 }
@@ -143,6 +145,19 @@ async fn open_state(
     let services = crate::site::StoreServices::new(store, tokio::runtime::Handle::current());
     let state = AppState::new(config).with_services(services);
     Ok(state)
+}
+
+/// Drain the metrics' histograms now and then, scraped or not (they would grow otherwise).
+fn spawn_metrics_upkeep() -> tokio::task::JoinHandle<()> {
+    let handle = super::metrics::handle();
+    tokio::spawn(async move {
+        let Some(h) = handle else { return };
+        let mut tick = tokio::time::interval(super::metrics::UPKEEP);
+        loop {
+            tick.tick().await;
+            h.run_upkeep();
+        }
+    })
 }
 
 /// Put this replica's running jobs back in the queue.

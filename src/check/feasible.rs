@@ -39,6 +39,24 @@ pub struct StatusCounts {
 }
 
 impl StatusCounts {
+    /// Every count with its status's name as the API spells it.
+    pub fn by_status(&self) -> [(&'static str, usize); 12] {
+        [
+            ("direct", self.direct),
+            ("least_squares", self.least_squares),
+            ("feasible", self.feasible),
+            ("solved", self.solved),
+            ("almost_solved", self.almost_solved),
+            ("infeasible", self.infeasible),
+            ("almost_infeasible", self.almost_infeasible),
+            ("max_iterations", self.max_iterations),
+            ("max_time", self.max_time),
+            ("numerical_error", self.numerical_error),
+            ("singular", self.singular),
+            ("non_finite", self.non_finite),
+        ]
+    }
+
     /// Count one sample of `status`.
     #[inline]
     pub(crate) fn add(&mut self, status: Status) {

@@ -248,11 +248,55 @@ pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<C
         out.warnings.extend(warning);
     }
     out.trajectory_sha256 = super::description_sha256(&req.trajectory);
+    observe(&out);
     Ok(Checked {
         report: out,
         machine,
         trajectory: tr,
     })
+}
+
+/// A finished check in the log (one line, the verdict as the API spells it) and in the
+/// service's metrics (a no-op where no recorder is installed, as in the CLI).
+fn observe(r: &Report) {
+    tracing::info!(
+        verdict = r.verdict.label(),
+        platform = %r.platform,
+        samples = r.samples,
+        violations = r.violation_count,
+        trajectory_sha256 = %r.trajectory_sha256,
+        "check finished"
+    );
+    metrics::counter!("hexguard_checks_total", "verdict" => r.verdict.label()).increment(1);
+    metrics::counter!("hexguard_check_samples_total").increment(r.samples as u64);
+    let Some(d) = &r.dynamics else { return };
+    let programs = [
+        (
+            "legs",
+            d.feasibility.as_ref().map(|f| (&f.samples, f.solver_calls)),
+        ),
+        (
+            "hinges",
+            d.hinges.as_ref().map(|h| (&h.samples, h.solver_calls)),
+        ),
+        (
+            "feet",
+            d.base_supports
+                .as_ref()
+                .map(|h| (&h.samples, h.solver_calls)),
+        ),
+    ];
+    for (program, summary) in programs {
+        let Some((counts, calls)) = summary else {
+            continue;
+        };
+        metrics::counter!("hexguard_solver_calls_total", "program" => program)
+            .increment(calls as u64);
+        for (status, n) in counts.by_status().into_iter().filter(|s| s.1 > 0) {
+            metrics::counter!("hexguard_force_samples_total", "program" => program, "status" => status)
+                .increment(n as u64);
+        }
+    }
 }
 
 impl CheckRequest {

@@ -25,6 +25,14 @@ pub enum JobState {
 }
 
 impl JobState {
+    pub const ALL: [JobState; 5] = [
+        JobState::Queued,
+        JobState::Running,
+        JobState::Done,
+        JobState::Failed,
+        JobState::Cancelled,
+    ];
+
     fn parse(s: &str) -> JobState {
         match s {
             "queued" => JobState::Queued,
@@ -54,6 +62,8 @@ pub struct Job {
     /// The check request (JSON text).
     pub request: String,
     pub record: bool,
+    /// The replica that runs it (or ran it last).
+    pub claimed_by: Option<String>,
     pub started_at: Option<String>,
     pub finished_at: Option<String>,
     pub done_units: i64,
@@ -73,8 +83,8 @@ pub struct NewJob {
     pub requester: Option<String>,
 }
 
-const COLUMNS: &str = "id, created_at, requester, state, request, record, started_at, \
-    finished_at, done_units, total_units, attempts, result, problem";
+const COLUMNS: &str = "id, created_at, requester, state, request, record, claimed_by, \
+    started_at, finished_at, done_units, total_units, attempts, result, problem";
 
 fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
     let state: String = r.try_get("state")?;
@@ -86,6 +96,7 @@ fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
         state: JobState::parse(&state),
         request: r.try_get("request")?,
         record: record != 0,
+        claimed_by: r.try_get("claimed_by")?,
         started_at: r.try_get("started_at")?,
         finished_at: r.try_get("finished_at")?,
         done_units: r.try_get("done_units")?,
@@ -135,34 +146,35 @@ impl Store {
         row.as_ref().map(job_of).transpose().map_err(storage)
     }
 
-    /// Claim the oldest queued job for `replica` (None when there is none).
+    /// Claim the oldest queued job for `replica` (None when there is none), in one
+    /// statement. On PostgreSQL the candidate row is locked with `FOR UPDATE SKIP LOCKED`, so
+    /// replicas claiming at once take different jobs without waiting on each other; SQLite
+    /// has one writer at a time, so the same statement without the lock clause is atomic.
+    /// The claim is a lease: `heartbeat_at` renewed while it runs (`heartbeat`), taken back
+    /// by `recover` when it stops.
     pub async fn claim(&self, replica: &str) -> Result<Option<Job>> {
-        loop {
-            let id: Option<String> = sqlx::query_scalar(
-                "SELECT id FROM jobs WHERE state = 'queued' ORDER BY created_at, id LIMIT 1",
-            )
-            .fetch_optional(self.pool())
+        let lock = if self.backend == "PostgreSQL" {
+            " FOR UPDATE SKIP LOCKED"
+        } else {
+            ""
+        };
+        let sql = format!(
+            "UPDATE jobs SET state = 'running', claimed_by = $1, heartbeat_at = $2, \
+             started_at = $2, attempts = attempts + 1 WHERE state = 'queued' AND id = \
+             (SELECT id FROM jobs WHERE state = 'queued' ORDER BY created_at, id LIMIT 1{lock}) \
+             RETURNING id"
+        );
+        let mut tx = self.pool().begin().await.map_err(storage)?;
+        let id: Option<String> = sqlx::query_scalar(&sql)
+            .bind(replica)
+            .bind(now())
+            .fetch_optional(&mut *tx)
             .await
             .map_err(storage)?;
-            let Some(id) = id else { return Ok(None) };
-            let t = now();
-            let mut tx = self.pool().begin().await.map_err(storage)?;
-            let claimed = sqlx::query(
-                "UPDATE jobs SET state = 'running', claimed_by = $1, heartbeat_at = $2, \
-                 started_at = $2, attempts = attempts + 1 WHERE id = $3 AND state = 'queued'",
-            )
-            .bind(replica)
-            .bind(&t)
-            .bind(&id)
-            .execute(&mut *tx)
-            .await
-            .map_err(storage)?
-            .rows_affected();
-            tx.commit().await.map_err(storage)?;
-            if claimed == 1 {
-                return self.job(&id).await;
-            }
-            // Another replica took it first: look again.
+        tx.commit().await.map_err(storage)?;
+        match id {
+            Some(id) => self.job(&id).await,
+            None => Ok(None),
         }
     }
 
@@ -271,6 +283,23 @@ impl Store {
 }
 
 impl Store {
+    /// How many jobs are in each state (every state, zero included), all replicas together.
+    pub async fn job_counts(&self) -> Result<Vec<(JobState, i64)>> {
+        let rows: Vec<(String, i64)> =
+            sqlx::query_as("SELECT state, COUNT(*) FROM jobs GROUP BY state")
+                .fetch_all(self.pool())
+                .await
+                .map_err(storage)?;
+        Ok(JobState::ALL
+            .iter()
+            .map(|&s| {
+                let name: &str = s.into();
+                let n = rows.iter().find(|(r, _)| r == name).map_or(0, |r| r.1);
+                (s, n)
+            })
+            .collect())
+    }
+
     /// Give the running jobs of `replica` back to the queue (it is shutting down).
     pub async fn release(&self, replica: &str) -> Result<u64> {
         let mut tx = self.pool().begin().await.map_err(storage)?;

@@ -78,6 +78,25 @@ impl Store {
     pub(crate) fn pool(&self) -> &AnyPool {
         &self.pool
     }
+
+    /// Connections of the pool now.
+    pub fn pool_use(&self) -> PoolUse {
+        let size = self.pool.size() as usize;
+        let idle = self.pool.num_idle().min(size);
+        PoolUse {
+            idle,
+            in_use: size - idle,
+            max: self.pool.options().get_max_connections() as usize,
+        }
+    }
+}
+
+/// How the database pool is used (for the metrics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PoolUse {
+    pub idle: usize,
+    pub in_use: usize,
+    pub max: usize,
 }
 
 /// The URL with SQLite's create-if-missing mode, and which backend it names.

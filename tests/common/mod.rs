@@ -103,6 +103,8 @@ pub struct Process {
     pub child: std::process::Child,
     pub base: String,
     pub addr: std::net::SocketAddr,
+    /// Every line the process has written to stdout so far (its JSON log).
+    pub log: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
 }
 
 impl Process {
@@ -136,11 +138,18 @@ impl Process {
             }
         };
         // Keep draining the log so the child never blocks on a full pipe.
-        std::thread::spawn(move || for _ in lines {});
+        let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let keep = log.clone();
+        std::thread::spawn(move || {
+            for line in lines.map_while(Result::ok) {
+                keep.lock().unwrap().push(line);
+            }
+        });
         Process {
             child,
             base: format!("http://{addr}"),
             addr,
+            log,
         }
     }
 
