@@ -53,6 +53,9 @@ enum Command {
     /// Worst condition number, joint angle, force, tip-over margin and natural frequency over
     /// the workspace; exit 0 pass, 1 a limit broken, 2 bad input.
     Scan(cli::datasheet::ScanArgs),
+    /// Probe a running service's /healthz (or /readyz with --ready); exit 0 when healthy,
+    /// 1 otherwise. For container health checks: no curl needed.
+    Healthcheck(cli::healthcheck::HealthcheckArgs),
     /// Print the OpenAPI document.
     Openapi,
 }
@@ -324,6 +327,7 @@ fn main() -> ExitCode {
         Some(Command::Envelope(args)) => cli::datasheet::envelope(&args),
         Some(Command::Frequencies(args)) => cli::datasheet::frequencies(&args),
         Some(Command::Scan(args)) => cli::datasheet::scan(&args),
+        Some(Command::Healthcheck(args)) => cli::healthcheck::run(&args),
         Some(Command::Openapi) => {
             println!("{}", openapi_json());
             ExitCode::SUCCESS

@@ -185,3 +185,31 @@ async fn the_log_follows_a_request_onto_the_pool() {
     assert!(requests.len() >= 2);
     assert!(requests.iter().all(|v| v["span"]["request_id"].is_string()));
 }
+
+/// `hexguard healthcheck` (the container's probe): 0 against a live service, on its
+/// wildcard-style address too; 1 once it has stopped; 2 for a flag it cannot read.
+#[test]
+fn healthcheck_probes_the_service() {
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_hexguard"))
+            .arg("healthcheck")
+            .args(args)
+            .env_remove("HEXGUARD_ADDR")
+            .output()
+            .unwrap()
+    };
+    let mut p = common::Process::start(&[]);
+    let addr = p.addr.to_string();
+    let wildcard = format!("0.0.0.0:{}", p.addr.port());
+    assert_eq!(run(&["--addr", &addr]).status.code(), Some(0));
+    assert_eq!(
+        run(&["--addr", &wildcard, "--ready"]).status.code(),
+        Some(0)
+    );
+    p.child.kill().unwrap();
+    p.child.wait().unwrap();
+    let down = run(&["--addr", &addr]);
+    assert_eq!(down.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&down.stderr).contains("unhealthy: GET /healthz"));
+    assert_eq!(run(&["--timeout-s", "0"]).status.code(), Some(2));
+}

@@ -9,52 +9,7 @@ use serde_json::{Value, json};
 
 mod common;
 
-struct Http {
-    base: String,
-    token: Option<String>,
-}
-
-impl Http {
-    async fn send(
-        &self,
-        method: reqwest::Method,
-        path: &str,
-        body: Option<Value>,
-    ) -> (u16, Value, reqwest::header::HeaderMap) {
-        let mut r = common::client().request(method, format!("{}{path}", self.base));
-        if let Some(t) = &self.token {
-            r = r.bearer_auth(t);
-        }
-        if let Some(b) = body {
-            r = r
-                .header("content-type", "application/json")
-                .body(b.to_string());
-        }
-        let res = r.send().await.unwrap();
-        let (status, headers) = (res.status().as_u16(), res.headers().clone());
-        let text = res.text().await.unwrap();
-        (
-            status,
-            serde_json::from_str(&text).unwrap_or(Value::String(text)),
-            headers,
-        )
-    }
-    async fn get(&self, path: &str) -> (u16, Value) {
-        let (s, v, _) = self.send(reqwest::Method::GET, path, None).await;
-        (s, v)
-    }
-    async fn put(&self, path: &str, body: Value) -> (u16, Value) {
-        let (s, v, _) = self.send(reqwest::Method::PUT, path, Some(body)).await;
-        (s, v)
-    }
-    async fn post(&self, path: &str, body: Value) -> (u16, Value, reqwest::header::HeaderMap) {
-        self.send(reqwest::Method::POST, path, Some(body)).await
-    }
-    async fn delete(&self, path: &str) -> (u16, Value) {
-        let (s, v, _) = self.send(reqwest::Method::DELETE, path, None).await;
-        (s, v)
-    }
-}
+use common::Http;
 
 fn flight_simulator() -> Value {
     let p = hexguard::presets::get("flight-simulator").unwrap();

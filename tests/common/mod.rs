@@ -1,6 +1,8 @@
 //! A real server on an ephemeral loopback port, for the integration tests.
 #![allow(dead_code)]
 
+use serde_json::Value;
+
 use hexguard::api::{self, ServiceConfig};
 use tokio::sync::oneshot;
 
@@ -200,5 +202,53 @@ impl Drop for Process {
     fn drop(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
+    }
+}
+
+/// JSON calls to one base URL, with a bearer token or none.
+pub struct Http {
+    pub base: String,
+    pub token: Option<String>,
+}
+
+impl Http {
+    pub async fn send(
+        &self,
+        method: reqwest::Method,
+        path: &str,
+        body: Option<Value>,
+    ) -> (u16, Value, reqwest::header::HeaderMap) {
+        let mut r = client().request(method, format!("{}{path}", self.base));
+        if let Some(t) = &self.token {
+            r = r.bearer_auth(t);
+        }
+        if let Some(b) = body {
+            r = r
+                .header("content-type", "application/json")
+                .body(b.to_string());
+        }
+        let res = r.send().await.unwrap();
+        let (status, headers) = (res.status().as_u16(), res.headers().clone());
+        let text = res.text().await.unwrap();
+        (
+            status,
+            serde_json::from_str(&text).unwrap_or(Value::String(text)),
+            headers,
+        )
+    }
+    pub async fn get(&self, path: &str) -> (u16, Value) {
+        let (s, v, _) = self.send(reqwest::Method::GET, path, None).await;
+        (s, v)
+    }
+    pub async fn put(&self, path: &str, body: Value) -> (u16, Value) {
+        let (s, v, _) = self.send(reqwest::Method::PUT, path, Some(body)).await;
+        (s, v)
+    }
+    pub async fn post(&self, path: &str, body: Value) -> (u16, Value, reqwest::header::HeaderMap) {
+        self.send(reqwest::Method::POST, path, Some(body)).await
+    }
+    pub async fn delete(&self, path: &str) -> (u16, Value) {
+        let (s, v, _) = self.send(reqwest::Method::DELETE, path, None).await;
+        (s, v)
     }
 }
