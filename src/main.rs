@@ -171,6 +171,9 @@ struct ServeArgs {
     #[arg(long, env = "HEXGUARD_JOB_LEASE_S", default_value_t = 15.0,
           value_parser = number_in(2.0, 3600.0))]
     job_lease_s: f64,
+    /// Record no metrics and answer /metrics with 404.
+    #[arg(long, env = "HEXGUARD_NO_METRICS")]
+    no_metrics: bool,
     /// This replica's name in job states and logs (default: the host name; a random
     /// suffix is added).
     #[arg(long, env = "HEXGUARD_REPLICA")]
@@ -383,6 +386,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         job_timeout: Duration::from_secs_f64(args.job_timeout_s),
         max_jobs: args.max_jobs,
         job_lease: Duration::from_secs_f64(args.job_lease_s),
+        metrics: !args.no_metrics,
         replica: args.replica.clone(),
         allowed_origins: args.allowed_origins.clone(),
     };

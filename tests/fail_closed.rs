@@ -452,14 +452,15 @@ fn sigterm_exits_within_the_grace_period_despite_a_stuck_client() {
 fn cpu_is_idle_soon_after_the_last_503() {
     let p = Process::start(&[
         "--timeout-s",
-        "1",
+        "0.25",
         "--cpu-workers",
         "2",
         "--max-concurrent",
         "8",
     ]);
     // Heavy: 599 001 samples with forces and feasibility on the 6x3 with its payload
-    // (several seconds of work each, against a budget of one).
+    // (0.55 s of work each in a release build on this VM, 0.93 s in the test build, against
+    // a budget of 0.25 s: a budget of 1 s let an idle machine finish two of them).
     let body = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
         "options": {"advice": false, "tipover": false},
         "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,

@@ -3,11 +3,11 @@
 
 mod common;
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use common::*;
 use hexguard::api::ServiceConfig;
-use serde_json::json;
+use serde_json::{Value, json};
 
 #[tokio::test]
 async fn health_platforms_and_request_ids() {
@@ -654,4 +654,50 @@ async fn dynamics_endpoint_and_check_with_payload() {
         404,
         "6x3-top-assembly",
     );
+}
+
+/// A single-pose kinematics call takes the express lane: answered while a long check holds
+/// the only CPU worker, not after it.
+#[tokio::test]
+async fn kinematics_does_not_wait_behind_a_long_check() {
+    let s = common::Server::start(hexguard::api::ServiceConfig {
+        cpu_workers: 1,
+        ..Default::default()
+    })
+    .await;
+    let long = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
+        "options": {"tipover": false},
+        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
+            "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
+    let url = s.url("/v1/check");
+    let check = tokio::spawn(async move {
+        common::client()
+            .post(url)
+            .json(&long)
+            .send()
+            .await
+            .unwrap()
+            .status()
+    });
+    let end = Instant::now() + Duration::from_secs(30);
+    loop {
+        let r: Value = common::client()
+            .get(s.url("/readyz"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if r["cpu_busy"] == 1 {
+            break;
+        }
+        assert!(Instant::now() < end, "the check never took the worker: {r}");
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let pose = r#"{"platform": "flight-simulator", "pose": {"pose": {"heave": 0.1}}}"#;
+    let (st, _, k) = common::post(&s, "/v1/kinematics/inverse", pose).await;
+    assert_eq!(st, 200, "{k}");
+    assert!(!check.is_finished(), "answered while the check still runs");
+    assert_eq!(check.await.unwrap(), 200);
 }

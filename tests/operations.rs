@@ -213,3 +213,20 @@ fn healthcheck_probes_the_service() {
     assert!(String::from_utf8_lossy(&down.stderr).contains("unhealthy: GET /healthz"));
     assert_eq!(run(&["--timeout-s", "0"]).status.code(), Some(2));
 }
+
+/// `--no-metrics`: no page, a 404 that says why.
+#[tokio::test]
+async fn metrics_can_be_turned_off() {
+    let s = common::Server::start(hexguard::api::ServiceConfig {
+        metrics: false,
+        ..Default::default()
+    })
+    .await;
+    let res = common::client()
+        .get(s.url("/metrics"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 404);
+    assert!(res.text().await.unwrap().contains("--no-metrics"));
+}

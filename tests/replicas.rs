@@ -235,10 +235,11 @@ async fn two_replicas_behind_nginx() {
     assert_eq!(ran_on.len(), 2, "both replicas ran jobs: {ran_on:?}");
     eprintln!("jobs per replica: {ran_on:?}");
 
-    // A long job; kill its replica while it runs; the other takes the lease over.
-    let (st, j, _) = front
-        .post("/v1/checks", job_request("site-sim", 599.0, true))
-        .await;
+    // A long job (a failing 599 s check whose advice re-runs it a dozen times: seconds of
+    // work); kill its replica while it runs; the other takes the lease over.
+    let mut long = job_request("site-sim", 599.0, true);
+    long["trajectory"]["analytic"]["heave"]["sinusoids"][0]["amplitude"] = json!(0.8);
+    let (st, j, _) = front.post("/v1/checks", long).await;
     assert_eq!(st, 202, "{j}");
     let long = j["id"].as_str().unwrap().to_string();
     let running = wait_until("the long job runs", Duration::from_secs(30), || async {

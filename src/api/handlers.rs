@@ -307,7 +307,7 @@ pub async fn inverse(
     body: Body,
 ) -> Response {
     state
-        .run_json(arrival.0, headers, body, requests::inverse)
+        .run_json_express(arrival.0, headers, body, requests::inverse)
         .await
 }
 
@@ -330,7 +330,7 @@ pub async fn forward(
     body: Body,
 ) -> Response {
     state
-        .run_json(arrival.0, headers, body, requests::forward)
+        .run_json_express(arrival.0, headers, body, requests::forward)
         .await
 }
 

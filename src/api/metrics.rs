@@ -19,6 +19,7 @@ use metrics::{Unit, describe_counter, describe_gauge, describe_histogram, gauge,
 use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
 
 use super::AppState;
+use super::problem::Problem;
 
 /// Latency buckets (s): from a single-pose call (~0.1 ms) to a long check (tens of s).
 const SECONDS_BUCKETS: [f64; 16] = [
@@ -136,12 +137,19 @@ pub(crate) async fn track(req: Request, next: Next) -> Response {
 #[utoipa::path(get, path = "/metrics", tag = "service",
     responses(
         (status = 200, description = "Prometheus text format 0.0.4", body = String, content_type = "text/plain"),
-        (status = 503, description = "No metrics recorder in this process", body = String, content_type = "text/plain"),
+        (status = 404, description = "Metrics are off (--no-metrics)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "No metrics recorder in this process", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn render(State(state): State<AppState>) -> Response {
+    use axum::http::StatusCode;
+    if !state.metrics {
+        let detail = "metrics are off on this replica (--no-metrics)";
+        return Problem::new(StatusCode::NOT_FOUND, "metrics-off", detail, vec![]).into_response();
+    }
     let Some(h) = handle() else {
-        let msg = "another metrics recorder is installed in this process";
-        return (axum::http::StatusCode::SERVICE_UNAVAILABLE, msg).into_response();
+        let detail = "another metrics recorder is installed in this process";
+        let s = StatusCode::SERVICE_UNAVAILABLE;
+        return Problem::new(s, "metrics-unavailable", detail, vec![]).into_response();
     };
     let load = state.load();
     gauge!("hexguard_cpu_pool_waiting").set(load.waiting as f64);

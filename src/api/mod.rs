@@ -83,6 +83,9 @@ pub struct ServiceConfig {
     /// This replica's name in the jobs table and the log (default: the host name); a random
     /// suffix is added.
     pub replica: Option<String>,
+    /// Serve `/metrics` and record them (the Prometheus recorder of the process); off, the
+    /// counters cost nothing and `/metrics` is a 404.
+    pub metrics: bool,
     /// Origins (`https://console.site:8443`) whose browser pages may call the API (CORS);
     /// empty: none, the default.
     pub allowed_origins: Vec<HeaderValue>,
@@ -108,6 +111,7 @@ impl Default for ServiceConfig {
             job_timeout: Duration::from_secs(3600),
             max_jobs: 64,
             job_lease: jobs::LEASE,
+            metrics: true,
             replica: None,
             allowed_origins: Vec::new(),
         }

@@ -29,6 +29,11 @@ use crate::requests::Limits;
 /// Body budget permits are KiB (a semaphore counts at most 2^32 permits).
 const KIB: usize = 1024;
 
+/// A cheap call (kinematics) whose declared body is at most this big takes the express
+/// lane: a few poses, microseconds each, so it never waits behind long checks for a CPU
+/// worker. 4 KiB holds about forty poses or a small inline platform.
+pub(crate) const EXPRESS_BODY_BYTES: usize = 4 * KIB;
+
 /// Shared state of the handlers.
 #[derive(Clone)]
 pub struct AppState {
@@ -37,6 +42,8 @@ pub struct AppState {
     max_body_bytes: usize,
     cpu: Arc<Semaphore>,
     cpu_workers: usize,
+    /// The express lane's workers (as many as the CPU workers), apart from the pool.
+    express: Arc<Semaphore>,
     /// Requests waiting for a CPU worker.
     waiting: Arc<AtomicUsize>,
     body_kib: Arc<Semaphore>,
@@ -46,6 +53,8 @@ pub struct AppState {
     services: Option<Arc<crate::site::StoreServices>>,
     /// Record every check, not only those that ask.
     pub(crate) record_all: bool,
+    /// `/metrics` served (and the recorder installed).
+    pub(crate) metrics: bool,
     pub(crate) jobs: super::jobs::JobConfig,
 }
 
@@ -74,6 +83,7 @@ impl AppState {
             max_body_bytes: config.max_body_bytes,
             cpu: Arc::new(Semaphore::new(workers)),
             cpu_workers: workers,
+            express: Arc::new(Semaphore::new(workers)),
             waiting: Arc::new(AtomicUsize::new(0)),
             body_kib: Arc::new(Semaphore::new(
                 config.max_buffered_body_bytes.max(config.max_body_bytes) / KIB + 1,
@@ -81,6 +91,7 @@ impl AppState {
             shutting_down: Default::default(),
             services: None,
             record_all: config.record_all,
+            metrics: config.metrics,
             jobs: super::jobs::JobConfig::of(config, workers),
         }
     }
@@ -171,17 +182,57 @@ impl AppState {
         R: DeserializeOwned + 'static,
         T: Serialize + Send + 'static,
     {
+        self.run_json_on(&self.cpu, arrival, headers, body, call)
+            .await
+    }
+
+    /// `run_json` for a cheap call: on the express lane when the declared body is small
+    /// (`EXPRESS_BODY_BYTES`), else on the CPU pool like any other.
+    pub async fn run_json_express<R, T>(
+        &self,
+        arrival: Instant,
+        headers: HeaderMap,
+        body: Body,
+        call: fn(&R, &Limits) -> Result<T>,
+    ) -> Response
+    where
+        R: DeserializeOwned + 'static,
+        T: Serialize + Send + 'static,
+    {
+        let declared = headers
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<usize>().ok());
+        let lane = match declared {
+            Some(n) if n <= EXPRESS_BODY_BYTES => &self.express,
+            _ => &self.cpu,
+        };
+        self.run_json_on(lane, arrival, headers, body, call).await
+    }
+
+    async fn run_json_on<R, T>(
+        &self,
+        lane: &Arc<Semaphore>,
+        arrival: Instant,
+        headers: HeaderMap,
+        body: Body,
+        call: fn(&R, &Limits) -> Result<T>,
+    ) -> Response
+    where
+        R: DeserializeOwned + 'static,
+        T: Serialize + Send + 'static,
+    {
         let (bytes, room) = match self.read_body(arrival, &headers, body).await {
             Ok(b) => b,
             Err(r) => return r,
         };
-        self.run_cpu(arrival, move |limits| {
+        let work = move |limits| {
             let _room = room;
             let req = body::json::<R>(&headers, &bytes)?;
             drop(bytes);
-            Ok(call(&req, &limits)?)
-        })
-        .await
+            json_response(&call(&req, &limits)?)
+        };
+        self.run_on(lane, arrival, work).await
     }
 
     /// Run `f` on the blocking pool, at most `cpu_workers` at once, and answer with its value
@@ -200,11 +251,19 @@ impl AppState {
     where
         F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
     {
+        self.run_on(&self.cpu, arrival, f).await
+    }
+
+    /// Run `f` on the blocking pool holding a permit of `lane` (the CPU pool or the express
+    /// lane) until it has stopped.
+    async fn run_on<F>(&self, lane: &Arc<Semaphore>, arrival: Instant, f: F) -> Response
+    where
+        F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
+    {
         let deadline = self.deadline(arrival);
         self.waiting.fetch_add(1, Ordering::Relaxed);
         let queued = Instant::now();
-        let permit =
-            tokio::time::timeout_at(deadline.into(), self.cpu.clone().acquire_owned()).await;
+        let permit = tokio::time::timeout_at(deadline.into(), lane.clone().acquire_owned()).await;
         self.waiting.fetch_sub(1, Ordering::Relaxed);
         metrics::histogram!("hexguard_cpu_pool_wait_seconds").record(queued.elapsed());
         let permit = match permit {
@@ -229,13 +288,13 @@ impl AppState {
             limits.budget.check().map_err(Problem::from)?;
             f(limits)
         });
-        let out = task.await;
+        let out = task.await.ok();
         guard.disarm();
         match out {
-            Ok(Ok(r)) => r,
-            Ok(Err(p)) => p.into_response(),
-            Err(join) => {
-                tracing::error!(error = %join, "computation panicked");
+            Some(Ok(r)) => r,
+            Some(Err(p)) => p.into_response(),
+            None => {
+                tracing::error!("computation panicked");
                 Problem::new(
                     StatusCode::INTERNAL_SERVER_ERROR,
                     "internal",

@@ -51,7 +51,7 @@ pub async fn serve_on(
 ) -> std::io::Result<()> {
     let state = open_state(config, listener.local_addr()?).await?;
     let runner = super::jobs::spawn_runner(state.clone());
-    let upkeep = spawn_metrics_upkeep();
+    let upkeep = spawn_metrics_upkeep(config.metrics);
     let service = TowerToHyperService::new(app(state.clone(), config));
     let limit = connection_limit(config);
     if limit < config.max_connections {
@@ -148,8 +148,8 @@ async fn open_state(
 }
 
 /// Drain the metrics' histograms now and then, scraped or not (they would grow otherwise).
-fn spawn_metrics_upkeep() -> tokio::task::JoinHandle<()> {
-    let handle = super::metrics::handle();
+fn spawn_metrics_upkeep(on: bool) -> tokio::task::JoinHandle<()> {
+    let handle = if on { super::metrics::handle() } else { None };
     tokio::spawn(async move {
         let Some(h) = handle else { return };
         let mut tick = tokio::time::interval(super::metrics::UPKEEP);
