@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use common::*;
 use hexguard::api::ServiceConfig;
-use serde_json::{Value, json};
+use serde_json::json;
 
 #[tokio::test]
 async fn health_platforms_and_request_ids() {
@@ -680,15 +680,12 @@ async fn kinematics_does_not_wait_behind_a_long_check() {
             .status()
     });
     let end = Instant::now() + Duration::from_secs(30);
+    let h = common::Http {
+        base: s.base.clone(),
+        token: None,
+    };
     loop {
-        let r: Value = common::client()
-            .get(s.url("/readyz"))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let (_, r) = h.get("/readyz").await;
         if r["cpu_busy"] == 1 {
             break;
         }

@@ -149,11 +149,7 @@ impl AppState {
         headers: &HeaderMap,
         body: Body,
     ) -> std::result::Result<(Bytes, OwnedSemaphorePermit), Response> {
-        let declared = headers
-            .get(header::CONTENT_LENGTH)
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.parse::<usize>().ok());
-        let bytes = declared
+        let bytes = declared_length(headers)
             .unwrap_or(self.max_body_bytes)
             .min(self.max_body_bytes);
         let kib = u32::try_from(bytes / KIB + 1).unwrap_or(u32::MAX);
@@ -199,11 +195,7 @@ impl AppState {
         R: DeserializeOwned + 'static,
         T: Serialize + Send + 'static,
     {
-        let declared = headers
-            .get(header::CONTENT_LENGTH)
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.parse::<usize>().ok());
-        let lane = match declared {
+        let lane = match declared_length(&headers) {
             Some(n) if n <= EXPRESS_BODY_BYTES => &self.express,
             _ => &self.cpu,
         };
@@ -332,6 +324,14 @@ pub(crate) fn json_response<T: Serialize>(value: &T) -> std::result::Result<Resp
         axum::http::HeaderValue::from_static("application/json"),
     );
     Ok(res)
+}
+
+/// The body length the caller declared (`Content-Length`), if readable.
+fn declared_length(headers: &HeaderMap) -> Option<usize> {
+    headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse().ok())
 }
 
 fn timed_out() -> Response {
