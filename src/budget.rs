@@ -2,6 +2,7 @@
 //! waits for the answer any more (the HTTP request timed out or its client went away). Every
 //! long loop polls it, so abandoned work stops within a few milliseconds and frees its core.
 
+use std::cell::Cell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -18,7 +19,17 @@ pub struct Budget {
     cancel: Option<Arc<AtomicBool>>,
     /// Where long loops count the work they do, for whoever watches (a progress bar, a job).
     progress: Option<Arc<Progress>>,
+    /// Offer the core to other threads at most every `GIVE_WAY_EVERY` (the service's CPU
+    /// pool; see `give_way`).
+    give_way: bool,
 }
+
+/// How often a computation that gives way offers its core. The kernel does not always
+/// preempt a busy thread when one of higher priority wakes on its core: measured here
+/// (Linux 6.18, preempt=none, 250 Hz, `perf sched`), a SCHED_IDLE check ran on for up to
+/// 2 ms, to its tick, beside a runnable request thread. A yield at a poll point hands the
+/// core over within this interval instead. Cost and effect: docs/performance.md.
+pub const GIVE_WAY_EVERY: Duration = Duration::from_micros(250);
 
 /// Work announced and done, in units the loops choose (samples checked, poses evaluated):
 /// `total` grows as work is announced, so `done / total` is the fraction of what is known.
@@ -51,7 +62,14 @@ impl Budget {
             total_s: total.as_secs_f64(),
             cancel: None,
             progress: None,
+            give_way: false,
         }
+    }
+
+    /// The same budget, its polls also offering the core to other threads now and then.
+    pub(crate) fn giving_way(mut self) -> Self {
+        self.give_way = true;
+        self
     }
 
     /// The same budget, counting its work in `progress`.
@@ -93,13 +111,37 @@ impl Budget {
         {
             return Err(Error::Cancelled);
         }
+        if self.deadline.is_none() && !self.give_way {
+            return Ok(());
+        }
+        let now = Instant::now();
+        if self.give_way {
+            give_way(now);
+        }
         match self.deadline {
-            Some(d) if Instant::now() > d => Err(Error::DeadlineExceeded {
+            Some(d) if now > d => Err(Error::DeadlineExceeded {
                 budget_s: self.total_s,
             }),
             _ => Ok(()),
         }
     }
+}
+
+/// Yield the core (`sched_yield`) if this thread has not for `GIVE_WAY_EVERY`: the
+/// scheduler then runs a waiting thread of higher priority at once, or this one again.
+fn give_way(now: Instant) {
+    thread_local! {
+        static LAST: Cell<Option<Instant>> = const { Cell::new(None) };
+    }
+    LAST.with(|last| match last.get() {
+        Some(t) if now.saturating_duration_since(t) < GIVE_WAY_EVERY => {}
+        _ => {
+            std::thread::yield_now();
+            last.set(Some(now));
+            #[cfg(test)]
+            tests::YIELDS.with(|n| n.set(n.get() + 1));
+        }
+    });
 }
 
 /// Raises its flag when dropped, unless disarmed: held by the future that waits for the
@@ -139,6 +181,35 @@ impl Drop for CancelOnDrop {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    thread_local! {
+        pub(super) static YIELDS: Cell<u64> = const { Cell::new(0) };
+    }
+
+    /// Poll `b` for `span`, and count the yields of this thread meanwhile.
+    fn yields_while_polling(b: &Budget, span: Duration) -> (u64, Duration) {
+        let before = YIELDS.with(Cell::get);
+        let start = Instant::now();
+        while start.elapsed() < span {
+            b.check().unwrap();
+        }
+        (YIELDS.with(Cell::get) - before, start.elapsed())
+    }
+
+    #[test]
+    fn a_giving_way_budget_yields_once_per_interval() {
+        let b = Budget::from(Instant::now(), Duration::from_secs(60)).giving_way();
+        let (n, spent) = yields_while_polling(&b, 4 * GIVE_WAY_EVERY);
+        let most = (spent.as_secs_f64() / GIVE_WAY_EVERY.as_secs_f64()).floor() as u64 + 1;
+        assert!(n >= 2, "{n} yields in {spent:?}");
+        assert!(n <= most, "{n} yields in {spent:?}, at most {most}");
+        for quiet in [
+            Budget::unlimited(),
+            Budget::from(Instant::now(), Duration::from_secs(60)),
+        ] {
+            assert_eq!(yields_while_polling(&quiet, GIVE_WAY_EVERY * 2).0, 0);
+        }
+    }
 
     #[test]
     fn deadline_and_cancel_end_the_budget() {

@@ -126,6 +126,11 @@ struct ServeArgs {
     /// Computations at once (1 to 1024; default: number of cores).
     #[arg(long, env = "HEXGUARD_CPU_WORKERS", value_parser = count_in(1, 1024))]
     cpu_workers: Option<usize>,
+    /// Scheduling of the computations against the threads that read requests and answer
+    /// single poses: a nice increment from 0 (the same) to 19 (the least), or 'idle'
+    /// (Linux SCHED_IDLE: only when nothing else wants the core).
+    #[arg(long, env = "HEXGUARD_CPU_PRIORITY", default_value = "10")]
+    cpu_priority: hexguard::api::cpu_threads::CpuPriority,
     /// Open connections at once (1 to 1000000; fewer if the open-file limit is lower).
     #[arg(long, env = "HEXGUARD_MAX_CONNECTIONS", default_value_t = 1024,
           value_parser = count_in(1, 1_000_000))]
@@ -375,6 +380,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         request_timeout: Duration::from_secs_f64(args.timeout_s),
         max_concurrent_requests: args.max_concurrent,
         cpu_workers: args.cpu_workers.unwrap_or(defaults.cpu_workers),
+        cpu_priority: args.cpu_priority,
         max_connections: args.max_connections,
         header_read_timeout: Duration::from_secs_f64(args.header_timeout_s),
         shutdown_grace: Duration::from_secs_f64(args.shutdown_grace_s),

@@ -184,6 +184,16 @@ fn bad_flags_exit_2() {
             "--timeout-s",
         ),
         (
+            vec!["serve", "--cpu-priority", "20"],
+            None,
+            "--cpu-priority",
+        ),
+        (
+            vec!["serve"],
+            Some(("HEXGUARD_CPU_PRIORITY", "low")),
+            "--cpu-priority",
+        ),
+        (
             vec![
                 "check",
                 "--platform",

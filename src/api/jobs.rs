@@ -546,7 +546,8 @@ async fn run_claimed(state: AppState, job: Job) {
     let limits = Limits {
         budget: Budget::from(Instant::now(), state.jobs.timeout)
             .with_cancel(flag.clone())
-            .with_progress(progress.clone()),
+            .with_progress(progress.clone())
+            .giving_way(),
         workers: crate::workers::Workers::from_pool(state.cpu().clone(), state.cpu_workers()),
         catalog: crate::requests::Catalog {
             requester: job.requester.clone(),
@@ -556,7 +557,7 @@ async fn run_claimed(state: AppState, job: Job) {
     };
     let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
     let span = tracing::Span::current();
-    let work = tokio::task::spawn_blocking(move || {
+    let work = state.cpu_threads().spawn(move || {
         let _permit = permit;
         let _span = span.entered();
         let req: CheckRequest = requests::from_json(request.as_bytes(), "")?;

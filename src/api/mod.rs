@@ -5,6 +5,7 @@
 pub mod auth;
 mod body;
 mod console;
+pub mod cpu_threads;
 mod form;
 mod handlers;
 mod jobs;
@@ -57,6 +58,9 @@ pub struct ServiceConfig {
     pub max_concurrent_requests: usize,
     /// CPU-bound computations at once (default: the number of cores).
     pub cpu_workers: usize,
+    /// How those computations are scheduled against the threads that read requests and
+    /// answer cheap calls (default: nice 10 below them).
+    pub cpu_priority: cpu_threads::CpuPriority,
     /// Open connections at once; more are closed as they arrive.
     pub max_connections: usize,
     /// A connection that has not sent a request's whole header this long after it opened
@@ -100,6 +104,7 @@ impl Default for ServiceConfig {
             request_timeout: Duration::from_secs(30),
             max_concurrent_requests: 64,
             cpu_workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            cpu_priority: cpu_threads::CpuPriority::Nice(10),
             max_connections: 1024,
             header_read_timeout: Duration::from_secs(10),
             shutdown_grace: Duration::from_secs(30),

@@ -20,6 +20,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
+use super::cpu_threads::CpuThreads;
 use super::problem::Problem;
 use super::{ServiceConfig, ShutdownFlag, body};
 use crate::budget::{Budget, CancelOnDrop};
@@ -42,6 +43,8 @@ pub struct AppState {
     max_body_bytes: usize,
     cpu: Arc<Semaphore>,
     cpu_workers: usize,
+    /// The threads the CPU pool's work runs on (lowered in priority).
+    cpu_threads: Arc<CpuThreads>,
     /// The express lane's workers (as many as the CPU workers), apart from the pool.
     express: Arc<Semaphore>,
     /// Requests waiting for a CPU worker.
@@ -83,6 +86,8 @@ impl AppState {
             max_body_bytes: config.max_body_bytes,
             cpu: Arc::new(Semaphore::new(workers)),
             cpu_workers: workers,
+            // A worker's scan may start more threads of its own; jobs share the permits.
+            cpu_threads: Arc::new(CpuThreads::new(workers + 2, config.cpu_priority)),
             express: Arc::new(Semaphore::new(workers)),
             waiting: Arc::new(AtomicUsize::new(0)),
             body_kib: Arc::new(Semaphore::new(
@@ -108,6 +113,10 @@ impl AppState {
 
     pub(crate) fn cpu(&self) -> &Arc<Semaphore> {
         &self.cpu
+    }
+
+    pub(crate) fn cpu_threads(&self) -> &CpuThreads {
+        &self.cpu_threads
     }
 
     pub(crate) fn cpu_workers(&self) -> usize {
@@ -264,22 +273,31 @@ impl AppState {
             Ok(Ok(p)) => p,
         };
         let (guard, flag) = CancelOnDrop::new();
+        let cpu = Arc::ptr_eq(lane, &self.cpu);
+        let budget = Budget::from(arrival, self.timeout).with_cancel(flag);
         let limits = Limits {
-            budget: Budget::from(arrival, self.timeout).with_cancel(flag),
+            // The CPU pool's work gives way to the threads that answer requests.
+            budget: if cpu { budget.giving_way() } else { budget },
             workers: crate::workers::Workers::from_pool(self.cpu.clone(), self.cpu_workers),
             catalog: self.catalog(),
             ..self.limits.clone()
         };
         // The request's span goes with the work, so its log lines carry the request id.
         let span = tracing::Span::current();
-        let task = tokio::task::spawn_blocking(move || {
+        let work = move || {
             let _span = span.entered();
             // The worker is free only when the work is done (or has stopped), not when an
             // answer left: the pool size bounds the cores in use.
             let _permit = permit;
             limits.budget.check().map_err(Problem::from)?;
             f(limits)
-        });
+        };
+        // The CPU pool's work on its lowered threads; the express lane's at normal priority.
+        let task = if cpu {
+            self.cpu_threads.spawn(work)
+        } else {
+            tokio::task::spawn_blocking(work)
+        };
         let out = task.await.ok();
         guard.disarm();
         match out {
