@@ -15,4 +15,6 @@ data:
   HEXGUARD_SHUTDOWN_GRACE_S: "20"
   # CPU workers: the container's CPU limit (the default would be the node's cores).
   HEXGUARD_CPU_WORKERS: "2"
+  # The workers' scheduling below the request threads (nice increment, or idle).
+  HEXGUARD_CPU_PRIORITY: "10"
   RUST_LOG: info
