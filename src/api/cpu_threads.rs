@@ -9,9 +9,7 @@
 //! A thread cannot raise its priority back without privileges, which is why the lowered
 //! threads are a pool apart rather than the main runtime's blocking threads.
 
-use std::sync::Mutex;
-
-use tokio::runtime::{Builder, Handle, Runtime};
+use tokio::runtime::{Builder, Runtime};
 use tokio::task::JoinHandle;
 
 /// How the CPU pool's threads are scheduled against the rest of the service.
@@ -53,8 +51,8 @@ impl std::fmt::Display for CpuPriority {
 
 /// The CPU pool's threads; gone with the service.
 pub struct CpuThreads {
-    runtime: Mutex<Option<Runtime>>,
-    handle: Option<Handle>,
+    /// None when it could not start: the work then runs on the main runtime's blocking pool.
+    runtime: Option<Runtime>,
 }
 
 impl std::fmt::Debug for CpuThreads {
@@ -71,20 +69,10 @@ impl CpuThreads {
             .thread_name("hexguard-cpu")
             .max_blocking_threads(threads.max(1))
             .on_thread_start(move || lower(priority))
-            .build();
-        match runtime {
-            Ok(rt) => Self {
-                handle: Some(rt.handle().clone()),
-                runtime: Mutex::new(Some(rt)),
-            },
-            Err(e) => {
-                tracing::warn!(error = %e, "the CPU pool runs at normal priority");
-                Self {
-                    handle: None,
-                    runtime: Mutex::new(None),
-                }
-            }
-        }
+            .build()
+            .inspect_err(|e| tracing::warn!(error = %e, "the CPU pool runs at normal priority"))
+            .ok();
+        Self { runtime }
     }
 
     /// Run `f` on one of the threads.
@@ -93,8 +81,8 @@ impl CpuThreads {
         F: FnOnce() -> R + Send + 'static,
         R: Send + 'static,
     {
-        match &self.handle {
-            Some(h) => h.spawn_blocking(f),
+        match &self.runtime {
+            Some(rt) => rt.spawn_blocking(f),
             None => tokio::task::spawn_blocking(f),
         }
     }
@@ -104,8 +92,7 @@ impl Drop for CpuThreads {
     /// Dropping a runtime waits for its threads, which an async context must not do: the
     /// threads are let go instead (work still running stops on its cancelled budget).
     fn drop(&mut self) {
-        let rt = self.runtime.lock().map(|mut r| r.take()).unwrap_or(None);
-        if let Some(rt) = rt {
+        if let Some(rt) = self.runtime.take() {
             rt.shutdown_background();
         }
     }

@@ -35,6 +35,15 @@ const KIB: usize = 1024;
 /// worker. 4 KiB holds about forty poses or a small inline platform.
 pub(crate) const EXPRESS_BODY_BYTES: usize = 4 * KIB;
 
+/// Which permits a computation takes, and so where and how it runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Lane {
+    /// The CPU pool: its lowered threads, a budget that gives way.
+    Cpu,
+    /// Small kinematics: the main runtime's blocking threads, normal priority.
+    Express,
+}
+
 /// Shared state of the handlers.
 #[derive(Clone)]
 pub struct AppState {
@@ -187,7 +196,7 @@ impl AppState {
         R: DeserializeOwned + 'static,
         T: Serialize + Send + 'static,
     {
-        self.run_json_on(&self.cpu, arrival, headers, body, call)
+        self.run_json_on(Lane::Cpu, arrival, headers, body, call)
             .await
     }
 
@@ -205,15 +214,15 @@ impl AppState {
         T: Serialize + Send + 'static,
     {
         let lane = match declared_length(&headers) {
-            Some(n) if n <= EXPRESS_BODY_BYTES => &self.express,
-            _ => &self.cpu,
+            Some(n) if n <= EXPRESS_BODY_BYTES => Lane::Express,
+            _ => Lane::Cpu,
         };
         self.run_json_on(lane, arrival, headers, body, call).await
     }
 
     async fn run_json_on<R, T>(
         &self,
-        lane: &Arc<Semaphore>,
+        lane: Lane,
         arrival: Instant,
         headers: HeaderMap,
         body: Body,
@@ -252,19 +261,24 @@ impl AppState {
     where
         F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
     {
-        self.run_on(&self.cpu, arrival, f).await
+        self.run_on(Lane::Cpu, arrival, f).await
     }
 
     /// Run `f` on the blocking pool holding a permit of `lane` (the CPU pool or the express
     /// lane) until it has stopped.
-    async fn run_on<F>(&self, lane: &Arc<Semaphore>, arrival: Instant, f: F) -> Response
+    async fn run_on<F>(&self, lane: Lane, arrival: Instant, f: F) -> Response
     where
         F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
     {
         let deadline = self.deadline(arrival);
         self.waiting.fetch_add(1, Ordering::Relaxed);
         let queued = Instant::now();
-        let permit = tokio::time::timeout_at(deadline.into(), lane.clone().acquire_owned()).await;
+        let permits = match lane {
+            Lane::Cpu => &self.cpu,
+            Lane::Express => &self.express,
+        };
+        let permit =
+            tokio::time::timeout_at(deadline.into(), permits.clone().acquire_owned()).await;
         self.waiting.fetch_sub(1, Ordering::Relaxed);
         metrics::histogram!("hexguard_cpu_pool_wait_seconds").record(queued.elapsed());
         let permit = match permit {
@@ -273,7 +287,7 @@ impl AppState {
             Ok(Ok(p)) => p,
         };
         let (guard, flag) = CancelOnDrop::new();
-        let cpu = Arc::ptr_eq(lane, &self.cpu);
+        let cpu = lane == Lane::Cpu;
         let budget = Budget::from(arrival, self.timeout).with_cancel(flag);
         let limits = Limits {
             // The CPU pool's work gives way to the threads that answer requests.
