@@ -10,6 +10,12 @@ A: six heavy checks (failing, so the advice re-runs each about twenty times) aga
 B: sixteen clients each sending a 600 000-sample JSON body at once: peak threads and RSS.
 C: an open-file limit of 128 and 200 connections that never finish their headers: whether
    /healthz stays reachable, and how long until the service has recovered.
+D: goodput: fifty clients sending 60 001-row JSON checks back to back for 20 s, against
+   --timeout-s 30 and against --timeout-s 2: answers by status, and 200s per second. A short
+   budget must not lower the 200s a second (work that cannot finish is refused when it
+   reaches a worker, not cancelled halfway).
+
+    python3 benches/overload.py target/release/hexguard D    # one scenario
 """
 
 import http.client
@@ -156,7 +162,7 @@ def scenario_c():
     for _ in range(200):
         try:
             s = socket.create_connection(addr, timeout=2)
-            s.sendall(b"POST /v1/check HTTP/1.1\r\nHost: x\r\n")
+            s.sendall(b"POST /v1/check HTTP/1.1\r\nHost: 127.0.0.1\r\n")
             socks.append(s)
         except OSError:
             pass
@@ -175,7 +181,35 @@ def scenario_c():
     p.kill()
 
 
+def scenario_d(duration_s=20.0, clients=50):
+    rows = [[i / 1000.0, 0.0, 0.0, 0.05 * ((i % 4000) / 4000.0), 0.0, 0.0, 0.0]
+            for i in range(60_001)]
+    body = json.dumps({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).encode()
+    del rows
+    for timeout in ("30", "2"):
+        p, addr = start(["--timeout-s", timeout, "--max-concurrent", str(clients + 8)])
+        counts, lock = {}, threading.Lock()
+        end = time.monotonic() + duration_s
+
+        def client():
+            while time.monotonic() < end:
+                try:
+                    status, _ = post(addr, "/v1/check", body, timeout=60)
+                except OSError:
+                    status = "socket error"
+                with lock:
+                    counts[status] = counts.get(status, 0) + 1
+
+        t0 = time.monotonic()
+        parallel(clients, client)
+        spent = time.monotonic() - t0
+        ok = counts.get(200, 0)
+        print(f"D: --timeout-s {timeout}, {clients} clients, {spent:.1f} s: "
+              f"{dict(sorted(counts.items(), key=str))}; {ok / spent:.2f} answers 200 a second")
+        p.kill()
+
+
 if __name__ == "__main__":
-    scenario_a()
-    scenario_b()
-    scenario_c()
+    chosen = sys.argv[2:] or ["A", "B", "C", "D"]
+    for name in chosen:
+        {"A": scenario_a, "B": scenario_b, "C": scenario_c, "D": scenario_d}[name]()

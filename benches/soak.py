@@ -134,6 +134,7 @@ http {{
     location / {{
       proxy_pass http://hexguard; proxy_http_version 1.1;
       proxy_set_header Connection ""; proxy_set_header X-Request-Id $request_id;
+      proxy_set_header Host $host;
       proxy_read_timeout 120s;
     }}
   }}

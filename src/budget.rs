@@ -22,6 +22,60 @@ pub struct Budget {
     /// Offer the core to other threads at most every `GIVE_WAY_EVERY` (the service's CPU
     /// pool; see `give_way`).
     give_way: bool,
+    /// What work has cost lately, to refuse what cannot finish in time before it starts.
+    pace: Option<Arc<Pace>>,
+}
+
+/// A kind of work whose cost grows with its size, as `Pace` learns it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Work {
+    /// Samples of a check without forces (trajectory and kinematic monitors).
+    Samples,
+    /// Samples of a check with forces (inverse dynamics, force distribution, supports).
+    SamplesWithForces,
+}
+
+/// What each kind of work has cost per unit lately (s), learned from the work that
+/// finished: a moving average over large runs only (below `Pace::MIN_UNITS` the fixed cost
+/// of a call dominates and would overstate the rate).
+#[derive(Debug, Default)]
+pub struct Pace {
+    /// f64 bits of the seconds per unit, per `Work`; 0 until learned.
+    per_unit_s: [AtomicU64; 2],
+}
+
+impl Pace {
+    /// Runs smaller than this are neither learned from nor refused.
+    pub const MIN_UNITS: u64 = 10_000;
+    /// Weight of the newest run in the average.
+    const WEIGHT: f64 = 0.3;
+
+    fn slot(&self, work: Work) -> &AtomicU64 {
+        &self.per_unit_s[work as usize]
+    }
+
+    /// The expected time of `units` of `work` (None: not learned yet, or too small to say).
+    pub fn estimate(&self, work: Work, units: u64) -> Option<Duration> {
+        let rate = f64::from_bits(self.slot(work).load(Ordering::Relaxed));
+        (units >= Self::MIN_UNITS && rate > 0.0)
+            .then(|| Duration::from_secs_f64(rate * units as f64))
+    }
+
+    /// `units` of `work` took `spent`.
+    pub fn learn(&self, work: Work, units: u64, spent: Duration) {
+        if units < Self::MIN_UNITS {
+            return;
+        }
+        let x = spent.as_secs_f64() / units as f64;
+        let slot = self.slot(work);
+        let old = f64::from_bits(slot.load(Ordering::Relaxed));
+        let new = if old > 0.0 {
+            old + Self::WEIGHT * (x - old)
+        } else {
+            x
+        };
+        slot.store(new.to_bits(), Ordering::Relaxed);
+    }
 }
 
 /// How often a computation that gives way offers its core. The kernel does not always
@@ -63,6 +117,40 @@ impl Budget {
             cancel: None,
             progress: None,
             give_way: false,
+            pace: None,
+        }
+    }
+
+    /// The same budget, refusing work that `pace` expects to outlast it (`afford`).
+    pub(crate) fn with_pace(mut self, pace: Arc<Pace>) -> Self {
+        self.pace = Some(pace);
+        self
+    }
+
+    /// Ok unless what is left of the budget is shorter than the time `units` of `work`
+    /// are expected to take (`Unaffordable` then: refused before it starts, rather than
+    /// cancelled halfway with its core's time lost).
+    pub fn afford(&self, work: Work, units: u64) -> Result<()> {
+        let (Some(deadline), Some(pace)) = (self.deadline, &self.pace) else {
+            return Ok(());
+        };
+        let Some(needed) = pace.estimate(work, units) else {
+            return Ok(());
+        };
+        let left = deadline.saturating_duration_since(Instant::now());
+        if needed > left {
+            return Err(Error::Unaffordable {
+                needed_s: needed.as_secs_f64(),
+                left_s: left.as_secs_f64(),
+            });
+        }
+        Ok(())
+    }
+
+    /// `units` of `work` took `spent` (for the next `afford`).
+    pub fn learn(&self, work: Work, units: u64, spent: Duration) {
+        if let Some(p) = &self.pace {
+            p.learn(work, units, spent);
         }
     }
 
@@ -209,6 +297,41 @@ mod tests {
         ] {
             assert_eq!(yields_while_polling(&quiet, GIVE_WAY_EVERY * 2).0, 0);
         }
+    }
+
+    #[test]
+    fn work_that_cannot_finish_in_time_is_refused_before_it_starts() {
+        let pace = Arc::new(Pace::default());
+        let b = Budget::from(Instant::now(), Duration::from_secs(1)).with_pace(pace.clone());
+        assert!(
+            b.afford(Work::Samples, 1_000_000).is_ok(),
+            "nothing learned yet"
+        );
+        pace.learn(Work::Samples, 100, Duration::from_secs(100));
+        assert!(
+            b.afford(Work::Samples, 1_000_000).is_ok(),
+            "small runs teach nothing"
+        );
+        // 10 us a sample: 60 000 samples take 0.6 s, 200 000 take 2 s.
+        pace.learn(Work::Samples, 100_000, Duration::from_secs(1));
+        assert!(b.afford(Work::Samples, 60_000).is_ok());
+        assert!(matches!(
+            b.afford(Work::Samples, 200_000),
+            Err(Error::Unaffordable { needed_s, left_s }) if needed_s > 1.9 && left_s <= 1.0
+        ));
+        assert!(
+            b.afford(Work::SamplesWithForces, 200_000).is_ok(),
+            "its own rate"
+        );
+        assert!(
+            b.afford(Work::Samples, 9_999).is_ok(),
+            "too small to refuse"
+        );
+        pace.learn(Work::Samples, 100_000, Duration::from_secs(2));
+        let rate = pace.estimate(Work::Samples, 100_000).unwrap().as_secs_f64();
+        assert!((rate - 1.3).abs() < 1e-9, "moving average: {rate}");
+        let unpaced = Budget::from(Instant::now(), Duration::from_secs(1));
+        assert!(unpaced.afford(Work::Samples, 1 << 40).is_ok());
     }
 
     #[test]

@@ -70,6 +70,14 @@ pub enum Error {
     /// computation was abandoned (HTTP 503 if anyone still listens).
     #[error("the computation was cancelled: nobody waits for its answer any more")]
     Cancelled,
+    /// The work would not finish within what is left of its time budget, as the recent
+    /// pace of such work says: refused before it started (HTTP 503, retry later).
+    #[error(
+        "the service is busy: this work takes about {needed_s:.2} s and {left_s:.2} s of the \
+         request's time budget are left; retry later, or submit a check as a job \
+         (POST /v1/checks)"
+    )]
+    Unaffordable { needed_s: f64, left_s: f64 },
     /// The request conflicts with what is stored (a read-only preset, a finished job; HTTP
     /// 409).
     #[error("conflict: {0}")]
@@ -119,6 +127,7 @@ impl Error {
             }
             Error::DeadlineExceeded { .. }
             | Error::Cancelled
+            | Error::Unaffordable { .. }
             | Error::Storage(_)
             | Error::Drawing(_) => Vec::new(),
         }

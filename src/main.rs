@@ -188,6 +188,12 @@ struct ServeArgs {
     #[arg(long = "allowed-origin", env = "HEXGUARD_ALLOWED_ORIGINS", value_delimiter = ',',
           value_parser = api::parse_origin)]
     allowed_origins: Vec<HeaderValue>,
+    /// A host name this service answers to without tokens, besides localhost and IP
+    /// addresses (requests naming any other `Host` get 421: DNS rebinding); repeat it for
+    /// several.
+    #[arg(long = "allowed-host", env = "HEXGUARD_ALLOWED_HOSTS", value_delimiter = ',',
+          value_parser = api::browser::parse_host)]
+    allowed_hosts: Vec<String>,
     #[command(flatten)]
     limits: LimitArgs,
 }
@@ -395,6 +401,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         metrics: !args.no_metrics,
         replica: args.replica.clone(),
         allowed_origins: args.allowed_origins.clone(),
+        allowed_hosts: args.allowed_hosts.clone(),
     };
     let rt = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,

@@ -17,6 +17,9 @@ use crate::error::Result;
 pub struct Workers {
     /// The service's pool (its permits), or none: a fixed count (the CLI, tests).
     pool: Option<Arc<tokio::sync::Semaphore>>,
+    /// A share of the pool that this computation's class may hold at most (the jobs'
+    /// half): an extra worker takes a permit of it as well as one of the pool.
+    quota: Option<Arc<tokio::sync::Semaphore>>,
     /// Most workers one computation uses, its own included.
     max: usize,
 }
@@ -27,11 +30,12 @@ impl Default for Workers {
     }
 }
 
-/// Extra workers taken from the pool; given back when dropped.
+/// Extra workers taken from the pool (and from the quota); given back when dropped.
 #[derive(Debug)]
 pub struct Share {
     pub count: usize,
     _permits: Option<tokio::sync::OwnedSemaphorePermit>,
+    _quota: Option<tokio::sync::OwnedSemaphorePermit>,
 }
 
 impl Workers {
@@ -39,6 +43,7 @@ impl Workers {
     pub fn fixed(n: usize) -> Self {
         Self {
             pool: None,
+            quota: None,
             max: n.max(1),
         }
     }
@@ -52,8 +57,16 @@ impl Workers {
     pub fn from_pool(pool: Arc<tokio::sync::Semaphore>, max: usize) -> Self {
         Self {
             pool: Some(pool),
+            quota: None,
             max: max.max(1),
         }
+    }
+
+    /// The same, each extra worker also taking a permit of `quota` (whose permits the
+    /// caller's class shares; the caller holds one already for its own worker).
+    pub fn within_quota(mut self, quota: Arc<tokio::sync::Semaphore>) -> Self {
+        self.quota = Some(quota);
+        self
     }
 
     /// The workers available now, for at most `wanted` items: the caller's own and the
@@ -64,19 +77,29 @@ impl Workers {
             return Share {
                 count: want,
                 _permits: None,
+                _quota: None,
             };
         };
         for extra in (1..want).rev() {
+            let quota = match &self.quota {
+                None => None,
+                Some(q) => match q.clone().try_acquire_many_owned(extra as u32) {
+                    Ok(p) => Some(p),
+                    Err(_) => continue,
+                },
+            };
             if let Ok(p) = pool.clone().try_acquire_many_owned(extra as u32) {
                 return Share {
                     count: extra + 1,
                     _permits: Some(p),
+                    _quota: quota,
                 };
             }
         }
         Share {
             count: 1,
             _permits: None,
+            _quota: None,
         }
     }
 }
@@ -171,5 +194,24 @@ mod tests {
         drop(share);
         assert_eq!(pool.available_permits(), 2);
         drop(own);
+    }
+
+    #[test]
+    fn a_quota_bounds_what_a_class_of_work_holds() {
+        // Four workers, the jobs' half of them: a job holding one of each takes one more.
+        let pool = Arc::new(tokio::sync::Semaphore::new(4));
+        let quota = Arc::new(tokio::sync::Semaphore::new(2));
+        let _own = pool.clone().try_acquire_owned().unwrap();
+        let _slot = quota.clone().try_acquire_owned().unwrap();
+        let w = Workers::from_pool(pool.clone(), 8).within_quota(quota.clone());
+        let share = w.take(100);
+        assert_eq!(share.count, 2, "its own and one within the quota");
+        assert_eq!(pool.available_permits(), 2, "two left for requests");
+        assert_eq!(w.take(100).count, 1, "the quota is used up");
+        drop(share);
+        assert_eq!(
+            (pool.available_permits(), quota.available_permits()),
+            (3, 1)
+        );
     }
 }

@@ -385,7 +385,7 @@ async fn slow_and_idle_connections_are_closed() {
     let addr = s.base.trim_start_matches("http://").to_string();
     tokio::task::spawn_blocking(move || {
         let mut half = TcpStream::connect(&addr).unwrap();
-        half.write_all(b"POST /v1/check HTTP/1.1\r\nHost: x\r\n")
+        half.write_all(b"POST /v1/check HTTP/1.1\r\nHost: 127.0.0.1\r\n")
             .unwrap();
         let waited = time_to_close(&mut half, Duration::from_secs(5));
         assert!(
@@ -394,7 +394,7 @@ async fn slow_and_idle_connections_are_closed() {
         );
 
         let mut idle = TcpStream::connect(&addr).unwrap();
-        idle.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+        idle.write_all(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
             .unwrap();
         let waited = time_to_close(&mut idle, Duration::from_secs(5));
         assert!(
@@ -406,14 +406,14 @@ async fn slow_and_idle_connections_are_closed() {
         let quiet: Vec<TcpStream> = (0..3).map(|_| TcpStream::connect(&addr).unwrap()).collect();
         std::thread::sleep(Duration::from_millis(50));
         let mut extra = TcpStream::connect(&addr).unwrap();
-        let _ = extra.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n");
+        let _ = extra.write_all(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
         let waited = time_to_close(&mut extra, Duration::from_secs(5));
         assert!(waited < Duration::from_millis(300), "{waited:?}");
         drop(quiet);
         // Once the quiet ones are gone (or timed out), the service answers again.
         std::thread::sleep(Duration::from_millis(600));
         let mut ok = TcpStream::connect(&addr).unwrap();
-        ok.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        ok.write_all(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
             .unwrap();
         let mut text = String::new();
         ok.read_to_string(&mut text).unwrap();
@@ -430,10 +430,10 @@ fn sigterm_exits_within_the_grace_period_despite_a_stuck_client() {
     let mut p = Process::start(&["--shutdown-grace-s", "1", "--header-timeout-s", "600"]);
     let mut stuck = TcpStream::connect(p.addr).unwrap();
     stuck
-        .write_all(b"POST /v1/check HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{")
+        .write_all(b"POST /v1/check HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 100\r\n\r\n{")
         .unwrap();
     let mut idle = TcpStream::connect(p.addr).unwrap();
-    idle.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+    idle.write_all(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
         .unwrap();
     std::thread::sleep(Duration::from_millis(200));
     let t = Instant::now();

@@ -90,6 +90,7 @@ impl Nginx {
              server {{\n    listen 127.0.0.1:{port};\n    client_max_body_size 80m;\n\
              location / {{\n      proxy_pass http://hexguard;\n      proxy_http_version 1.1;\n\
              proxy_set_header Connection \"\";\n      proxy_set_header X-Request-Id $request_id;\n\
+             proxy_set_header Host $host;\n\
              proxy_read_timeout 120s;\n      proxy_next_upstream error timeout http_502;\n    }}\n  }}\n}}\n",
             d = dir.display()
         );

@@ -147,8 +147,7 @@ pub async fn authenticate(
         .headers()
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "))
-        .map(str::trim);
+        .and_then(bearer);
     let Some(token) = presented else {
         return refuse(
             StatusCode::UNAUTHORIZED,
@@ -174,9 +173,34 @@ pub async fn authenticate(
     CALLER.scope(Some(name), next.run(req)).await
 }
 
+/// The token of an `Authorization: Bearer TOKEN` value; the scheme's name is
+/// case-insensitive (RFC 9110 11.1).
+fn bearer(value: &str) -> Option<&str> {
+    let (scheme, token) = value.trim_start().split_once(' ')?;
+    scheme
+        .eq_ignore_ascii_case("bearer")
+        .then(|| token.trim())
+        .filter(|t| !t.is_empty())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_scheme_is_case_insensitive() {
+        for v in [
+            "Bearer s3cret",
+            "bearer s3cret",
+            "BEARER  s3cret ",
+            " Bearer s3cret",
+        ] {
+            assert_eq!(bearer(v), Some("s3cret"), "{v}");
+        }
+        assert_eq!(bearer("Basic s3cret"), None);
+        assert_eq!(bearer("Bearer "), None);
+        assert_eq!(bearer("Bearers3cret"), None);
+    }
 
     #[test]
     fn scopes_by_route_and_tokens_by_hash() {

@@ -7,7 +7,9 @@ use axum::response::{IntoResponse, Response};
 use serde::de::DeserializeOwned;
 
 use super::problem::Problem;
-use crate::error::Error;
+use crate::description::within_bounds;
+use crate::error::{Error, FieldError};
+use crate::trajectory::TrajectoryLimits;
 
 /// The header that carries a check's verdict, for scripts.
 pub const VERDICT_HEADER: &str = "hexguard-verdict";
@@ -43,19 +45,33 @@ pub fn media_type(headers: &HeaderMap) -> String {
 ///
 /// The fast parse runs without path tracking; only a body that fails is parsed again with
 /// `serde_path_to_error` to name the field.
-pub fn json<T: DeserializeOwned>(headers: &HeaderMap, bytes: &Bytes) -> Result<T, Problem> {
+/// Trajectory rows in the body are bounded by `limits` as they are read: past them the
+/// parse stops at that row and the answer is a 413.
+pub fn json<T: DeserializeOwned>(
+    headers: &HeaderMap,
+    bytes: &Bytes,
+    limits: &TrajectoryLimits,
+) -> Result<T, Problem> {
     let mt = media_type(headers);
     if !(mt == "application/json" || mt.ends_with("+json")) {
         return Err(unsupported(&mt, "application/json"));
     }
-    serde_json::from_slice(bytes).map_err(|_| {
+    let bounds = limits.row_bounds();
+    let (fast, _) = within_bounds(bounds, || serde_json::from_slice(bytes));
+    fast.map_err(|_| {
         let de = &mut serde_json::Deserializer::from_slice(bytes);
-        match serde_path_to_error::deserialize::<_, T>(de) {
+        let (slow, beyond) = within_bounds(bounds, || serde_path_to_error::deserialize::<_, T>(de));
+        match slow {
             Ok(_) => Problem::bad_request("", "the body could not be parsed".into()),
             Err(e) => {
                 let path = e.path().to_string();
                 let path = if path == "." { String::new() } else { path };
-                Problem::bad_request(&path, e.into_inner().to_string())
+                let reason = e.into_inner().to_string();
+                if beyond {
+                    Problem::from(Error::TooLarge(FieldError::new(path, reason)))
+                } else {
+                    Problem::bad_request(&path, reason)
+                }
             }
         }
     })

@@ -2,9 +2,8 @@
 //! The parts are read on the async side (the body is already in memory, within its budget);
 //! what they hold is parsed on the CPU pool.
 
-use axum::body::{Body, Bytes};
-use axum::extract::{FromRequest, Multipart};
-use axum::http::{HeaderMap, Request};
+use axum::body::Bytes;
+use axum::http::{HeaderMap, header};
 
 use super::problem::Problem;
 use crate::requests::{self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef};
@@ -20,24 +19,29 @@ pub struct Form {
 
 const PARTS: &str = "platform, trajectory, payload, options";
 
-/// Split the body into its parts; an unknown or repeated part is a 400.
+/// Split the body into its parts; an unknown or repeated part is a 400. The body is in
+/// memory already, within `--max-body-bytes` (a larger one was a 413 as it was read), so
+/// the parts take no limit of their own.
 pub async fn read(headers: &HeaderMap, bytes: Bytes) -> Result<Form, Problem> {
-    let mut req = Request::new(Body::from(bytes));
-    *req.headers_mut() = headers.clone();
-    let mut mp = Multipart::from_request(req, &())
-        .await
-        .map_err(|e| Problem::bad_request("", e.body_text()))?;
+    let content_type = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("");
+    let boundary = multer::parse_boundary(content_type)
+        .map_err(|e| Problem::bad_request("", format!("not a multipart form: {e}")))?;
+    let body = futures_util::stream::once(async move { Ok::<_, std::convert::Infallible>(bytes) });
+    let mut mp = multer::Multipart::new(body, boundary);
     let mut form = Form::default();
     while let Some(field) = mp
         .next_field()
         .await
-        .map_err(|e| Problem::bad_request("", e.body_text()))?
+        .map_err(|e| Problem::bad_request("", format!("the form cannot be read: {e}")))?
     {
         let name = field.name().unwrap_or("").to_string();
         let data = field
             .bytes()
             .await
-            .map_err(|e| Problem::bad_request(&name, e.body_text()))?;
+            .map_err(|e| Problem::bad_request(&name, format!("the part cannot be read: {e}")))?;
         let slot = match name.as_str() {
             "platform" => &mut form.platform,
             "trajectory" => &mut form.trajectory,

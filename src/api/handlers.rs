@@ -45,6 +45,9 @@ pub enum ReadyStatus {
     Saturated,
     /// Shutdown has begun: requests in flight finish, new ones should go elsewhere.
     ShuttingDown,
+    /// The database would not commit a write now (full, read-only, gone, unreachable):
+    /// records, jobs and registrations would be refused.
+    StorageUnavailable,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -55,19 +58,30 @@ pub struct Readiness {
     pub cpu_busy: usize,
     /// Requests waiting for a CPU worker.
     pub waiting: usize,
+    /// Whether a write would be committed now.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub storage: Option<crate::store::StorageStatus>,
 }
 
 /// Readiness: 200 while the service takes more work; 503 while it is saturated (every CPU
-/// worker busy and requests waiting) or shutting down. Never waits itself.
+/// worker busy and requests waiting), shutting down, or its database would not commit a
+/// write (the last write failed and a probe write of its size fails too). Never waits for
+/// a CPU worker; a storage probe takes at most 2 s.
 #[utoipa::path(get, path = "/readyz", tag = "service",
     responses(
         (status = 200, description = "Ready for more work", body = Readiness),
-        (status = 503, description = "Saturated or shutting down", body = Readiness),
+        (status = 503, description = "Saturated, shutting down, or its storage would not commit a write", body = Readiness),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Response {
+    let storage = match state.services() {
+        Some(s) => Some(s.store.readiness(&state.jobs.replica).await),
+        None => None,
+    };
     let load = state.load();
     let status = if load.shutting_down {
         ReadyStatus::ShuttingDown
+    } else if storage.as_ref().is_some_and(|s| !s.available) {
+        ReadyStatus::StorageUnavailable
     } else if load.busy >= load.cpu_workers && load.waiting > 0 {
         ReadyStatus::Saturated
     } else {
@@ -83,6 +97,7 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
         cpu_workers: load.cpu_workers,
         cpu_busy: load.busy,
         waiting: load.waiting,
+        storage,
     };
     (code, Json(body)).into_response()
 }
@@ -250,7 +265,7 @@ fn check_request(
 ) -> Result<CheckRequest, Problem> {
     let mt = media_type(headers);
     if !body::is_file_type(&mt) {
-        return body::json::<CheckRequest>(headers, bytes);
+        return body::json::<CheckRequest>(headers, bytes, &limits.trajectory);
     }
     let q = Query::<FileCheckOptions>::try_from_uri(uri)
         .map_err(|e| Problem::bad_request("query", e.body_text()))?
@@ -442,7 +457,7 @@ pub async fn envelope(
     state
         .run_response(arrival.0, move |limits| {
             let _room = room;
-            let req = body::json::<EnvelopeRequest>(&headers, &bytes)?;
+            let req = body::json::<EnvelopeRequest>(&headers, &bytes, &limits.trajectory)?;
             let e = requests::envelope(&req, &limits)?;
             let c = chart::for_envelope(&e.platform, &e.envelope, kind, "query.chart")?;
             Ok(body::svg(c.svg))

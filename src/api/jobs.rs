@@ -37,6 +37,10 @@ pub const LEASE: Duration = Duration::from_secs(15);
 /// Runs of one job before it is given up.
 const MAX_ATTEMPTS: i64 = 3;
 const HEARTBEAT: Duration = Duration::from_secs(1);
+/// How often an idle runner asks for a queued job.
+const IDLE_POLL: Duration = Duration::from_millis(200);
+/// How often at most while the storage fails.
+const FAILING_POLL: Duration = Duration::from_secs(5);
 
 /// What the jobs may use.
 #[derive(Debug, Clone)]
@@ -178,38 +182,31 @@ pub async fn submit(
     headers: HeaderMap,
     body: Body,
 ) -> Response {
-    let (bytes, _room) = match state.read_body(arrival.0, &headers, body).await {
+    let (bytes, room) = match state.read_body(arrival.0, &headers, body).await {
         Ok(b) => b,
         Err(r) => return r,
     };
     let run = async {
         let services = services(&state)?;
-        let text = String::from_utf8(bytes.to_vec())
-            .map_err(|_| Problem::bad_request("", "the body is not UTF-8 text".into()))?;
-        let (req, text) = tokio::task::spawn_blocking(move || {
-            super::body::json::<CheckRequest>(&headers, &bytes).map(|r| (r, text))
-        })
-        .await
-        .map_err(|_| Problem::from(Error::Storage("the body could not be read".into())))??;
+        // Read and validated as a synchronous check would be (platform resolved, sizes,
+        // options), on a CPU worker, before anything is stored.
+        let (text, record) = state
+            .compute(arrival.0, move |limits| {
+                let _room = room;
+                let req = super::body::json::<CheckRequest>(&headers, &bytes, &limits.trajectory)?;
+                requests::validate(&req, &limits)?;
+                let text = String::from_utf8(bytes.to_vec())
+                    .map_err(|_| Problem::bad_request("", "the body is not UTF-8 text".into()))?;
+                Ok((text, req.record))
+            })
+            .await?;
         let job = NewJob {
             request: text,
-            record: req.record || state.record_all,
+            record: record || state.record_all,
             requester: super::auth::caller(),
         };
         let Some(job) = services.store.enqueue(job, state.jobs.max_open).await? else {
-            let mut r = Problem::new(
-                StatusCode::TOO_MANY_REQUESTS,
-                "too-many-jobs",
-                format!(
-                    "{} jobs are queued or running already; retry later",
-                    state.jobs.max_open
-                ),
-                vec![],
-            )
-            .into_response();
-            r.headers_mut()
-                .insert(header::RETRY_AFTER, HeaderValue::from_static("10"));
-            return Ok(r);
+            return Ok(too_many_jobs(state.jobs.max_open));
         };
         metrics::counter!("hexguard_jobs_submitted_total").increment(1);
         tracing::info!(job = %job.id, record = job.record, "job accepted");
@@ -218,6 +215,19 @@ pub async fn submit(
         Ok::<_, Problem>(r)
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+fn too_many_jobs(max_open: usize) -> Response {
+    let mut r = Problem::new(
+        StatusCode::TOO_MANY_REQUESTS,
+        "too-many-jobs",
+        format!("{max_open} jobs are queued or running already; retry later"),
+        vec![],
+    )
+    .into_response();
+    r.headers_mut()
+        .insert(header::RETRY_AFTER, HeaderValue::from_static("10"));
+    r
 }
 
 /// What `GET /v1/checks/{id}` finds: a job, or a record.
@@ -476,16 +486,19 @@ pub async fn list(State(state): State<AppState>, Query(f): Query<RecordFilter>) 
 }
 
 /// Start the runner: it claims queued jobs while fewer than `parallel` run here, and puts
-/// jobs of stopped replicas back in the queue.
+/// jobs of stopped replicas back in the queue. A job holds one of the `parallel` slots
+/// from its claim to its end, and every extra worker it borrows takes a slot too: the jobs
+/// of a replica never hold more than `parallel` CPU workers, in any phase.
 pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
     tokio::spawn(async move {
         let Some(s) = state.services().cloned() else {
             return;
         };
-        let running = Arc::new(tokio::sync::Semaphore::new(state.jobs.parallel));
+        let slots = Arc::new(tokio::sync::Semaphore::new(state.jobs.parallel));
         let lease = state.jobs.lease;
         let sweep_every = (lease / 3).min(Duration::from_secs(5));
         let mut last_sweep = Instant::now() - lease;
+        let mut idle = IDLE_POLL;
         loop {
             if last_sweep.elapsed() >= sweep_every {
                 last_sweep = Instant::now();
@@ -497,20 +510,29 @@ pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
                     tracing::warn!(requeued, failed, "jobs of a stopped replica recovered");
                 }
             }
-            let Ok(slot) = running.clone().acquire_owned().await else {
+            let Ok(slot) = slots.clone().acquire_owned().await else {
                 return;
             };
             match s.store.claim(&state.jobs.replica).await {
                 Ok(Some(job)) => {
+                    idle = IDLE_POLL;
                     let st = state.clone();
+                    let quota = slots.clone();
                     tokio::spawn(async move {
-                        run_job(st, job).await;
+                        run_job(st, job, quota).await;
                         drop(slot);
                     });
                 }
-                Ok(None) | Err(_) => {
+                Ok(None) => {
                     drop(slot);
-                    tokio::time::sleep(Duration::from_millis(200)).await;
+                    idle = IDLE_POLL;
+                    tokio::time::sleep(idle).await;
+                }
+                Err(_) => {
+                    // The storage fails: ask it less often until it answers again.
+                    drop(slot);
+                    idle = (idle * 2).min(FAILING_POLL);
+                    tokio::time::sleep(idle).await;
                 }
             }
         }
@@ -519,7 +541,7 @@ pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
 
 /// Run one claimed job to its end (`run_claimed`), every log line of it, on the CPU pool
 /// too, in a span with the job's id, its attempt and who submitted it.
-async fn run_job(state: AppState, job: Job) {
+async fn run_job(state: AppState, job: Job, quota: Arc<tokio::sync::Semaphore>) {
     use tracing::Instrument;
     let span = tracing::info_span!(
         "job",
@@ -528,50 +550,20 @@ async fn run_job(state: AppState, job: Job) {
         replica = %state.jobs.replica,
         caller = job.requester.as_deref().unwrap_or("-"),
     );
-    run_claimed(state, job).instrument(span).await;
+    run_claimed(state, job, quota).instrument(span).await;
 }
 
 /// Run one claimed job to its end: done (report, and record in the same transaction),
-/// failed (problem), or stopped when cancelled.
-async fn run_claimed(state: AppState, job: Job) {
+/// failed (problem), or stopped when cancelled. The lease is renewed from the claim on,
+/// while the job waits for a CPU worker too, so a busy replica keeps its jobs.
+async fn run_claimed(state: AppState, job: Job, quota: Arc<tokio::sync::Semaphore>) {
     let Some(s) = state.services().cloned() else {
         return;
     };
     let replica = state.jobs.replica.clone();
-    let Ok(permit) = state.cpu().clone().acquire_owned().await else {
-        return;
-    };
     let (guard, flag) = CancelOnDrop::new();
     let progress = Arc::new(Progress::default());
-    let limits = Limits {
-        budget: Budget::from(Instant::now(), state.jobs.timeout)
-            .with_cancel(flag.clone())
-            .with_progress(progress.clone())
-            .giving_way(),
-        workers: crate::workers::Workers::from_pool(state.cpu().clone(), state.cpu_workers()),
-        catalog: crate::requests::Catalog {
-            requester: job.requester.clone(),
-            ..state.catalog()
-        },
-        ..state.limits().clone()
-    };
-    let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
-    let span = tracing::Span::current();
-    let work = state.cpu_threads().spawn(move || {
-        let _permit = permit;
-        let _span = span.entered();
-        let req: CheckRequest = requests::from_json(request.as_bytes(), "")?;
-        let report = requests::check(&req, &limits)?;
-        let rec = record.then(|| {
-            let mut r = requests::record_of(&req, &report, &limits, Some(id.clone()));
-            r.summary.id = uuid::Uuid::new_v4().to_string();
-            r.summary.created_at = crate::store::now();
-            r
-        });
-        let mut report = report;
-        report.record_id = rec.as_ref().map(|r| r.summary.id.clone());
-        Ok::<_, Error>((serde_json::to_string(&report).unwrap_or_default(), rec))
-    });
+    let work = compute_job(&state, &job, flag.clone(), progress.clone(), quota);
     tokio::pin!(work);
     let outcome = loop {
         tokio::select! {
@@ -579,6 +571,7 @@ async fn run_claimed(state: AppState, job: Job) {
             _ = tokio::time::sleep(HEARTBEAT) => {
                 let (d, t) = progress.get();
                 if !s.store.heartbeat(&job.id, &replica, d, t).await.unwrap_or(true) {
+                    // Cancelled, or taken back: stop, whether running or still waiting.
                     flag.store(true, std::sync::atomic::Ordering::Relaxed);
                 }
             }
@@ -609,5 +602,63 @@ async fn run_claimed(state: AppState, job: Job) {
         }
         Ok(false) => tracing::info!("job was cancelled"),
         Err(e) => tracing::error!(error = %e, "job result not stored"),
+    }
+}
+
+/// What a job computes: its report as JSON and its record (when asked), once a CPU worker
+/// is free; `Err` of the outer result when the computation panicked. Cancelled (by
+/// `cancel`) while it waits as well as while it runs.
+async fn compute_job(
+    state: &AppState,
+    job: &Job,
+    cancel: Arc<std::sync::atomic::AtomicBool>,
+    progress: Arc<Progress>,
+    quota: Arc<tokio::sync::Semaphore>,
+) -> Result<Result<(String, Option<Record>), Error>, ()> {
+    let permit = tokio::select! {
+        p = state.cpu().clone().acquire_owned() => match p {
+            Ok(p) => p,
+            Err(_) => return Ok(Err(Error::Cancelled)),
+        },
+        _ = cancelled(cancel.clone()) => return Ok(Err(Error::Cancelled)),
+    };
+    let limits = Limits {
+        budget: Budget::from(Instant::now(), state.jobs.timeout)
+            .with_cancel(cancel)
+            .with_progress(progress)
+            .giving_way(),
+        workers: crate::workers::Workers::from_pool(state.cpu().clone(), state.cpu_workers())
+            .within_quota(quota),
+        catalog: crate::requests::Catalog {
+            requester: job.requester.clone(),
+            ..state.catalog()
+        },
+        ..state.limits().clone()
+    };
+    let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
+    let span = tracing::Span::current();
+    let work = state.cpu_threads().spawn(move || {
+        let _permit = permit;
+        let _span = span.entered();
+        let req: CheckRequest =
+            requests::from_json_within(request.as_bytes(), "", &limits.trajectory)?;
+        let report = requests::check(&req, &limits)?;
+        let rec = record.then(|| {
+            let mut r = requests::record_of(&req, &report, &limits, Some(id.clone()));
+            r.summary.id = uuid::Uuid::new_v4().to_string();
+            r.summary.created_at = crate::store::now();
+            r
+        });
+        let mut report = report;
+        report.record_id = rec.as_ref().map(|r| r.summary.id.clone());
+        Ok::<_, Error>((serde_json::to_string(&report).unwrap_or_default(), rec))
+    });
+    work.await.map_err(drop)
+}
+
+/// Resolves once `flag` is raised (polled: the flag is a plain atomic).
+async fn cancelled(flag: Arc<std::sync::atomic::AtomicBool>) {
+    while !flag.load(std::sync::atomic::Ordering::Relaxed) {
+        tokio::time::sleep(Duration::from_millis(100)).await;
     }
 }

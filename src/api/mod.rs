@@ -4,6 +4,7 @@
 
 pub mod auth;
 mod body;
+pub mod browser;
 mod console;
 pub mod cpu_threads;
 mod form;
@@ -93,6 +94,9 @@ pub struct ServiceConfig {
     /// Origins (`https://console.site:8443`) whose browser pages may call the API (CORS);
     /// empty: none, the default.
     pub allowed_origins: Vec<HeaderValue>,
+    /// Host names the service answers to without tokens, besides localhost and IP
+    /// addresses (`browser`): the defence against DNS rebinding.
+    pub allowed_hosts: Vec<String>,
 }
 
 impl Default for ServiceConfig {
@@ -119,6 +123,7 @@ impl Default for ServiceConfig {
             metrics: true,
             replica: None,
             allowed_origins: Vec::new(),
+            allowed_hosts: Vec::new(),
         }
     }
 }
@@ -233,7 +238,13 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
         Some(c) => app.layer(c),
         None => app,
     };
-    app.layer(axum::middleware::from_fn(metrics::track))
+    let policy = std::sync::Arc::new(browser::BrowserPolicy {
+        check_host: config.tokens.is_none(),
+        allowed_hosts: config.allowed_hosts.clone(),
+        allowed_origins: config.allowed_origins.clone(),
+    });
+    app.layer(axum::middleware::from_fn_with_state(policy, browser::guard))
+        .layer(axum::middleware::from_fn(metrics::track))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(
             TraceLayer::new_for_http()
@@ -243,7 +254,8 @@ pub fn app(state: AppState, config: &ServiceConfig) -> Router {
                         .get("x-request-id")
                         .and_then(|v| v.to_str().ok())
                         .unwrap_or("-");
-                    tracing::info_span!("request", method = %req.method(), uri = %crate::error::truncate(&req.uri().to_string(), 256), request_id = %id, caller = tracing::field::Empty)
+                    let uri = loggable_uri(req.uri());
+                    tracing::info_span!("request", method = %req.method(), uri = %crate::error::truncate(&uri, 256), request_id = %id, caller = tracing::field::Empty)
                 })
                 .on_response(DefaultOnResponse::new().level(Level::INFO)),
         )
@@ -315,8 +327,11 @@ pub fn acceptable_request_id(v: &HeaderValue) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || b"._:-".contains(c))
 }
 
-/// The outermost layer: note the arrival time and drop an unacceptable request id.
+/// The outermost layer: note the arrival time, drop an unacceptable request id, and write
+/// the content codings in lower case (they are case-insensitive, RFC 9110 8.4.1; the
+/// decompression layer knows only the lower-case names).
 async fn stamp(mut req: Request, next: Next) -> Response {
+    use axum::http::header::CONTENT_ENCODING;
     req.extensions_mut().insert(Arrival(Instant::now()));
     let bad = req
         .headers()
@@ -325,7 +340,40 @@ async fn stamp(mut req: Request, next: Next) -> Response {
     if bad {
         req.headers_mut().remove("x-request-id");
     }
+    let lowered = req
+        .headers()
+        .get(CONTENT_ENCODING)
+        .filter(|v| v.as_bytes().iter().any(u8::is_ascii_uppercase))
+        .and_then(|v| HeaderValue::from_bytes(&v.as_bytes().to_ascii_lowercase()).ok());
+    if let Some(v) = lowered {
+        req.headers_mut().insert(CONTENT_ENCODING, v);
+    }
     next.run(req).await
+}
+
+/// Query parameters whose values are never written to the log (a secret sent where it
+/// should not be is refused, and not kept either).
+const SECRET_PARAMS: [&str; 6] = ["token", "key", "secret", "password", "auth", "sig"];
+
+/// The URI as the access log writes it: the values of secret-looking query parameters
+/// replaced by `REDACTED`.
+pub(crate) fn loggable_uri(uri: &axum::http::Uri) -> String {
+    let Some(query) = uri.query() else {
+        return uri.to_string();
+    };
+    let redacted: Vec<String> = query
+        .split('&')
+        .map(|pair| {
+            let (name, _) = pair.split_once('=').unwrap_or((pair, ""));
+            let lower = name.to_ascii_lowercase();
+            if SECRET_PARAMS.iter().any(|s| lower.contains(s)) {
+                format!("{name}=REDACTED")
+            } else {
+                pair.to_string()
+            }
+        })
+        .collect();
+    format!("{}?{}", uri.path(), redacted.join("&"))
 }
 
 /// Shared by `AppState` and the server loop: set once shutdown begins.

@@ -23,7 +23,7 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 use super::cpu_threads::CpuThreads;
 use super::problem::Problem;
 use super::{ServiceConfig, ShutdownFlag, body};
-use crate::budget::{Budget, CancelOnDrop};
+use crate::budget::{Budget, CancelOnDrop, Pace};
 use crate::error::Result;
 use crate::requests::Limits;
 
@@ -58,6 +58,9 @@ pub struct AppState {
     express: Arc<Semaphore>,
     /// Requests waiting for a CPU worker.
     waiting: Arc<AtomicUsize>,
+    /// What checks have cost lately: one that cannot finish in what is left of its budget
+    /// is refused when it reaches a worker, not cancelled halfway.
+    pace: Arc<Pace>,
     body_kib: Arc<Semaphore>,
     pub(crate) shutting_down: ShutdownFlag,
     /// The database behind the registry, records and jobs (None: the OpenAPI document's
@@ -99,6 +102,7 @@ impl AppState {
             cpu_threads: Arc::new(CpuThreads::new(workers + 2, config.cpu_priority)),
             express: Arc::new(Semaphore::new(workers)),
             waiting: Arc::new(AtomicUsize::new(0)),
+            pace: Arc::new(Pace::default()),
             body_kib: Arc::new(Semaphore::new(
                 config.max_buffered_body_bytes.max(config.max_body_bytes) / KIB + 1,
             )),
@@ -176,8 +180,8 @@ impl AppState {
             self.body_kib.clone().acquire_many_owned(kib),
         )
         .await
-        .map_err(|_| timed_out())?
-        .map_err(|_| shutting_down())?;
+        .map_err(|_| timed_out().into_response())?
+        .map_err(|_| shutting_down().into_response())?;
         let bytes = axum::body::to_bytes(body, self.max_body_bytes)
             .await
             .map_err(|e| too_large_or_broken(&e))?;
@@ -236,9 +240,9 @@ impl AppState {
             Ok(b) => b,
             Err(r) => return r,
         };
-        let work = move |limits| {
+        let work = move |limits: Limits| {
             let _room = room;
-            let req = body::json::<R>(&headers, &bytes)?;
+            let req = body::json::<R>(&headers, &bytes, &limits.trajectory)?;
             drop(bytes);
             json_response(&call(&req, &limits)?)
         };
@@ -264,31 +268,43 @@ impl AppState {
         self.run_on(Lane::Cpu, arrival, f).await
     }
 
+    /// Run `f` on the CPU pool and give back its value (the problem it ended in, or the
+    /// pool's: a timeout, a shutdown, a panic).
+    pub async fn compute<T, F>(&self, arrival: Instant, f: F) -> std::result::Result<T, Problem>
+    where
+        T: Send + 'static,
+        F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
+    {
+        self.run_value(Lane::Cpu, arrival, f).await
+    }
+
     /// Run `f` on the blocking pool holding a permit of `lane` (the CPU pool or the express
     /// lane) until it has stopped.
     async fn run_on<F>(&self, lane: Lane, arrival: Instant, f: F) -> Response
     where
         F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
     {
-        let deadline = self.deadline(arrival);
-        self.waiting.fetch_add(1, Ordering::Relaxed);
-        let queued = Instant::now();
-        let permits = match lane {
-            Lane::Cpu => &self.cpu,
-            Lane::Express => &self.express,
-        };
-        let permit =
-            tokio::time::timeout_at(deadline.into(), permits.clone().acquire_owned()).await;
-        self.waiting.fetch_sub(1, Ordering::Relaxed);
-        metrics::histogram!("hexguard_cpu_pool_wait_seconds").record(queued.elapsed());
-        let permit = match permit {
-            Err(_) => return timed_out(),
-            Ok(Err(_)) => return shutting_down().into_response(),
-            Ok(Ok(p)) => p,
-        };
+        self.run_value(lane, arrival, f)
+            .await
+            .unwrap_or_else(IntoResponse::into_response)
+    }
+
+    async fn run_value<T, F>(
+        &self,
+        lane: Lane,
+        arrival: Instant,
+        f: F,
+    ) -> std::result::Result<T, Problem>
+    where
+        T: Send + 'static,
+        F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
+    {
+        let permit = self.wait_for_worker(lane, arrival).await?;
         let (guard, flag) = CancelOnDrop::new();
         let cpu = lane == Lane::Cpu;
-        let budget = Budget::from(arrival, self.timeout).with_cancel(flag);
+        let budget = Budget::from(arrival, self.timeout)
+            .with_cancel(flag)
+            .with_pace(self.pace.clone());
         let limits = Limits {
             // The CPU pool's work gives way to the threads that answer requests.
             budget: if cpu { budget.giving_way() } else { budget },
@@ -314,20 +330,57 @@ impl AppState {
         };
         let out = task.await.ok();
         guard.disarm();
-        match out {
-            Some(Ok(r)) => r,
-            Some(Err(p)) => p.into_response(),
-            None => {
-                tracing::error!("computation panicked");
-                Problem::new(
-                    StatusCode::INTERNAL_SERVER_ERROR,
-                    "internal",
-                    "the computation failed unexpectedly",
-                    vec![],
-                )
-                .into_response()
-            }
+        out.unwrap_or_else(|| {
+            tracing::error!("computation panicked");
+            Err(Problem::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "internal",
+                "the computation failed unexpectedly",
+                vec![],
+            ))
+        })
+    }
+
+    /// A permit of `lane`, waited for until the request's deadline at most.
+    async fn wait_for_worker(
+        &self,
+        lane: Lane,
+        arrival: Instant,
+    ) -> std::result::Result<OwnedSemaphorePermit, Problem> {
+        let queued = Instant::now();
+        let permits = match lane {
+            Lane::Cpu => &self.cpu,
+            Lane::Express => &self.express,
+        };
+        let permit = {
+            // Counted out however the wait ends: a permit, the deadline, or this future
+            // dropped (the request's timeout, its client gone).
+            let _waiting = Waiting::enter(&self.waiting);
+            let deadline = self.deadline(arrival);
+            tokio::time::timeout_at(deadline.into(), permits.clone().acquire_owned()).await
+        };
+        metrics::histogram!("hexguard_cpu_pool_wait_seconds").record(queued.elapsed());
+        match permit {
+            Err(_) => Err(timed_out()),
+            Ok(Err(_)) => Err(shutting_down()),
+            Ok(Ok(p)) => Ok(p),
         }
+    }
+}
+
+/// One request counted in `waiting` while this lives.
+struct Waiting<'a>(&'a AtomicUsize);
+
+impl<'a> Waiting<'a> {
+    fn enter(count: &'a AtomicUsize) -> Self {
+        count.fetch_add(1, Ordering::Relaxed);
+        Waiting(count)
+    }
+}
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Relaxed);
     }
 }
 
@@ -366,7 +419,7 @@ fn declared_length(headers: &HeaderMap) -> Option<usize> {
         .and_then(|v| v.parse().ok())
 }
 
-fn timed_out() -> Response {
+fn timed_out() -> Problem {
     Problem::new(
         StatusCode::SERVICE_UNAVAILABLE,
         "timeout",
@@ -374,17 +427,15 @@ fn timed_out() -> Response {
          trajectory or retry later",
         Vec::new(),
     )
-    .into_response()
 }
 
-fn shutting_down() -> Response {
+fn shutting_down() -> Problem {
     Problem::new(
         StatusCode::SERVICE_UNAVAILABLE,
         "shutting-down",
         "the service is shutting down",
         vec![],
     )
-    .into_response()
 }
 
 fn too_large_or_broken(e: &axum::Error) -> Response {

@@ -84,6 +84,7 @@ impl From<Error> for Problem {
             Error::NotFound(_) => (StatusCode::NOT_FOUND, "not-found"),
             Error::DeadlineExceeded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "timeout"),
             Error::Cancelled => (StatusCode::SERVICE_UNAVAILABLE, "cancelled"),
+            Error::Unaffordable { .. } => (StatusCode::SERVICE_UNAVAILABLE, "overloaded"),
             Error::Conflict(_) => (StatusCode::CONFLICT, "conflict"),
             Error::Storage(_) => (StatusCode::SERVICE_UNAVAILABLE, "storage-unavailable"),
             Error::Drawing(_) => (StatusCode::INTERNAL_SERVER_ERROR, "drawing-failed"),
@@ -99,6 +100,16 @@ impl IntoResponse for Problem {
         let mut res = (status, Body::from(body)).into_response();
         res.headers_mut()
             .insert(header::CONTENT_TYPE, HeaderValue::from_static(CONTENT_TYPE));
+        if status == StatusCode::SERVICE_UNAVAILABLE {
+            // Every 503 is passing (busy, stopping, storage): say when to come back.
+            let after = if self.type_uri.ends_with("/storage-unavailable") {
+                "5"
+            } else {
+                "1"
+            };
+            res.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static(after));
+        }
         res
     }
 }

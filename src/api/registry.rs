@@ -96,7 +96,7 @@ async fn json_body<T: serde::de::DeserializeOwned>(
     what: &str,
 ) -> Result<T, Response> {
     let (bytes, _room) = state.read_body(arrival.0, headers, body).await?;
-    super::body::json::<T>(headers, &bytes).map_err(|p| {
+    super::body::json::<T>(headers, &bytes, &state.limits().trajectory).map_err(|p| {
         let _ = what;
         p.into_response()
     })

@@ -21,6 +21,8 @@ const SPARE_FDS: u64 = 32;
 /// Serve until SIGTERM or Ctrl-C, then finish the requests in flight (within the grace
 /// period).
 pub async fn serve(config: ServiceConfig) -> std::io::Result<()> {
+    // Refused before anything is bound or logged as listening.
+    refuse_open_without_tokens(&config, config.addr)?;
     let listener = TcpListener::bind(config.addr).await?;
     tracing::info!(addr = %listener.local_addr()?, "hexguard listening");
     serve_on(listener, &config, shutdown_signal()).await
@@ -130,12 +132,7 @@ async fn open_state(
     config: &ServiceConfig,
     addr: std::net::SocketAddr,
 ) -> std::io::Result<AppState> {
-    if config.tokens.is_none() && !addr.ip().is_loopback() && !config.insecure_no_auth {
-        return Err(std::io::Error::other(format!(
-            "refusing to serve on {addr} without tokens: give --tokens FILE (or \
-             --insecure-no-auth, on a network you trust)"
-        )));
-    }
+    refuse_open_without_tokens(config, addr)?;
     let url = config.database.as_deref().unwrap_or("sqlite::memory:");
     let pool_size = u32::try_from(config.cpu_workers.max(1) * 2 + 2).unwrap_or(u32::MAX);
     let store = crate::store::Store::open(url, pool_size)
@@ -145,6 +142,21 @@ async fn open_state(
     let services = crate::site::StoreServices::new(store, tokio::runtime::Handle::current());
     let state = AppState::new(config).with_services(services);
     Ok(state)
+}
+
+/// A non-loopback address without tokens is refused unless the site said it trusts its
+/// network (`--insecure-no-auth`).
+fn refuse_open_without_tokens(
+    config: &ServiceConfig,
+    addr: std::net::SocketAddr,
+) -> std::io::Result<()> {
+    if config.tokens.is_none() && !addr.ip().is_loopback() && !config.insecure_no_auth {
+        return Err(std::io::Error::other(format!(
+            "refusing to serve on {addr} without tokens: give --tokens FILE (or \
+             --insecure-no-auth, on a network you trust)"
+        )));
+    }
+    Ok(())
 }
 
 /// Drain the metrics' histograms now and then, scraped or not (they would grow otherwise).

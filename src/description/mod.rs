@@ -25,7 +25,7 @@ pub use platform::{
     PivotKind, PlatformDescription, PoseDescription, SymmetricLayout, default_singularity_limit,
 };
 pub use pose::{Dof6, PoseInput};
-pub use rows::{FlatRows, WIDTHS};
+pub use rows::{FlatRows, RowBounds, WIDTHS, within_bounds};
 pub use trajectory::{
     AnalyticTrajectory, AngleUnit, Axes, DerivativeMethod, DerivativeOptions, DofMotion, RampShape,
     Sinusoid, SoftStart, TrajectoryInput, default_bandwidth_hz,

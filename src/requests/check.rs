@@ -8,6 +8,7 @@ use super::{
     DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, Sources, machine_with_sources,
 };
 use crate::advice::{self, Advice};
+use crate::budget::Work;
 use crate::check::{
     self, CheckOptions, CheckReport, DerivativesReport, DynamicsSummary, LegSummary, RunLimits,
     Series, SingularitySummary, Verdict, Violation,
@@ -201,16 +202,17 @@ fn chart_stride(req: &CheckRequest, tr: &Trajectory, limits: &Limits) -> usize {
 /// Run a check and keep its machine and trajectory; with `charts` the series the charts
 /// need is kept too.
 pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<Checked> {
-    let s = req.options.soft_start_s;
-    if !(s.is_finite() && s >= 0.0) {
-        return Err(Error::invalid(
-            "options.soft_start_s",
-            format!("must be a finite number of seconds >= 0, got {s}"),
-        ));
-    }
-    let (machine, sources) =
-        machine_with_sources(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
+    let (machine, sources) = prepare(req, limits)?;
     let model = &machine.platform;
+    // Refused now if the recent pace says it cannot finish in time (a busy service).
+    let samples = req.trajectory.sample_count();
+    let work = if machine.dynamics.is_some() {
+        Work::SamplesWithForces
+    } else {
+        Work::Samples
+    };
+    limits.budget.afford(work, samples)?;
+    let started = std::time::Instant::now();
     let tr =
         Trajectory::from_input_within(&req.trajectory, model, &limits.trajectory, &limits.budget)
             .map_err(|e| e.within("trajectory"))?;
@@ -228,6 +230,7 @@ pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<C
         options.series_exact_condition = req.options.series_every.is_some();
     }
     let report = check::run(&machine, &tr, &options, unit, &run)?;
+    limits.budget.learn(work, samples, started.elapsed());
     let advice = (report.verdict == Verdict::Fail && req.options.advice)
         .then(|| advice::advise(&machine, &tr, &report, &req.options, unit, &run))
         .transpose()?;
@@ -254,6 +257,27 @@ pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<C
         machine,
         trajectory: tr,
     })
+}
+
+/// What can be known of a check without running it: its options, its machine (platform
+/// and payload resolved and validated) and its trajectory's form, sizes and rows. A job is
+/// refused on this before it is accepted, as a synchronous check would be.
+pub fn validate(req: &CheckRequest, limits: &Limits) -> Result<()> {
+    prepare(req, limits)?;
+    crate::trajectory::check_input(&req.trajectory, &limits.trajectory)
+        .map_err(|e| e.within("trajectory"))
+}
+
+/// The options checked and the machine resolved.
+fn prepare(req: &CheckRequest, limits: &Limits) -> Result<(crate::machine::Machine, Sources)> {
+    let s = req.options.soft_start_s;
+    if !(s.is_finite() && s >= 0.0) {
+        return Err(Error::invalid(
+            "options.soft_start_s",
+            format!("must be a finite number of seconds >= 0, got {s}"),
+        ));
+    }
+    machine_with_sources(&req.platform, &req.dynamics, limits, Forces::IfMoving)
 }
 
 /// A finished check in the log (one line, the verdict as the API spells it) and in the

@@ -118,10 +118,14 @@ pub fn file_check(
 ) -> Result<CheckRequest> {
     let mut notes = Vec::new();
     let mut trajectory = match FileKind::sniff(bytes) {
-        FileKind::Json => super::from_json::<TrajectoryInput>(bytes, "trajectory")?,
-        FileKind::JsonRows => {
-            TrajectoryInput::from_rows(super::from_json::<FlatRows>(bytes, "trajectory.rows")?)
+        FileKind::Json => {
+            super::from_json_within::<TrajectoryInput>(bytes, "trajectory", &limits.trajectory)?
         }
+        FileKind::JsonRows => TrajectoryInput::from_rows(super::from_json_within::<FlatRows>(
+            bytes,
+            "trajectory.rows",
+            &limits.trajectory,
+        )?),
         FileKind::Csv => {
             let csv_options = CsvOptions {
                 columns: match &options.columns {

@@ -34,7 +34,7 @@ pub use crate::advice::{Advice, SoftStartAdvice};
 pub use catalog::{Catalog, Services, Source, description_sha256, split_revision};
 pub use check::{
     CheckRequest, Checked, NaturalFrequencySummary, Report, check, check_and_record, check_with,
-    record, record_of,
+    record, record_of, validate,
 };
 pub use datasheet::{
     EnvelopeRequest, EnvelopeResponse, FrequenciesRequest, FrequenciesResponse, PoseModes,
@@ -82,17 +82,40 @@ impl Default for Limits {
 
 /// Parse JSON into `T`; a syntax or type error names its field under `what` (HTTP 400,
 /// CLI exit 2).
+///
+/// The parse runs without tracking its path; only input that fails is parsed again with
+/// `serde_path_to_error` to name the field.
 pub fn from_json<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result<T> {
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let field = if path == "." {
-            what.to_string()
-        } else {
-            crate::error::join_path(what, &path)
-        };
-        Error::malformed(field, e.into_inner().to_string())
+    serde_json::from_slice(bytes).or_else(|_| {
+        let de = &mut serde_json::Deserializer::from_slice(bytes);
+        match serde_path_to_error::deserialize(de) {
+            Ok(v) => Ok(v),
+            Err(e) => {
+                let path = e.path().to_string();
+                let field = if path == "." {
+                    what.to_string()
+                } else {
+                    crate::error::join_path(what, &path)
+                };
+                Err(Error::malformed(field, e.into_inner().to_string()))
+            }
+        }
     })
+}
+
+/// `from_json` of input that may hold trajectory rows: they are bounded by `limits` as
+/// they are read (too large at the first row past them).
+pub fn from_json_within<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+    what: &str,
+    limits: &crate::trajectory::TrajectoryLimits,
+) -> Result<T> {
+    let (out, beyond) =
+        crate::description::within_bounds(limits.row_bounds(), || from_json(bytes, what));
+    match out {
+        Err(Error::Malformed(e)) if beyond => Err(Error::TooLarge(e)),
+        other => other,
+    }
 }
 
 /// Text that is a JSON object, or else a name (a form field, a CLI argument's file).

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use sqlx::Row;
 use utoipa::ToSchema;
 
-use super::records::{Record, insert};
+use super::records::{Record, RecordRow, insert};
 use super::{Store, now, storage};
 use crate::error::Result;
 
@@ -108,32 +108,42 @@ fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
 }
 
 impl Store {
-    /// Accept a job unless `max_open` are already queued or running (None then).
+    /// Accept a job unless `max_open` are already queued or running (None then). The count
+    /// and the insert are one statement, serialised: on SQLite by the write lock that
+    /// `BEGIN IMMEDIATE` takes, on PostgreSQL by a transaction-scoped advisory lock, so that
+    /// submissions at once never pass the limit together.
     pub async fn enqueue(&self, job: NewJob, max_open: usize) -> Result<Option<Job>> {
-        let open: i64 = sqlx::query_scalar(
-            "SELECT COUNT(*) FROM jobs WHERE state = 'queued' OR state = 'running'",
-        )
-        .fetch_one(self.pool())
-        .await
-        .map_err(storage)?;
-        if open >= max_open as i64 {
+        let id = uuid::Uuid::new_v4().to_string();
+        let postgres = self.backend == "PostgreSQL";
+        let inserted = self
+            .write(job.request.len(), async |c| {
+                if postgres {
+                    sqlx::query("SELECT pg_advisory_xact_lock($1)")
+                        .bind(ENQUEUE_LOCK)
+                        .execute(&mut *c)
+                        .await?;
+                }
+                let n = sqlx::query(
+                    "INSERT INTO jobs (id, created_at, requester, state, request, record, \
+                     done_units, total_units, attempts) SELECT $1, $2, $3, 'queued', $4, $5, 0, \
+                     0, 0 WHERE (SELECT COUNT(*) FROM jobs WHERE state = 'queued' OR \
+                     state = 'running') < $6",
+                )
+                .bind(&id)
+                .bind(now())
+                .bind(&job.requester)
+                .bind(&job.request)
+                .bind(i64::from(job.record))
+                .bind(i64::try_from(max_open).unwrap_or(i64::MAX))
+                .execute(&mut *c)
+                .await?
+                .rows_affected();
+                Ok(n == 1)
+            })
+            .await?;
+        if !inserted {
             return Ok(None);
         }
-        let id = uuid::Uuid::new_v4().to_string();
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        sqlx::query(
-            "INSERT INTO jobs (id, created_at, requester, state, request, record, done_units, \
-             total_units, attempts) VALUES ($1, $2, $3, 'queued', $4, $5, 0, 0, 0)",
-        )
-        .bind(&id)
-        .bind(now())
-        .bind(&job.requester)
-        .bind(&job.request)
-        .bind(i64::from(job.record))
-        .execute(&mut *tx)
-        .await
-        .map_err(storage)?;
-        tx.commit().await.map_err(storage)?;
         self.job(&id).await
     }
 
@@ -164,14 +174,15 @@ impl Store {
              (SELECT id FROM jobs WHERE state = 'queued' ORDER BY created_at, id LIMIT 1{lock}) \
              RETURNING id"
         );
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        let id: Option<String> = sqlx::query_scalar(&sql)
-            .bind(replica)
-            .bind(now())
-            .fetch_optional(&mut *tx)
-            .await
-            .map_err(storage)?;
-        tx.commit().await.map_err(storage)?;
+        let id: Option<String> = self
+            .write(0, async |c| {
+                sqlx::query_scalar(&sql)
+                    .bind(replica)
+                    .bind(now())
+                    .fetch_optional(&mut *c)
+                    .await
+            })
+            .await?;
         match id {
             Some(id) => self.job(&id).await,
             None => Ok(None),
@@ -180,21 +191,22 @@ impl Store {
 
     /// Progress of a running job; false when it is no longer ours to run (cancelled).
     pub async fn heartbeat(&self, id: &str, replica: &str, done: u64, total: u64) -> Result<bool> {
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        let n = sqlx::query(
-            "UPDATE jobs SET heartbeat_at = $1, done_units = $2, total_units = $3 \
-             WHERE id = $4 AND claimed_by = $5 AND state = 'running'",
-        )
-        .bind(now())
-        .bind(done as i64)
-        .bind(total as i64)
-        .bind(id)
-        .bind(replica)
-        .execute(&mut *tx)
-        .await
-        .map_err(storage)?
-        .rows_affected();
-        tx.commit().await.map_err(storage)?;
+        let n = self
+            .write(0, async |c| {
+                sqlx::query(
+                    "UPDATE jobs SET heartbeat_at = $1, done_units = $2, total_units = $3 \
+                     WHERE id = $4 AND claimed_by = $5 AND state = 'running'",
+                )
+                .bind(now())
+                .bind(done as i64)
+                .bind(total as i64)
+                .bind(id)
+                .bind(replica)
+                .execute(&mut *c)
+                .await
+                .map(|r| r.rows_affected())
+            })
+            .await?;
         Ok(n == 1)
     }
 
@@ -206,79 +218,83 @@ impl Store {
         replica: &str,
         outcome: std::result::Result<(String, Option<Record>), String>,
     ) -> Result<bool> {
-        let mut tx = self.pool().begin().await.map_err(storage)?;
         let (state, result, problem, record) = match outcome {
             Ok((report, record)) => ("done", Some(report), None, record),
             Err(problem) => ("failed", None, Some(problem), None),
         };
-        let n = sqlx::query(
-            "UPDATE jobs SET state = $1, result = $2, problem = $3, finished_at = $4, \
-             done_units = total_units WHERE id = $5 AND claimed_by = $6 AND state = 'running'",
-        )
-        .bind(state)
-        .bind(result)
-        .bind(problem)
-        .bind(now())
-        .bind(id)
-        .bind(replica)
-        .execute(&mut *tx)
+        let row = record.as_ref().map(RecordRow::of);
+        let bytes = result.as_ref().map_or(0, String::len)
+            + problem.as_ref().map_or(0, String::len)
+            + row.as_ref().map_or(0, RecordRow::bytes);
+        self.write(bytes, async |c| {
+            let n = sqlx::query(
+                "UPDATE jobs SET state = $1, result = $2, problem = $3, finished_at = $4, \
+                 done_units = total_units WHERE id = $5 AND claimed_by = $6 AND \
+                 state = 'running'",
+            )
+            .bind(state)
+            .bind(&result)
+            .bind(&problem)
+            .bind(now())
+            .bind(id)
+            .bind(replica)
+            .execute(&mut *c)
+            .await?
+            .rows_affected();
+            // Not ours any more (cancelled, or taken back): nothing written, no record.
+            if n != 1 {
+                return Ok(false);
+            }
+            if let Some(r) = &row {
+                insert(c, r).await?;
+            }
+            Ok(true)
+        })
         .await
-        .map_err(storage)?
-        .rows_affected();
-        if n != 1 {
-            tx.rollback().await.map_err(storage)?;
-            return Ok(false);
-        }
-        if let Some(r) = record {
-            insert(&mut tx, &r).await.map_err(storage)?;
-        }
-        tx.commit().await.map_err(storage)?;
-        Ok(true)
     }
 
     /// Cancel a queued or running job; its state after (None: no such job).
     pub async fn cancel(&self, id: &str) -> Result<Option<JobState>> {
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        sqlx::query(
-            "UPDATE jobs SET state = 'cancelled', finished_at = $1 WHERE id = $2 AND \
-             (state = 'queued' OR state = 'running')",
-        )
-        .bind(now())
-        .bind(id)
-        .execute(&mut *tx)
-        .await
-        .map_err(storage)?;
-        tx.commit().await.map_err(storage)?;
+        self.write(0, async |c| {
+            sqlx::query(
+                "UPDATE jobs SET state = 'cancelled', finished_at = $1 WHERE id = $2 AND \
+                 (state = 'queued' OR state = 'running')",
+            )
+            .bind(now())
+            .bind(id)
+            .execute(&mut *c)
+            .await
+        })
+        .await?;
         Ok(self.job(id).await?.map(|j| j.state))
     }
 
     /// Running jobs whose heartbeat stopped before `stale_before` (their replica died): back
     /// to the queue to be run again, or failed after `max_attempts`. How many of each.
     pub async fn recover(&self, stale_before: &str, max_attempts: i64) -> Result<(u64, u64)> {
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        let failed = sqlx::query(
-            "UPDATE jobs SET state = 'failed', finished_at = $1, problem = $2 WHERE \
-             state = 'running' AND heartbeat_at < $3 AND attempts >= $4",
-        )
-        .bind(now())
-        .bind(STOPPED_TOO_OFTEN)
-        .bind(stale_before)
-        .bind(max_attempts)
-        .execute(&mut *tx)
+        self.write(0, async |c| {
+            let failed = sqlx::query(
+                "UPDATE jobs SET state = 'failed', finished_at = $1, problem = $2 WHERE \
+                 state = 'running' AND heartbeat_at < $3 AND attempts >= $4",
+            )
+            .bind(now())
+            .bind(STOPPED_TOO_OFTEN)
+            .bind(stale_before)
+            .bind(max_attempts)
+            .execute(&mut *c)
+            .await?
+            .rows_affected();
+            let requeued = sqlx::query(
+                "UPDATE jobs SET state = 'queued', claimed_by = NULL WHERE state = 'running' \
+                 AND heartbeat_at < $1",
+            )
+            .bind(stale_before)
+            .execute(&mut *c)
+            .await?
+            .rows_affected();
+            Ok((requeued, failed))
+        })
         .await
-        .map_err(storage)?
-        .rows_affected();
-        let requeued = sqlx::query(
-            "UPDATE jobs SET state = 'queued', claimed_by = NULL WHERE state = 'running' AND \
-             heartbeat_at < $1",
-        )
-        .bind(stale_before)
-        .execute(&mut *tx)
-        .await
-        .map_err(storage)?
-        .rows_affected();
-        tx.commit().await.map_err(storage)?;
-        Ok((requeued, failed))
     }
 }
 
@@ -302,20 +318,22 @@ impl Store {
 
     /// Give the running jobs of `replica` back to the queue (it is shutting down).
     pub async fn release(&self, replica: &str) -> Result<u64> {
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        let n = sqlx::query(
-            "UPDATE jobs SET state = 'queued', claimed_by = NULL WHERE state = 'running' AND \
-             claimed_by = $1",
-        )
-        .bind(replica)
-        .execute(&mut *tx)
+        self.write(0, async |c| {
+            sqlx::query(
+                "UPDATE jobs SET state = 'queued', claimed_by = NULL WHERE state = 'running' \
+                 AND claimed_by = $1",
+            )
+            .bind(replica)
+            .execute(&mut *c)
+            .await
+            .map(|r| r.rows_affected())
+        })
         .await
-        .map_err(storage)?
-        .rows_affected();
-        tx.commit().await.map_err(storage)?;
-        Ok(n)
     }
 }
+
+/// The advisory lock key that serialises job submissions on PostgreSQL ("hexg").
+const ENQUEUE_LOCK: i64 = 0x6865_7867;
 
 /// The problem of a job whose replica stopped under it every time it ran.
 const STOPPED_TOO_OFTEN: &str = r#"{"type":"https://hexguard.dev/problems/job-lost","title":"Job lost","status":500,"detail":"the service stopped while running this job on each of its attempts","errors":[]}"#;

@@ -1,7 +1,8 @@
 //! The database: platform and payload registry, screening records and check jobs, in
 //! SQLite (the embedded default) or PostgreSQL (several replicas on one registry), behind
 //! one interface (sqlx's `Any` driver; the schema in `migrations/` is written for both).
-//! Every write runs in a transaction.
+//! Every write runs in one transaction through `write` (the one write path): acknowledged
+//! only once committed, and a failed one never leaves its connection in the pool.
 
 use std::str::FromStr;
 use std::time::{Duration, SystemTime};
@@ -14,15 +15,20 @@ use crate::error::{Error, Result};
 mod jobs;
 mod records;
 mod registry;
+mod write;
 
 pub use jobs::{Job, JobState, NewJob};
 pub use records::{Record, RecordFilter, RecordSummary};
 pub use registry::{Kind, Revision, Stored};
+pub use write::{Fault, StorageStatus};
 
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("./migrations");
 
-/// How long a writer waits for SQLite's lock before it gives up.
-const SQLITE_BUSY_TIMEOUT: Duration = Duration::from_secs(10);
+/// How long a writer waits for SQLite's lock before it gives up. Writes are short (one
+/// record, one job row), so a wait this long means something holds the lock that should not.
+const SQLITE_BUSY_TIMEOUT: Duration = Duration::from_secs(5);
+/// How long a call waits for a connection of the pool (or for the server to accept one).
+const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(3);
 
 /// The database behind the registry, the records and the jobs. Cheap to clone.
 #[derive(Debug, Clone)]
@@ -30,6 +36,9 @@ pub struct Store {
     pool: AnyPool,
     /// "SQLite" or "PostgreSQL".
     pub backend: &'static str,
+    /// The SQLite file as opened (None in memory and on PostgreSQL).
+    file: Option<write::FileIdentity>,
+    health: std::sync::Arc<write::Health>,
 }
 
 /// A storage error: the database said no, or could not be reached.
@@ -49,10 +58,18 @@ impl Store {
             .map_err(|e| Error::invalid("database", format!("cannot read the URL: {e}")))?
             .disable_statement_logging();
         let memory = url.contains(":memory:") || url.contains("mode=memory");
+        let health = std::sync::Arc::new(write::Health::default());
+        let fresh = health.clone();
         let pool = AnyPoolOptions::new()
             // One in-memory SQLite database lives in one connection.
             .max_connections(if memory { 1 } else { connections.max(1) })
-            .acquire_timeout(Duration::from_secs(10))
+            .acquire_timeout(ACQUIRE_TIMEOUT)
+            // After a fault every connection opened before it is replaced (one opened
+            // while the file was read-only stays read-only).
+            .before_acquire(move |_, meta| {
+                let stale = !memory && fresh.predates_failure(meta.age);
+                Box::pin(async move { Ok(!stale) })
+            })
             .after_connect(move |conn, _| {
                 Box::pin(async move {
                     if backend == "SQLite" {
@@ -60,6 +77,8 @@ impl Store {
                         conn.execute(format!("PRAGMA busy_timeout = {busy}").as_str())
                             .await?;
                         conn.execute("PRAGMA journal_mode = WAL").await?;
+                        // A commit is on disk when it returns (the WAL synced each time).
+                        conn.execute("PRAGMA synchronous = FULL").await?;
                         conn.execute("PRAGMA foreign_keys = ON").await?;
                     }
                     Ok(())
@@ -72,7 +91,12 @@ impl Store {
             .run(&pool)
             .await
             .map_err(|e| storage(format!("cannot bring the database schema up to date: {e}")))?;
-        Ok(Store { pool, backend })
+        Ok(Store {
+            pool,
+            backend,
+            file: write::FileIdentity::of_url(&url),
+            health,
+        })
     }
 
     pub(crate) fn pool(&self) -> &AnyPool {

@@ -92,12 +92,35 @@ fn summary_of(r: &sqlx::any::AnyRow) -> std::result::Result<RecordSummary, sqlx:
     })
 }
 
-/// Insert `record` inside `tx` (alone, or with its job's completion).
+/// A record as it is written: its options and report as JSON text.
+#[derive(Debug, Clone)]
+pub(crate) struct RecordRow {
+    pub summary: RecordSummary,
+    options: String,
+    report: String,
+}
+
+impl RecordRow {
+    pub(crate) fn of(record: &Record) -> RecordRow {
+        RecordRow {
+            summary: record.summary.clone(),
+            options: record.options.to_string(),
+            report: record.report.to_string(),
+        }
+    }
+
+    /// About how many bytes the row takes.
+    pub(crate) fn bytes(&self) -> usize {
+        self.report.len() + self.options.len() + 512
+    }
+}
+
+/// Insert `row` in the transaction of `c` (alone, or with its job's completion).
 pub(crate) async fn insert(
-    tx: &mut sqlx::Transaction<'_, sqlx::Any>,
-    record: &Record,
+    c: &mut sqlx::AnyConnection,
+    row: &RecordRow,
 ) -> std::result::Result<(), sqlx::Error> {
-    let s = &record.summary;
+    let s = &row.summary;
     sqlx::query(
         "INSERT INTO records (id, created_at, requester, platform, platform_revision, \
          platform_sha256, payload, payload_revision, payload_sha256, trajectory_sha256, \
@@ -115,13 +138,13 @@ pub(crate) async fn insert(
     .bind(&s.payload_sha256)
     .bind(&s.trajectory_sha256)
     .bind(s.duration_s)
-    .bind(record.options.to_string())
+    .bind(&row.options)
     .bind(&s.verdict)
     .bind(&s.summary)
     .bind(s.violation_count)
-    .bind(record.report.to_string())
+    .bind(&row.report)
     .bind(&s.job_id)
-    .execute(&mut **tx)
+    .execute(&mut *c)
     .await?;
     Ok(())
 }
@@ -135,10 +158,10 @@ impl Store {
         if record.summary.created_at.is_empty() {
             record.summary.created_at = now();
         }
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        insert(&mut tx, &record).await.map_err(storage)?;
-        tx.commit().await.map_err(storage)?;
-        Ok(record.summary)
+        let row = RecordRow::of(&record);
+        self.write(row.bytes(), async |c| insert(c, &row).await)
+            .await?;
+        Ok(row.summary)
     }
 
     /// One record.

@@ -51,8 +51,9 @@ fn revision_of(row: &sqlx::any::AnyRow) -> std::result::Result<Revision, sqlx::E
 impl Store {
     /// Store `description` (canonical JSON, hash `sha256`) as the next revision of `name`;
     /// when it equals the latest, that revision is returned instead. (revision, created).
-    /// Concurrent registrations of one name get consecutive revisions: the primary key
-    /// refuses a number taken twice, and the loser reads the new latest and tries again.
+    /// The latest is read and the next written in one transaction; should another replica
+    /// take that number first (PostgreSQL runs them side by side), the insert does nothing
+    /// and the registration is tried again on the new latest.
     pub async fn put(
         &self,
         kind: Kind,
@@ -61,92 +62,22 @@ impl Store {
         sha256: &str,
         by: Option<&str>,
     ) -> Result<(Revision, bool)> {
-        let mut last_error = None;
         for attempt in 0..PUT_ATTEMPTS {
-            let latest = self.latest_revision(kind, name).await?;
-            if let Some(l) = latest.as_ref().filter(|l| l.sha256 == sha256) {
-                self.unretire(kind, name).await?;
-                return Ok((l.clone(), false));
+            let put = self
+                .write(description.len(), async |c| {
+                    put_once(c, kind, name, description, sha256, by).await
+                })
+                .await?;
+            if let Some(done) = put {
+                return Ok(done);
             }
-            let next = latest.map_or(1, |l| l.revision + 1);
-            match self.insert(kind, name, next, description, sha256, by).await {
-                Ok(r) => return Ok((r, true)),
-                Err(e) => last_error = Some(e),
-            }
-            // Another writer took `next` (or held the lock): back off a little and re-read.
+            // Another writer took the number: back off a little and read the new latest.
             let jitter = (attempt as u64 * 7919) % 13;
             tokio::time::sleep(std::time::Duration::from_millis(1 + jitter)).await;
         }
         Err(storage(format!(
-            "could not register {name} after {PUT_ATTEMPTS} attempts: {}",
-            last_error.map_or_else(String::new, |e| e.to_string())
+            "could not register {name}: {PUT_ATTEMPTS} other registrations of it came first"
         )))
-    }
-
-    async fn insert(
-        &self,
-        kind: Kind,
-        name: &str,
-        revision: i64,
-        description: &str,
-        sha256: &str,
-        by: Option<&str>,
-    ) -> std::result::Result<Revision, sqlx::Error> {
-        let kind: &str = kind.into();
-        let created_at = now();
-        let mut tx = self.pool().begin().await?;
-        sqlx::query(
-            "INSERT INTO descriptions (kind, name, revision, sha256, description, created_at, \
-             created_by) VALUES ($1, $2, $3, $4, $5, $6, $7)",
-        )
-        .bind(kind)
-        .bind(name)
-        .bind(revision)
-        .bind(sha256)
-        .bind(description)
-        .bind(&created_at)
-        .bind(by)
-        .execute(&mut *tx)
-        .await?;
-        sqlx::query("DELETE FROM retired WHERE kind = $1 AND name = $2")
-            .bind(kind)
-            .bind(name)
-            .execute(&mut *tx)
-            .await?;
-        tx.commit().await?;
-        Ok(Revision {
-            revision,
-            sha256: sha256.to_string(),
-            created_at,
-            created_by: by.map(str::to_string),
-        })
-    }
-
-    async fn unretire(&self, kind: Kind, name: &str) -> Result<()> {
-        let kind: &str = kind.into();
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        sqlx::query("DELETE FROM retired WHERE kind = $1 AND name = $2")
-            .bind(kind)
-            .bind(name)
-            .execute(&mut *tx)
-            .await
-            .map_err(storage)?;
-        tx.commit().await.map_err(storage)
-    }
-
-    /// The latest revision of `name`, retired or not.
-    async fn latest_revision(&self, kind: Kind, name: &str) -> Result<Option<Revision>> {
-        let kind: &str = kind.into();
-        let row = sqlx::query(
-            "SELECT revision, sha256, created_at, created_by FROM descriptions \
-             WHERE kind = $1 AND name = $2 ORDER BY revision DESC LIMIT 1",
-        )
-        .bind(kind)
-        .bind(name)
-        .fetch_optional(self.pool())
-        .await
-        .map_err(storage)?;
-        row.as_ref().map(revision_of).transpose().map_err(storage)
     }
 
     /// Revision `revision` of `name`, or its latest (None when the name is retired).
@@ -231,25 +162,99 @@ impl Store {
 
     /// Retire `name` (its revisions stay readable). False when it has none.
     pub async fn retire(&self, kind: Kind, name: &str) -> Result<bool> {
-        if self.latest_revision(kind, name).await?.is_none() {
-            return Ok(false);
-        }
         let k: &str = kind.into();
-        let mut tx = self.pool().begin().await.map_err(storage)?;
-        sqlx::query("DELETE FROM retired WHERE kind = $1 AND name = $2")
-            .bind(k)
-            .bind(name)
-            .execute(&mut *tx)
-            .await
-            .map_err(storage)?;
-        sqlx::query("INSERT INTO retired (kind, name, retired_at) VALUES ($1, $2, $3)")
-            .bind(k)
-            .bind(name)
-            .bind(now())
-            .execute(&mut *tx)
-            .await
-            .map_err(storage)?;
-        tx.commit().await.map_err(storage)?;
-        Ok(true)
+        self.write(0, async |c| {
+            let known =
+                sqlx::query("SELECT 1 AS one FROM descriptions WHERE kind = $1 AND name = $2")
+                    .bind(k)
+                    .bind(name)
+                    .fetch_optional(&mut *c)
+                    .await?
+                    .is_some();
+            if !known {
+                return Ok(false);
+            }
+            sqlx::query("DELETE FROM retired WHERE kind = $1 AND name = $2")
+                .bind(k)
+                .bind(name)
+                .execute(&mut *c)
+                .await?;
+            sqlx::query("INSERT INTO retired (kind, name, retired_at) VALUES ($1, $2, $3)")
+                .bind(k)
+                .bind(name)
+                .bind(now())
+                .execute(&mut *c)
+                .await?;
+            Ok(true)
+        })
+        .await
     }
+}
+
+/// One try of `Store::put` inside its transaction: the latest revision again (unretired),
+/// or the next one written; None when another writer took the next number meanwhile.
+async fn put_once(
+    c: &mut sqlx::AnyConnection,
+    kind: Kind,
+    name: &str,
+    description: &str,
+    sha256: &str,
+    by: Option<&str>,
+) -> std::result::Result<Option<(Revision, bool)>, sqlx::Error> {
+    let k: &str = kind.into();
+    let latest = sqlx::query(
+        "SELECT revision, sha256, created_at, created_by FROM descriptions \
+         WHERE kind = $1 AND name = $2 ORDER BY revision DESC LIMIT 1",
+    )
+    .bind(k)
+    .bind(name)
+    .fetch_optional(&mut *c)
+    .await?
+    .as_ref()
+    .map(revision_of)
+    .transpose()?;
+    if let Some(l) = latest.as_ref().filter(|l| l.sha256 == sha256) {
+        unretire(c, k, name).await?;
+        return Ok(Some((l.clone(), false)));
+    }
+    let revision = latest.map_or(1, |l| l.revision + 1);
+    let created_at = now();
+    let n = sqlx::query(
+        "INSERT INTO descriptions (kind, name, revision, sha256, description, created_at, \
+         created_by) VALUES ($1, $2, $3, $4, $5, $6, $7) ON CONFLICT DO NOTHING",
+    )
+    .bind(k)
+    .bind(name)
+    .bind(revision)
+    .bind(sha256)
+    .bind(description)
+    .bind(&created_at)
+    .bind(by)
+    .execute(&mut *c)
+    .await?
+    .rows_affected();
+    if n != 1 {
+        return Ok(None);
+    }
+    unretire(c, k, name).await?;
+    let r = Revision {
+        revision,
+        sha256: sha256.to_string(),
+        created_at,
+        created_by: by.map(str::to_string),
+    };
+    Ok(Some((r, true)))
+}
+
+async fn unretire(
+    c: &mut sqlx::AnyConnection,
+    kind: &str,
+    name: &str,
+) -> std::result::Result<(), sqlx::Error> {
+    sqlx::query("DELETE FROM retired WHERE kind = $1 AND name = $2")
+        .bind(kind)
+        .bind(name)
+        .execute(&mut *c)
+        .await?;
+    Ok(())
 }

@@ -269,11 +269,50 @@ async fn jobs_lifecycle(s: &Store) {
     assert_eq!(s.cancel("none").await.unwrap(), None);
 }
 
+/// Sixty submissions at once against a limit of ten: exactly ten accepted (the count and
+/// the insert are one serialised statement, not a read and a later write).
+async fn the_job_limit_holds_under_concurrent_submissions(s: &Store) {
+    let open = |s: &Store| {
+        let s = s.clone();
+        async move {
+            s.job_counts()
+                .await
+                .unwrap()
+                .iter()
+                .filter(|(st, _)| !st.is_final())
+                .map(|(_, n)| n)
+                .sum::<i64>()
+        }
+    };
+    let before = open(s).await;
+    let limit = before as usize + 10;
+    let tasks: Vec<_> = (0..60)
+        .map(|_| {
+            let s = s.clone();
+            tokio::spawn(async move {
+                let job = NewJob {
+                    request: "{}".into(),
+                    record: false,
+                    requester: None,
+                };
+                s.enqueue(job, limit).await.unwrap().is_some()
+            })
+        })
+        .collect();
+    let mut accepted = 0;
+    for t in tasks {
+        accepted += usize::from(t.await.unwrap());
+    }
+    assert_eq!(accepted, 10);
+    assert_eq!(open(s).await, before + 10);
+}
+
 async fn everything(s: &Store) {
     registry_revisions(s).await;
     concurrent_puts(s).await;
     records_and_pages(s).await;
     jobs_lifecycle(s).await;
+    the_job_limit_holds_under_concurrent_submissions(s).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]

@@ -121,6 +121,11 @@ impl AnalyticTrajectory {
         Ok(())
     }
 
+    /// Every field and the sample count checked, nothing sampled.
+    pub(crate) fn check(&self, angle_scale: f64, limits: &TrajectoryLimits) -> Result<()> {
+        self.validate(angle_scale, limits).map(drop)
+    }
+
     fn validate(&self, angle_scale: f64, limits: &TrajectoryLimits) -> Result<[Vec<Wave>; 6]> {
         let mut e = Errors::default();
         self.validate_timing(limits, &mut e);

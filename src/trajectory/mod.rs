@@ -34,6 +34,16 @@ pub struct TrajectoryLimits {
     pub max_sample_rate_hz: f64,
 }
 
+impl TrajectoryLimits {
+    /// The bounds rows are held to while they are parsed.
+    pub fn row_bounds(&self) -> crate::description::RowBounds {
+        crate::description::RowBounds {
+            max_rows: self.max_samples,
+            max_duration_s: self.max_duration_s,
+        }
+    }
+}
+
 impl Default for TrajectoryLimits {
     fn default() -> Self {
         Self {
@@ -76,6 +86,37 @@ pub struct Trajectory {
     /// The highest frequency of the motion's content (Hz): the fastest sinusoid of an
     /// analytic trajectory; for samples, see `spectrum::content_hz`.
     pub content_hz: Option<f64>,
+}
+
+/// What can be known of `input` without estimating derivatives or sampling: its form, its
+/// sizes, every row's numbers and times, an analytic definition's fields and sample count.
+/// Errors name fields as `Trajectory::from_input` does.
+pub(crate) fn check_input(input: &TrajectoryInput, limits: &TrajectoryLimits) -> Result<()> {
+    let scale = input.angle_unit.to_rad();
+    match (&input.rows, &input.analytic) {
+        (Some(rows), None) => Trajectory::default().fill_from_rows(rows, scale, limits),
+        (None, Some(a)) => a.check(scale, limits).map_err(|e| e.within("analytic")),
+        _ => Err(one_form()),
+    }
+}
+
+impl TrajectoryInput {
+    /// How many samples it makes (its rows, or what an analytic definition samples; 0 for
+    /// neither, saturating for nonsense), known before anything is sampled.
+    pub(crate) fn sample_count(&self) -> u64 {
+        match (&self.rows, &self.analytic) {
+            (Some(rows), _) => rows.len() as u64,
+            (None, Some(a)) if a.sample_count().is_finite() => a.sample_count().max(0.0) as u64,
+            _ => 0,
+        }
+    }
+}
+
+fn one_form() -> Error {
+    Error::invalid(
+        "",
+        "give exactly one of `rows` (sampled) and `analytic` (sinusoids)",
+    )
 }
 
 impl Trajectory {
@@ -123,12 +164,7 @@ impl Trajectory {
                     .map_err(|e| e.within("analytic"))?;
                 tr.derivatives = Some(DerivativeSource::Analytic);
             }
-            _ => {
-                return Err(Error::invalid(
-                    "",
-                    "give exactly one of `rows` (sampled) and `analytic` (sinusoids)",
-                ));
-            }
+            _ => return Err(one_form()),
         }
         tr.axes = input.axes;
         tr.convert_to_z_up(input.axes.signs());

@@ -253,11 +253,23 @@ fn validate_name(name: &str, field: &str, errs: &mut Errors) {
     }
 }
 
-/// Two legs with the same two joint centres are one leg described twice.
+/// Two legs with the same two joint centres are one leg described twice; two legs of one
+/// name would make every report ambiguous about which leg broke a limit.
 fn check_duplicates(legs: &[Leg], path: &dyn Fn(usize) -> String, errs: &mut Errors) {
     const TOL_M: f64 = 1e-9;
     for i in 0..legs.len() {
         for j in 0..i {
+            if legs[i].name == legs[j].name {
+                errs.push(
+                    format!("{}.name", path(i)),
+                    format!(
+                        "leg {} is named '{}' like leg {}: every leg needs a name of its own",
+                        i + 1,
+                        crate::error::truncate(&legs[i].name, c::ECHO_CHARS),
+                        j + 1
+                    ),
+                );
+            }
             if (legs[i].base - legs[j].base).norm() < TOL_M
                 && (legs[i].platform - legs[j].platform).norm() < TOL_M
             {

@@ -112,8 +112,18 @@ pub struct Process {
 impl Process {
     /// Start `hexguard serve --addr 127.0.0.1:0 <args>` and wait for its "listening" line.
     pub fn start(args: &[&str]) -> Process {
+        Self::start_as(args, None)
+    }
+
+    /// `start`, as the user `uid` when given (the test runs as root).
+    pub fn start_as(args: &[&str], uid: Option<u32>) -> Process {
         use std::io::BufRead;
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hexguard"))
+        use std::os::unix::process::CommandExt;
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_hexguard"));
+        if let Some(uid) = uid {
+            command.uid(uid).gid(uid);
+        }
+        let mut child = command
             .args(["serve", "--addr", "127.0.0.1:0"])
             .args(args)
             // A database of its own unless the test names one.
@@ -195,6 +205,41 @@ impl Process {
         unsafe {
             libc::kill(self.child.id() as i32, libc::SIGTERM);
         }
+    }
+
+    /// SIGTERM, and wait for the process to exit (its graceful shutdown).
+    pub fn stop(mut self) {
+        self.terminate();
+        let _ = self.child.wait();
+    }
+}
+
+/// The effective user id of the test (0: root).
+pub fn euid() -> u32 {
+    // SAFETY: geteuid reads the process's effective user id.
+    unsafe { libc::geteuid() }
+}
+
+/// Poll `GET path` on `base` until it answers `status`, for at most `within`; the last
+/// answer's body.
+pub async fn wait_for_status(
+    base: &str,
+    path: &str,
+    status: u16,
+    within: std::time::Duration,
+) -> Result<Value, (u16, Value)> {
+    let start = std::time::Instant::now();
+    loop {
+        let res = client().get(format!("{base}{path}")).send().await.unwrap();
+        let got = res.status().as_u16();
+        let body: Value = serde_json::from_str(&res.text().await.unwrap()).unwrap_or_default();
+        if got == status {
+            return Ok(body);
+        }
+        if start.elapsed() > within {
+            return Err((got, body));
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
     }
 }
 
