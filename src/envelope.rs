@@ -17,9 +17,10 @@ use crate::budget::Budget;
 use crate::check::{self, CheckOptions, RunLimits, Verdict, ViolationKind};
 use crate::description::AngleUnit;
 use crate::error::{Error, Result};
-use crate::kinematics::{self, KinematicsData};
+use crate::kinematics::{self, KinematicsData, LegLimit};
 use crate::machine::Machine;
 use crate::pose::{Coords, DOF_NAMES, Dof};
+use crate::state::{self, BindingReport};
 use crate::statics::Statics;
 use crate::trajectory::Trajectory;
 use crate::workers::{self, Workers};
@@ -97,9 +98,9 @@ impl Default for EnvelopeOptions {
 pub struct Limit {
     /// The value (m, deg, m/s, deg/s, m/s^2 or deg/s^2, as the field says).
     pub value: f64,
-    /// What binds there, in words; absent when the search reached its end.
+    /// What binds there; absent when the search reached its end.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub binding: Option<String>,
+    pub binding: Option<BindingReport>,
 }
 
 /// One DOF's row of the datasheet. Translations in m, rotations in deg.
@@ -175,12 +176,12 @@ fn ray(
     step: f64,
     reach: f64,
     tol: f64,
-) -> (f64, Option<String>) {
+) -> (f64, Option<BindingReport>) {
     let at = |r: f64| -> Coords { std::array::from_fn(|k| neutral[k] + r * d[k]) };
     let zero = [0.0; 6];
     if st.evaluate(&at(0.0), &zero, false).is_some() {
         let why = st.evaluate(&at(0.0), &zero, true);
-        return (0.0, why.map(|b| b.to_string()));
+        return (0.0, why.as_ref().map(BindingReport::from));
     }
     let (mut lo, mut hi) = (0.0, step);
     while st.evaluate(&at(hi), &zero, false).is_none() {
@@ -198,8 +199,8 @@ fn ray(
             hi = mid;
         }
     }
-    let why = st.evaluate(&at(hi), &zero, true).map(|b| b.to_string());
-    (lo, why)
+    let why = st.evaluate(&at(hi), &zero, true);
+    (lo, why.as_ref().map(BindingReport::from))
 }
 
 /// Unit vector of DOF `k`.
@@ -229,29 +230,30 @@ fn excursions(st: &mut Statics, machine: &Machine, k: usize) -> (Limit, Limit) {
 fn rate_limits(machine: &Machine, k: usize, kin: &mut KinematicsData) -> (Limit, Limit) {
     let model = &machine.platform;
     let (n, e, zero) = (model.neutral, axis(k), [0.0; 6]);
-    let limit = |ratios: &mut dyn Iterator<Item = (f64, String)>| {
-        let (v, who) = ratios.fold((f64::INFINITY, String::new()), |best, r| {
-            if r.0 < best.0 { r } else { best }
-        });
+    // The leg whose limit allows the least: the first of the least, as a binding.
+    let limit = |ratios: &mut dyn Iterator<Item = f64>, what: LegLimit| {
+        let (v, who) = ratios
+            .enumerate()
+            .fold((f64::INFINITY, 0), |best, (i, r)| if r < best.0 { (r, i) } else { best });
         Limit {
             value: v / unit(k),
-            binding: v.is_finite().then_some(who),
+            binding: v
+                .is_finite()
+                .then(|| BindingReport::from(&state::leg_limit(model, who, what))),
         }
     };
     kinematics::inverse(model, &model.motion(&n, &e, &zero), kin);
-    let v = limit(&mut model.legs.iter().zip(&kin.legs).map(|(l, s)| {
-        (
-            l.max_speed_m_s / s.rate.abs(),
-            format!("leg {} speed", l.name),
-        )
-    }));
+    let speeds = model.legs.iter().zip(&kin.legs);
+    let v = limit(
+        &mut speeds.map(|(l, s)| l.max_speed_m_s / s.rate.abs()),
+        LegLimit::Speed,
+    );
     kinematics::inverse(model, &model.motion(&n, &zero, &e), kin);
-    let a = limit(&mut model.legs.iter().zip(&kin.legs).map(|(l, s)| {
-        (
-            l.max_acceleration_m_s2 / s.acceleration.abs(),
-            format!("leg {} acceleration", l.name),
-        )
-    }));
+    let accelerations = model.legs.iter().zip(&kin.legs);
+    let a = limit(
+        &mut accelerations.map(|(l, s)| l.max_acceleration_m_s2 / s.acceleration.abs()),
+        LegLimit::Acceleration,
+    );
     (v, a)
 }
 
@@ -277,7 +279,8 @@ fn force_acceleration(st: &mut Statics, machine: &Machine, k: usize, cap: f64) -
                 hi = mid;
             }
         }
-        let why = st.evaluate(&n, &qdd(hi), true).map(|b| b.to_string());
+        let why = st.evaluate(&n, &qdd(hi), true);
+        let why = why.as_ref().map(BindingReport::from);
         if best.as_ref().is_none_or(|b| lo / unit(k) < b.value) {
             best = Some(Limit {
                 value: lo / unit(k),

@@ -25,7 +25,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use crate::description::{HingeDescription, HingeType, WrenchDescription};
 use crate::dynamics::{self, DynamicsModel};
 use crate::error::{Errors, Result};
-use crate::feasibility::{Cone, Constraint, ForceData, ForceProgram, Outcome, Status, Unknown};
+use crate::feasibility::{Cone, ForceData, ForceProgram, Outcome, Status, Unknown};
 use crate::kinematics::KinematicsData;
 use crate::model::{Body, Platform};
 use crate::pose::Motion;
@@ -608,21 +608,6 @@ fn force_angle(hm: &HingeModel, w: &Vector6<f64>, com: &Vector3<f64>) -> Option<
         }
     }
     Some(best.1 * best.2.acos())
-}
-
-/// Describe what a hinge constraint means physically: lift-off, slip or overload.
-pub(crate) fn describe(hm: &HingeModel, c: Constraint, x: &[f64]) -> String {
-    match c {
-        Constraint::Cone(k) => {
-            let name = &hm.program.cone_names[k];
-            match hm.program.cones[k] {
-                Cone::Friction { normal, .. } if x[normal] <= 0.0 => format!("{name} lifts off"),
-                Cone::Friction { .. } => format!("{name} slides (friction cone)"),
-                Cone::Norm { .. } => format!("{name} over its capacity"),
-            }
-        }
-        other => hm.program.describe(other),
-    }
 }
 
 #[cfg(test)]

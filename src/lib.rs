@@ -36,6 +36,7 @@ pub mod presets;
 pub mod requests;
 pub mod scan;
 pub mod site;
+pub mod state;
 pub mod statics;
 pub mod store;
 #[cfg(test)]

@@ -478,7 +478,7 @@ fn check(args: &CheckArgs) -> ExitCode {
         ),
         Format::Text => print!("{}", text::render(&report)),
     }
-    if report.verdict == Verdict::Pass {
+    if report.check.verdict == Verdict::Pass {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

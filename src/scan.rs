@@ -10,14 +10,13 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::budget::Budget;
-use crate::dynamics::{self, DynamicsData};
 use crate::envelope::{self, EnvelopeOptions};
 use crate::error::{Errors, Result};
 use crate::frequencies::{Modal, ModalData};
-use crate::hinges::{self, HingeData, Load};
 use crate::kinematics::{self, KinematicsData};
 use crate::machine::Machine;
 use crate::pose::Coords;
+use crate::state::{self, Ask, Distribution, StateData};
 use crate::workers::{self, Workers};
 
 /// What the caller may choose.
@@ -86,9 +85,9 @@ pub struct Worst {
     pub pass: bool,
     /// Where: offsets from neutral, surge, sway, heave (m), roll, pitch, yaw (deg).
     pub pose: [f64; 6],
-    /// Which leg or joint, when it is one.
+    /// Which leg or joint, when it is one: its kind of limit, the leg, and in words.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub at: Option<String>,
+    pub at: Option<crate::state::BindingReport>,
 }
 
 /// The scan's answer.
@@ -115,9 +114,7 @@ struct Values {
 /// The workspace of one worker.
 struct Probe<'a> {
     machine: &'a Machine,
-    kin: KinematicsData,
-    dyn_data: Option<DynamicsData>,
-    hinge_data: Option<HingeData>,
+    state: StateData,
     modal: Option<(Modal<'a>, ModalData)>,
     evaluations: usize,
 }
@@ -128,46 +125,41 @@ impl<'a> Probe<'a> {
         let dm = machine.dynamics.as_ref();
         Self {
             machine,
-            kin: KinematicsData::new(model),
-            dyn_data: dm.map(|d| DynamicsData::new(model, d)),
-            hinge_data: machine.hinges.as_ref().map(HingeData::new),
+            state: StateData::new(machine),
             modal: dm.and_then(|d| Modal::new(model, d).ok()),
             evaluations: 0,
         }
     }
 
-    /// The values at absolute pose `q`; None when a leg is outside its mechanical stroke.
+    /// The values at absolute pose `q`, at rest; None when a leg is outside its mechanical
+    /// stroke.
     fn values(&mut self, q: &Coords) -> Option<Values> {
         self.evaluations += 1;
-        let model = &self.machine.platform;
+        let (machine, model) = (self.machine, &self.machine.platform);
         let m = model.at_rest(q);
-        kinematics::inverse(model, &m, &mut self.kin);
-        if !model
+        state::evaluate(machine, &m, Ask::KINEMATICS, &mut self.state).ok()?;
+        let reachable = model
             .legs
             .iter()
-            .zip(&self.kin.legs)
-            .all(|(l, s)| l.within_stroke(s.length))
-        {
+            .zip(&self.state.kin.legs)
+            .all(|(l, s)| l.within_stroke(s.length));
+        if !reachable {
             return None;
         }
         let mut out = Values {
             v: [f64::NAN; 5],
             at: [None; 5],
         };
-        out.v[0] = kinematics::condition_number(model, &m, &mut self.kin);
-        let (ratio, joint) = joint_ratio(self.machine, &self.kin);
-        (out.v[1], out.at[1]) = (ratio, joint);
-        if let (Some(dm), Some(dd)) = (self.machine.dynamics.as_ref(), self.dyn_data.as_mut()) {
-            if dynamics::inverse(model, dm, &m, &self.kin, dd).is_ok() {
-                dynamics::distribute(model, dm, &self.kin, dd);
-                (out.v[2], out.at[2]) = force_ratio(self.machine, dd);
-            } else {
-                out.v[2] = f64::INFINITY;
+        out.v[0] = kinematics::condition_number(model, &m, &mut self.state.kin);
+        (out.v[1], out.at[1]) = joint_ratio(machine, &self.state.kin);
+        if machine.dynamics.is_some() {
+            let ask = Ask::all(Distribution::Optimum);
+            match state::extend(machine, &m, ask, &mut self.state) {
+                Ok(()) => (out.v[2], out.at[2]) = force_ratio(machine, &self.state),
+                Err(_) => out.v[2] = f64::INFINITY,
             }
-            if let (Some(hm), Some(hd)) = (self.machine.hinges.as_ref(), self.hinge_data.as_mut()) {
-                let load = Load::payload(hm, &dm.gravity, &dm.external, &m);
-                hinges::balance(hm, &load, hd);
-                out.v[3] = hd.stability_rad.map_or(f64::NAN, f64::to_degrees);
+            if let Some(h) = self.state.hinges.as_ref().filter(|_| out.v[2].is_finite()) {
+                out.v[3] = h.data.stability_rad.map_or(f64::NAN, f64::to_degrees);
             }
         }
         if let Some((modal, md)) = self.modal.as_mut() {
@@ -200,16 +192,14 @@ fn joint_ratio(machine: &Machine, kin: &KinematicsData) -> (f64, Option<usize>) 
     best
 }
 
-/// The largest share of its capacity any actuated leg's force takes, and the leg.
-fn force_ratio(machine: &Machine, dd: &DynamicsData) -> (f64, Option<usize>) {
-    let model = &machine.platform;
+/// The largest share of its capacity (at its rate: at rest, the full one) any actuated
+/// leg's force takes, and the leg: the state's own capacity ratio.
+fn force_ratio(machine: &Machine, state: &StateData) -> (f64, Option<usize>) {
     let mut best = (f64::NAN, None);
-    for &i in &model.actuated {
-        let Some((push, pull)) = model.legs[i].capacity_n() else {
+    for &i in &machine.platform.actuated {
+        let Some(r) = state.capacity_ratio(i) else {
             continue;
         };
-        let f = dd.forces[i];
-        let r = if f >= 0.0 { f / push } else { -f / pull };
         if !(r <= best.0) {
             best = (r, Some(i));
         }

@@ -17,23 +17,23 @@ use crate::tipover::{LimitStatus, TipoverReport};
 /// hinges, singularity, tip-over limits and advice.
 pub fn render(r: &Report) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "{}", r.summary);
-    let _ = writeln!(s, "derivatives: {}", derivatives(&r.derivatives));
-    for w in &r.warnings {
+    let _ = writeln!(s, "{}", r.check.summary);
+    let _ = writeln!(s, "derivatives: {}", derivatives(&r.check.derivatives));
+    for w in &r.check.warnings {
         let _ = writeln!(s, "warning: {}", w.message);
     }
     violations(&mut s, r);
     legs(&mut s, r);
-    if let Some(d) = &r.dynamics {
+    if let Some(d) = &r.check.dynamics {
         forces(&mut s, d);
     }
-    if let Some(f) = r.dynamics.as_ref().and_then(|d| d.feasibility.as_ref()) {
+    if let Some(f) = r.check.dynamics.as_ref().and_then(|d| d.feasibility.as_ref()) {
         feasibility(&mut s, f);
     }
-    if let Some(h) = r.dynamics.as_ref().and_then(|d| d.hinges.as_ref()) {
+    if let Some(h) = r.check.dynamics.as_ref().and_then(|d| d.hinges.as_ref()) {
         hinges(&mut s, h);
     }
-    let g = &r.singularity;
+    let g = &r.check.singularity;
     let _ = writeln!(
         s,
         "\nsingularity: max condition number {} at t = {:.3} s (limit {})",
@@ -129,21 +129,21 @@ fn sig3(x: f64) -> String {
 }
 
 fn violations(s: &mut String, r: &Report) {
-    if r.violations.is_empty() {
+    if r.check.violations.is_empty() {
         return;
     }
     let _ = writeln!(
         s,
         "\nviolations ({} of {}):",
-        r.violations.len(),
-        r.violation_count
+        r.check.violations.len(),
+        r.check.violation_count
     );
     let _ = writeln!(
         s,
         "  {:<21} {:<6} {:>10} {:>10} {:>12} {:>10} {:>12} {:>12}  unit",
         "kind", "leg", "start_s", "end_s", "peak", "peak_at_s", "limit", "excess"
     );
-    for v in &r.violations {
+    for v in &r.check.violations {
         let note = if v.beyond_mechanical_end == Some(true) {
             "  (past the mechanical end stop)".to_string()
         } else if let Some(q) = v.quantity {
@@ -179,9 +179,9 @@ fn legs(s: &mut String, r: &Report) {
         "usable [m]",
         "speed / max [m/s]",
         "accel / max [m/s^2]",
-        format!("joints base/top [{}]", r.angle_unit.label())
+        format!("joints base/top [{}]", r.check.angle_unit.label())
     );
-    for l in &r.legs {
+    for l in &r.check.legs {
         let _ = writeln!(
             s,
             "  {:<6} {:>10.4}..{:<9.4} {:>10.4}..{:<9.4} {:>8.3} / {:<6.3} {:>9.3} / {:<7.3} {:>9.2} / {:<7.2}{}",
@@ -329,7 +329,7 @@ pub fn tipover(s: &mut String, t: &TipoverReport) {
         let _ = writeln!(
             s,
             "  {name:<8} {what:<22} {}",
-            d.binding.as_deref().unwrap_or("")
+            d.binding.as_ref().map_or("", |b| b.text.as_str())
         );
     }
     if let (Some(l), Some(dir)) = (t.least_limit_deg, t.least_limit_direction_deg) {
@@ -346,7 +346,8 @@ pub fn tipover(s: &mut String, t: &TipoverReport) {
             .sweep
             .iter()
             .find(|d| d.limit_deg == Some(l))
-            .and_then(|d| d.binding.as_deref())
+            .and_then(|d| d.binding.as_ref())
+            .map(|b| b.text.as_str())
             .unwrap_or("a limit");
         let _ = writeln!(
             s,

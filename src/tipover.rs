@@ -24,7 +24,7 @@ use crate::machine::Machine;
 use crate::model::{Mobility, Platform};
 use crate::pose::euler_angles;
 use crate::statics::Statics;
-pub use crate::statics::{Binding, Held};
+pub use crate::state::{Binding, BindingReport, Held};
 
 /// Bracketing step along a direction (deg).
 pub(crate) const STEP_DEG: f64 = 2.0;
@@ -93,7 +93,7 @@ pub struct DirectionLimit {
     pub limit_deg: Option<f64>,
     /// The constraint that is lost first past the limit (or at zero tilt).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub binding: Option<String>,
+    pub binding: Option<BindingReport>,
     /// The pair reaction angles alpha, beta, gamma at the limit (deg): per leg pair, the
     /// angle of its resultant force out of the platform plane along the triangle height
     /// (six legs only).
@@ -216,7 +216,7 @@ impl<'a> Tipover<'a> {
             direction_deg: phi.to_degrees(),
             status: LimitStatus::InfeasibleLevel,
             limit_deg: None,
-            binding: level.as_ref().map(Binding::to_string),
+            binding: level.as_ref().map(BindingReport::from),
             pair_reaction_angles_deg: None,
         };
         if level.is_some() {
@@ -239,7 +239,7 @@ impl<'a> Tipover<'a> {
         self.evaluate(phi, lo);
         out.status = LimitStatus::Limited;
         out.limit_deg = Some(lo.to_degrees());
-        out.binding = binding.as_ref().map(Binding::to_string);
+        out.binding = binding.as_ref().map(BindingReport::from);
         out.pair_reaction_angles_deg = self.pair_angles(phi, lo);
         out
     }

@@ -49,14 +49,14 @@ fn pitch_up_in_aerospace_axes_is_negative_pitch_in_z_up() {
     a.yaw.as_mut().unwrap().offset = -3.0;
     let from_z = check(z_up);
     let from_aero = check(offsets(5.0, Axes::Aerospace));
-    assert_eq!(from_aero.axes, Axes::Aerospace);
-    for (a, z) in from_aero.legs.iter().zip(&from_z.legs) {
+    assert_eq!(from_aero.check.axes, Axes::Aerospace);
+    for (a, z) in from_aero.check.legs.iter().zip(&from_z.check.legs) {
         assert_eq!(a.stroke.max_m, z.stroke.max_m, "{}", a.name);
         assert_eq!(a.stroke.min_m, z.stroke.min_m, "{}", a.name);
     }
     let (fa, fz) = (
-        from_aero.dynamics.as_ref().unwrap(),
-        from_z.dynamics.as_ref().unwrap(),
+        from_aero.check.dynamics.as_ref().unwrap(),
+        from_z.check.dynamics.as_ref().unwrap(),
     );
     for (a, z) in fa.legs.iter().zip(&fz.legs) {
         assert_eq!(a.max_push_n, z.max_push_n);

@@ -42,12 +42,13 @@ async fn the_envelope_is_what_the_check_allows() {
         .find(|d| d["dof"] == "heave")
         .unwrap();
     let up = heave["positive"]["value"].as_f64().unwrap();
+    let binding = &heave["positive"]["binding"];
     assert!(
-        heave["positive"]["binding"]
-            .as_str()
-            .unwrap()
-            .contains("stroke")
+        ["stroke_retracted", "stroke_extended"].contains(&binding["kind"].as_str().unwrap()),
+        "{binding}"
     );
+    assert!(binding["text"].as_str().unwrap().contains("stroke"));
+    assert!(binding["leg"].as_u64().is_some() && binding["leg_name"].is_string());
     let still = |h: f64| json!({"analytic": {"duration_s": 1.0, "sample_rate_hz": 10.0, "heave": {"offset": h}}});
     assert_eq!(verdict(&s, still(up - 1e-3)).await, "pass");
     assert_eq!(verdict(&s, still(up + 1e-3)).await, "fail");

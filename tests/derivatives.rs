@@ -73,7 +73,7 @@ fn analytic(heave_m: f64, pitch_deg: f64, omega_rad_s: f64, duration_s: f64) -> 
 }
 
 fn peak_accelerations(r: &Report) -> Vec<f64> {
-    r.legs.iter().map(|l| l.acceleration_m_s2.value).collect()
+    r.check.legs.iter().map(|l| l.acceleration_m_s2.value).collect()
 }
 
 fn gentle(t: f64) -> [f64; 6] {
@@ -95,7 +95,7 @@ fn a_quantised_gentle_export_passes_with_its_true_accelerations() {
     let csv = export(1000.0, 60.0, 4, &gentle);
     let exact = peak_accelerations(&analytic(0.3, 1.5, 1.0, 60.0));
     let smooth = csv_check(&csv, &FileCheckOptions::default());
-    assert_eq!(smooth.verdict, Verdict::Pass, "{}", smooth.summary);
+    assert_eq!(smooth.check.verdict, Verdict::Pass, "{}", smooth.check.summary);
     for (leg, (got, want)) in peak_accelerations(&smooth).iter().zip(&exact).enumerate() {
         assert!(
             (got / want - 1.0).abs() < 0.10,
@@ -104,7 +104,7 @@ fn a_quantised_gentle_export_passes_with_its_true_accelerations() {
         );
     }
     // The report states the resolution it found and the floors before and after.
-    let heave = &smooth.derivatives.dofs[2];
+    let heave = &smooth.check.derivatives.dofs[2];
     assert_eq!(heave.resolution, 1e-4);
     // Bounds: (0.1 mm / 2) 4 / h^2 = 200 m/s^2 for three points; about 0.05 smooth.
     assert!(
@@ -119,10 +119,10 @@ fn a_quantised_gentle_export_passes_with_its_true_accelerations() {
             ..FileCheckOptions::default()
         },
     );
-    assert_eq!(three.verdict, Verdict::Fail);
+    assert_eq!(three.check.verdict, Verdict::Fail);
     assert!(
         three
-            .warnings
+            .check.warnings
             .iter()
             .any(|w| w.message.contains("are noise"))
     );
@@ -143,9 +143,9 @@ fn a_real_violation_at_5_hz_is_caught_with_its_size() {
         [0.0, 0.0, amplitude * (omega * t).sin(), 0.0, 0.0, 0.0]
     });
     let r = csv_check(&csv, &FileCheckOptions::default());
-    assert_eq!(r.verdict, Verdict::Fail);
+    assert_eq!(r.check.verdict, Verdict::Fail);
     assert!(
-        r.violations
+        r.check.violations
             .iter()
             .any(|v| v.kind.label() == "acceleration")
     );
@@ -245,10 +245,10 @@ fn given_rates_are_kept() {
     }
     let r = csv_check(&csv, &FileCheckOptions::default());
     assert_eq!(
-        <&str>::from(r.derivatives.source),
+        <&str>::from(r.check.derivatives.source),
         "given_rates_differenced_accelerations"
     );
-    assert_eq!(r.derivatives.dofs[2].resolution, 1e-4);
+    assert_eq!(r.check.derivatives.dofs[2].resolution, 1e-4);
 }
 
 /// Below twice the bandwidth the samples cannot hold the motion, and the report says so.
@@ -257,10 +257,10 @@ fn a_slow_export_is_warned_about() {
     let csv = export(25.0, 20.0, 4, &gentle);
     let r = csv_check(&csv, &FileCheckOptions::default());
     assert!(
-        r.warnings
+        r.check.warnings
             .iter()
             .any(|w| w.kind.label() == "sample_rate_below_bandwidth"),
         "{:?}",
-        r.warnings
+        r.check.warnings
     );
 }

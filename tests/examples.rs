@@ -96,9 +96,9 @@ fn cabin_example_fails_on_speed_with_the_hinges_holding() {
     );
     let req: CheckRequest = serde_json::from_str(&body).unwrap();
     let r = requests::check(&req, &Default::default()).unwrap();
-    assert_eq!(r.verdict, Verdict::Fail);
-    assert!(r.violations.iter().all(|v| v.kind == ViolationKind::Speed));
-    let h = r.dynamics.as_ref().unwrap().hinges.as_ref().unwrap();
+    assert_eq!(r.check.verdict, Verdict::Fail);
+    assert!(r.check.violations.iter().all(|v| v.kind == ViolationKind::Speed));
+    let h = r.check.dynamics.as_ref().unwrap().hinges.as_ref().unwrap();
     assert!(h.lift_off_margin_n.unwrap() > 10_000.0);
     let scale = r.advice.as_ref().unwrap().amplitude_scale.unwrap();
     let scaled = body.replace(
@@ -111,5 +111,5 @@ fn cabin_example_fails_on_speed_with_the_hinges_holding() {
     );
     let req: CheckRequest = serde_json::from_str(&scaled).unwrap();
     let r = requests::check(&req, &Default::default()).unwrap();
-    assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
+    assert_eq!(r.check.verdict, Verdict::Pass, "{}", r.check.summary);
 }

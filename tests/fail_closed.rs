@@ -581,7 +581,7 @@ mod huge_inputs {
             let Ok(req) = serde_json::from_value::<CheckRequest>(req) else { return Ok(()) };
             let Ok(report) = requests::check(&req, &Default::default()) else { return Ok(()) };
             prop_assert_eq!(hexguard::finite::first_non_finite(&report), None);
-            if report.verdict != Verdict::Pass {
+            if report.check.verdict != Verdict::Pass {
                 return Ok(());
             }
             let catalog = hexguard::requests::Catalog::default();

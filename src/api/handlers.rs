@@ -10,6 +10,7 @@ use utoipa::ToSchema;
 
 use super::body::{self, media_type};
 use super::problem::Problem;
+use super::problem::responses::*;
 use super::{AppState, Arrival, form, pool};
 use crate::chart::{self, ChartKind, ChartedReport, Wanted};
 use crate::requests::{
@@ -135,12 +136,12 @@ pub struct CheckForm {
         (status = 200, description = "The report (verdict pass or fail)",
             headers(("hexguard-verdict" = String, description = "pass or fail")),
             content((ChartedReport = "application/json"), (String = "text/plain"), (String = "image/svg+xml"))),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body or trajectory too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid platform, trajectory or options", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn check(
     State(state): State<AppState>,
@@ -185,10 +186,10 @@ pub async fn check(
                 }
             };
             tracing::info!(
-                platform = %report.platform,
-                samples = report.samples,
-                verdict = report.verdict.label(),
-                violations = report.violation_count,
+                platform = %report.check.platform,
+                samples = report.check.samples,
+                verdict = report.check.verdict.label(),
+                violations = report.check.violation_count,
                 parse_ms = parsed.as_secs_f64() * 1e3,
                 check_ms = (started.elapsed() - parsed).as_secs_f64() * 1e3,
                 "check done"
@@ -196,10 +197,10 @@ pub async fn check(
             match (answer, charts) {
                 (Answer::Charts(Wanted::One(_)), Some(mut c)) => Ok(body::with_verdict(
                     body::svg(c.remove(0).chart.svg),
-                    report.verdict,
+                    report.check.verdict,
                 )),
                 (_, Some(charts)) => {
-                    let verdict = report.verdict;
+                    let verdict = report.check.verdict;
                     let res = pool::json_response(&ChartedReport {
                         report,
                         charts: Some(charts),
@@ -300,7 +301,7 @@ fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
     } else {
         pool::json_response(report)?
     };
-    Ok(body::with_verdict(res, report.verdict))
+    Ok(body::with_verdict(res, report.check.verdict))
 }
 
 /// Inverse kinematics of one pose or a batch.
@@ -308,12 +309,12 @@ fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
     request_body(content = InverseRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Leg lengths, rates, joint angles, Jacobian and condition number per pose", body = InverseResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn inverse(
     State(state): State<AppState>,
@@ -331,12 +332,12 @@ pub async fn inverse(
     request_body(content = ForwardRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "The pose per length set, with iterations and residual", body = ForwardResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid lengths, or no convergence", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn forward(
     State(state): State<AppState>,
@@ -354,12 +355,12 @@ pub async fn forward(
     request_body(content = DynamicsRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Leg forces, capacities, pivot reactions and gas pressures per state", body = DynamicsResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input, or a singular force system", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn inverse_dynamics(
     State(state): State<AppState>,
@@ -377,12 +378,12 @@ pub async fn inverse_dynamics(
     request_body(content = DynamicsRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Per state: the solver status, the distributed forces, the least excess when infeasible, capacity margins, hinge reactions", body = FeasibilityResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input, or a singular force system", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn feasibility(
     State(state): State<AppState>,
@@ -400,12 +401,12 @@ pub async fn feasibility(
     request_body(content = TipoverRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Per direction the largest feasible tilt, its binding constraint and the pair reaction angles", body = TipoverResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input (no payload, bad hinges or options)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Deadline exceeded", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn tipover(
     State(state): State<AppState>,
@@ -427,12 +428,12 @@ pub async fn tipover(
     responses(
         (status = 200, description = "The datasheet of the platform (with the payload, if given), or one of its charts",
             content((EnvelopeResponse = "application/json"), (String = "image/svg+xml"))),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn envelope(
     State(state): State<AppState>,
@@ -480,12 +481,12 @@ pub struct EnvelopeQuery {
     request_body(content = FrequenciesRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Per pose the frequencies, lowest first, and the modes with their dominant DOF", body = FrequenciesResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Batch too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input, or a leg without stiffness data", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn frequencies(
     State(state): State<AppState>,
@@ -504,12 +505,12 @@ pub async fn frequencies(
     request_body(content = ScanRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Each worst value with its pose and its verdict", body = ScanResponse),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Unknown platform or payload preset", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid input", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Timed out, or the service is shutting down", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        TooLarge,
+        Unsupported,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn workspace_scan(
     State(state): State<AppState>,

@@ -25,6 +25,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::problem::Problem;
+use super::problem::responses::*;
 use super::{AppState, Arrival, ServiceConfig};
 use crate::budget::{Budget, CancelOnDrop, Progress};
 use crate::error::{Error, FieldError};
@@ -167,14 +168,13 @@ fn location(id: &str) -> HeaderValue {
     responses(
         (status = 202, description = "Accepted: watch it at the Location", body = JobStatus,
             headers(("location" = String, description = "/v1/checks/{id}"))),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the check scope", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 429, description = "Too many jobs queued or running; retry later", body = Problem, content_type = "application/problem+json",
-            headers(("retry-after" = String, description = "Seconds"))),
-        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        TooLarge,
+        Unsupported,
+        TooManyJobs,
+        Unavailable,
     ))]
 pub async fn submit(
     State(state): State<AppState>,
@@ -246,13 +246,13 @@ pub enum CheckEntry {
     responses(
         (status = 200, description = "The job's state, or the record, or a chart of it",
             content((CheckEntry = "application/json"), (String = "image/svg+xml"))),
-        (status = 400, description = "Malformed query (an unknown chart)", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the read scope", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such job or record", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A chart of a job not done, or of a record no job wrote (it keeps no trajectory)", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "A chart the check has not", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        NotFound,
+        Conflict,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn get(
     State(state): State<AppState>,
@@ -353,7 +353,7 @@ async fn chart(
                 return Err(conflict("the platform, payload or trajectory no longer hash as they did when the job ran"));
             }
             let svg = super::body::svg(charts.remove(0).chart.svg);
-            Ok(super::body::with_verdict(svg, again.verdict))
+            Ok(super::body::with_verdict(svg, again.check.verdict))
         })
         .await
 }
@@ -371,11 +371,11 @@ fn not_found(id: &str) -> Problem {
     params(("id" = String, Path, description = "A job's id")),
     responses(
         (status = 200, description = "Cancelled (or the state it had already reached)", body = JobStatus),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the check scope", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The job had finished", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        Unauthorized,
+        Forbidden,
+        NotFound,
+        Conflict,
+        Unavailable,
     ))]
 pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Response {
     let run = async {
@@ -401,8 +401,8 @@ pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Re
     params(("id" = String, Path, description = "A job's id")),
     responses(
         (status = 200, description = "Server-sent events, each a JobStatus as JSON", content_type = "text/event-stream", body = JobEvent),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        NotFound,
+        Unavailable,
     ))]
 pub async fn events(State(state): State<AppState>, Path(id): Path<String>) -> Response {
     let s = match services(&state) {
@@ -471,11 +471,11 @@ pub struct RecordPage {
     params(RecordFilter),
     responses(
         (status = 200, description = "A page of records", body = RecordPage),
-        (status = 400, description = "A query that cannot be read", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the read scope", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "A filter that cannot be read", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn list(State(state): State<AppState>, Query(f): Query<RecordFilter>) -> Response {
     let run = async {

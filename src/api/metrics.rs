@@ -20,6 +20,7 @@ use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
 
 use super::AppState;
 use super::problem::Problem;
+use super::problem::responses::*;
 
 /// Latency buckets (s): from a single-pose call (~0.1 ms) to a long check (tens of s).
 const SECONDS_BUCKETS: [f64; 16] = [
@@ -137,8 +138,8 @@ pub(crate) async fn track(req: Request, next: Next) -> Response {
 #[utoipa::path(get, path = "/metrics", tag = "service",
     responses(
         (status = 200, description = "Prometheus text format 0.0.4", body = String, content_type = "text/plain"),
-        (status = 404, description = "Metrics are off (--no-metrics)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "No metrics recorder in this process", body = Problem, content_type = "application/problem+json"),
+        NotFound,
+        Unavailable,
     ))]
 pub async fn render(State(state): State<AppState>) -> Response {
     use axum::http::StatusCode;

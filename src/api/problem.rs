@@ -153,3 +153,75 @@ pub async fn normalize(res: Response) -> Response {
     }
     out
 }
+
+/// The problem answers of the OpenAPI document, one type per status with its one
+/// description, so that every path says the same of a status: each path lists the ones it
+/// may give, e.g. `responses((status = 200, ...), Malformed, Invalid, Unavailable)`. What
+/// happened in a given case is in the problem's `type`, `detail` and `errors`.
+pub mod responses {
+    use std::collections::BTreeMap;
+
+    use utoipa::openapi::header::HeaderBuilder;
+    use utoipa::openapi::schema::{ObjectBuilder, Type};
+    use utoipa::openapi::{ContentBuilder, Ref, RefOr, Response, ResponseBuilder};
+
+    fn problem(
+        status: &str,
+        description: &str,
+        retry_after: bool,
+    ) -> BTreeMap<String, RefOr<Response>> {
+        let content = ContentBuilder::new()
+            .schema(Some(Ref::from_schema_name("Problem")))
+            .build();
+        let mut r = ResponseBuilder::new()
+            .description(description)
+            .content(super::CONTENT_TYPE, content);
+        if retry_after {
+            let seconds = ObjectBuilder::new().schema_type(Type::String);
+            let header = HeaderBuilder::new()
+                .schema(Some(seconds))
+                .description(Some("Seconds to wait before trying again"))
+                .build();
+            r = r.header("retry-after", header);
+        }
+        BTreeMap::from([(status.to_string(), RefOr::T(r.build()))])
+    }
+
+    macro_rules! problem_responses {
+        ($($name:ident $status:literal $retry:literal $description:literal;)*) => {
+            $(
+                #[doc = $description]
+                pub struct $name;
+
+                impl utoipa::IntoResponses for $name {
+                    fn responses() -> BTreeMap<String, RefOr<Response>> {
+                        problem($status, $description, $retry)
+                    }
+                }
+            )*
+        };
+    }
+
+    problem_responses! {
+        Malformed "400" false "Malformed: the body or the query cannot be read as this call's \
+            input (the field and the reason are in `errors`)";
+        Unauthorized "401" false "No valid token (`Authorization: Bearer TOKEN`)";
+        Forbidden "403" false "Refused: the token lacks the scope this call needs, or a web \
+            page of another origin may not change anything here";
+        NotFound "404" false "Not found: an unknown preset, registered name or revision, job \
+            or record (the field says which), or a route that is switched off";
+        Conflict "409" false "In conflict with what is stored: a built-in preset's name or \
+            revision, a job that has finished or is not done, a record that keeps no \
+            trajectory (the detail says which)";
+        TooLarge "413" false "Too large: the body, the trajectory or the batch is over the \
+            service's limit (the field and both numbers are in `errors`)";
+        Unsupported "415" false "Unsupported: a Content-Type or content coding this call does \
+            not read";
+        Invalid "422" false "Invalid input: every offending field with the reason, or a state \
+            the computation cannot answer (a singular force system)";
+        TooManyJobs "429" true "Too many jobs queued or running, service-wide";
+        Unavailable "503" true "Not now: timed out, overloaded (the work would not finish in \
+            time), shutting down, or the storage would not commit a write (the `type` says \
+            which)";
+    }
+}

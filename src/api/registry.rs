@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::problem::Problem;
+use super::problem::responses::*;
 use super::{AppState, Arrival};
 use crate::description::{BodyDescription, PlatformDescription};
 use crate::error::{Error, FieldError};
@@ -133,14 +134,14 @@ fn created(kind: Kind, name: &str, r: (Revision, bool)) -> Response {
     responses(
         (status = 201, description = "A new revision", body = Registered),
         (status = 200, description = "Identical to the latest revision, which is returned", body = Registered),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the admin scope", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A built-in preset's name", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid description", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        TooLarge,
+        Unsupported,
+        Conflict,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn put_platform(
     State(state): State<AppState>,
@@ -181,14 +182,14 @@ pub async fn put_platform(
     responses(
         (status = 201, description = "A new revision", body = Registered),
         (status = 200, description = "Identical to the latest revision, which is returned", body = Registered),
-        (status = 400, description = "Malformed body", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the admin scope", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Unsupported Content-Type", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A built-in payload's name", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid description", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        TooLarge,
+        Unsupported,
+        Conflict,
+        Invalid,
+        Unavailable,
     ))]
 pub async fn put_payload(
     State(state): State<AppState>,
@@ -225,9 +226,9 @@ pub async fn put_payload(
     params(("name" = String, Path, description = "Preset or registered name, e.g. hexapod-6x3"), RevisionQuery),
     responses(
         (status = 200, description = "The platform's summary and full description", body = PlatformDetail),
-        (status = 400, description = "A query that cannot be read", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such platform or revision (or retired)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        Unavailable,
     ))]
 pub async fn get_platform(
     State(state): State<AppState>,
@@ -281,9 +282,9 @@ fn not_found(kind: &str, name: &str, revision: Option<i64>) -> Response {
     params(("name" = String, Path, description = "Payload preset or registered name"), RevisionQuery),
     responses(
         (status = 200, description = "The payload's mass properties", body = PayloadDetail),
-        (status = 400, description = "A query that cannot be read", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such payload or revision (or retired)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+        Malformed,
+        NotFound,
+        Unavailable,
     ))]
 pub async fn get_payload(
     State(state): State<AppState>,
@@ -348,9 +349,9 @@ async fn revisions(state: &AppState, kind: Kind, name: &str) -> Response {
     params(("name" = String, Path, description = "A registered name")),
     responses(
         (status = 200, description = "The revisions, and whether the name is retired", body = Revisions),
-        (status = 404, description = "Never registered", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A built-in preset (it has only revision 0)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        NotFound,
+        Conflict,
+        Unavailable,
     ))]
 pub async fn platform_revisions(
     State(state): State<AppState>,
@@ -364,9 +365,9 @@ pub async fn platform_revisions(
     params(("name" = String, Path, description = "A registered name")),
     responses(
         (status = 200, description = "The revisions, and whether the name is retired", body = Revisions),
-        (status = 404, description = "Never registered", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A built-in payload (it has only revision 0)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        NotFound,
+        Conflict,
+        Unavailable,
     ))]
 pub async fn payload_revisions(
     State(state): State<AppState>,
@@ -398,11 +399,11 @@ async fn retire(state: &AppState, kind: Kind, name: &str) -> Response {
     params(("name" = String, Path, description = "A registered name")),
     responses(
         (status = 204, description = "Retired"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the admin scope", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Never registered", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A built-in preset", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        Unauthorized,
+        Forbidden,
+        NotFound,
+        Conflict,
+        Unavailable,
     ))]
 pub async fn delete_platform(State(state): State<AppState>, Path(name): Path<String>) -> Response {
     retire(&state, Kind::Platform, &name).await
@@ -413,11 +414,11 @@ pub async fn delete_platform(State(state): State<AppState>, Path(name): Path<Str
     params(("name" = String, Path, description = "A registered name")),
     responses(
         (status = 204, description = "Retired"),
-        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
-        (status = 403, description = "The token lacks the admin scope", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "Never registered", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "A built-in payload", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        Unauthorized,
+        Forbidden,
+        NotFound,
+        Conflict,
+        Unavailable,
     ))]
 pub async fn delete_payload(State(state): State<AppState>, Path(name): Path<String>) -> Response {
     retire(&state, Kind::Payload, &name).await
@@ -436,7 +437,7 @@ pub struct PayloadLine {
 #[utoipa::path(get, path = "/v1/platforms", tag = "platforms",
     responses(
         (status = 200, description = "Every platform with its key figures", body = [PlatformSummary]),
-        (status = 503, description = "Storage unavailable, or timed out", body = Problem, content_type = "application/problem+json"),
+        Unavailable,
     ))]
 pub async fn list_platforms(State(state): State<AppState>) -> Response {
     let mut out: Vec<PlatformSummary> = presets::all().iter().map(PlatformSummary::of).collect();
@@ -469,7 +470,7 @@ pub async fn list_platforms(State(state): State<AppState>) -> Response {
 #[utoipa::path(get, path = "/v1/payloads", tag = "registry",
     responses(
         (status = 200, description = "Every payload with its revision and mass", body = [PayloadLine]),
-        (status = 503, description = "Storage unavailable", body = Problem, content_type = "application/problem+json"),
+        Unavailable,
     ))]
 pub async fn list_payloads(State(state): State<AppState>) -> Response {
     let mut out: Vec<PayloadLine> = payloads::NAMES

@@ -43,7 +43,7 @@ impl<'a> CheckInput<'a> {
 
     /// Why chart `kind` cannot be drawn for this check, if it cannot.
     fn why_not(&self, kind: ChartKind) -> Option<&'static str> {
-        let s = self.report.series.as_ref()?;
+        let s = self.report.check.series.as_ref()?;
         match kind {
             ChartKind::Strokes | ChartKind::Speeds => None,
             ChartKind::Forces if s.force_n.is_empty() => {
@@ -109,7 +109,7 @@ pub fn run_check(
         .collect::<Result<Vec<_>>>()?;
     let mut report = checked.report;
     if req.options.series_every.is_none() {
-        report.series = None;
+        report.check.series = None;
     }
     requests::record(req, &mut report, limits, record_all)?;
     Ok((report, charts))
@@ -120,28 +120,28 @@ pub fn for_check(input: &CheckInput, kind: ChartKind, field: &str) -> Result<Cha
     if let Some(why) = input.why_not(kind) {
         return Err(Error::invalid(field, why));
     }
-    let Some(s) = input.report.series.as_ref() else {
+    let Some(s) = input.report.check.series.as_ref() else {
         return Err(Error::invalid(field, "the check kept no series"));
     };
     let r = input.report;
     let title = |what: &str, kinds: &[ViolationKind]| {
         let head = format!(
             "{} - {} - {what}",
-            r.verdict.label().to_uppercase(),
-            r.platform
+            r.check.verdict.label().to_uppercase(),
+            r.check.platform
         );
         let n = r
-            .violations
+            .check.violations
             .iter()
             .filter(|v| kinds.contains(&v.kind))
             .count();
-        match (kinds.is_empty(), r.violation_count) {
+        match (kinds.is_empty(), r.check.violation_count) {
             (_, 0) => format!("{head} - no violation"),
             (true, all) => format!("{head} - {all} violation intervals in all"),
             (false, all) => format!("{head} - {n} of {all} violation intervals here"),
         }
     };
-    let pass = Some(r.verdict == Verdict::Pass);
+    let pass = Some(r.check.verdict == Verdict::Pass);
     let p = input.platform;
     match kind {
         ChartKind::Strokes => {
@@ -168,8 +168,8 @@ pub fn for_check(input: &CheckInput, kind: ChartKind, field: &str) -> Result<Cha
             polar::tipover(
                 &format!(
                     "{} - {} - tip-over limit per tilt direction",
-                    r.verdict.label().to_uppercase(),
-                    r.platform
+                    r.check.verdict.label().to_uppercase(),
+                    r.check.platform
                 ),
                 pass,
                 t,
@@ -195,8 +195,8 @@ const SUPPORT: &[ViolationKind] = &[ViolationKind::PayloadHinges, ViolationKind:
 
 /// The time intervals of the violations of `kinds` (of leg `leg` when given, else every).
 fn intervals(r: &Report, kinds: &[ViolationKind], leg: Option<usize>) -> Vec<(f64, f64)> {
-    let minimum = r.duration_s / style::COLUMNS as f64;
-    r.violations
+    let minimum = r.check.duration_s / style::COLUMNS as f64;
+    r.check.violations
         .iter()
         .filter(|v: &&Violation| kinds.contains(&v.kind))
         .filter(|v| leg.is_none() || v.leg == leg)
@@ -205,7 +205,7 @@ fn intervals(r: &Report, kinds: &[ViolationKind], leg: Option<usize>) -> Vec<(f6
 }
 
 fn time_range(r: &Report) -> (f64, f64) {
-    (r.start_s, r.start_s + r.duration_s.max(1e-9))
+    (r.check.start_s, r.check.start_s + r.check.duration_s.max(1e-9))
 }
 
 /// Column `leg` of a series' rows against time, mapped by `f`.

@@ -18,7 +18,9 @@ fn point(d: &DirectionLimit, max_tilt_deg: f64) -> (f64, String) {
     match d.status {
         LimitStatus::Limited => (
             d.limit_deg.unwrap_or(0.0),
-            d.binding.clone().unwrap_or_else(|| "limit".into()),
+            d.binding
+                .as_ref()
+                .map_or_else(|| "limit".into(), |b| b.text.clone()),
         ),
         LimitStatus::NotReached => (max_tilt_deg, format!("no limit up to {max_tilt_deg} deg")),
         LimitStatus::InfeasibleLevel => (0.0, "infeasible when level".into()),

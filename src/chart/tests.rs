@@ -71,7 +71,7 @@ fn stroke_chart_shows_limits_bands_and_extremes_where_the_report_has_them() {
         "chart",
     )
     .unwrap();
-    assert!(report.series.is_none(), "the request asked for no series");
+    assert!(report.check.series.is_none(), "the request asked for no series");
     let c = &charts[0].chart;
     let doc = Document::parse(&c.svg).unwrap();
     let p = crate::presets::get("hexapod-6x3").unwrap();
@@ -81,7 +81,7 @@ fn stroke_chart_shows_limits_bands_and_extremes_where_the_report_has_them() {
         crate::requests::check_with(&req, &Limits::default(), true).unwrap(),
         (),
     );
-    let s = checked.report.series.as_ref().unwrap();
+    let s = checked.report.check.series.as_ref().unwrap();
     assert_eq!(s.every, 1);
     let mut banded = 0;
     for (i, (leg, f)) in p.legs.iter().zip(&c.frames).enumerate() {
@@ -134,7 +134,7 @@ fn stroke_chart_shows_limits_bands_and_extremes_where_the_report_has_them() {
             .map(|(x, _)| x)
             .collect();
         let mine: Vec<_> = report
-            .violations
+            .check.violations
             .iter()
             .filter(|v| {
                 v.leg == Some(i + 1)
@@ -257,7 +257,11 @@ fn tipover_polar_has_a_point_per_direction() {
         .descendants()
         .filter(|n| n.has_tag_name("circle"))
         .count();
-    let mut classes: Vec<_> = t.sweep.iter().map(|d| d.binding.clone()).collect();
+    let mut classes: Vec<_> = t
+        .sweep
+        .iter()
+        .map(|d| d.binding.as_ref().map(|b| b.text.clone()))
+        .collect();
     classes.sort();
     classes.dedup();
     assert_eq!(dots, t.sweep.len() + classes.len());
@@ -315,7 +319,7 @@ fn hinge_chart_draws_the_series_whose_least_value_the_summary_reports() {
     .unwrap();
     let l = Limits::default();
     let checked = crate::requests::check_with(&req, &l, true).unwrap();
-    let s = checked.report.series.as_ref().unwrap();
+    let s = checked.report.check.series.as_ref().unwrap();
     let h = s.hinges.as_ref().expect("the cabin rests on hinges");
     let least = h
         .lift_off_margin_n
@@ -325,7 +329,7 @@ fn hinge_chart_draws_the_series_whose_least_value_the_summary_reports() {
         .fold(f64::INFINITY, f64::min);
     let summary = checked
         .report
-        .dynamics
+        .check.dynamics
         .as_ref()
         .unwrap()
         .hinges
@@ -378,8 +382,8 @@ fn a_charted_check_reports_what_the_plain_check_reports() {
     let l = Limits::default();
     let plain = crate::requests::check(&req, &l).unwrap();
     let mut charted = crate::requests::check_with(&req, &l, true).unwrap().report;
-    assert!(charted.series.is_some());
-    charted.series = None;
+    assert!(charted.check.series.is_some());
+    charted.check.series = None;
     assert_eq!(plain, charted);
     let (drawn, _) = run_check(&req, &l, false, Wanted::All, "c").unwrap();
     assert_eq!(plain, drawn);

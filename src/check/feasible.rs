@@ -11,94 +11,75 @@ use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
 use crate::description::HingeType;
 use crate::dynamics::hydraulics::UNBOUNDED_RATIO;
 use crate::feasibility::{AXES, ForceData, ForceProgram, Outcome, SOLVER_SETTINGS, Status};
-use crate::hinges::{self, HingeData, HingeKind, HingeModel, Load};
+use strum::VariantArray;
+use crate::hinges::{HingeKind, HingeModel};
+use crate::state::{self, SupportState};
 
-/// Samples per outcome of the force program.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, ToSchema)]
-pub struct StatusCounts {
-    /// Square system: unique forces within every limit.
-    pub direct: usize,
-    /// Redundant: the weighted least-squares forces are within every limit (the optimum).
-    pub least_squares: usize,
-    /// A point within every limit, not optimised (yes/no decisions only; 0 in a check).
-    pub feasible: usize,
-    /// Redundant: clarabel found the constrained optimum.
-    pub solved: usize,
-    pub almost_solved: usize,
-    /// No distribution within the limits exists.
-    pub infeasible: usize,
-    pub almost_infeasible: usize,
-    /// Undecided: iteration limit, time limit, numerical error.
-    pub max_iterations: usize,
-    pub max_time: usize,
-    pub numerical_error: usize,
-    /// Singular force equations.
-    pub singular: usize,
-    /// The wrench or the forces were not finite numbers.
-    pub non_finite: usize,
-}
+/// Samples per outcome of the force program: one count per `Status`, named as the API
+/// spells the status (`direct`, `least_squares`, ... `non_finite`), every one present. The
+/// statuses are listed once, by `Status` itself.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StatusCounts([usize; STATUSES]);
+
+const STATUSES: usize = Status::VARIANTS.len();
 
 impl StatusCounts {
-    /// Every count with its status's name as the API spells it.
-    pub fn by_status(&self) -> [(&'static str, usize); 12] {
-        [
-            ("direct", self.direct),
-            ("least_squares", self.least_squares),
-            ("feasible", self.feasible),
-            ("solved", self.solved),
-            ("almost_solved", self.almost_solved),
-            ("infeasible", self.infeasible),
-            ("almost_infeasible", self.almost_infeasible),
-            ("max_iterations", self.max_iterations),
-            ("max_time", self.max_time),
-            ("numerical_error", self.numerical_error),
-            ("singular", self.singular),
-            ("non_finite", self.non_finite),
-        ]
+    /// Every status with its count, in declaration order.
+    pub fn by_status(&self) -> impl Iterator<Item = (Status, usize)> + '_ {
+        Status::VARIANTS.iter().map(|&s| (s, self.get(s)))
+    }
+
+    /// Samples of `status`.
+    pub fn get(&self, status: Status) -> usize {
+        self.0[status as usize]
     }
 
     /// Count one sample of `status`.
     #[inline]
     pub(crate) fn add(&mut self, status: Status) {
-        let n = match status {
-            Status::Direct => &mut self.direct,
-            Status::LeastSquares => &mut self.least_squares,
-            Status::Feasible => &mut self.feasible,
-            Status::Solved => &mut self.solved,
-            Status::AlmostSolved => &mut self.almost_solved,
-            Status::Infeasible => &mut self.infeasible,
-            Status::AlmostInfeasible => &mut self.almost_infeasible,
-            Status::MaxIterations => &mut self.max_iterations,
-            Status::MaxTime => &mut self.max_time,
-            Status::NumericalError => &mut self.numerical_error,
-            Status::Singular => &mut self.singular,
-            Status::NonFinite => &mut self.non_finite,
-        };
-        *n += 1;
+        self.0[status as usize] += 1;
     }
 
     /// (label, count) of every status with samples, in declaration order.
     pub(crate) fn nonzero(&self) -> Vec<(&'static str, usize)> {
-        [
-            (Status::Direct, self.direct),
-            (Status::LeastSquares, self.least_squares),
-            (Status::Feasible, self.feasible),
-            (Status::Solved, self.solved),
-            (Status::AlmostSolved, self.almost_solved),
-            (Status::Infeasible, self.infeasible),
-            (Status::AlmostInfeasible, self.almost_infeasible),
-            (Status::MaxIterations, self.max_iterations),
-            (Status::MaxTime, self.max_time),
-            (Status::NumericalError, self.numerical_error),
-            (Status::Singular, self.singular),
-            (Status::NonFinite, self.non_finite),
-        ]
-        .into_iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(s, n)| (s.label(), n))
-        .collect()
+        self.by_status()
+            .filter(|(_, n)| *n > 0)
+            .map(|(s, n)| (s.label(), n))
+            .collect()
     }
 }
+
+impl Serialize for StatusCounts {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(STATUSES))?;
+        for (status, n) in self.by_status() {
+            map.serialize_entry(status.label(), &n)?;
+        }
+        map.end()
+    }
+}
+
+impl utoipa::PartialSchema for StatusCounts {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, Type};
+        let mut o = ObjectBuilder::new().description(Some(
+            "Samples per outcome of the force program, one count for every status (see \
+             `Status`): direct, least_squares, feasible (yes/no decisions only; 0 in a \
+             check), solved, almost_solved, infeasible, almost_infeasible, max_iterations, \
+             max_time, numerical_error, singular, non_finite.",
+        ));
+        for status in Status::VARIANTS {
+            let count = ObjectBuilder::new()
+                .schema_type(Type::Integer)
+                .minimum(Some(0));
+            o = o.property(status.label(), count).required(status.label());
+        }
+        utoipa::openapi::RefOr::T(o.into())
+    }
+}
+
+impl ToSchema for StatusCounts {}
 
 /// The least capacity margin along one wrench axis, and when.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -269,7 +250,6 @@ pub struct HingeSummary {
 /// Hinge reactions at every sample.
 pub(super) struct HingeMonitor<'a> {
     hm: &'a HingeModel,
-    data: HingeData,
     feasibility: FeasibilityMonitor,
     uses: Vec<HingeUse>,
     lift_off: (f64, f64),
@@ -296,7 +276,6 @@ impl<'a> HingeMonitor<'a> {
             .collect();
         Self {
             hm,
-            data: HingeData::new(hm),
             feasibility: FeasibilityMonitor::new(&hm.program, kind),
             uses,
             lift_off: (f64::INFINITY, 0.0),
@@ -312,56 +291,36 @@ impl<'a> HingeMonitor<'a> {
         (some(self.sample.0), some(self.sample.1.to_degrees()))
     }
 
-    /// The supports' model.
-    pub fn model(&self) -> &'a HingeModel {
-        self.hm
-    }
-
-    /// Balance `load` on the supports and track their reactions; false when a reaction is
-    /// not finite.
+    /// Track the supports' reactions at this sample's evaluated state; false when a
+    /// reaction is not finite.
     #[inline]
-    pub(crate) fn step(&mut self, load: &Load, t: f64, sink: &mut Sink) -> bool {
-        let o = hinges::balance(self.hm, load, &mut self.data);
-        self.feasibility.step(&self.hm.program, &o, t, sink);
+    pub(crate) fn step(&mut self, s: &SupportState, t: f64, sink: &mut Sink) -> bool {
+        self.feasibility.step(&self.hm.program, &s.outcome, t, sink);
         let mut finite = true;
-        self.sample = (f64::INFINITY, self.data.stability_rad.unwrap_or(f64::NAN));
-        for ((h, r), u) in self
-            .hm
-            .hinges
-            .iter()
-            .zip(&self.data.reactions)
-            .zip(self.uses.iter_mut())
-        {
+        self.sample = (f64::INFINITY, s.data.stability_rad.unwrap_or(f64::NAN));
+        for (k, (r, u)) in s.data.reactions.iter().zip(self.uses.iter_mut()).enumerate() {
             let mag = r.norm();
             finite &= mag.is_finite();
             if mag > u.max_reaction_n {
                 u.max_reaction_n = mag;
                 u.max_reaction_time_s = t;
             }
-            let (n, tang) = hinges::split(h, r);
+            let (n, _, friction) = state::support_use(self.hm, &s.data, k);
             if n < u.min_normal_n {
                 u.min_normal_n = n;
                 u.min_normal_time_s = t;
             }
-            if let HingeKind::Resting {
-                friction_coefficient: mu,
-            } = h.kind
-            {
+            if let Some(use_) = friction {
                 if n < self.lift_off.0 {
                     self.lift_off = (n, t);
                 }
                 self.sample.0 = self.sample.0.min(n);
-                let use_ = if n > 0.0 {
-                    tang / (mu * n)
-                } else {
-                    f64::INFINITY
-                };
                 if let Some(f) = &mut u.max_friction_use {
                     *f = f.max(use_.min(UNBOUNDED_RATIO));
                 }
             }
         }
-        if let Some(a) = self.data.stability_rad {
+        if let Some(a) = s.data.stability_rad {
             if a < self.angle.0 {
                 self.angle = (a, t);
             }

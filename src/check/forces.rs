@@ -10,11 +10,10 @@ use super::finite::NonFiniteMonitor;
 use super::intervals::{MonitorInfo, Quantity, Sink, Tracker, ViolationKind};
 use crate::dynamics::hydraulics::Accumulators;
 use crate::dynamics::{self, DynamicsData, DynamicsModel};
-use crate::hinges::Load;
 use crate::kinematics::KinematicsData;
 use crate::machine::Machine;
 use crate::model::{Hydraulic, Platform, Supply};
-use crate::pose::Motion;
+use crate::state::StateData;
 
 /// Force extremes of one leg.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -187,7 +186,6 @@ impl SupplyMonitor {
 
 pub(super) struct ForceMonitors<'a> {
     dm: &'a DynamicsModel,
-    pub data: DynamicsData,
     push: Vec<Option<Tracker>>,
     pull: Vec<Option<Tracker>>,
     peaks: Vec<[(f64, f64); 2]>,
@@ -244,7 +242,6 @@ impl<'a> ForceMonitors<'a> {
         let n = model.legs.len();
         Self {
             dm,
-            data: DynamicsData::new(model, dm),
             push: (0..n)
                 .map(|i| caps[i].map(|c| force_tracker(model, i, ViolationKind::ForcePush, c.0)))
                 .collect(),
@@ -278,69 +275,65 @@ impl<'a> ForceMonitors<'a> {
         ]
     }
 
-    /// Solve the forces of this sample and feed the monitors; false if the system was
-    /// singular (no finite forces: a non-finite sample).
+    /// Feed the monitors with this sample's evaluated state (`solved`: its forces exist);
+    /// false if the system was singular (no finite forces: a non-finite sample).
     #[inline]
     pub(crate) fn step(
         &mut self,
         model: &Platform,
-        m: &Motion,
-        kin: &KinematicsData,
+        state: &StateData,
+        solved: bool,
         t: f64,
         sink: &mut Sink,
         finite: &mut NonFiniteMonitor,
     ) -> bool {
-        self.data.set_time(self.dm, t);
-        if dynamics::inverse(model, self.dm, m, kin, &mut self.data).is_err() {
+        let Some(data) = state.dynamics.as_ref().filter(|_| solved) else {
             self.singular += 1;
             finite.pose(Quantity::Force);
             return false;
-        }
-        if let Some(fm) = &mut self.feasibility {
-            let o = dynamics::distribute(model, self.dm, kin, &mut self.data);
-            fm.step(&self.dm.program, &o, t, sink);
-            if !fm.margins(&self.dm.program, &self.data.program, o.status.feasible(), t) {
+        };
+        if let (Some(fm), Some(o)) = (&mut self.feasibility, &state.distribution) {
+            fm.step(&self.dm.program, o, t, sink);
+            if !fm.margins(&self.dm.program, &data.program, o.status.feasible(), t) {
                 finite.pose(Quantity::CapacityMargin);
             }
         }
-        let ext = &self.data.external;
-        if let Some(h) = &mut self.hinges {
-            let load = Load::payload(h.model(), &self.dm.gravity, ext, m);
-            if !h.step(&load, t, sink) {
+        if let (Some(h), Some(s)) = (&mut self.hinges, &state.hinges) {
+            if !h.step(s, t, sink) {
                 finite.pose(Quantity::HingeReaction);
             }
         }
-        if let Some(f) = &mut self.feet {
-            if !f.step(&Load::machine(model, self.dm, ext, m, kin), t, sink) {
+        if let (Some(f), Some(s)) = (&mut self.feet, &state.feet) {
+            if !f.step(s, t, sink) {
                 finite.pose(Quantity::SupportReaction);
             }
         }
-        self.step_legs(model, kin, t, sink, finite);
-        for (g, &p) in self.gas.iter_mut().zip(&self.data.gas_pressure) {
+        self.step_legs(state, data, t, sink, finite);
+        for (g, &p) in self.gas.iter_mut().zip(&data.gas_pressure) {
             if !p.is_finite() {
                 finite.pose(Quantity::GasPressure);
             }
             g.0 = g.0.min(p);
             g.1 = g.1.max(p);
         }
-        self.step_valves(kin, t, sink, finite);
+        self.step_valves(&state.kin, data, t, sink, finite);
         if let Some(s) = &mut self.supply {
-            s.step(model, kin, t, sink, finite);
+            s.step(model, &state.kin, t, sink, finite);
         }
         true
     }
 
-    /// Per leg: force peaks, push and pull capacity.
+    /// Per leg: force peaks, push and pull capacity at the leg's rate.
     #[inline]
     fn step_legs(
         &mut self,
-        model: &Platform,
-        kin: &KinematicsData,
+        state: &StateData,
+        data: &DynamicsData,
         t: f64,
         sink: &mut Sink,
         finite: &mut NonFiniteMonitor,
     ) {
-        for (i, &f) in self.data.forces.iter().enumerate() {
+        for (i, &f) in data.forces.iter().enumerate() {
             if !f.is_finite() {
                 finite.leg(i, Quantity::Force);
             }
@@ -351,14 +344,13 @@ impl<'a> ForceMonitors<'a> {
             if -f > pk[1].0 {
                 pk[1] = (-f, t);
             }
-            // The trackers' limit is the constant capacity unless the leg derates with speed.
-            let derated = model.legs[i].derated_capacity(kin.legs[i].rate);
+            let cap = state.capacity[i];
             if let Some(tr) = &mut self.push[i] {
-                let lim = derated.map_or(tr.info.limit, |c| c.0);
+                let lim = cap.map_or(tr.info.limit, |c| c.0);
                 tr.step(t, f, f - lim, sink);
             }
             if let Some(tr) = &mut self.pull[i] {
-                let lim = derated.map_or(tr.info.limit, |c| c.1);
+                let lim = cap.map_or(tr.info.limit, |c| c.1);
                 tr.step(t, -f, -f - lim, sink);
             }
         }
@@ -369,6 +361,7 @@ impl<'a> ForceMonitors<'a> {
     fn step_valves(
         &mut self,
         kin: &KinematicsData,
+        data: &DynamicsData,
         t: f64,
         sink: &mut Sink,
         finite: &mut NonFiniteMonitor,
@@ -377,7 +370,7 @@ impl<'a> ForceMonitors<'a> {
             let Some(v) = v else { continue };
             let r = v
                 .valve
-                .flow_ratio(self.data.forces[i], kin.legs[i].rate)
+                .flow_ratio(data.forces[i], kin.legs[i].rate)
                 .unwrap_or(0.0);
             if !r.is_finite() {
                 finite.leg(i, Quantity::ValveFlow);

@@ -20,9 +20,10 @@ use crate::budget::Budget;
 use crate::conditioning::{self, ConditionTracker};
 use crate::description::AngleUnit;
 use crate::error::Result;
-use crate::kinematics::{self, KinematicsData};
+use crate::kinematics;
 use crate::machine::Machine;
 use crate::model::Platform;
+use crate::state::{self, Ask, Distribution, StateData};
 use crate::trajectory::Trajectory;
 
 pub use derivatives::{DerivativesReport, DofDerivatives, LegDerivatives};
@@ -122,7 +123,8 @@ impl Default for RunLimits {
 /// The per-call workspace of a check (Pinocchio's Data): created once per check, reused at
 /// every sample.
 pub struct CheckWorkspace {
-    kin: KinematicsData,
+    /// The state of this sample: kinematics, forces, capacities, supports.
+    state: StateData,
     cond: ConditionTracker,
     legs: Vec<LegMonitors>,
     stats: Vec<LegStats>,
@@ -134,10 +136,11 @@ pub struct CheckWorkspace {
 }
 
 impl CheckWorkspace {
-    pub fn new(model: &Platform, options: &CheckOptions, unit: AngleUnit) -> Self {
+    pub fn new(machine: &Machine, options: &CheckOptions, unit: AngleUnit) -> Self {
+        let model: &Platform = &machine.platform;
         let angle_scale = 1.0 / unit.to_rad();
         Self {
-            kin: KinematicsData::new(model),
+            state: StateData::new(machine),
             cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
             legs: model
                 .legs
@@ -167,7 +170,7 @@ impl CheckWorkspace {
         } else {
             (self.kappa_max.0 * (1.0 + conditioning::MAX_SLACK)).min(model.singularity_limit)
         };
-        let (kappa, was_exact) = self.cond.screen(&self.kin.rows, threshold);
+        let (kappa, was_exact) = self.cond.screen(&self.state.kin.rows, threshold);
         if was_exact && kappa > self.kappa_max.0 {
             self.kappa_max = (kappa, t);
         }
@@ -209,11 +212,16 @@ pub fn run(
         feet: dynamics && machine.feet.is_some(),
     };
     let mut series = report::Series::plan(tr, options, limits, shape)?;
-    let mut ws = CheckWorkspace::new(model, options, unit);
+    let mut ws = CheckWorkspace::new(machine, options, unit);
     let mut forces = machine
         .dynamics
         .as_ref()
         .map(|dm| forces::ForceMonitors::new(model, machine, dm, options.feasibility));
+    let ask = Ask::all(if options.feasibility {
+        Distribution::Optimum
+    } else {
+        Distribution::LeastSquares
+    });
     limits.budget.announce(tr.len() as u64);
     for i in 0..tr.len() {
         if i % BUDGET_STRIDE == 0 {
@@ -224,34 +232,38 @@ pub fn run(
         }
         let t = tr.time_s[i];
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
-        kinematics::inverse(model, &m, &mut ws.kin);
+        ws.state.set_time(machine, t);
+        let solved = state::evaluate(machine, &m, ask, &mut ws.state).is_ok();
         legs::step(
             model,
-            &ws.kin.legs,
+            &ws.state.kin.legs,
             &mut ws.legs,
             &mut ws.stats,
             &mut ws.finite,
             t,
             &mut ws.sink,
         );
-        kinematics::scaled_rows(model, &m, &mut ws.kin);
+        kinematics::scaled_rows(model, &m, &mut ws.state.kin);
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
         let kappa = ws.condition(model, t, wants_series && options.series_exact_condition);
         let solved = match forces.as_mut() {
-            Some(f) => f.step(model, &m, &ws.kin, t, &mut ws.sink, &mut ws.finite),
+            Some(f) => f.step(model, &ws.state, solved, t, &mut ws.sink, &mut ws.finite),
             None => false,
         };
         ws.finite.end_sample(t, &mut ws.sink);
         if let Some(s) = series.as_mut().filter(|_| wants_series) {
-            let f = forces
-                .as_ref()
-                .map(|f| solved.then_some(f.data.forces.as_slice()));
+            let f = forces.as_ref().map(|_| {
+                solved
+                    .then_some(ws.state.dynamics.as_ref())
+                    .flatten()
+                    .map(|d| d.forces.as_slice())
+            });
             // A singular force system skipped the supports this sample: none, not the last.
             let supports = forces
                 .as_ref()
                 .filter(|_| solved)
                 .map_or([None, None], |f| f.supports_sample());
-            s.push(t, &ws.kin, kappa, f, supports);
+            s.push(t, &ws.state.kin, kappa, f, supports);
         }
     }
     // The samples since the last stride, so that done reaches what was announced.

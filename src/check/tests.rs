@@ -497,7 +497,7 @@ fn speed_dependent_electric_limit() {
             .as_ref()
             .unwrap()
             .samples
-            .infeasible
+            .get(crate::feasibility::Status::Infeasible)
             > 0
     );
     // A curve with speeds out of order is refused, naming the point.

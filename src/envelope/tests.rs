@@ -46,8 +46,9 @@ fn heave_matches_the_geometry() {
         heave
             .positive
             .binding
-            .as_deref()
+            .as_ref()
             .unwrap()
+            .text
             .contains("stroke")
     );
     let l0 = (span * span + h0 * h0).sqrt();

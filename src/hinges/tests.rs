@@ -68,8 +68,8 @@ fn resting_payload_tips_over_the_edge_at_atan_r_over_h() {
         let o = reactions(&hm, &g(), &WrenchDescription::default(), &m, &mut d);
         assert_eq!(o.status.feasible(), feasible, "{deg}: {o:?}");
         if !feasible {
-            let text = describe(&hm, o.binding.unwrap(), &d.program.x);
-            assert!(text.contains("lifts off"), "{text}");
+            let (_, how) = crate::state::support_break(&hm, o.binding.unwrap(), &d.program.x);
+            assert_eq!(how, crate::state::SupportBreak::LiftsOff);
         }
         // Force-angle measure: atan(r/h) - tilt for a point over the edge.
         let theta = d.stability_rad.unwrap().to_degrees();
@@ -144,8 +144,8 @@ fn low_friction_slides_before_it_tips() {
     let m = at_rest(tilt_about_y(-12.0));
     let o = reactions(&hm, &g(), &WrenchDescription::default(), &m, &mut d);
     assert!(o.status.infeasible(), "{o:?}");
-    let text = describe(&hm, o.binding.unwrap(), &d.program.x);
-    assert!(text.contains("slides"), "{text}");
+    let (_, how) = crate::state::support_break(&hm, o.binding.unwrap(), &d.program.x);
+    assert_eq!(how, crate::state::SupportBreak::Slides);
     let m = at_rest(tilt_about_y(-10.0));
     assert!(
         reactions(&hm, &g(), &WrenchDescription::default(), &m, &mut d)

@@ -9,11 +9,8 @@ use super::{
 };
 use crate::advice::{self, Advice};
 use crate::budget::Work;
-use crate::check::{
-    self, CheckOptions, CheckReport, DerivativesReport, DynamicsSummary, LegSummary, RunLimits,
-    Series, SingularitySummary, Verdict, Violation,
-};
-use crate::description::{AngleUnit, Axes, TrajectoryInput};
+use crate::check::{self, CheckOptions, CheckReport, RunLimits, Verdict};
+use crate::description::TrajectoryInput;
 use crate::error::{Error, Result};
 use crate::tipover::{self, TipoverOptions, TipoverReport};
 use crate::trajectory::Trajectory;
@@ -77,36 +74,12 @@ impl CheckRequest {
     }
 }
 
-/// The answer of a check.
+/// The answer of a check: the check's own report, and beside it what a request adds (the
+/// tip-over limits, the advice, the lowest natural frequency, where it ran, the record).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct Report {
-    pub verdict: Verdict,
-    /// One line for a console or a log.
-    pub summary: String,
-    pub platform: String,
-    pub samples: usize,
-    pub start_s: f64,
-    pub duration_s: f64,
-    /// How the rates and accelerations were obtained, and the error they may carry.
-    pub derivatives: DerivativesReport,
-    /// Unit of every joint angle in this report.
-    pub angle_unit: AngleUnit,
-    /// The axes the trajectory was written in (and this report's poses and directions).
-    pub axes: Axes,
-    /// Number of violation intervals found (all of them).
-    pub violation_count: usize,
-    /// The intervals, in order of start time; at most `options.max_violations`.
-    pub violations: Vec<Violation>,
-    /// True when `violations` lists fewer intervals than `violation_count`.
-    pub violations_truncated: bool,
-    pub legs: Vec<LegSummary>,
-    pub singularity: SingularitySummary,
-    /// Things to know that are not limit violations (e.g. a trajectory that starts moving).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<Warning>,
-    /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub dynamics: Option<DynamicsSummary>,
+    #[serde(flatten)]
+    pub check: CheckReport,
     /// Tip-over limit angles at the neutral pose with this payload (with dynamics, unless
     /// `options.tipover` is false).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -118,8 +91,6 @@ pub struct Report {
     /// leg's stiffness and there is something to move.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub natural_frequency: Option<NaturalFrequencySummary>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub series: Option<Series>,
     /// What it ran against: names, revisions and the SHA-256 of their descriptions.
     pub sources: Sources,
     /// The trajectory as sent, canonical, hashed (SHA-256, hex): the same motion sent again
@@ -131,34 +102,17 @@ pub struct Report {
 }
 
 impl Report {
-    /// The check's report with the tip-over limits and the advice, in the published order.
     fn of(
-        r: CheckReport,
+        check: CheckReport,
         tipover: Option<TipoverReport>,
         advice: Option<Advice>,
         sources: Sources,
     ) -> Self {
         Self {
-            verdict: r.verdict,
-            summary: r.summary,
-            platform: r.platform,
-            samples: r.samples,
-            start_s: r.start_s,
-            duration_s: r.duration_s,
-            derivatives: r.derivatives,
-            angle_unit: r.angle_unit,
-            axes: r.axes,
-            violation_count: r.violation_count,
-            violations: r.violations,
-            violations_truncated: r.violations_truncated,
-            legs: r.legs,
-            singularity: r.singularity,
-            warnings: r.warnings,
-            dynamics: r.dynamics,
+            check,
             tipover,
             advice,
             natural_frequency: None,
-            series: r.series,
             sources,
             trajectory_sha256: String::new(),
             record_id: None,
@@ -245,10 +199,10 @@ pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<C
         })
         .transpose()?;
     let mut out = Report::of(report, tipover, advice, sources);
-    out.warnings.splice(0..0, req.notes.iter().cloned());
+    out.check.warnings.splice(0..0, req.notes.iter().cloned());
     if let Some((nf, warning)) = natural_frequency(&machine, &tr, &limits.budget)? {
         out.natural_frequency = Some(nf);
-        out.warnings.extend(warning);
+        out.check.warnings.extend(warning);
     }
     out.trajectory_sha256 = super::description_sha256(&req.trajectory);
     observe(&out);
@@ -284,16 +238,16 @@ fn prepare(req: &CheckRequest, limits: &Limits) -> Result<(crate::machine::Machi
 /// service's metrics (a no-op where no recorder is installed, as in the CLI).
 fn observe(r: &Report) {
     tracing::info!(
-        verdict = r.verdict.label(),
-        platform = %r.platform,
-        samples = r.samples,
-        violations = r.violation_count,
+        verdict = r.check.verdict.label(),
+        platform = %r.check.platform,
+        samples = r.check.samples,
+        violations = r.check.violation_count,
         trajectory_sha256 = %r.trajectory_sha256,
         "check finished"
     );
-    metrics::counter!("hexguard_checks_total", "verdict" => r.verdict.label()).increment(1);
-    metrics::counter!("hexguard_check_samples_total").increment(r.samples as u64);
-    let Some(d) = &r.dynamics else { return };
+    metrics::counter!("hexguard_checks_total", "verdict" => r.check.verdict.label()).increment(1);
+    metrics::counter!("hexguard_check_samples_total").increment(r.check.samples as u64);
+    let Some(d) = &r.check.dynamics else { return };
     let programs = [
         (
             "legs",
@@ -316,7 +270,8 @@ fn observe(r: &Report) {
         };
         metrics::counter!("hexguard_solver_calls_total", "program" => program)
             .increment(calls as u64);
-        for (status, n) in counts.by_status().into_iter().filter(|s| s.1 > 0) {
+        for (status, n) in counts.by_status().filter(|s| s.1 > 0) {
+            let status = status.label();
             metrics::counter!("hexguard_force_samples_total", "program" => program, "status" => status)
                 .increment(n as u64);
         }
@@ -390,10 +345,10 @@ pub fn record_of(
             payload_revision: s.payload.as_ref().and_then(|p| p.revision),
             payload_sha256: s.payload.as_ref().map(|p| p.sha256.clone()),
             trajectory_sha256: report.trajectory_sha256.clone(),
-            duration_s: report.duration_s,
-            verdict: <&str>::from(report.verdict).to_string(),
-            summary: report.summary.clone(),
-            violation_count: report.violation_count as i64,
+            duration_s: report.check.duration_s,
+            verdict: <&str>::from(report.check.verdict).to_string(),
+            summary: report.check.summary.clone(),
+            violation_count: report.check.violation_count as i64,
             job_id,
         },
         options: serde_json::to_value(&req.options).unwrap_or_default(),

@@ -7,14 +7,15 @@ use utoipa::ToSchema;
 use super::kinematics::{Frame, batch, item_field, motion_of};
 use super::{DynamicsInput, Forces, Limits, PlatformRef, machine};
 use crate::description::{AngleUnit, Axes, PoseInput};
-use crate::dynamics::{self, DynamicsData, DynamicsModel};
+use crate::dynamics::{self, DynamicsModel};
 use crate::error::{Error, Result};
 use crate::feasibility::{AXES, ForceData, ForceProgram, SOLVER_SETTINGS, Status};
-use crate::hinges::{self, HingeData, HingeKind, HingeModel, Load};
-use crate::kinematics::{self, KinematicsData};
+use crate::hinges::HingeModel;
 use crate::machine::Machine;
 use crate::model::{Body, Platform};
-use crate::pose::Motion;
+use crate::state::{
+    self, Ask, Binding, BindingReport, Distribution, Held, StateData, SupportState,
+};
 
 /// POST /v1/dynamics/inverse: the forces for one motion state (`state`) or a batch (`states`).
 #[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
@@ -64,6 +65,8 @@ pub struct LegForce {
     pub actuated: bool,
     /// Axial force (N), > 0 pushes the joints apart.
     pub force_n: f64,
+    /// Push and pull capacity (N) at the leg's rate in this state (an electric actuator's
+    /// force-speed curve applied), when the actuator has one: the numbers a check compares.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub capacity_push_n: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -174,22 +177,19 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
             limits.max_batch,
         )?
     };
-    let mut kin = KinematicsData::new(model);
-    let mut out = DynamicsData::new(model, dm);
+    let mut data = StateData::new(&machine);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let (_, m) = motion_of(
-            model,
-            p,
-            req.absolute,
-            Frame::new(req.angle_unit, req.axes),
-            &field,
-        )?;
-        kinematics::inverse(model, &m, &mut kin);
-        dynamics::inverse(model, dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
-        results.push(state_forces(model, &out));
+        let frame = Frame::new(req.angle_unit, req.axes);
+        let (_, m) = motion_of(model, p, req.absolute, frame, &field)?;
+        let ask = Ask {
+            forces: Some(Distribution::LeastSquares),
+            supports: false,
+        };
+        state::evaluate(&machine, &m, ask, &mut data).map_err(|e| e.within(&field))?;
+        results.push(state_forces(model, &data));
     }
     Ok(DynamicsResponse {
         platform: model.name.clone(),
@@ -239,7 +239,7 @@ pub struct HingeState {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub excess_n: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub binding: Option<String>,
+    pub binding: Option<BindingReport>,
     pub reactions: Vec<HingeReaction>,
     /// Least normal reaction over the resting hinges (N).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -262,10 +262,10 @@ pub struct StateFeasibility {
     pub excess_n: Option<f64>,
     /// The constraint with the largest excess.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub binding: Option<String>,
+    pub binding: Option<BindingReport>,
     /// Every constraint at its widened bound (infeasible states).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub active: Vec<String>,
+    pub active: Vec<BindingReport>,
     pub solver_iterations: u32,
     /// The distributed forces (the constrained optimum where one exists, else the least-excess
     /// forces).
@@ -294,23 +294,22 @@ fn forces_of(machine: &Machine) -> (&Platform, &DynamicsModel) {
     (&machine.platform, dm)
 }
 
-fn state_forces(model: &Platform, out: &DynamicsData) -> StateForces {
+/// The forces of a state as an answer gives them, with every capacity and verdict read
+/// from the state's own evaluation (the numbers the check's monitors compare).
+fn state_forces(model: &Platform, data: &StateData) -> StateForces {
+    let out = data.dynamics.as_ref().expect("evaluated with forces");
     let legs = model
         .legs
         .iter()
-        .zip(&out.forces)
         .enumerate()
-        .map(|(j, (leg, &f))| {
-            let cap = leg.capacity_n().filter(|_| leg.actuated);
-            LegForce {
-                leg: j + 1,
-                name: leg.name.clone(),
-                actuated: leg.actuated,
-                force_n: f,
-                capacity_push_n: cap.map(|c| c.0),
-                capacity_pull_n: cap.map(|c| c.1),
-                within_capacity: cap.map(|c| f <= c.0 * (1.0 + 1e-9) && -f <= c.1 * (1.0 + 1e-9)),
-            }
+        .map(|(j, leg)| LegForce {
+            leg: j + 1,
+            name: leg.name.clone(),
+            actuated: leg.actuated,
+            force_n: out.forces[j],
+            capacity_push_n: data.capacity[j].map(|c| c.0),
+            capacity_pull_n: data.capacity[j].map(|c| c.1),
+            within_capacity: data.within_capacity(j),
         })
         .collect();
     let r = out.reaction_force;
@@ -333,45 +332,17 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
         ("state", "states"),
         limits.max_batch,
     )?;
-    let mut kin = KinematicsData::new(model);
-    let mut out = DynamicsData::new(model, dm);
-    let mut hd = machine.hinges.as_ref().map(HingeData::new);
+    let mut data = StateData::new(&machine);
     let mut resp = vec![0.0; 6 * dm.program.len()];
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let (_, m) = motion_of(
-            model,
-            p,
-            req.absolute,
-            Frame::new(req.angle_unit, req.axes),
-            &field,
-        )?;
-        kinematics::inverse(model, &m, &mut kin);
-        dynamics::inverse(model, dm, &m, &kin, &mut out).map_err(|e| e.within(&field))?;
-        let o = dynamics::distribute(model, dm, &kin, &mut out);
-        let capacity_margin = margins(&dm.program, &out.program, &mut resp, o.status.feasible());
-        let hinges = match (machine.hinges.as_ref(), hd.as_mut()) {
-            (Some(hm), Some(hd)) => Some(hinge_state(hm, dm, &m, hd)),
-            _ => None,
-        };
-        results.push(StateFeasibility {
-            status: o.status,
-            feasible: o.status.feasible(),
-            excess_n: o.status.infeasible().then_some(o.excess),
-            binding: o.binding.map(|c| dm.program.describe(c)),
-            active: out
-                .program
-                .active
-                .iter()
-                .map(|&c| dm.program.describe(c))
-                .collect(),
-            solver_iterations: o.iterations,
-            forces: state_forces(model, &out),
-            capacity_margin,
-            hinges,
-        });
+        let frame = Frame::new(req.angle_unit, req.axes);
+        let (_, m) = motion_of(model, p, req.absolute, frame, &field)?;
+        let ask = Ask::all(Distribution::Optimum);
+        state::evaluate(&machine, &m, ask, &mut data).map_err(|e| e.within(&field))?;
+        results.push(state_feasibility(&machine, &data, &mut resp));
     }
     Ok(FeasibilityResponse {
         platform: model.name.clone(),
@@ -379,6 +350,28 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
         solver: SOLVER_SETTINGS,
         results,
     })
+}
+
+/// One evaluated state's distribution, margins and hinges.
+fn state_feasibility(machine: &Machine, data: &StateData, resp: &mut [f64]) -> StateFeasibility {
+    let (model, dm) = forces_of(machine);
+    let o = data.distribution.expect("evaluated with the optimum");
+    let program = &data.dynamics.as_ref().expect("with forces").program;
+    let named = |c| BindingReport::from(&Binding::Actuator(state::actuator_bound(model, &dm.program, c)));
+    StateFeasibility {
+        status: o.status,
+        feasible: o.status.feasible(),
+        excess_n: o.status.infeasible().then_some(o.excess),
+        binding: o.binding.map(named),
+        active: program.active.iter().map(|&c| named(c)).collect(),
+        solver_iterations: o.iterations,
+        forces: state_forces(model, data),
+        capacity_margin: margins(&dm.program, program, resp, o.status.feasible()),
+        hinges: match (machine.hinges.as_ref(), data.hinges.as_ref()) {
+            (Some(hm), Some(h)) => Some(hinge_state(hm, h)),
+            _ => None,
+        },
+    }
 }
 
 /// Per axis and sign, the largest extra wrench the least-squares response keeps in bounds.
@@ -398,20 +391,21 @@ fn margins(p: &ForceProgram, d: &ForceData, resp: &mut [f64], feasible: bool) ->
         .collect()
 }
 
-fn hinge_state(hm: &HingeModel, dm: &DynamicsModel, m: &Motion, hd: &mut HingeData) -> HingeState {
-    let o = hinges::balance(hm, &Load::payload(hm, &dm.gravity, &dm.external, m), hd);
+fn hinge_state(hm: &HingeModel, h: &SupportState) -> HingeState {
+    let o = h.outcome;
     let mut lift_off: Option<f64> = None;
     let reactions = hm
         .hinges
         .iter()
-        .zip(&hd.reactions)
-        .map(|(h, r)| {
-            let (normal_n, tangential_n) = hinges::split(h, r);
-            if matches!(h.kind, HingeKind::Resting { .. }) {
+        .zip(&h.data.reactions)
+        .enumerate()
+        .map(|(k, (hinge, r))| {
+            let (normal_n, tangential_n, friction) = state::support_use(hm, &h.data, k);
+            if friction.is_some() {
                 lift_off = Some(lift_off.map_or(normal_n, |l| l.min(normal_n)));
             }
             HingeReaction {
-                name: h.name.clone(),
+                name: hinge.name.clone(),
                 force_p_n: [r.x, r.y, r.z],
                 normal_n,
                 tangential_n,
@@ -422,9 +416,9 @@ fn hinge_state(hm: &HingeModel, dm: &DynamicsModel, m: &Motion, hd: &mut HingeDa
         status: o.status,
         feasible: o.status.feasible(),
         excess_n: o.status.infeasible().then_some(o.excess),
-        binding: o.binding.map(|c| hinges::describe(hm, c, &hd.program.x)),
+        binding: state::support_binding(hm, h, Held::Payload).map(|b| BindingReport::from(&b)),
         reactions,
         lift_off_margin_n: lift_off,
-        force_angle_deg: hd.stability_rad.map(f64::to_degrees),
+        force_angle_deg: h.data.stability_rad.map(f64::to_degrees),
     }
 }

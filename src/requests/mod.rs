@@ -449,3 +449,6 @@ fn registered_payload(
     };
     found.ok_or_else(|| not_registered("payload", full, revision))
 }
+
+#[cfg(test)]
+mod tests;

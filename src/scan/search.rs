@@ -1,6 +1,7 @@
 //! The grid, spread over the workers, and the refinement of each worst point.
 
 use super::*;
+use crate::state::{BindingKind, BindingReport};
 
 /// Per metric: the worst value, its pose (offsets, caller units) and who.
 type Best = [(f64, [f64; 6], Option<usize>); 5];
@@ -140,7 +141,12 @@ fn report(
     poses_evaluated: usize,
 ) -> ScanReport {
     let model = &machine.platform;
-    let leg = |i: Option<usize>| i.map(|i| model.legs[i].name.clone());
+    let leg = |i: Option<usize>| {
+        i.map(|i| {
+            let name = &model.legs[i].name;
+            BindingReport::leg(BindingKind::ActuatorCapacity, i, name, name.clone())
+        })
+    };
     let mut worst = Vec::new();
     let metrics = [
         Metric::ConditionNumber,
@@ -165,8 +171,14 @@ fn report(
                     &l.platform_joint
                 };
                 let max = joint.max_angle_rad.unwrap_or(0.0).to_degrees();
-                let end = if i % 2 == 0 { "base" } else { "platform" };
-                (v * max, Some(max), Some(format!("{} {end} joint", l.name)))
+                let (end, kind) = if i % 2 == 0 {
+                    ("base", BindingKind::BaseJointAngle)
+                } else {
+                    ("platform", BindingKind::PlatformJointAngle)
+                };
+                let text = format!("{} {end} joint", l.name);
+                let at = BindingReport::leg(kind, i / 2, &l.name, text);
+                (v * max, Some(max), Some(at))
             }
             Metric::ForceRatio => (v, Some(1.0), leg(at)),
             Metric::ForceAngleStability => (v, Some(0.0), None),

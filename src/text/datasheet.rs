@@ -21,7 +21,7 @@ fn limit(l: &Limit) -> String {
 }
 
 fn why(l: &Limit) -> &str {
-    l.binding.as_deref().unwrap_or("search end")
+    l.binding.as_ref().map_or("search end", |b| b.text.as_str())
 }
 
 /// The brochure table, the amplitude-frequency chart and the combined polygons' extents.
@@ -169,7 +169,7 @@ pub fn scan(r: &ScanResponse) -> String {
     for w in &sc.worst {
         let limit = w.limit.map_or("-".to_string(), |l| format!("{l:.3}"));
         let pose: Vec<String> = w.pose.iter().map(|x| format!("{x:.3}")).collect();
-        let at = w.at.as_deref().map_or(String::new(), |a| format!(" ({a})"));
+        let at = w.at.as_ref().map_or(String::new(), |a| format!(" ({})", a.text));
         let _ = writeln!(
             s,
             "{:<22} {:>10.4} {:>8} {:>5}  [{}]{at}",

@@ -89,7 +89,9 @@ fn static_limits_are_the_analytic_tipping_angles() {
             d.direction_deg,
             expect.to_degrees()
         );
-        assert!(d.binding.as_deref().unwrap().contains("lifts off"), "{d:?}");
+        let b = d.binding.as_ref().unwrap();
+        assert_eq!(b.kind, crate::state::BindingKind::SupportLiftOff, "{d:?}");
+        assert!(b.text.contains("lifts off"), "{d:?}");
         assert_eq!(d.pair_reaction_angles_deg.as_ref().map(Vec::len), Some(3));
     }
     assert_eq!(r.sweep.len(), 72);
@@ -125,7 +127,7 @@ fn bolted_never_tips_and_statuses_are_honest() {
     for d in &r.sweep {
         assert_ne!(d.status, LimitStatus::InfeasibleLevel);
         if let Some(b) = &d.binding {
-            assert!(!b.contains("hinge"), "{b}");
+            assert!(!b.text.contains("hinge"), "{b:?}");
         }
     }
     assert!(r.sweep.iter().any(|d| d.status == LimitStatus::NotReached));
@@ -145,13 +147,9 @@ fn bolted_never_tips_and_statuses_are_honest() {
     let weak = roomy(Some(100.0));
     let r = report(&weak, HingeKind::Bolted, &TipoverOptions::default());
     assert_eq!(r.roll_positive.status, LimitStatus::InfeasibleLevel);
-    assert!(
-        r.roll_positive
-            .binding
-            .as_deref()
-            .unwrap()
-            .contains("actuator force")
-    );
+    let b = r.roll_positive.binding.unwrap();
+    assert_eq!(b.kind, crate::state::BindingKind::ActuatorCapacity, "{b:?}");
+    assert!(b.leg.is_some() && b.text.contains("actuator force"), "{b:?}");
 }
 
 #[test]
