@@ -4,8 +4,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use hexguard::chart::{self, ChartKind, CheckInput};
-use hexguard::requests::{self, CheckRequest, Limits};
+use hexguard::service::chart::{self, ChartKind, CheckInput};
+use hexguard::service::requests::{self, CheckRequest, Limits};
 
 fn charts(c: &mut Criterion) {
     let trajectory: serde_json::Value =
@@ -16,7 +16,10 @@ fn charts(c: &mut Criterion) {
     }))
     .unwrap();
     let checked = requests::check_with(&req, &Limits::default(), true).unwrap();
-    assert_eq!(checked.report.series.as_ref().unwrap().time_s.len(), 60_001);
+    assert_eq!(
+        checked.report.check.series.as_ref().unwrap().time_s.len(),
+        60_001
+    );
     let spectrum = hexguard::trajectory::spectrum::spectrum(&checked.trajectory);
     let input = CheckInput::of(&checked, spectrum.as_ref());
     let mut g = c.benchmark_group("charts_tc2_60001_samples");

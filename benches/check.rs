@@ -5,9 +5,9 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::borrow::Cow;
 
-use hexguard::check::{self, CheckOptions, RunLimits};
-use hexguard::machine::Machine;
-use hexguard::presets;
+use hexguard::analysis::check::{self, CheckOptions, RunLimits};
+use hexguard::model::presets;
+use hexguard::physics::machine::Machine;
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 #[path = "support/tc1.rs"]
@@ -54,16 +54,16 @@ fn bench(c: &mut Criterion) {
     // The dynamic check: two-body legs, three gas springs on one reservoir, the 33 870 kg
     // top assembly; per sample the 6x6 force system is solved.
     let body = hexguard::model::Body::from_description(
-        &hexguard::presets::payloads::get("6x3-top-assembly")
+        &hexguard::model::presets::payloads::get("6x3-top-assembly")
             .unwrap()
             .body,
         "payload",
     )
     .unwrap();
-    let dm = hexguard::dynamics::DynamicsModel::new(
+    let dm = hexguard::physics::dynamics::DynamicsModel::new(
         model,
         Some(&body),
-        hexguard::dynamics::STANDARD_GRAVITY,
+        hexguard::physics::dynamics::STANDARD_GRAVITY,
         Default::default(),
     )
     .unwrap();
@@ -98,7 +98,7 @@ criterion_group!(benches, bench);
 /// The request path before the check: parsing the 60 001 TC1 rows as JSON and as CSV, and
 /// turning them into a trajectory (offsets to absolute, three-point derivatives).
 fn bench_parse(c: &mut Criterion) {
-    use hexguard::requests::CheckRequest;
+    use hexguard::service::requests::CheckRequest;
     let model = presets::get("hexapod-6x3").unwrap();
     let rows = tc1::rows();
     let (json, csv) = tc1::bodies(&rows);

@@ -9,11 +9,11 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use hexguard::dynamics::DynamicsModel;
-use hexguard::frequencies::Modal;
-use hexguard::presets;
-use hexguard::requests::{self, CheckRequest, EnvelopeRequest, Limits, ScanRequest};
-use hexguard::workers::Workers;
+use hexguard::ground::workers::Workers;
+use hexguard::model::presets;
+use hexguard::physics::dynamics::DynamicsModel;
+use hexguard::physics::frequencies::Modal;
+use hexguard::service::requests::{self, CheckRequest, EnvelopeRequest, Limits, ScanRequest};
 
 fn limits(workers: usize) -> Limits {
     Limits {

@@ -9,11 +9,11 @@
 //! The per-solve latency distribution (median, p99) is `benches/solver_latency.rs`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hexguard::check::{self, CheckOptions, RunLimits};
-use hexguard::dynamics::{DynamicsModel, STANDARD_GRAVITY};
-use hexguard::hinges::HingeModel;
-use hexguard::presets;
-use hexguard::tipover::{self, TipoverOptions};
+use hexguard::analysis::check::{self, CheckOptions, RunLimits};
+use hexguard::analysis::tipover::{self, TipoverOptions};
+use hexguard::model::presets;
+use hexguard::physics::dynamics::{DynamicsModel, STANDARD_GRAVITY};
+use hexguard::physics::hinges::HingeModel;
 
 #[path = "support/fixtures.rs"]
 mod fixtures;
@@ -70,21 +70,21 @@ fn sweeps(c: &mut Criterion) {
     let cabin =
         DynamicsModel::new(fs, Some(&cabin_body), STANDARD_GRAVITY, Default::default()).unwrap();
     let hinges = HingeModel::new(
-        &hexguard::presets::payloads::get("flight-simulator-cabin")
+        &hexguard::model::presets::payloads::get("flight-simulator-cabin")
             .unwrap()
             .hinges,
         &cabin_body,
         "hinges",
     )
     .unwrap();
-    let cabin = hexguard::machine::Machine {
+    let cabin = hexguard::physics::machine::Machine {
         hinges: Some(hinges),
         ..fixtures::loaded(fs, cabin)
     };
     let six = presets::get("hexapod-6x3").unwrap();
     let top = fixtures::loaded(six, fixtures::top_assembly(six));
     let options = TipoverOptions::default();
-    let budget = hexguard::budget::Budget::unlimited();
+    let budget = hexguard::ground::budget::Budget::unlimited();
     g.bench_function("flight_simulator_cabin_on_3_resting_hinges", |b| {
         b.iter(|| tipover::limits(&cabin, &options, &budget).unwrap())
     });

@@ -4,9 +4,9 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use hexguard::requests::{self, CheckRequest, Limits, Services};
-use hexguard::site::StoreServices;
-use hexguard::store::{Kind, Store};
+use hexguard::service::requests::{self, CheckRequest, Limits, Services};
+use hexguard::service::store::{Kind, Store};
+use hexguard::service::store_services::StoreServices;
 
 fn bench(c: &mut Criterion) {
     let rt = tokio::runtime::Runtime::new().unwrap();
@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
             .unwrap();
     let limits = Limits::default();
     let report = requests::check(&req, &limits).unwrap();
-    assert_eq!(report.samples, 60_001);
+    assert_eq!(report.check.samples, 60_001);
     let mut g = c.benchmark_group("registry");
     g.bench_function("record_of_a_60001_sample_check_sqlite", |b| {
         b.iter(|| {
@@ -36,7 +36,7 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let p = hexguard::presets::get("flight-simulator").unwrap();
+    let p = hexguard::model::presets::get("flight-simulator").unwrap();
     let mut d = p.description.clone();
     d.name = "bay-3".into();
     let text = serde_json::to_string(&d).unwrap();

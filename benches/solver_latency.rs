@@ -11,12 +11,12 @@
 
 use std::time::Instant;
 
-use hexguard::check::{self, CheckOptions};
+use hexguard::analysis::check::{self, CheckOptions};
 use hexguard::description::TrajectoryInput;
-use hexguard::dynamics::{self, DynamicsData, DynamicsModel, STANDARD_GRAVITY};
-use hexguard::kinematics::{self, KinematicsData};
 use hexguard::model::Platform;
-use hexguard::presets;
+use hexguard::model::kinematics::{self, KinematicsData};
+use hexguard::model::presets;
+use hexguard::physics::dynamics::{self, DynamicsData, DynamicsModel, STANDARD_GRAVITY};
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 #[path = "support/fixtures.rs"]
@@ -119,8 +119,8 @@ fn hinges_ratio(rounds: usize) {
     let p = presets::get("flight-simulator").unwrap();
     let body = fixtures::payload("flight-simulator-cabin");
     let dm = DynamicsModel::new(p, Some(&body), STANDARD_GRAVITY, Default::default()).unwrap();
-    let hinges = hexguard::hinges::HingeModel::new(
-        &hexguard::presets::payloads::get("flight-simulator-cabin")
+    let hinges = hexguard::physics::hinges::HingeModel::new(
+        &hexguard::model::presets::payloads::get("flight-simulator-cabin")
             .unwrap()
             .hinges,
         &body,
@@ -137,11 +137,11 @@ fn hinges_ratio(rounds: usize) {
     .unwrap();
     let tr = Trajectory::from_input(&input, p, &TrajectoryLimits::default()).unwrap();
     let bare = fixtures::loaded(p, dm);
-    let hinged = hexguard::machine::Machine {
+    let hinged = hexguard::physics::machine::Machine {
         hinges: Some(hinges),
         ..bare.clone()
     };
-    let run = |machine: &hexguard::machine::Machine| {
+    let run = |machine: &hexguard::physics::machine::Machine| {
         let r = check::run(
             machine,
             &tr,

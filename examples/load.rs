@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use hexguard::api::{self, ServiceConfig};
+use hexguard::service::api::{self, ServiceConfig};
 
 #[path = "../benches/support/tc1.rs"]
 mod tc1;

@@ -10,16 +10,17 @@ use std::time::Duration;
 use axum::http::HeaderValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use hexguard::api::{self, ServiceConfig};
-use hexguard::check::{CheckOptions, Verdict};
+use hexguard::Error;
+use hexguard::analysis::check::{CheckOptions, Verdict};
 use hexguard::description::{AngleUnit, Axes, DerivativeMethod};
-use hexguard::presets::{self, payloads};
-use hexguard::requests::{
+use hexguard::ground::workers::Workers;
+use hexguard::model::presets::{self, payloads};
+use hexguard::service::api::{self, ServiceConfig};
+use hexguard::service::requests::{
     self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef, PlatformSummary,
 };
+use hexguard::service::text;
 use hexguard::trajectory::TrajectoryLimits;
-use hexguard::workers::Workers;
-use hexguard::{Error, text};
 
 mod cli;
 
@@ -130,7 +131,7 @@ struct ServeArgs {
     /// single poses: a nice increment from 0 (the same) to 19 (the least), or 'idle'
     /// (Linux SCHED_IDLE: only when nothing else wants the core).
     #[arg(long, env = "HEXGUARD_CPU_PRIORITY", default_value = "10")]
-    cpu_priority: hexguard::api::cpu_threads::CpuPriority,
+    cpu_priority: hexguard::service::api::cpu_threads::CpuPriority,
     /// Open connections at once (1 to 1000000; fewer if the open-file limit is lower).
     #[arg(long, env = "HEXGUARD_MAX_CONNECTIONS", default_value_t = 1024,
           value_parser = count_in(1, 1_000_000))]
@@ -373,7 +374,7 @@ fn serve(args: ServeArgs) -> ExitCode {
     let tokens = match args
         .tokens
         .as_deref()
-        .map(hexguard::api::auth::Tokens::from_file)
+        .map(hexguard::service::api::auth::Tokens::from_file)
     {
         None => None,
         Some(Ok(t)) => Some(std::sync::Arc::new(t)),
@@ -438,9 +439,9 @@ fn check(args: &CheckArgs) -> ExitCode {
             return bad_input(&Error::invalid("--record", "needs --database URL"));
         }
         None => requests::Catalog::default(),
-        Some(url) => match rt.block_on(hexguard::store::Store::open(url, 2)) {
+        Some(url) => match rt.block_on(hexguard::service::store::Store::open(url, 2)) {
             Ok(store) => requests::Catalog {
-                services: Some(hexguard::site::StoreServices::new(
+                services: Some(hexguard::service::store_services::StoreServices::new(
                     store,
                     rt.handle().clone(),
                 )),
@@ -491,8 +492,13 @@ fn check_with_charts(
     limits: &Limits,
     dir: &std::path::Path,
 ) -> Result<requests::Report, Error> {
-    let (report, charts) =
-        hexguard::chart::run_check(req, limits, false, hexguard::chart::Wanted::All, "--charts")?;
+    let (report, charts) = hexguard::service::chart::run_check(
+        req,
+        limits,
+        false,
+        hexguard::service::chart::Wanted::All,
+        "--charts",
+    )?;
     let cannot = |e: std::io::Error| Error::invalid("--charts", format!("{}: {e}", dir.display()));
     std::fs::create_dir_all(dir).map_err(cannot)?;
     for c in &charts {

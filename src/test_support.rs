@@ -1,6 +1,6 @@
 //! Helpers shared by the unit tests.
 
-use crate::pose::Coords;
+use crate::ground::pose::Coords;
 
 /// A smooth trajectory q(t) = q0 + a sin(w t + p), with exact first and second derivatives.
 pub fn smooth(q0: &Coords, a: &Coords, w: &Coords, p: &Coords, t: f64) -> (Coords, Coords, Coords) {
@@ -20,7 +20,7 @@ pub fn smooth(q0: &Coords, a: &Coords, w: &Coords, p: &Coords, t: f64) -> (Coord
 /// the origin, vertices at 0, 120 and 240 deg: one edge is parallel to y at x = -r_in.
 pub fn triangle(
     r_in: f64,
-    kind: crate::hinges::HingeKind,
+    kind: crate::model::HingeKind,
 ) -> Vec<crate::description::HingeDescription> {
     (0..3)
         .map(|k| {

@@ -2,7 +2,7 @@
 //! gives the same strokes and forces, and poses come back in the axes they were sent in.
 
 use hexguard::description::{AnalyticTrajectory, Axes, DofMotion, TrajectoryInput};
-use hexguard::requests::{
+use hexguard::service::requests::{
     self, CheckRequest, DynamicsRequest, ForwardRequest, InverseRequest, Limits, PayloadRef,
     PlatformRef, Report, TipoverRequest,
 };
@@ -78,7 +78,7 @@ fn aerospace_pitch_up_lifts_the_nose() {
     .unwrap();
     let r = requests::inverse(&req, &Limits::default()).unwrap();
     // The platform joints ahead of the origin (x > 0) lengthen when the nose goes up.
-    let model = hexguard::presets::get(PLATFORM).unwrap();
+    let model = hexguard::model::presets::get(PLATFORM).unwrap();
     for (i, leg) in model.legs.iter().enumerate() {
         let (l0, l5) = (r.results[0].legs[i].length_m, r.results[1].legs[i].length_m);
         if leg.platform.x > 0.1 {

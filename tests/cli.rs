@@ -131,7 +131,7 @@ fn openapi_and_platforms() {
     let list: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(
         list.as_array().unwrap().len(),
-        hexguard::presets::NAMES.len()
+        hexguard::model::presets::NAMES.len()
     );
     let o = hexguard(&["platforms", "missing"]);
     assert_eq!(o.status.code(), Some(2));

@@ -1,12 +1,14 @@
 //! Derivatives of real console exports: rounded, sampled, sometimes unevenly. Each case is
 //! checked against the exact answer of the same motion given analytically.
 
-use hexguard::check::Verdict;
+use hexguard::analysis::check::Verdict;
 use hexguard::description::{
     AnalyticTrajectory, DerivativeMethod, DofMotion, Sinusoid, TrajectoryInput,
 };
-use hexguard::presets;
-use hexguard::requests::{self, CheckRequest, FileCheckOptions, Limits, PlatformRef, Report};
+use hexguard::model::presets;
+use hexguard::service::requests::{
+    self, CheckRequest, FileCheckOptions, Limits, PlatformRef, Report,
+};
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 const PLATFORM: &str = "hexapod-6x3";
@@ -73,7 +75,11 @@ fn analytic(heave_m: f64, pitch_deg: f64, omega_rad_s: f64, duration_s: f64) -> 
 }
 
 fn peak_accelerations(r: &Report) -> Vec<f64> {
-    r.check.legs.iter().map(|l| l.acceleration_m_s2.value).collect()
+    r.check
+        .legs
+        .iter()
+        .map(|l| l.acceleration_m_s2.value)
+        .collect()
 }
 
 fn gentle(t: f64) -> [f64; 6] {
@@ -95,7 +101,12 @@ fn a_quantised_gentle_export_passes_with_its_true_accelerations() {
     let csv = export(1000.0, 60.0, 4, &gentle);
     let exact = peak_accelerations(&analytic(0.3, 1.5, 1.0, 60.0));
     let smooth = csv_check(&csv, &FileCheckOptions::default());
-    assert_eq!(smooth.check.verdict, Verdict::Pass, "{}", smooth.check.summary);
+    assert_eq!(
+        smooth.check.verdict,
+        Verdict::Pass,
+        "{}",
+        smooth.check.summary
+    );
     for (leg, (got, want)) in peak_accelerations(&smooth).iter().zip(&exact).enumerate() {
         assert!(
             (got / want - 1.0).abs() < 0.10,
@@ -122,7 +133,8 @@ fn a_quantised_gentle_export_passes_with_its_true_accelerations() {
     assert_eq!(three.check.verdict, Verdict::Fail);
     assert!(
         three
-            .check.warnings
+            .check
+            .warnings
             .iter()
             .any(|w| w.message.contains("are noise"))
     );
@@ -145,7 +157,8 @@ fn a_real_violation_at_5_hz_is_caught_with_its_size() {
     let r = csv_check(&csv, &FileCheckOptions::default());
     assert_eq!(r.check.verdict, Verdict::Fail);
     assert!(
-        r.check.violations
+        r.check
+            .violations
             .iter()
             .any(|v| v.kind.label() == "acceleration")
     );
@@ -257,7 +270,8 @@ fn a_slow_export_is_warned_about() {
     let csv = export(25.0, 20.0, 4, &gentle);
     let r = csv_check(&csv, &FileCheckOptions::default());
     assert!(
-        r.check.warnings
+        r.check
+            .warnings
             .iter()
             .any(|w| w.kind.label() == "sample_rate_below_bandwidth"),
         "{:?}",

@@ -1,10 +1,12 @@
 //! The papers' reference motions shipped under examples/ run on their platforms, and the
 //! verdicts are the ones the README reports.
 
-use hexguard::check::{self, CheckOptions, CheckReport, RunLimits, Verdict, ViolationKind};
+use hexguard::analysis::check::{
+    self, CheckOptions, CheckReport, RunLimits, Verdict, ViolationKind,
+};
 use hexguard::description::TrajectoryInput;
-use hexguard::machine::Machine;
-use hexguard::presets;
+use hexguard::model::presets;
+use hexguard::physics::machine::Machine;
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 fn run(preset: &str, file: &str) -> CheckReport {
@@ -85,7 +87,7 @@ fn wood_reference_motions_exceed_the_04_m_platform() {
 /// the advice's scale passes when checked.
 #[test]
 fn cabin_example_fails_on_speed_with_the_hinges_holding() {
-    use hexguard::requests::{self, CheckRequest};
+    use hexguard::service::requests::{self, CheckRequest};
     let text = std::fs::read_to_string(format!(
         "{}/examples/cabin-heave-pitch.json",
         env!("CARGO_MANIFEST_DIR")
@@ -97,7 +99,12 @@ fn cabin_example_fails_on_speed_with_the_hinges_holding() {
     let req: CheckRequest = serde_json::from_str(&body).unwrap();
     let r = requests::check(&req, &Default::default()).unwrap();
     assert_eq!(r.check.verdict, Verdict::Fail);
-    assert!(r.check.violations.iter().all(|v| v.kind == ViolationKind::Speed));
+    assert!(
+        r.check
+            .violations
+            .iter()
+            .all(|v| v.kind == ViolationKind::Speed)
+    );
     let h = r.check.dynamics.as_ref().unwrap().hinges.as_ref().unwrap();
     assert!(h.lift_off_margin_n.unwrap() > 10_000.0);
     let scale = r.advice.as_ref().unwrap().amplitude_scale.unwrap();

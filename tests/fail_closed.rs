@@ -9,7 +9,7 @@ use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
 use common::*;
-use hexguard::api::ServiceConfig;
+use hexguard::service::api::ServiceConfig;
 use serde_json::json;
 
 fn check_body(dynamics: serde_json::Value, analytic: serde_json::Value) -> String {
@@ -256,7 +256,8 @@ async fn echoes_are_bounded() {
     }
     // A leg name in a platform is bounded too (it is echoed in every violation).
     let mut p =
-        serde_json::to_value(hexguard::presets::description("flight-simulator").unwrap()).unwrap();
+        serde_json::to_value(hexguard::model::presets::description("flight-simulator").unwrap())
+            .unwrap();
     p["symmetric"]["name_prefix"] = json!("L".repeat(1000));
     let req =
         json!({"platform": p, "trajectory": {"analytic": {"duration_s": 1, "sample_rate_hz": 10}}});
@@ -534,10 +535,10 @@ fn cpu_is_idle_soon_after_the_last_503() {
 }
 
 mod huge_inputs {
-    use hexguard::check::Verdict;
-    use hexguard::dynamics::{self, DynamicsData};
-    use hexguard::kinematics::{self, KinematicsData};
-    use hexguard::requests::{self, CheckRequest};
+    use hexguard::analysis::check::Verdict;
+    use hexguard::model::kinematics::{self, KinematicsData};
+    use hexguard::physics::dynamics::{self, DynamicsData};
+    use hexguard::service::requests::{self, CheckRequest};
     use hexguard::trajectory::Trajectory;
     use proptest::prelude::*;
     use serde_json::json;
@@ -580,11 +581,11 @@ mod huge_inputs {
             });
             let Ok(req) = serde_json::from_value::<CheckRequest>(req) else { return Ok(()) };
             let Ok(report) = requests::check(&req, &Default::default()) else { return Ok(()) };
-            prop_assert_eq!(hexguard::finite::first_non_finite(&report), None);
+            prop_assert_eq!(hexguard::ground::finite_answer::first_non_finite(&report), None);
             if report.check.verdict != Verdict::Pass {
                 return Ok(());
             }
-            let catalog = hexguard::requests::Catalog::default();
+            let catalog = hexguard::service::requests::Catalog::default();
             let (model, _) = req.platform.resolve(&catalog).unwrap();
             let tr = Trajectory::from_input(&req.trajectory, &model, &Default::default()).unwrap();
             let (dm, _) = req.dynamics.model(&model, 1, &catalog).unwrap();

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use common::{Http, Process, Server, wait_for_status};
-use hexguard::api::ServiceConfig;
+use hexguard::service::api::ServiceConfig;
 use serde_json::{Value, json};
 
 fn required() -> bool {
@@ -128,7 +128,7 @@ fn unrecorded_check() -> Value {
 
 /// The flight simulator with leg 1's speed limit `speed_m_s`: a new revision per speed.
 fn platform(speed_m_s: f64) -> Value {
-    let p = hexguard::presets::get("flight-simulator").unwrap();
+    let p = hexguard::model::presets::get("flight-simulator").unwrap();
     let mut v = serde_json::to_value(&p.description).unwrap();
     v["legs"][0]["max_speed_m_s"] = json!(speed_m_s);
     v

@@ -24,7 +24,7 @@ async fn feasibility_reports_every_path_honestly() {
 
     // Weak hydraulics: the split must move load to the pneumatic legs (clarabel), or no
     // split exists at all.
-    let mut weak = hexguard::presets::description("hexapod-6x3-driven-pneumatics").unwrap();
+    let mut weak = hexguard::model::presets::description("hexapod-6x3-driven-pneumatics").unwrap();
     let leg = &mut weak.symmetric.as_mut().unwrap().leg;
     if let Some(hexguard::description::ActuatorDescription::Hydraulic {
         supply_pressure_pa, ..
@@ -51,8 +51,15 @@ async fn feasibility_reports_every_path_honestly() {
     assert_eq!(r["status"], "infeasible", "{r}");
     assert!(r["excess_n"].as_f64().unwrap() > 0.0);
     let b = &r["binding"];
-    assert_eq!((b["kind"].as_str(), b["bound"].as_str()), (Some("actuator_capacity"), Some("upper")), "{r}");
-    assert!(b["leg"].as_u64().is_some() && b["text"].as_str().unwrap().contains("upper bound"), "{r}");
+    assert_eq!(
+        (b["kind"].as_str(), b["bound"].as_str()),
+        (Some("actuator_capacity"), Some("upper")),
+        "{r}"
+    );
+    assert!(
+        b["leg"].as_u64().is_some() && b["text"].as_str().unwrap().contains("upper bound"),
+        "{r}"
+    );
     assert!(!r["active"].as_array().unwrap().is_empty());
     assert!(
         r["capacity_margin"]
@@ -101,7 +108,10 @@ async fn hinges_and_tipover_of_the_flight_simulator_cabin() {
         let d = &body[k];
         assert_eq!(d["status"], "limited", "{k}: {d}");
         assert!(d["limit_deg"].as_f64().unwrap() > 1.0);
-        assert!(d["binding"]["kind"].is_string() && d["binding"]["text"].is_string(), "{d}");
+        assert!(
+            d["binding"]["kind"].is_string() && d["binding"]["text"].is_string(),
+            "{d}"
+        );
         assert_eq!(d["pair_reaction_angles_deg"].as_array().unwrap().len(), 3);
     }
     // A sustained 6 m/s^2 surge cue slides the resting cabin (mu = 0.5) at any attitude.

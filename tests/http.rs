@@ -6,7 +6,7 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::*;
-use hexguard::api::ServiceConfig;
+use hexguard::service::api::ServiceConfig;
 use serde_json::json;
 
 #[tokio::test]
@@ -41,7 +41,7 @@ async fn health_platforms_and_request_ids() {
         .iter()
         .map(|p| p["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, hexguard::presets::NAMES);
+    assert_eq!(names, hexguard::model::presets::NAMES);
     let two = list
         .as_array()
         .unwrap()
@@ -628,7 +628,8 @@ async fn dynamics_endpoint_and_check_with_payload() {
     );
     let mut weak = req.clone();
     weak["platform"] =
-        serde_json::to_value(hexguard::presets::description("flight-simulator").unwrap()).unwrap();
+        serde_json::to_value(hexguard::model::presets::description("flight-simulator").unwrap())
+            .unwrap();
     weak["platform"]["symmetric"]["leg"]["actuator"] =
         json!({"kind": "given", "max_push_n": 1000, "max_pull_n": 1000});
     let (st, _, body) = post(&s, "/v1/check", &weak.to_string()).await;
@@ -660,7 +661,7 @@ async fn dynamics_endpoint_and_check_with_payload() {
 /// the only CPU worker, not after it.
 #[tokio::test]
 async fn kinematics_does_not_wait_behind_a_long_check() {
-    let s = common::Server::start(hexguard::api::ServiceConfig {
+    let s = common::Server::start(hexguard::service::api::ServiceConfig {
         cpu_workers: 1,
         ..Default::default()
     })

@@ -3,7 +3,7 @@
 
 #[test]
 fn openapi_json_is_up_to_date() {
-    let generated = hexguard::api::openapi().to_pretty_json().unwrap() + "\n";
+    let generated = hexguard::service::api::openapi().to_pretty_json().unwrap() + "\n";
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json");
     if std::env::var_os("UPDATE_OPENAPI").is_some() {
         std::fs::create_dir_all(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi")).unwrap();
@@ -20,7 +20,7 @@ fn openapi_json_is_up_to_date() {
 #[test]
 fn every_response_has_a_description() {
     let spec: serde_json::Value =
-        serde_json::from_str(&hexguard::api::openapi().to_json().unwrap()).unwrap();
+        serde_json::from_str(&hexguard::service::api::openapi().to_json().unwrap()).unwrap();
     let paths = spec["paths"].as_object().unwrap();
     assert_eq!(paths.len(), 21);
     for (path, item) in paths {
@@ -80,7 +80,7 @@ async fn every_request_example_works() {
 /// it has three items, the document names its server.
 #[test]
 fn descriptions_and_shapes_are_for_clients() {
-    let text = hexguard::api::openapi().to_json().unwrap();
+    let text = hexguard::service::api::openapi().to_json().unwrap();
     let spec: serde_json::Value = serde_json::from_str(&text).unwrap();
     for needle in [
         "BRIEF",

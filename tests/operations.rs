@@ -125,7 +125,7 @@ async fn the_log_follows_a_request_onto_the_pool() {
     let dir = std::env::temp_dir().join(format!("hexguard-ops-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let tokens = dir.join("tokens.json");
-    let hash = hexguard::store::sha256_hex(token.as_bytes());
+    let hash = hexguard::service::store::sha256_hex(token.as_bytes());
     let entry = json!([{"name": "console-bay-3", "sha256": hash, "scopes": ["admin"]}]);
     std::fs::write(&tokens, entry.to_string()).unwrap();
     let p = common::Process::start(&["--tokens", tokens.to_str().unwrap()]);
@@ -217,7 +217,7 @@ fn healthcheck_probes_the_service() {
 /// `--no-metrics`: no page, a 404 that says why.
 #[tokio::test]
 async fn metrics_can_be_turned_off() {
-    let s = common::Server::start(hexguard::api::ServiceConfig {
+    let s = common::Server::start(hexguard::service::api::ServiceConfig {
         metrics: false,
         ..Default::default()
     })

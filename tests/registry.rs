@@ -3,8 +3,8 @@
 
 use std::time::{Duration, Instant};
 
-use hexguard::api::ServiceConfig;
-use hexguard::api::auth::{Scope, TokenEntry, Tokens};
+use hexguard::service::api::ServiceConfig;
+use hexguard::service::api::auth::{Scope, TokenEntry, Tokens};
 use serde_json::{Value, json};
 
 mod common;
@@ -12,7 +12,7 @@ mod common;
 use common::Http;
 
 fn flight_simulator() -> Value {
-    let p = hexguard::presets::get("flight-simulator").unwrap();
+    let p = hexguard::model::presets::get("flight-simulator").unwrap();
     serde_json::to_value(&p.description).unwrap()
 }
 
@@ -240,7 +240,7 @@ async fn jobs_run_report_and_cancel() {
 async fn tokens_and_scopes() {
     let entry = |name: &str, token: &str, scopes: Vec<Scope>| TokenEntry {
         name: name.into(),
-        sha256: hexguard::store::sha256_hex(token.as_bytes()),
+        sha256: hexguard::service::store::sha256_hex(token.as_bytes()),
         scopes,
     };
     let tokens = Tokens::new(vec![
@@ -314,7 +314,7 @@ async fn tokens_and_scopes() {
 #[tokio::test]
 async fn no_tokens_only_on_loopback() {
     let listener = tokio::net::TcpListener::bind("0.0.0.0:0").await.unwrap();
-    let e = hexguard::api::serve_on(listener, &ServiceConfig::default(), async {})
+    let e = hexguard::service::api::serve_on(listener, &ServiceConfig::default(), async {})
         .await
         .unwrap_err();
     assert!(e.to_string().contains("without tokens"), "{e}");
@@ -323,7 +323,7 @@ async fn no_tokens_only_on_loopback() {
         database: Some("sqlite:///nonexistent-dir/x/y.db".into()),
         ..ServiceConfig::default()
     };
-    let e = hexguard::api::serve_on(listener, &bad, async {})
+    let e = hexguard::service::api::serve_on(listener, &bad, async {})
         .await
         .unwrap_err();
     assert!(e.to_string().contains("cannot open the database"), "{e}");

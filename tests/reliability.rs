@@ -9,7 +9,7 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::{Http, Server};
-use hexguard::api::ServiceConfig;
+use hexguard::service::api::ServiceConfig;
 use serde_json::{Value, json};
 
 fn http(base: &str) -> Http {
@@ -238,9 +238,26 @@ async fn forms_take_the_body_limit() {
         ..Default::default()
     })
     .await;
-    let (status, problem) = send_form(&small.base, &csv).await;
-    assert_eq!(status, 413, "{problem}");
-    assert_eq!(problem["type"], "https://hexguard.dev/problems/too-large");
+    let answer = declare_form(&small.base, csv.len() + 200).await;
+    assert!(answer.starts_with("HTTP/1.1 413"), "{answer}");
+    assert!(answer.contains("problems/too-large"), "{answer}");
+}
+
+/// Send only the head (and the first bytes) of a form whose `Content-Length` says `length`,
+/// and read the answer: a server that refuses the declared size answers before the body
+/// (a client still sending 10 MB would see its pipe break, not the answer).
+async fn declare_form(base: &str, length: usize) -> String {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let addr = base.trim_start_matches("http://");
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let head = format!(
+        "POST /v1/check HTTP/1.1\r\nHost: {addr}\r\nContent-Type: multipart/form-data; \
+         boundary=x\r\nContent-Length: {length}\r\nConnection: close\r\n\r\n--x\r\n"
+    );
+    s.write_all(head.as_bytes()).await.unwrap();
+    let mut answer = Vec::new();
+    let _ = tokio::time::timeout(Duration::from_secs(10), s.read_to_end(&mut answer)).await;
+    String::from_utf8_lossy(&answer).into_owned()
 }
 
 #[tokio::test]

@@ -201,7 +201,7 @@ async fn two_replicas_behind_nginx() {
 
     // Registered on a, checked on b.
     let d = serde_json::to_value(
-        &hexguard::presets::get("flight-simulator")
+        &hexguard::model::presets::get("flight-simulator")
             .unwrap()
             .description,
     )

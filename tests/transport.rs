@@ -11,7 +11,7 @@ use common::Server;
 use flate2::Compression;
 use flate2::read::GzDecoder;
 use flate2::write::GzEncoder;
-use hexguard::api::ServiceConfig;
+use hexguard::service::api::ServiceConfig;
 
 fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut e = GzEncoder::new(Vec::new(), Compression::default());
@@ -138,7 +138,7 @@ async fn cors_only_for_the_listed_origins() {
     let origin = "https://console.bay3.example:8443";
     let plain = Server::default().await;
     let listed = Server::start(ServiceConfig {
-        allowed_origins: vec![hexguard::api::parse_origin(origin).unwrap()],
+        allowed_origins: vec![hexguard::service::api::parse_origin(origin).unwrap()],
         ..ServiceConfig::default()
     })
     .await;
@@ -193,7 +193,7 @@ async fn cors_only_for_the_listed_origins() {
         "https://",
         "ftp://a.example",
     ] {
-        assert!(hexguard::api::parse_origin(bad).is_err(), "{bad}");
+        assert!(hexguard::service::api::parse_origin(bad).is_err(), "{bad}");
     }
 }
 
@@ -226,7 +226,7 @@ async fn a_rebinding_host_is_refused_without_tokens() {
     .await;
     let evil = [("host", "rebind.attacker.example:8080")];
     let platform = serde_json::to_string(
-        &hexguard::presets::get("flight-simulator")
+        &hexguard::model::presets::get("flight-simulator")
             .unwrap()
             .description,
     )
@@ -281,7 +281,7 @@ async fn cross_site_writes_are_refused() {
     use reqwest::Method;
     let origin = "https://console.bay3.example:8443";
     let s = Server::start(ServiceConfig {
-        allowed_origins: vec![hexguard::api::parse_origin(origin).unwrap()],
+        allowed_origins: vec![hexguard::service::api::parse_origin(origin).unwrap()],
         ..ServiceConfig::default()
     })
     .await;
@@ -316,12 +316,13 @@ async fn cross_site_writes_are_refused() {
 #[tokio::test]
 async fn bearer_and_content_codings_in_any_case() {
     let token = "s3cret-token";
-    let tokens = hexguard::api::auth::Tokens::new(vec![hexguard::api::auth::TokenEntry {
-        name: "ops".into(),
-        sha256: hexguard::store::sha256_hex(token.as_bytes()),
-        scopes: vec![hexguard::api::auth::Scope::Admin],
-    }])
-    .unwrap();
+    let tokens =
+        hexguard::service::api::auth::Tokens::new(vec![hexguard::service::api::auth::TokenEntry {
+            name: "ops".into(),
+            sha256: hexguard::service::store::sha256_hex(token.as_bytes()),
+            scopes: vec![hexguard::service::api::auth::Scope::Admin],
+        }])
+        .unwrap();
     let s = Server::start(ServiceConfig {
         tokens: Some(std::sync::Arc::new(tokens)),
         ..ServiceConfig::default()

@@ -4,10 +4,10 @@
 use std::borrow::Cow;
 
 use hexguard::description::{ActuatorDescription, AngleUnit};
-use hexguard::dynamics::{DynamicsModel, STANDARD_GRAVITY};
-use hexguard::machine::Machine;
+use hexguard::model::presets::{self, payloads};
 use hexguard::model::{Body, Platform};
-use hexguard::presets::{self, payloads};
+use hexguard::physics::dynamics::{DynamicsModel, STANDARD_GRAVITY};
+use hexguard::physics::machine::Machine;
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 #[allow(dead_code)]

@@ -2,7 +2,7 @@
 //! shared by the parse benchmark and the load example (`#[path]`-included by both).
 
 use hexguard::description::TrajectoryInput;
-use hexguard::presets;
+use hexguard::model::presets;
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
 /// The analytic TC1 definition of `examples/tc1.json`.

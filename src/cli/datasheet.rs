@@ -6,15 +6,16 @@ use std::process::ExitCode;
 use clap::Args;
 use serde::Serialize;
 
+use hexguard::Error;
+use hexguard::analysis::envelope::EnvelopeOptions;
+use hexguard::analysis::scan::ScanOptions;
 use hexguard::description::{AngleUnit, Axes, Dof6, PoseInput};
-use hexguard::envelope::EnvelopeOptions;
-use hexguard::pose::Dof;
-use hexguard::requests::{
+use hexguard::ground::pose::Dof;
+use hexguard::service::requests::{
     self, DynamicsInput, EnvelopeRequest, FrequenciesRequest, Limits, PayloadRef, PlatformRef,
     ScanRequest,
 };
-use hexguard::scan::ScanOptions;
-use hexguard::{Error, text};
+use hexguard::service::text;
 
 use super::progress;
 use crate::{AxesArg, Format, Unit, bad_input, named_or_file};

@@ -5,13 +5,18 @@
 //! gas groups as indices, the pivot as a `Mobility`.
 
 mod body;
+mod hinge;
+pub mod kinematics;
+pub mod presets;
+pub(crate) mod validate;
 
 use nalgebra::{Vector3, Vector6};
 
 use crate::description::{JointKind, PlatformDescription};
-use crate::pose::{Coords, Motion};
+use crate::ground::pose::{Coords, Motion};
 
 pub use body::Body;
+pub use hinge::HingeKind;
 
 /// Most legs a platform may have (a 6x3 hexapod has 9; redundant machines a few more).
 pub(crate) const MAX_LEGS: usize = 64;

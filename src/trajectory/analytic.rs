@@ -1,11 +1,11 @@
 //! Analytic trajectories: per DOF an offset plus a sum of sinusoids, with an optional soft
 //! start, sampled at a fixed rate with exact derivatives.
 
-use crate::budget::Budget;
-use crate::ceilings;
 use crate::description::{AnalyticTrajectory, DofMotion, RampShape, SoftStart};
-use crate::error::{Error, Errors, FieldError, Result};
-use crate::pose::{Coords, DOF_NAMES};
+use crate::ground::budget::Budget;
+use crate::ground::ceilings;
+use crate::ground::error::{Error, Errors, FieldError, Result};
+use crate::ground::pose::{Coords, DOF_NAMES};
 
 use super::{Trajectory, TrajectoryLimits};
 

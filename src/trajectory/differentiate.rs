@@ -8,7 +8,7 @@
 //! quadratics; f' is second-order accurate everywhere, f'' second-order in the interior on an
 //! even grid and first-order otherwise. Requires at least three samples.
 
-use crate::pose::Coords;
+use crate::ground::pose::Coords;
 
 /// Weights (w_prev, w_mid, w_next) of the first derivative of the quadratic through
 /// (t0, t1, t2) evaluated at `at` in {0, 1, 2}.

@@ -3,11 +3,11 @@
 
 use super::smooth::{self, ChannelFloor, SampleError};
 use super::{DerivativeSource, Trajectory, differentiate, resolution};
-use crate::budget::Budget;
 use crate::description::{DerivativeMethod, FlatRows, TrajectoryInput};
-use crate::error::{Error, Result};
-use crate::pose::DOF_NAMES;
-use crate::warning::{Warning, WarningKind};
+use crate::ground::budget::Budget;
+use crate::ground::error::{Error, Result};
+use crate::ground::pose::DOF_NAMES;
+use crate::ground::warning::{Warning, WarningKind};
 
 /// Fewest samples the smooth method fits (two windows' worth of a quartic).
 const SMOOTH_MIN_SAMPLES: usize = 9;
@@ -227,7 +227,7 @@ fn sample_errors(
     offset: usize,
     angle_scale: f64,
     t: &[f64],
-    x: &[crate::pose::Coords],
+    x: &[crate::ground::pose::Coords],
     bandwidth_hz: f64,
 ) -> [SampleError; 6] {
     let sigma = smooth::noise(t, x, bandwidth_hz);

@@ -14,14 +14,14 @@ mod transform;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::budget::Budget;
-use crate::ceilings;
-use crate::error::{Error, FieldError, Result};
+use crate::ground::budget::Budget;
+use crate::ground::ceilings;
+use crate::ground::error::{Error, FieldError, Result};
+use crate::ground::pose::{Coords, DOF_NAMES};
 use crate::model::Platform;
-use crate::pose::{Coords, DOF_NAMES};
 
 use crate::description::{AngleUnit, Axes, FlatRows, TrajectoryInput};
-use crate::warning::Warning;
+use crate::ground::warning::Warning;
 
 pub(crate) use estimate::dof_amount;
 pub use estimate::{DerivativeEstimate, DofEstimate};
@@ -417,10 +417,13 @@ fn check_row(r: &[f64], i: usize, ceilings: &[(f64, f64, &'static str)]) -> Resu
     for (j, (&x, &(limit, si, unit))) in r.iter().zip(ceilings).enumerate() {
         // `!(a <= b)` is true for NaN as well.
         if !(x.abs() <= limit) {
-            let mut e = crate::error::Errors::default();
+            let mut e = crate::ground::error::Errors::default();
             let field = format!("rows[{i}][{j}]");
             if e.finite(&field, x) {
-                e.push(field, crate::error::beyond(x * si / limit, si, unit));
+                e.push(
+                    field,
+                    crate::ground::error::beyond(x * si / limit, si, unit),
+                );
             }
             return Err(e.into_error().expect("pushed"));
         }
@@ -440,7 +443,7 @@ pub(crate) fn free_names(free: &[bool; 6]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::presets;
+    use crate::model::presets;
 
     fn rows(data: Vec<[f64; 7]>) -> TrajectoryInput {
         TrajectoryInput::from_rows(FlatRows {

@@ -4,8 +4,8 @@
 
 use super::Trajectory;
 use crate::description::{AngleUnit, TrajectoryInput};
+use crate::ground::warning::{Warning, WarningKind};
 use crate::model::Platform;
-use crate::warning::{Warning, WarningKind};
 
 /// Degrees whose whole range stays below this while the platform translates are probably
 /// radians: 0.2 rad is 11.5 deg, a 0.2 deg range is below any cue a person feels.
@@ -72,7 +72,7 @@ fn ranges(tr: &Trajectory) -> ([f64; 6], [f64; 6]) {
 mod tests {
     use super::*;
     use crate::description::FlatRows;
-    use crate::presets;
+    use crate::model::presets;
     use crate::trajectory::TrajectoryLimits;
 
     fn build(rows: Vec<[f64; 7]>, unit: AngleUnit) -> Trajectory {

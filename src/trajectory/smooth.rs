@@ -18,9 +18,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::budget::Budget;
-use crate::error::{Error, Result};
-use crate::pose::Coords;
+use crate::ground::budget::Budget;
+use crate::ground::error::{Error, Result};
+use crate::ground::pose::Coords;
 
 /// Degree of the local polynomials: a quartic keeps 97 % of the acceleration at half the
 /// cutoff, where a quadratic keeps 92 %.

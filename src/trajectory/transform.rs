@@ -2,7 +2,7 @@
 //! stretched, or eased in with a soft start. Each keeps q, q', q'' consistent.
 
 use super::Trajectory;
-use crate::pose::Coords;
+use crate::ground::pose::Coords;
 
 impl Trajectory {
     /// Offsets from `neutral` scaled by `s`: q = n + s (q0 - n), q' = s q0', q'' = s q0''.

@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 
-use hexguard::api::{self, ServiceConfig};
+use hexguard::service::api::{self, ServiceConfig};
 use tokio::sync::oneshot;
 
 pub struct Server {

@@ -1,0 +1,76 @@
+//! The benchmark workloads, each run once, for instruction counts: on a machine whose
+//! timings move by a third from run to run, `valgrind --tool=callgrind` counts the same
+//! instructions every time, so two builds compare to a fraction of a percent.
+//!
+//!     cargo build --release --examples
+//!     valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+//!         target/release/examples/workloads check
+//!
+//! Workloads: `check` (TC1, 60 s at 1 kHz, on the 6x3: kinematics), `forces` (the same with
+//! the top assembly, least-squares forces), `feasible` (with the capacities enforced),
+//! `envelope` (the 6x3 datasheet table with its payload), `envelope_full` (with the chart
+//! and polygons), `scan` (the default workspace scan); all on one worker.
+
+use hexguard::service::requests::{self, CheckRequest, EnvelopeRequest, Limits, ScanRequest};
+use serde_json::{Value, json};
+
+fn tc1() -> Value {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn check(payload: Option<&str>, feasibility: bool) -> usize {
+    let mut body = json!({"platform": "hexapod-6x3", "trajectory": tc1(),
+        "options": {"advice": false, "tipover": false, "feasibility": feasibility}});
+    if let Some(p) = payload {
+        body["dynamics"] = json!({"payload": p});
+    }
+    let req: CheckRequest = serde_json::from_value(body).unwrap();
+    requests::check(&req, &Limits::default())
+        .unwrap()
+        .check
+        .samples
+}
+
+fn envelope(full: bool) -> usize {
+    let mut body = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}});
+    if !full {
+        body["envelope"] = json!({"frequencies_hz": [], "pairs": []});
+    }
+    let req: EnvelopeRequest = serde_json::from_value(body).unwrap();
+    requests::envelope(&req, &Limits::default())
+        .unwrap()
+        .envelope
+        .poses_evaluated
+}
+
+fn scan() -> usize {
+    let req: ScanRequest = serde_json::from_value(
+        json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}}),
+    )
+    .unwrap();
+    requests::workspace_scan(&req, &Limits::default())
+        .unwrap()
+        .scan
+        .poses_evaluated
+}
+
+fn main() {
+    let which = std::env::args().nth(1).unwrap_or_default();
+    let n = match which.as_str() {
+        "check" => check(None, false),
+        "forces" => check(Some("6x3-top-assembly"), false),
+        "feasible" => check(Some("6x3-top-assembly"), true),
+        "envelope" => envelope(false),
+        "envelope_full" => envelope(true),
+        "scan" => scan(),
+        other => {
+            eprintln!(
+                "unknown workload '{other}': check, forces, feasible, envelope, envelope_full, scan"
+            );
+            std::process::exit(2);
+        }
+    };
+    println!("{which}: {n}");
+}

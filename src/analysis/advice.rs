@@ -1,0 +1,481 @@
+//! Advice for a failing trajectory: the largest amplitude scale in (0, 1] and the smallest
+//! time stretch >= 1 at which it passes every check, and whether a soft start removes the
+//! violations of its first seconds. Each answer comes from re-running the whole check
+//! (kinematics, dynamics, feasibility, hinges) on the transformed trajectory, by bisection,
+//! and the value reported is one that was checked and passed.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::analysis::check::{self, CheckOptions, CheckReport, RunLimits, Verdict};
+use crate::description::AngleUnit;
+use crate::ground::error::Result;
+use crate::physics::machine::Machine;
+use crate::trajectory::Trajectory;
+
+/// Bisection stops when the amplitude bracket is this narrow.
+pub(crate) const AMPLITUDE_TOLERANCE: f64 = 1e-3;
+/// Bisection stops when the time-stretch bracket is this narrow (relative).
+pub(crate) const STRETCH_TOLERANCE: f64 = 1e-2;
+/// Largest time stretch tried.
+pub(crate) const MAX_STRETCH: f64 = 16.0;
+
+/// What a soft start does to the first seconds.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SoftStartAdvice {
+    /// Ramp length (s), quintic.
+    pub length_s: f64,
+    /// Violation intervals that begin within the ramp's span, without and with it.
+    pub startup_violations_before: usize,
+    pub startup_violations_after: usize,
+    /// True when none begins there with the soft start.
+    pub removes_startup_violations: bool,
+    /// The whole check passes with the soft start.
+    pub passes: bool,
+}
+
+/// Advice for a failing trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Advice {
+    /// Largest scale of the offsets from neutral (to 0.001) at which the check passes;
+    /// absent when even the neutral pose at rest fails.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub amplitude_scale: Option<f64>,
+    /// Smallest time stretch (to 1 %) at which it passes; absent when 16x does not (the
+    /// violations do not depend on speed: stroke, joint angle, singularity, static load).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_stretch: Option<f64>,
+    pub soft_start: SoftStartAdvice,
+    /// Whole checks that decided this advice (the same on any number of workers; a second
+    /// worker may run a few more ahead whose answers go unused).
+    pub checks_run: usize,
+    /// One sentence for the operator.
+    pub summary: String,
+}
+
+struct Runner<'a> {
+    machine: &'a Machine,
+    options: CheckOptions,
+    unit: AngleUnit,
+    limits: RunLimits,
+    runs: usize,
+    /// The transformed trajectory, its buffers reused from check to check.
+    buf: Trajectory,
+}
+
+/// Fills a runner's buffer with the trajectory at a search's point.
+type Fill<'t> = &'t (dyn Fn(f64, &mut Trajectory) + Sync);
+
+impl Runner<'_> {
+    fn run(&mut self, tr: &Trajectory) -> Result<CheckReport> {
+        self.runs += 1;
+        check::run(self.machine, tr, &self.options, self.unit, &self.limits)
+    }
+
+    fn passes(&mut self, tr: &Trajectory) -> Result<bool> {
+        Ok(self.run(tr)?.verdict == Verdict::Pass)
+    }
+
+    /// Whether the trajectory `fill` makes at `x` passes.
+    fn passes_at(&mut self, fill: Fill, x: f64) -> Result<bool> {
+        let mut tr = std::mem::take(&mut self.buf);
+        fill(x, &mut tr);
+        let passed = self.passes(&tr);
+        self.buf = tr;
+        passed
+    }
+}
+
+/// Advice for `tr`, which failed the check with `failed`.
+pub(crate) fn advise(
+    machine: &Machine,
+    tr: &Trajectory,
+    failed: &CheckReport,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+) -> Result<Advice> {
+    let r = Runner {
+        machine,
+        options: CheckOptions {
+            series_every: None,
+            max_violations: usize::MAX,
+            tipover: false,
+            advice: false,
+            ..options.clone()
+        },
+        unit,
+        limits: RunLimits {
+            max_series_rows: 0,
+            ..limits.clone()
+        },
+        runs: 0,
+        buf: Trajectory::default(),
+    };
+    let other = Runner {
+        options: r.options.clone(),
+        limits: r.limits.clone(),
+        buf: Trajectory::default(),
+        ..r
+    };
+    // A second worker, when one is free, checks ahead in each search: the same points are
+    // decided as one after the other, so the answer does not change.
+    let share = limits.workers.take(2);
+    let mut pair = Pair {
+        a: r,
+        b: (share.count >= 2).then_some(other),
+        unused: 0,
+    };
+    let amplitude_scale = amplitude(&mut pair, tr)?;
+    // A time stretch visits the same poses: it cannot cure a pose-only violation.
+    let time_stretch = if failed.violations.iter().any(|v| v.kind.pose_only()) {
+        None
+    } else {
+        stretch(&mut pair, tr)?
+    };
+    let soft_start = soft(&mut pair, tr, failed, options.soft_start_s)?;
+    drop(share);
+    let summary = summary(amplitude_scale, time_stretch, &soft_start);
+    Ok(Advice {
+        amplitude_scale,
+        time_stretch,
+        soft_start,
+        checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
+        summary,
+    })
+}
+
+/// One runner, or two that check side by side.
+struct Pair<'a> {
+    a: Runner<'a>,
+    b: Option<Runner<'a>>,
+    /// Checks run ahead whose answer the search did not need.
+    unused: usize,
+}
+
+impl Pair<'_> {
+    /// Check `x` and, when there is a second runner, `y` at the same time.
+    fn both<T: Send>(
+        &mut self,
+        x: impl FnOnce(&mut Runner) -> Result<T> + Send,
+        y: Option<impl FnOnce(&mut Runner) -> Result<T> + Send>,
+    ) -> Result<(T, Option<T>)> {
+        match (self.b.as_mut(), y) {
+            (Some(b), Some(y)) => std::thread::scope(|s| {
+                let other = s.spawn(|| y(b));
+                let first = x(&mut self.a);
+                let second = other
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                Ok((first?, Some(second?)))
+            }),
+            _ => Ok((x(&mut self.a)?, None)),
+        }
+    }
+
+    fn parallel(&self) -> bool {
+        self.b.is_some()
+    }
+}
+
+/// A bisection on a pass/fail question: `pass_up` says which end a pass moves (the lower
+/// end for the amplitude, the upper for the stretch); `mid` and `done` shape the bracket.
+struct Bisection<'t> {
+    lo: f64,
+    hi: f64,
+    pass_up: bool,
+    mid: fn(f64, f64) -> f64,
+    done: fn(f64, f64) -> bool,
+    trajectory: Fill<'t>,
+}
+
+impl Bisection<'_> {
+    fn narrow(&mut self, m: f64, passed: bool) {
+        if passed == self.pass_up {
+            self.lo = m;
+        } else {
+            self.hi = m;
+        }
+    }
+
+    /// The bracket's next point if `m` goes the way of `passed`.
+    fn next_if(&self, m: f64, passed: bool) -> Option<f64> {
+        let (lo, hi) = if passed == self.pass_up {
+            (m, self.hi)
+        } else {
+            (self.lo, m)
+        };
+        (!(self.done)(lo, hi)).then(|| (self.mid)(lo, hi))
+    }
+
+    /// Bisect until `done`. With two runners the midpoint and the next midpoint on its
+    /// passing side are checked together; the second is used when the first passes (on
+    /// average 1.5 steps a round), so the points decided are those of the plain bisection.
+    fn run(mut self, pair: &mut Pair) -> Result<(f64, f64)> {
+        while !(self.done)(self.lo, self.hi) {
+            let m = (self.mid)(self.lo, self.hi);
+            let ahead = if pair.parallel() {
+                self.next_if(m, true)
+            } else {
+                None
+            };
+            let fill = self.trajectory;
+            let (passed, ahead_passed) = pair.both(
+                |r| r.passes_at(fill, m),
+                ahead.map(|x| move |r: &mut Runner| r.passes_at(fill, x)),
+            )?;
+            self.narrow(m, passed);
+            match (passed, ahead, ahead_passed) {
+                (true, Some(x), Some(p)) => self.narrow(x, p),
+                (false, Some(_), Some(_)) => pair.unused += 1,
+                _ => {}
+            }
+        }
+        Ok((self.lo, self.hi))
+    }
+}
+
+/// The largest amplitude scale that passes (to `AMPLITUDE_TOLERANCE`), by bisection; None
+/// when even the neutral pose at rest fails.
+fn amplitude(pair: &mut Pair, tr: &Trajectory) -> Result<Option<f64>> {
+    let neutral = pair.a.machine.platform.neutral;
+    let scaled = |a: f64, out: &mut Trajectory| tr.scaled_into(&neutral, a, out);
+    let search = Bisection {
+        lo: 0.0,
+        hi: 1.0,
+        pass_up: true,
+        mid: |lo, hi| 0.5 * (lo + hi),
+        done: |lo, hi| hi - lo <= AMPLITUDE_TOLERANCE,
+        trajectory: &scaled,
+    };
+    // The neutral pose at rest, and the first midpoint beside it.
+    let (rest, half) = pair.both(
+        |r| r.passes_at(&scaled, 0.0),
+        pair.parallel()
+            .then_some(|r: &mut Runner| r.passes_at(&scaled, 0.5)),
+    )?;
+    if !rest {
+        pair.unused += usize::from(half.is_some());
+        return Ok(None);
+    }
+    let mut search = search;
+    if let Some(p) = half {
+        search.narrow(0.5, p);
+    }
+    Ok(Some(search.run(pair)?.0))
+}
+
+/// Double the duration until the check passes (up to MAX_STRETCH; two doublings at a time
+/// on two runners), then bisect geometrically.
+fn stretch(pair: &mut Pair, tr: &Trajectory) -> Result<Option<f64>> {
+    let stretched = |k: f64, out: &mut Trajectory| tr.stretched_into(k, out);
+    let (mut lo, mut hi) = (1.0_f64, 2.0_f64);
+    loop {
+        let next = (hi * 2.0).min(MAX_STRETCH);
+        let ahead = (pair.parallel() && hi < MAX_STRETCH).then_some(next);
+        let (passed, ahead_passed) = pair.both(
+            |r| r.passes_at(&stretched, hi),
+            ahead.map(|k| move |r: &mut Runner| r.passes_at(&stretched, k)),
+        )?;
+        if passed {
+            pair.unused += usize::from(ahead_passed.is_some());
+            break;
+        }
+        if hi >= MAX_STRETCH {
+            return Ok(None);
+        }
+        lo = hi;
+        hi = next;
+        match ahead_passed {
+            Some(true) => break,
+            Some(false) if hi >= MAX_STRETCH => return Ok(None),
+            Some(false) => {
+                lo = hi;
+                hi = (hi * 2.0).min(MAX_STRETCH);
+            }
+            None => {}
+        }
+    }
+    let search = Bisection {
+        lo,
+        hi,
+        pass_up: false,
+        mid: |lo, hi| (lo * hi).sqrt(),
+        done: |lo, hi| hi / lo - 1.0 <= STRETCH_TOLERANCE,
+        trajectory: &stretched,
+    };
+    Ok(Some(search.run(pair)?.1))
+}
+
+/// Violations that begin within `span` of the start.
+fn startup(report: &CheckReport, t0: f64, span: f64) -> usize {
+    report
+        .violations
+        .iter()
+        .filter(|v| v.start_s <= t0 + span)
+        .count()
+}
+
+/// The soft start's effect; the full run (when `failed` lists only some intervals) and the
+/// eased run side by side on two runners.
+fn soft(
+    pair: &mut Pair,
+    tr: &Trajectory,
+    failed: &CheckReport,
+    length_s: f64,
+) -> Result<SoftStartAdvice> {
+    let t0 = tr.time_s.first().copied().unwrap_or(0.0);
+    let length = length_s.min(tr.duration_s()).max(0.0);
+    let eased = if length > 0.0 {
+        tr.soft_started(&pair.a.machine.platform.neutral, length)
+    } else {
+        tr.clone()
+    };
+    // `failed` may list only some intervals; count on a full run.
+    let full = failed
+        .violations_truncated
+        .then_some(|r: &mut Runner| r.run(tr));
+    let (after_report, full_report) = if pair.parallel() {
+        pair.both(|r| r.run(&eased), full)?
+    } else {
+        let full = full.map(|f| f(&mut pair.a)).transpose()?;
+        (pair.a.run(&eased)?, full)
+    };
+    let before =
+        full_report.map_or_else(|| startup(failed, t0, length), |f| startup(&f, t0, length));
+    let after = startup(&after_report, t0, length);
+    Ok(SoftStartAdvice {
+        length_s: length,
+        startup_violations_before: before,
+        startup_violations_after: after,
+        removes_startup_violations: after == 0,
+        passes: after_report.verdict == Verdict::Pass,
+    })
+}
+
+fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> String {
+    let mut parts = Vec::new();
+    match scale {
+        Some(a) => parts.push(format!(
+            "scale the motion to {:.1} % of its amplitude",
+            100.0 * a
+        )),
+        None => parts.push("no amplitude scale passes (the neutral pose at rest fails)".into()),
+    }
+    match stretch {
+        Some(k) => parts.push(format!("or run it {k:.2} times slower")),
+        None => parts.push(format!(
+            "no slow-down up to {MAX_STRETCH}x passes (its violations do not depend on speed)"
+        )),
+    }
+    if s.startup_violations_before > 0 {
+        parts.push(format!(
+            "a {:.1} s soft start {} the {} violation(s) of the first {:.1} s",
+            s.length_s,
+            if s.removes_startup_violations {
+                "removes"
+            } else {
+                "does not remove"
+            },
+            s.startup_violations_before,
+            s.length_s
+        ));
+    }
+    let mut out = parts.join("; ");
+    out.push('.');
+    out[..1].to_uppercase() + &out[1..]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::description::TrajectoryInput;
+    use crate::model::presets;
+    use crate::trajectory::TrajectoryLimits;
+
+    fn heave(amplitude_m: f64, hz: f64) -> Trajectory {
+        let input: TrajectoryInput = serde_json::from_value(serde_json::json!({
+            "analytic": {"duration_s": 2.0, "sample_rate_hz": 200.0,
+                "heave": {"sinusoids": [{"amplitude": amplitude_m, "frequency_hz": hz}]}}
+        }))
+        .unwrap();
+        let model = presets::get("flight-simulator").unwrap();
+        Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn amplitude_and_stretch_are_the_limits_the_check_itself_finds() {
+        let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+        // 0.5 m heave at 1 Hz: speed 3.1 m/s per DOF, far over the legs' 0.8 m/s.
+        let tr = heave(0.5, 1.0);
+        let opts = CheckOptions::default();
+        let lim = RunLimits::default();
+        let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert_eq!(failed.verdict, Verdict::Fail);
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        let s = a.amplitude_scale.unwrap();
+        let k = a.time_stretch.unwrap();
+        let passes = |t: &Trajectory| {
+            check::run(&machine, t, &opts, AngleUnit::Deg, &lim)
+                .unwrap()
+                .verdict
+                == Verdict::Pass
+        };
+        let n = model.neutral;
+        // The reported values pass; a little more amplitude, a little less stretch fails.
+        assert!(passes(&tr.scaled(&n, s)));
+        assert!(!passes(&tr.scaled(&n, s + 2.0 * AMPLITUDE_TOLERANCE)));
+        assert!(passes(&tr.stretched(k)));
+        assert!(!passes(&tr.stretched(k / (1.0 + 2.0 * STRETCH_TOLERANCE))));
+        assert!(a.summary.contains("slower"), "{}", a.summary);
+        assert!(a.checks_run > 10);
+    }
+
+    #[test]
+    fn position_violations_cannot_be_slowed_away() {
+        let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+        // 1.2 m heave: past the strokes whatever the speed.
+        let tr = heave(1.2, 0.25);
+        let opts = CheckOptions::default();
+        let lim = RunLimits::default();
+        let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert_eq!(failed.verdict, Verdict::Fail);
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert_eq!(a.time_stretch, None);
+        assert!(a.amplitude_scale.unwrap() < 1.0);
+        // No stretch was checked (the same poses break the strokes at any speed); the
+        // slowest one would indeed fail.
+        let slowest = check::run(
+            &machine,
+            &tr.stretched(MAX_STRETCH),
+            &opts,
+            AngleUnit::Deg,
+            &lim,
+        );
+        assert_eq!(slowest.unwrap().verdict, Verdict::Fail);
+        assert_eq!(
+            a.checks_run, 12,
+            "scale 0, ten bisection steps, the soft start"
+        );
+    }
+
+    #[test]
+    fn two_workers_give_the_same_advice() {
+        let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+        let opts = CheckOptions::default();
+        for tr in [heave(0.5, 1.0), heave(1.2, 0.25), heave(0.3, 2.0)] {
+            let lim = RunLimits::default();
+            let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+            let one = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+            let two_workers = RunLimits {
+                workers: crate::ground::workers::Workers::fixed(2),
+                ..RunLimits::default()
+            };
+            let two = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &two_workers);
+            assert_eq!(one, two.unwrap());
+        }
+    }
+}

@@ -1,0 +1,169 @@
+//! The monitors of each leg: stroke at both ends, speed, acceleration and both joint angles,
+//! with the running extremes the report gives.
+
+use super::finite::NonFiniteMonitor;
+use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
+use crate::model::kinematics::{self, LegState};
+use crate::model::{Leg, Platform};
+
+/// Per-leg running extremes: (value, time).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LegStats {
+    pub stroke_min: (f64, f64),
+    pub stroke_max: (f64, f64),
+    pub speed: (f64, f64),
+    pub accel: (f64, f64),
+    /// Smallest cosine = largest joint angle.
+    pub cos_base: (f64, f64),
+    pub cos_platform: (f64, f64),
+}
+
+impl Default for LegStats {
+    fn default() -> Self {
+        Self {
+            stroke_min: (f64::INFINITY, 0.0),
+            stroke_max: (f64::NEG_INFINITY, 0.0),
+            speed: (-1.0, 0.0),
+            accel: (-1.0, 0.0),
+            cos_base: (2.0, 0.0),
+            cos_platform: (2.0, 0.0),
+        }
+    }
+}
+
+impl LegStats {
+    #[inline]
+    fn update(&mut self, s: &LegState, stroke: f64, t: f64) {
+        let (speed, accel) = (s.rate.abs(), s.acceleration.abs());
+        if stroke < self.stroke_min.0 {
+            self.stroke_min = (stroke, t);
+        }
+        if stroke > self.stroke_max.0 {
+            self.stroke_max = (stroke, t);
+        }
+        if speed > self.speed.0 {
+            self.speed = (speed, t);
+        }
+        if accel > self.accel.0 {
+            self.accel = (accel, t);
+        }
+        if s.cos_base < self.cos_base.0 {
+            self.cos_base = (s.cos_base, t);
+        }
+        if s.cos_platform < self.cos_platform.0 {
+            self.cos_platform = (s.cos_platform, t);
+        }
+    }
+}
+
+/// The monitors of one leg.
+pub(super) struct LegMonitors {
+    pub stroke_min: Tracker,
+    pub stroke_max: Tracker,
+    pub speed: Tracker,
+    pub accel: Tracker,
+    pub base_angle: Option<Tracker>,
+    pub platform_angle: Option<Tracker>,
+}
+
+impl LegMonitors {
+    /// Leg `i`'s monitors; joint angles reported in the unit of `angle_scale` (per rad).
+    pub fn new(i: usize, leg: &Leg, angle_unit: &'static str, angle_scale: f64) -> Self {
+        let info = |kind, limit, unit| MonitorInfo::new(kind, Some((i, &leg.name)), limit, unit);
+        let (usable_min, usable_max) = leg.usable_stroke_m();
+        let angle = |max: Option<f64>, kind| {
+            max.map(|a| {
+                Tracker::new(MonitorInfo {
+                    scale: angle_scale,
+                    ..info(kind, a, angle_unit)
+                })
+            })
+        };
+        // The mechanical end stop as an excess over the usable end.
+        let hard = |limit: f64, end: f64, kind| {
+            Tracker::new(MonitorInfo {
+                hard_excess: Some(end),
+                ..info(kind, limit, "m")
+            })
+        };
+        Self {
+            stroke_min: hard(usable_min, usable_min, ViolationKind::StrokeMin),
+            stroke_max: hard(
+                usable_max,
+                leg.stroke_m() - usable_max,
+                ViolationKind::StrokeMax,
+            ),
+            speed: Tracker::new(info(ViolationKind::Speed, leg.max_speed_m_s, "m/s")),
+            accel: Tracker::new(info(
+                ViolationKind::Acceleration,
+                leg.max_acceleration_m_s2,
+                "m/s^2",
+            )),
+            base_angle: angle(leg.base_joint.max_angle_rad, ViolationKind::BaseJointAngle),
+            platform_angle: angle(
+                leg.platform_joint.max_angle_rad,
+                ViolationKind::PlatformJointAngle,
+            ),
+        }
+    }
+
+    fn trackers(&mut self) -> impl Iterator<Item = &mut Tracker> {
+        [
+            Some(&mut self.stroke_min),
+            Some(&mut self.stroke_max),
+            Some(&mut self.speed),
+            Some(&mut self.accel),
+            self.base_angle.as_mut(),
+            self.platform_angle.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+    }
+
+    /// Close every open interval (at the end of the trajectory).
+    pub fn close(&mut self, sink: &mut Sink) {
+        for tr in self.trackers() {
+            tr.close(sink);
+        }
+    }
+}
+
+/// Feed every leg's monitors and extremes with the current kinematic state.
+#[inline]
+pub(super) fn step(
+    model: &Platform,
+    states: &[LegState],
+    monitors: &mut [LegMonitors],
+    stats: &mut [LegStats],
+    finite: &mut NonFiniteMonitor,
+    t: f64,
+    sink: &mut Sink,
+) {
+    for (i, ((leg, s), (lm, st))) in model
+        .legs
+        .iter()
+        .zip(states)
+        .zip(monitors.iter_mut().zip(stats.iter_mut()))
+        .enumerate()
+    {
+        finite.kinematics(i, s);
+        let e = kinematics::leg_excess(leg, s);
+        st.update(s, e.stroke_m, t);
+        lm.stroke_min.step(t, e.stroke_m, e.retracted_m, sink);
+        lm.stroke_max.step(t, e.stroke_m, e.extended_m, sink);
+        lm.speed.step(t, s.rate.abs(), e.speed_m_s, sink);
+        lm.accel
+            .step(t, s.acceleration.abs(), e.acceleration_m_s2, sink);
+        if let Some(tr) = &mut lm.base_angle {
+            tr.step(t, e.base_angle.angle_rad, e.base_angle.excess_rad, sink);
+        }
+        if let Some(tr) = &mut lm.platform_angle {
+            tr.step(
+                t,
+                e.platform_angle.angle_rad,
+                e.platform_angle.excess_rad,
+                sink,
+            );
+        }
+    }
+}

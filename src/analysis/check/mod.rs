@@ -1,0 +1,281 @@
+//! The envelope check: every leg's stroke, speed, acceleration and joint angles and the
+//! pose's singularity, sample by sample, with violations merged into intervals.
+//!
+//! `run` is the hot loop. It allocates only per call (the workspace) and when a violation
+//! interval closes; per sample it reuses the workspace.
+
+mod derivatives;
+mod feasible;
+mod finite;
+mod forces;
+pub mod intervals;
+mod legs;
+mod report;
+mod summary;
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::description::AngleUnit;
+use crate::ground::budget::Budget;
+use crate::ground::conditioning::{self, ConditionTracker};
+use crate::ground::error::Result;
+use crate::model::Platform;
+use crate::model::kinematics;
+use crate::physics::machine::Machine;
+use crate::physics::state::{self, Ask, Distribution, StateData};
+use crate::trajectory::Trajectory;
+
+pub use derivatives::{DerivativesReport, DofDerivatives, LegDerivatives};
+pub use feasible::{AxisMargin, FeasibilitySummary, HingeSummary, HingeUse, StatusCounts};
+pub use forces::{DynamicsSummary, GasRange, LegForces, SupplyUse, ValveUse};
+pub use intervals::{Quantity, Violation, ViolationKind};
+pub use report::{
+    CheckReport, LegSummary, Peak, Rows, Series, SingularitySummary, StrokeUse, SupportSeries,
+    Verdict,
+};
+
+use intervals::{MonitorInfo, Sink, Tracker};
+use legs::{LegMonitors, LegStats};
+
+/// Options of one check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CheckOptions {
+    /// Return per-sample series, every `series_every`-th sample (1 = all). Absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
+    pub series_every: Option<usize>,
+    /// At most this many violation intervals are listed (all are counted). Default 1000.
+    #[serde(default = "default_max_violations")]
+    pub max_violations: usize,
+    /// With dynamics: enforce the actuator capacities on the force distribution at every
+    /// sample and report its outcome and capacity margins. Default true;
+    /// false gives the least-squares forces alone.
+    #[serde(default = "default_true")]
+    pub feasibility: bool,
+    /// With dynamics: add the tip-over limit angles at the neutral pose (72 directions).
+    /// Default true.
+    #[serde(default = "default_true")]
+    pub tipover: bool,
+    /// For a failing trajectory: the largest amplitude scale and the smallest time stretch
+    /// that pass, and whether a soft start removes the start-up violations (re-runs the
+    /// whole check by bisection, about 20 times). Default true.
+    #[serde(default = "default_true")]
+    pub advice: bool,
+    /// Soft-start length the advice tries (s). Default 5.
+    #[serde(default = "default_soft_start")]
+    pub soft_start_s: f64,
+    /// Not an API option: false lets a series (kept only for drawing charts, never sent)
+    /// carry the rigorous condition-number bound where the exact value is not needed,
+    /// instead of an exact evaluation at every sample.
+    #[serde(skip, default = "default_true")]
+    pub series_exact_condition: bool,
+}
+
+fn default_soft_start() -> f64 {
+    5.0
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_max_violations() -> usize {
+    1000
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        Self {
+            series_every: None,
+            max_violations: default_max_violations(),
+            feasibility: true,
+            tipover: true,
+            advice: true,
+            soft_start_s: default_soft_start(),
+            series_exact_condition: true,
+        }
+    }
+}
+
+/// Limits a service puts on one check, besides the trajectory's own.
+#[derive(Debug, Clone)]
+pub struct RunLimits {
+    /// Abandon the check when this runs out.
+    pub budget: Budget,
+    /// Most per-sample series rows.
+    pub max_series_rows: usize,
+    /// The workers the advice may share its searches with.
+    pub workers: crate::ground::workers::Workers,
+}
+
+impl Default for RunLimits {
+    fn default() -> Self {
+        Self {
+            budget: Budget::unlimited(),
+            max_series_rows: 100_000,
+            workers: Default::default(),
+        }
+    }
+}
+
+/// The per-call workspace of a check (Pinocchio's Data): created once per check, reused at
+/// every sample.
+pub struct CheckWorkspace {
+    /// The state of this sample: kinematics, forces, capacities, supports.
+    state: StateData,
+    cond: ConditionTracker,
+    legs: Vec<LegMonitors>,
+    stats: Vec<LegStats>,
+    singularity: Tracker,
+    finite: finite::NonFiniteMonitor,
+    sink: Sink,
+    /// The largest exact condition number so far, and when.
+    kappa_max: (f64, f64),
+}
+
+impl CheckWorkspace {
+    pub fn new(machine: &Machine, options: &CheckOptions, unit: AngleUnit) -> Self {
+        let model: &Platform = &machine.platform;
+        let angle_scale = 1.0 / unit.to_rad();
+        Self {
+            state: StateData::new(machine),
+            cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
+            legs: model
+                .legs
+                .iter()
+                .enumerate()
+                .map(|(i, leg)| LegMonitors::new(i, leg, unit.label(), angle_scale))
+                .collect(),
+            stats: vec![LegStats::default(); model.legs.len()],
+            singularity: Tracker::new(MonitorInfo::new(
+                ViolationKind::Singularity,
+                None,
+                model.singularity_limit,
+                "1",
+            )),
+            finite: finite::NonFiniteMonitor::new(model),
+            sink: Sink::new(options.max_violations),
+            kappa_max: (0.0, 0.0),
+        }
+    }
+
+    /// The condition number of this sample: exact where it may break the limit or raise the
+    /// maximum (or a series wants it), a rigorous bound elsewhere.
+    #[inline]
+    fn condition(&mut self, model: &Platform, t: f64, exact: bool) -> f64 {
+        let threshold = if exact {
+            0.0
+        } else {
+            (self.kappa_max.0 * (1.0 + conditioning::MAX_SLACK)).min(model.singularity_limit)
+        };
+        let (kappa, was_exact) = self.cond.screen(&self.state.kin.rows, threshold);
+        if was_exact && kappa > self.kappa_max.0 {
+            self.kappa_max = (kappa, t);
+        }
+        self.singularity
+            .step(t, kappa, kappa - model.singularity_limit, &mut self.sink);
+        kappa
+    }
+
+    /// Close every open interval.
+    fn close(&mut self) {
+        for lm in &mut self.legs {
+            lm.close(&mut self.sink);
+        }
+        self.singularity.close(&mut self.sink);
+        self.finite.close(&mut self.sink);
+    }
+}
+
+/// Samples between two looks at the budget: at most about 3 ms of work with every monitor
+/// and the force solver (under 40 us a sample), so an abandoned check stops promptly.
+const BUDGET_STRIDE: usize = 64;
+
+/// Check `tr` against every limit of `machine`: the kinematic monitors always, and with its
+/// dynamics the inverse dynamics at every sample (force peaks, capacities, gas pressures,
+/// the force distribution, hinges and feet).
+pub fn run(
+    machine: &Machine,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+) -> Result<CheckReport> {
+    let model: &Platform = &machine.platform;
+    let dynamics = machine.dynamics.is_some();
+    let shape = report::SeriesShape {
+        legs: model.legs.len(),
+        forces: dynamics,
+        hinges: dynamics && machine.hinges.is_some(),
+        feet: dynamics && machine.feet.is_some(),
+    };
+    let mut series = report::Series::plan(tr, options, limits, shape)?;
+    let mut ws = CheckWorkspace::new(machine, options, unit);
+    let mut forces = machine
+        .dynamics
+        .as_ref()
+        .map(|dm| forces::ForceMonitors::new(model, machine, dm, options.feasibility));
+    let ask = Ask::all(if options.feasibility {
+        Distribution::Optimum
+    } else {
+        Distribution::LeastSquares
+    });
+    limits.budget.announce(tr.len() as u64);
+    for i in 0..tr.len() {
+        if i % BUDGET_STRIDE == 0 {
+            limits.budget.check()?;
+            if i > 0 {
+                limits.budget.advance(BUDGET_STRIDE as u64);
+            }
+        }
+        let t = tr.time_s[i];
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        ws.state.set_time(machine, t);
+        let solved = state::evaluate(machine, &m, ask, &mut ws.state).is_ok();
+        legs::step(
+            model,
+            &ws.state.kin.legs,
+            &mut ws.legs,
+            &mut ws.stats,
+            &mut ws.finite,
+            t,
+            &mut ws.sink,
+        );
+        kinematics::scaled_rows(model, &m, &mut ws.state.kin);
+        let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
+        let kappa = ws.condition(model, t, wants_series && options.series_exact_condition);
+        let solved = match forces.as_mut() {
+            Some(f) => f.step(model, &ws.state, solved, t, &mut ws.sink, &mut ws.finite),
+            None => false,
+        };
+        ws.finite.end_sample(t, &mut ws.sink);
+        if let Some(s) = series.as_mut().filter(|_| wants_series) {
+            let f = forces.as_ref().map(|_| {
+                solved
+                    .then_some(ws.state.dynamics.as_ref())
+                    .flatten()
+                    .map(|d| d.forces.as_slice())
+            });
+            // A singular force system skipped the supports this sample: none, not the last.
+            let supports = forces
+                .as_ref()
+                .filter(|_| solved)
+                .map_or([None, None], |f| f.supports_sample());
+            s.push(t, &ws.state.kin, kappa, f, supports);
+        }
+    }
+    // The samples since the last stride, so that done reaches what was announced.
+    let counted = tr.len().saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
+    limits.budget.advance((tr.len() - counted) as u64);
+    ws.close();
+    let dynamics = forces.as_mut().map(|f| {
+        f.close(&mut ws.sink);
+        f.summary(model)
+    });
+    Ok(report::build(model, tr, unit, ws, series, dynamics))
+}
+
+#[cfg(test)]
+mod tests;

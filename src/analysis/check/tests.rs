@@ -1,0 +1,685 @@
+use super::*;
+use crate::description::{AnalyticTrajectory, DofMotion, Sinusoid, TrajectoryInput};
+use crate::ground::error::Error;
+use crate::model::kinematics::KinematicsData;
+use crate::model::presets;
+use crate::trajectory::TrajectoryLimits;
+
+fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
+    let mut a = AnalyticTrajectory {
+        duration_s,
+        sample_rate_hz: 1000.0,
+        soft_start: None,
+        surge: None,
+        sway: None,
+        heave: None,
+        roll: None,
+        pitch: None,
+        yaw: None,
+    };
+    a.heave = Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude: amplitude_m,
+            frequency_hz: None,
+            omega_rad_s: Some(omega),
+            phase: 0.0,
+        }],
+    });
+    TrajectoryInput::from_analytic(a)
+}
+
+/// The kinematic check of a platform (no dynamics).
+fn run(
+    model: &Platform,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+) -> Result<CheckReport> {
+    let machine = Machine::kinematic(std::borrow::Cow::Owned(model.clone()));
+    super::run(&machine, tr, options, unit, limits)
+}
+
+fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> CheckReport {
+    let model = presets::get(preset).unwrap();
+    let tr = Trajectory::from_input(input, model, &TrajectoryLimits::default()).unwrap();
+    run(model, &tr, options, AngleUnit::Deg, &RunLimits::default()).unwrap()
+}
+
+/// The check with dynamics: `body` as the payload, standard gravity, default options.
+fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::model::Body) -> CheckReport {
+    let dm = crate::physics::dynamics::DynamicsModel::new(
+        model,
+        Some(body),
+        9.80665,
+        Default::default(),
+    )
+    .unwrap();
+    super::run(
+        &Machine::of(model, dm).unwrap(),
+        tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap()
+}
+#[test]
+fn a_trajectory_that_starts_moving_is_warned_about() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let mut input = heave(0.05, 1.0, 2.0);
+    let r = check("hexapod-6x3", &input, &CheckOptions::default());
+    assert!(
+        r.warnings[0].message.contains("heave 0.0500 m/s"),
+        "{:?}",
+        r.warnings
+    );
+    input.analytic.as_mut().unwrap().soft_start = Some(crate::description::SoftStart {
+        duration_s: 1.0,
+        shape: crate::description::RampShape::Quintic,
+    });
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let r = run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+}
+
+#[test]
+fn small_motion_passes_with_margins() {
+    let r = check(
+        "hexapod-6x3",
+        &heave(0.05, 1.0, 10.0),
+        &CheckOptions::default(),
+    );
+    assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
+    assert_eq!(r.samples, 10_001);
+    assert!(r.summary.starts_with("PASS"));
+    for l in &r.legs {
+        assert!(l.stroke.margin_retracted_m > 0.0 && l.stroke.margin_extended_m > 0.0);
+        assert!(l.speed_m_s.margin.unwrap() > 0.0);
+    }
+}
+
+/// Pure heave of a symmetric platform: the stroke peak is the analytic one,
+/// l(h) = sqrt(d^2 + h^2), and each excursion above the usable end is one interval.
+#[test]
+fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let amp = 0.8;
+    let r = check(
+        "hexapod-6x3",
+        &heave(amp, 1.0, 4.0 * std::f64::consts::PI),
+        &CheckOptions::default(),
+    );
+    assert_eq!(r.verdict, Verdict::Fail);
+    let leg = &model.legs[0];
+    let l0 = {
+        let mut d = KinematicsData::new(model);
+        kinematics::inverse(
+            model,
+            &model.motion(&model.neutral, &[0.0; 6], &[0.0; 6]),
+            &mut d,
+        );
+        d.legs[0].length
+    };
+    let h0 = model.neutral[2];
+    let span2 = l0 * l0 - h0 * h0;
+    let top = (span2 + (h0 + amp).powi(2)).sqrt() - leg.min_length_m;
+    let maxes: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::StrokeMax && v.leg == Some(1))
+        .collect();
+    assert_eq!(maxes.len(), 2, "two crests in two periods: {maxes:?}");
+    for v in &maxes {
+        assert!(
+            (v.peak - top).abs() < 1e-6,
+            "peak {} vs analytic {top}",
+            v.peak
+        );
+        assert!((v.excess - (top - leg.usable_stroke_m().1)).abs() < 1e-6);
+        assert!(v.start_s < v.peak_time_s && v.peak_time_s < v.end_s);
+        // Crest of sin(t) at pi/2 + 2 pi k.
+        assert!(
+            ((v.peak_time_s - std::f64::consts::FRAC_PI_2) % (2.0 * std::f64::consts::PI)).abs()
+                < 2e-3
+        );
+    }
+    assert!(
+        r.violations
+            .iter()
+            .any(|v| v.kind == ViolationKind::StrokeMin)
+    );
+    assert!(
+        r.summary.starts_with("FAIL") && r.summary.contains("stroke_max on H1"),
+        "{}",
+        r.summary
+    );
+}
+
+/// The screened singularity maximum equals the brute-force exact maximum.
+#[test]
+fn screened_condition_maximum_is_exact_and_within_the_slack() {
+    let mut input = heave(0.3, 2.0, 8.0);
+    let a = input.analytic.as_mut().unwrap();
+    a.roll = Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude: 8.0,
+            frequency_hz: Some(0.3),
+            omega_rad_s: None,
+            phase: 10.0,
+        }],
+    });
+    a.yaw = Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude: 15.0,
+            frequency_hz: Some(0.7),
+            omega_rad_s: None,
+            phase: 0.0,
+        }],
+    });
+    for preset in ["flight-simulator", "hexapod-6x3"] {
+        let model = presets::get(preset).unwrap();
+        let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+        let r = run(
+            model,
+            &tr,
+            &CheckOptions::default(),
+            AngleUnit::Deg,
+            &RunLimits::default(),
+        )
+        .unwrap();
+        let mut d = KinematicsData::new(model);
+        let mut best = (0.0, 0.0);
+        for i in 0..tr.len() {
+            let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+            kinematics::inverse(model, &m, &mut d);
+            let k = kinematics::condition_number(model, &m, &mut d);
+            if k > best.0 {
+                best = (k, tr.time_s[i]);
+            }
+        }
+        // The reported maximum is an exact value, and within MAX_SLACK of the true maximum.
+        let got = r.singularity.max_condition_number;
+        assert!(
+            got <= best.0 * (1.0 + 1e-12),
+            "{preset}: {got} above the true maximum {}",
+            best.0
+        );
+        assert!(
+            got * (1.0 + crate::ground::conditioning::MAX_SLACK) >= best.0,
+            "{preset}: {got} vs {}",
+            best.0
+        );
+        let i = tr
+            .time_s
+            .iter()
+            .position(|&t| t == r.singularity.max_time_s)
+            .unwrap();
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(model, &m, &mut d);
+        assert!((kinematics::condition_number(model, &m, &mut d) - got).abs() < 1e-12 * got);
+        assert!(
+            r.singularity.exact_evaluations < tr.len() / 2,
+            "{preset}: {} exact of {}",
+            r.singularity.exact_evaluations,
+            tr.len()
+        );
+    }
+}
+
+#[test]
+fn a_low_singularity_limit_is_a_violation() {
+    let mut desc = presets::description("flight-simulator").unwrap();
+    let model = Platform::from_description(&desc).unwrap();
+    let k0 = crate::model::kinematics::condition_number_at(&model, &model.neutral);
+    desc.singularity_limit = k0 * 1.001;
+    let model = Platform::from_description(&desc).unwrap();
+    let tr = Trajectory::from_input(&heave(0.3, 1.0, 7.0), &model, &TrajectoryLimits::default())
+        .unwrap();
+    let r = run(
+        &model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let s: Vec<_> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::Singularity)
+        .collect();
+    assert!(!s.is_empty(), "{}", r.summary);
+    assert!(s.iter().all(|v| v.leg.is_none() && v.peak > v.limit));
+}
+
+#[test]
+fn series_is_decimated_and_capped() {
+    let opts = CheckOptions {
+        series_every: Some(100),
+        ..Default::default()
+    };
+    let r = check("wood-pneumatic-0.8", &heave(0.05, 3.0, 2.0), &opts);
+    let s = r.series.unwrap();
+    assert_eq!(s.time_s.len(), 21);
+    assert_eq!(s.length_m[0].len(), 6);
+    assert!((s.time_s[1] - 0.1).abs() < 1e-12);
+    let model = presets::get("wood-pneumatic-0.8").unwrap();
+    let tr = Trajectory::from_input(&heave(0.05, 3.0, 2.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    let limits = RunLimits {
+        max_series_rows: 10,
+        ..Default::default()
+    };
+    let e = run(model, &tr, &opts, AngleUnit::Deg, &limits).unwrap_err();
+    assert!(matches!(e, Error::TooLarge(_)), "{e}");
+}
+
+#[test]
+fn a_past_deadline_stops_the_check() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tr = Trajectory::from_input(&heave(0.1, 1.0, 10.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    let limits = RunLimits {
+        budget: Budget::from(std::time::Instant::now(), std::time::Duration::ZERO),
+        ..Default::default()
+    };
+    std::thread::sleep(std::time::Duration::from_millis(2));
+    let e = run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &limits,
+    )
+    .unwrap_err();
+    assert!(matches!(e, Error::DeadlineExceeded { .. }));
+}
+
+/// With the pumps off, the accumulators give up exactly the oil the hydraulic legs swept:
+/// sum_i A_bore,i (l_i(end) - l_i(start)) for a pure extension; the pressure follows
+/// p = p_0 V / (V - V_oil), and running dry is a supply_pressure violation.
+#[test]
+fn accumulators_give_the_swept_oil() {
+    let mut d = crate::model::presets::description("flight-simulator").unwrap();
+    d.hydraulic_supply = Some(crate::description::HydraulicSupplyDescription {
+        pump_flow_m3_s: 0.0,
+        supply_pressure_pa: 207e5,
+        accumulator_volume_m3: 0.2,
+        precharge_pa: 100e5,
+        min_pressure_pa: None,
+    });
+    let model = Platform::from_description(&d).unwrap();
+    // Heave up at constant speed 0.1 m/s for 2 s (rows with exact rates).
+    let rows: Vec<f64> = (0..=200)
+        .flat_map(|i| {
+            let t = i as f64 * 0.01;
+            let mut r = vec![t, 0.0, 0.0, 0.1 * t, 0.0, 0.0, 0.0];
+            r.extend([0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
+            r.extend([0.0; 6]);
+            r
+        })
+        .collect();
+    let input = TrajectoryInput::from_rows(crate::description::FlatRows {
+        width: 19,
+        data: rows,
+    });
+    let tr = Trajectory::from_input(&input, &model, &TrajectoryLimits::default()).unwrap();
+    let body = crate::model::Body {
+        mass_kg: 1000.0,
+        com: Default::default(),
+        inertia: nalgebra::Matrix3::identity() * 100.0,
+    };
+    let r = run_loaded(&model, &tr, &body);
+    let s = r.dynamics.as_ref().unwrap().supply.clone().unwrap();
+    let bore = 0.0113;
+    let l = |q: &crate::ground::pose::Coords| {
+        let mut k = KinematicsData::new(&model);
+        kinematics::inverse(&model, &model.motion(q, &[0.0; 6], &[0.0; 6]), &mut k);
+        k.legs.iter().map(|s| s.length).collect::<Vec<_>>()
+    };
+    let swept: f64 = l(&tr.q[200])
+        .iter()
+        .zip(l(&tr.q[0]))
+        .map(|(a, b)| bore * (a - b))
+        .sum();
+    // Trapezoid-free bookkeeping: the rectangle rule over 200 steps of the (nearly constant) rate.
+    assert!(
+        (s.usable_oil_m3 - s.min_oil_m3 - swept).abs() < 2e-3 * swept,
+        "{} vs {swept}",
+        s.usable_oil_m3 - s.min_oil_m3
+    );
+    let oil = s.min_oil_m3;
+    assert!(
+        (s.min_pressure_pa - 100e5 * 0.2 / (0.2 - oil)).abs() < 1.0,
+        "{}",
+        s.min_pressure_pa
+    );
+    assert!(
+        r.violations
+            .iter()
+            .all(|v| v.kind != ViolationKind::SupplyPressure)
+    );
+
+    // A smaller accumulator runs dry: the supply fails from then on.
+    d.hydraulic_supply.as_mut().unwrap().accumulator_volume_m3 = 0.005;
+    let model = Platform::from_description(&d).unwrap();
+    let r = run_loaded(&model, &tr, &body);
+    let v: Vec<_> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::SupplyPressure)
+        .collect();
+    assert_eq!(v.len(), 1, "{}", r.summary);
+    assert!(v[0].end_s == 2.0 && v[0].peak == 0.0 && v[0].unit == "Pa");
+}
+
+/// The valve parabola: needed flow over K_q sqrt(1 - P_L/P_s).
+#[test]
+fn valve_flow_ratio_follows_the_parabola() {
+    let mut d = crate::model::presets::description("flight-simulator").unwrap();
+    if let Some(crate::description::ActuatorDescription::Hydraulic {
+        no_load_flow_m3_s, ..
+    }) = d.symmetric.as_mut().unwrap().leg.actuator.as_mut()
+    {
+        *no_load_flow_m3_s = Some(0.01);
+    }
+    let model = Platform::from_description(&d).unwrap();
+    let tr = Trajectory::from_input(&heave(0.3, 2.0, 4.0), &model, &TrajectoryLimits::default())
+        .unwrap();
+    let heavy = crate::model::Body {
+        mass_kg: 20_000.0,
+        com: Default::default(),
+        inertia: nalgebra::Matrix3::identity() * 1e4,
+    };
+    let r = run_loaded(&model, &tr, &heavy);
+    let dynamics = r.dynamics.unwrap();
+    let valve = &dynamics.valves[0];
+    // Recompute the ratio at its peak from the leg's own force and rate.
+    let i = tr
+        .time_s
+        .iter()
+        .position(|&t| t == valve.max_time_s)
+        .unwrap();
+    let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+    let mut kin = KinematicsData::new(&model);
+    kinematics::inverse(&model, &m, &mut kin);
+    let dm = crate::physics::dynamics::DynamicsModel::new(
+        &model,
+        Some(&heavy),
+        9.80665,
+        Default::default(),
+    )
+    .unwrap();
+    let mut out = crate::physics::dynamics::DynamicsData::new(&model, &dm);
+    crate::physics::dynamics::inverse(&model, &dm, &m, &kin, &mut out).unwrap();
+    let (f, rate) = (out.forces[0], kin.legs[0].rate);
+    let (area, load) = if rate >= 0.0 {
+        (0.0113, f / 0.0113)
+    } else {
+        (0.0063, -f / 0.0063)
+    };
+    let expected = area * rate.abs() / (0.01 * (1.0 - load / 207e5).sqrt());
+    assert!(
+        (valve.max_flow_ratio - expected).abs() < 1e-12 * expected,
+        "{} vs {expected}",
+        valve.max_flow_ratio
+    );
+    assert!(valve.max_flow_ratio > 0.1);
+}
+
+/// An electric actuator whose force limit falls with speed: the same heave motion and load
+/// pass with a flat limit and break the derated one, and the interval reports the limit
+/// at the peak from the curve.
+#[test]
+fn speed_dependent_electric_limit() {
+    let curve = vec![[0.0, 60_000.0], [0.2, 60_000.0], [0.4, 20_000.0]];
+    let mut d = crate::model::presets::description("flight-simulator").unwrap();
+    let run = |d: &crate::description::PlatformDescription| {
+        let model = Platform::from_description(d).unwrap();
+        let tr =
+            Trajectory::from_input(&heave(0.3, 2.0, 6.0), &model, &TrajectoryLimits::default())
+                .unwrap();
+        let body = crate::model::Body {
+            mass_kg: 12_000.0,
+            com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
+            inertia: nalgebra::Matrix3::identity() * 2e4,
+        };
+        let r = run_loaded(&model, &tr, &body);
+        (model, r)
+    };
+    let leg = &mut d.symmetric.as_mut().unwrap().leg;
+    leg.actuator = Some(crate::description::ActuatorDescription::Electric {
+        max_push_n: 60_000.0,
+        max_pull_n: 60_000.0,
+        force_speed_curve: Vec::new(),
+    });
+    let (_, flat) = run(&d);
+    assert!(
+        flat.violations
+            .iter()
+            .all(|v| v.kind != ViolationKind::ForcePush),
+        "{:?}",
+        flat.violations
+    );
+    let leg = &mut d.symmetric.as_mut().unwrap().leg;
+    leg.actuator = Some(crate::description::ActuatorDescription::Electric {
+        max_push_n: 60_000.0,
+        max_pull_n: 60_000.0,
+        force_speed_curve: curve.clone(),
+    });
+    let (model, derated) = run(&d);
+    let v = derated
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::ForcePush)
+        .expect("a push violation with the derated limit");
+    // The reported limit is the curve at the leg's speed at the peak.
+    assert!(v.limit < 60_000.0 && v.limit >= 20_000.0, "{v:?}");
+    let leg = &model.legs[v.leg.unwrap() - 1];
+    let interp = |s: f64| {
+        if s <= 0.2 {
+            60_000.0
+        } else if s >= 0.4 {
+            20_000.0
+        } else {
+            60_000.0 - (s - 0.2) / 0.2 * 40_000.0
+        }
+    };
+    assert!((leg.capacity_at(0.3).unwrap().0 - interp(0.3)).abs() < 1e-9);
+    assert_eq!(leg.capacity_at(-0.5).unwrap(), (20_000.0, 20_000.0));
+    assert!(
+        derated
+            .dynamics
+            .as_ref()
+            .unwrap()
+            .feasibility
+            .as_ref()
+            .unwrap()
+            .samples
+            .get(crate::physics::feasibility::Status::Infeasible)
+            > 0
+    );
+    // A curve with speeds out of order is refused, naming the point.
+    let leg = &mut d.symmetric.as_mut().unwrap().leg;
+    leg.actuator = Some(crate::description::ActuatorDescription::Electric {
+        max_push_n: 1.0,
+        max_pull_n: 1.0,
+        force_speed_curve: vec![[0.0, 1.0], [0.5, 1.0], [0.3, 1.0]],
+    });
+    let e = format!("{:?}", Platform::from_description(&d).unwrap_err());
+    assert!(e.contains("force_speed_curve[2]"), "{e}");
+}
+
+/// A wrench series that holds one value gives the forces of that constant wrench, and one
+/// that ramps gives, at each sample, the forces of the constant wrench of that instant.
+#[test]
+fn external_wrench_series_matches_constant_wrenches() {
+    use crate::description::{WrenchDescription, WrenchSeries};
+    use crate::physics::dynamics::{DynamicsData, DynamicsModel};
+    let model = presets::get("flight-simulator").unwrap();
+    let tr =
+        Trajectory::from_input(&heave(0.2, 1.0, 2.0), model, &TrajectoryLimits::default()).unwrap();
+    let body = crate::model::Body {
+        mass_kg: 8000.0,
+        com: nalgebra::Vector3::new(0.0, 0.0, 1.0),
+        inertia: nalgebra::Matrix3::identity() * 1e4,
+    };
+    let constant = WrenchDescription {
+        force_n: [3000.0, 0.0, -5000.0],
+        moment_n_m: [0.0, 1000.0, 0.0],
+        point_m: [0.5, 0.0, 1.0],
+    };
+    let series = WrenchSeries {
+        time_s: vec![0.0, 1.0, 2.0],
+        force_n: vec![
+            [0.0, 0.0, 0.0],
+            [3000.0, 0.0, -5000.0],
+            [6000.0, 0.0, -10000.0],
+        ],
+        moment_n_m: vec![[0.0, 0.0, 0.0], [0.0, 1000.0, 0.0], [0.0, 2000.0, 0.0]],
+        point_m: [0.5, 0.0, 1.0],
+    };
+    series.validate("s", 10).unwrap();
+    let mut with_series =
+        DynamicsModel::new(model, Some(&body), 9.80665, Default::default()).unwrap();
+    with_series.external_series = Some(series.clone());
+    let mut kin = KinematicsData::new(model);
+    let mut a = DynamicsData::new(model, &with_series);
+    for i in (0..tr.len()).step_by(97) {
+        let t = tr.time_s[i];
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(model, &m, &mut kin);
+        a.set_time(&with_series, t);
+        crate::physics::dynamics::inverse(model, &with_series, &m, &kin, &mut a).unwrap();
+        // The constant wrench of this instant: the series is linear, t / 1 s of `constant`.
+        let s = t;
+        let here = WrenchDescription {
+            force_n: constant.force_n.map(|v| v * s),
+            moment_n_m: constant.moment_n_m.map(|v| v * s),
+            point_m: constant.point_m,
+        };
+        let dm = DynamicsModel::new(model, Some(&body), 9.80665, here).unwrap();
+        let mut b = DynamicsData::new(model, &dm);
+        crate::physics::dynamics::inverse(model, &dm, &m, &kin, &mut b).unwrap();
+        for (x, y) in a.forces.iter().zip(&b.forces) {
+            assert!(
+                (x - y).abs() < 1e-6 * (1.0 + y.abs()),
+                "t = {t}: {x} vs {y}"
+            );
+        }
+    }
+    // Bad series are refused by field.
+    let mut bad = series.clone();
+    bad.time_s[2] = 0.5;
+    bad.force_n.pop();
+    let e = format!(
+        "{:?}",
+        bad.validate("dynamics.external_wrench_series", 10)
+            .unwrap_err()
+    );
+    assert!(
+        e.contains("external_wrench_series.force_n") && e.contains("time_s[2]"),
+        "{e}"
+    );
+    assert!(series.validate("s", 2).is_err());
+}
+
+/// A quantity that is not a number fails the check (it once passed: NaN compares false
+/// with every limit). The payload is built here past the validation that would refuse it,
+/// so the monitor itself is tested: NaN forces are `non_finite` violations on every leg,
+/// a NaN-only leg reports zero extremes, and nothing in the report is non-finite.
+#[test]
+fn non_finite_quantities_fail_the_check() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tr = Trajectory::from_input(&heave(0.05, 1.0, 1.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    let sane = run_loaded(model, &tr, &crate::model::Body::NONE);
+    assert_eq!(sane.verdict, Verdict::Pass, "{}", sane.summary);
+    let nan = crate::model::Body {
+        mass_kg: 1000.0,
+        com: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0),
+        ..crate::model::Body::NONE
+    };
+    let r = run_loaded(model, &tr, &nan);
+    assert_eq!(r.verdict, Verdict::Fail, "{}", r.summary);
+    let nf: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::NonFinite)
+        .collect();
+    assert!(!nf.is_empty(), "{}", r.summary);
+    for v in &nf {
+        assert_eq!(v.quantity, Some(Quantity::Force), "{v:?}");
+        assert_eq!((v.start_s, v.samples), (0.0, tr.len()));
+        assert_eq!((v.peak, v.limit, v.excess), (0.0, 0.0, 0.0));
+    }
+    assert!(r.summary.contains("non_finite"), "{}", r.summary);
+    assert_eq!(crate::ground::finite_answer::first_non_finite(&r), None);
+
+    // One sample of NaN in the kinematic state: one interval of one sample, on its leg.
+    let mut tr2 = tr.clone();
+    tr2.q[500][2] = f64::NAN;
+    let r = run(
+        model,
+        &tr2,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(r.verdict, Verdict::Fail);
+    let nf: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::NonFinite)
+        .collect();
+    assert_eq!(nf.len(), model.legs.len(), "{:?}", r.violations);
+    assert!(
+        nf.iter()
+            .all(|v| v.samples == 1 && v.start_s == tr.time_s[500])
+    );
+    assert!(nf.iter().all(|v| v.quantity == Some(Quantity::Length)));
+    assert_eq!(crate::ground::finite_answer::first_non_finite(&r), None);
+}
+
+/// Every sample NaN: the extremes never set are 0 in the report, not infinities.
+#[test]
+fn a_check_of_nothing_finite_reports_no_infinity() {
+    let model = presets::get("flight-simulator").unwrap();
+    let mut tr =
+        Trajectory::from_input(&heave(0.05, 1.0, 0.1), model, &TrajectoryLimits::default())
+            .unwrap();
+    for q in &mut tr.q {
+        q[0] = f64::INFINITY;
+    }
+    let r = run(
+        model,
+        &tr,
+        &CheckOptions::default(),
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(r.verdict, Verdict::Fail);
+    assert_eq!(
+        crate::ground::finite_answer::first_non_finite(&r),
+        None,
+        "{r:?}"
+    );
+    assert!(
+        r.legs
+            .iter()
+            .all(|l| l.stroke.min_m == 0.0 && l.stroke.max_m == 0.0)
+    );
+}

@@ -1,0 +1,104 @@
+//! `multipart/form-data` checks: `curl -F platform=@my.json -F trajectory=@console.csv`.
+//! The parts are read on the async side (the body is already in memory, within its budget);
+//! what they hold is parsed on the CPU pool.
+
+use axum::body::Bytes;
+use axum::http::{HeaderMap, header};
+
+use super::problem::Problem;
+use crate::service::requests::{
+    self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef,
+};
+
+/// The parts of a check form.
+#[derive(Debug, Default)]
+pub struct Form {
+    platform: Option<Bytes>,
+    trajectory: Option<Bytes>,
+    payload: Option<Bytes>,
+    options: Option<Bytes>,
+}
+
+const PARTS: &str = "platform, trajectory, payload, options";
+
+/// Split the body into its parts; an unknown or repeated part is a 400. The body is in
+/// memory already, within `--max-body-bytes` (a larger one was a 413 as it was read), so
+/// the parts take no limit of their own.
+pub async fn read(headers: &HeaderMap, bytes: Bytes) -> Result<Form, Problem> {
+    let content_type = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("");
+    let boundary = multer::parse_boundary(content_type)
+        .map_err(|e| Problem::bad_request("", format!("not a multipart form: {e}")))?;
+    let body = futures_util::stream::once(async move { Ok::<_, std::convert::Infallible>(bytes) });
+    let mut mp = multer::Multipart::new(body, boundary);
+    let mut form = Form::default();
+    while let Some(field) = mp
+        .next_field()
+        .await
+        .map_err(|e| Problem::bad_request("", format!("the form cannot be read: {e}")))?
+    {
+        let name = field.name().unwrap_or("").to_string();
+        let data = field
+            .bytes()
+            .await
+            .map_err(|e| Problem::bad_request(&name, format!("the part cannot be read: {e}")))?;
+        let slot = match name.as_str() {
+            "platform" => &mut form.platform,
+            "trajectory" => &mut form.trajectory,
+            "payload" => &mut form.payload,
+            "options" => &mut form.options,
+            _ => {
+                return Err(Problem::bad_request(
+                    &crate::ground::error::truncate(&name, crate::ground::ceilings::ECHO_CHARS),
+                    format!("unknown part; the parts are {PARTS}"),
+                ));
+            }
+        };
+        if slot.replace(data).is_some() {
+            return Err(Problem::bad_request(
+                &name,
+                "the part is given twice".into(),
+            ));
+        }
+    }
+    Ok(form)
+}
+
+impl Form {
+    /// The check request the parts describe.
+    pub fn request(self, limits: &Limits) -> Result<CheckRequest, Problem> {
+        let options = match &self.options {
+            Some(o) => FileCheckOptions::from_json(o)?,
+            None => FileCheckOptions::default(),
+        };
+        let platform = match (&self.platform, &options.platform) {
+            (Some(p), _) => PlatformRef::from_text(p)?,
+            (None, Some(name)) => PlatformRef::Preset(name.clone()),
+            (None, None) => {
+                return Err(Problem::bad_request(
+                    "platform",
+                    format!("the form has no platform part; the parts are {PARTS}"),
+                ));
+            }
+        };
+        let payload = match (&self.payload, &options.payload) {
+            (Some(p), _) => Some(PayloadRef::from_text(p)?),
+            (None, name) => name.clone().map(PayloadRef::Preset),
+        };
+        let trajectory = self.trajectory.ok_or_else(|| {
+            Problem::bad_request(
+                "trajectory",
+                format!("the form has no trajectory part; the parts are {PARTS}"),
+            )
+        })?;
+        Ok(requests::file_check(
+            platform,
+            payload,
+            &trajectory,
+            &options,
+            limits,
+        )?)
+    }
+}

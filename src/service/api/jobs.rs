@@ -1,0 +1,679 @@
+//! Check jobs and screening records over HTTP: `POST /v1/checks` (202 and a Location),
+//! `GET /v1/checks/{id}` (a job's state and progress, or a record), `DELETE` (cancel),
+//! `GET /v1/checks/{id}/events` (server-sent progress), `GET /v1/checks` (the records), and
+//! the runner that claims queued jobs from the database.
+//!
+//! Policy: jobs use the same CPU workers as synchronous requests, at most half of them at
+//! once (at least one), so a long screening never holds every core; a job's budget is its
+//! own (`--job-timeout-s`, from when it starts). A claim is a lease in the database,
+//! renewed by a heartbeat every second: a replica that dies leaves its jobs `running` with a
+//! stopped heartbeat; once the lease (`--job-lease-s`, 15 s) has run out any replica puts
+//! them back in the queue and they run again (a check has no side effects, so a re-run gives the same report), up
+//! to `MAX_ATTEMPTS`; then they fail with the reason.
+
+use std::convert::Infallible;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use axum::Json;
+use axum::body::Body;
+use axum::extract::{Extension, Path, Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::problem::Problem;
+use super::problem::responses::*;
+use super::{AppState, Arrival, ServiceConfig};
+use crate::ground::budget::{Budget, CancelOnDrop, Progress};
+use crate::ground::error::{Error, FieldError};
+use crate::service::requests::{self, CheckRequest, Limits};
+use crate::service::store::{Job, JobState, NewJob, Record, RecordFilter, RecordSummary};
+use crate::service::store_services::log_record;
+
+/// A running job's heartbeat is this old: its replica is gone (the default lease).
+pub const LEASE: Duration = Duration::from_secs(15);
+/// Runs of one job before it is given up.
+const MAX_ATTEMPTS: i64 = 3;
+const HEARTBEAT: Duration = Duration::from_secs(1);
+/// How often an idle runner asks for a queued job.
+const IDLE_POLL: Duration = Duration::from_millis(200);
+/// How often at most while the storage fails.
+const FAILING_POLL: Duration = Duration::from_secs(5);
+
+/// What the jobs may use.
+#[derive(Debug, Clone)]
+pub struct JobConfig {
+    pub timeout: Duration,
+    pub max_open: usize,
+    pub parallel: usize,
+    /// This process's name in the jobs table: unique among the replicas.
+    pub replica: String,
+    pub lease: Duration,
+}
+
+impl JobConfig {
+    pub fn of(config: &ServiceConfig, cpu_workers: usize) -> Self {
+        Self {
+            timeout: config.job_timeout,
+            max_open: config.max_jobs,
+            parallel: (cpu_workers / 2).max(1),
+            replica: replica_name(config.replica.as_deref()),
+            lease: config.job_lease,
+        }
+    }
+}
+
+/// `NAME-xxxxxxxx`: the configured name (else the host's) and a random suffix, so that two
+/// processes given one name still hold distinct leases.
+fn replica_name(configured: Option<&str>) -> String {
+    let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
+    let base = configured.unwrap_or(host.trim());
+    let base = if base.is_empty() { "hexguard" } else { base };
+    let suffix = uuid::Uuid::new_v4().simple().to_string();
+    format!(
+        "{}-{}",
+        crate::ground::error::truncate(base, 48),
+        &suffix[..8]
+    )
+}
+
+/// Progress of a running job.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobProgress {
+    /// Work done of the work known so far, 0 to 1.
+    pub fraction: f64,
+    /// Units done and known (samples checked, and the advice's and tip-over's work).
+    pub done: i64,
+    pub total: i64,
+    /// Since it started running (s).
+    pub elapsed_s: f64,
+}
+
+/// A job's state, as `GET /v1/checks/{id}` gives it.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobStatus {
+    pub id: String,
+    pub state: JobState,
+    pub created_at: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub started_at: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub finished_at: Option<String>,
+    /// Runs so far (more than one after a replica stopped under it).
+    pub attempts: i64,
+    /// The replica running it, or that finished it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replica: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub progress: Option<JobProgress>,
+    /// The report, when done.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    pub report: Option<serde_json::Value>,
+    /// The problem, when failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    pub problem: Option<serde_json::Value>,
+}
+
+fn elapsed_since(rfc3339: &str) -> f64 {
+    humantime::parse_rfc3339_weak(rfc3339)
+        .ok()
+        .and_then(|t| SystemTime::now().duration_since(t).ok())
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+impl JobStatus {
+    fn of(j: &Job) -> Self {
+        let progress = (j.state == JobState::Running).then(|| JobProgress {
+            fraction: if j.total_units > 0 {
+                (j.done_units as f64 / j.total_units as f64).min(1.0)
+            } else {
+                0.0
+            },
+            done: j.done_units,
+            total: j.total_units,
+            elapsed_s: j.started_at.as_deref().map_or(0.0, elapsed_since),
+        });
+        let parse = |t: &Option<String>| t.as_deref().and_then(|t| serde_json::from_str(t).ok());
+        JobStatus {
+            id: j.id.clone(),
+            state: j.state,
+            created_at: j.created_at.clone(),
+            started_at: j.started_at.clone(),
+            finished_at: j.finished_at.clone(),
+            attempts: j.attempts,
+            replica: j.claimed_by.clone(),
+            progress,
+            report: parse(&j.result),
+            problem: parse(&j.problem),
+        }
+    }
+}
+
+fn services(
+    state: &AppState,
+) -> Result<Arc<crate::service::store_services::StoreServices>, Problem> {
+    state
+        .services()
+        .cloned()
+        .ok_or_else(|| Error::Storage("this service runs without a database".into()).into())
+}
+
+fn location(id: &str) -> HeaderValue {
+    HeaderValue::from_str(&format!("/v1/checks/{id}"))
+        .unwrap_or(HeaderValue::from_static("/v1/checks"))
+}
+
+/// Accept a check as a job: the same body as `POST /v1/check` (JSON).
+#[utoipa::path(post, path = "/v1/checks", tag = "jobs",
+    request_body(content = CheckRequest, content_type = "application/json"),
+    responses(
+        (status = 202, description = "Accepted: watch it at the Location", body = JobStatus,
+            headers(("location" = String, description = "/v1/checks/{id}"))),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        TooLarge,
+        Unsupported,
+        TooManyJobs,
+        Unavailable,
+    ))]
+pub async fn submit(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    let (bytes, room) = match state.read_body(arrival.0, &headers, body).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
+    let run = async {
+        let services = services(&state)?;
+        // Read and validated as a synchronous check would be (platform resolved, sizes,
+        // options), on a CPU worker, before anything is stored.
+        let (text, record) = state
+            .compute(arrival.0, move |limits| {
+                let _room = room;
+                let req = super::body::json::<CheckRequest>(&headers, &bytes, &limits.trajectory)?;
+                requests::validate(&req, &limits)?;
+                let text = String::from_utf8(bytes.to_vec())
+                    .map_err(|_| Problem::bad_request("", "the body is not UTF-8 text".into()))?;
+                Ok((text, req.record))
+            })
+            .await?;
+        let job = NewJob {
+            request: text,
+            record: record || state.record_all,
+            requester: super::auth::caller(),
+        };
+        let Some(job) = services.store.enqueue(job, state.jobs.max_open).await? else {
+            return Ok(too_many_jobs(state.jobs.max_open));
+        };
+        metrics::counter!("hexguard_jobs_submitted_total").increment(1);
+        tracing::info!(job = %job.id, record = job.record, "job accepted");
+        let mut r = (StatusCode::ACCEPTED, Json(JobStatus::of(&job))).into_response();
+        r.headers_mut().insert(header::LOCATION, location(&job.id));
+        Ok::<_, Problem>(r)
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+fn too_many_jobs(max_open: usize) -> Response {
+    let mut r = Problem::new(
+        StatusCode::TOO_MANY_REQUESTS,
+        "too-many-jobs",
+        format!("{max_open} jobs are queued or running already; retry later"),
+        vec![],
+    )
+    .into_response();
+    r.headers_mut()
+        .insert(header::RETRY_AFTER, HeaderValue::from_static("10"));
+    r
+}
+
+/// What `GET /v1/checks/{id}` finds: a job, or a record.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum CheckEntry {
+    Job(JobStatus),
+    Record(Record),
+}
+
+/// A job's state (with its report when done), or a recorded check; with `?chart=` a chart
+/// of a finished job (or of the record a job wrote) as SVG, drawn by running its request
+/// again against the revisions it ran against.
+#[utoipa::path(get, path = "/v1/checks/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "A job's or a record's id"), EntryQuery),
+    responses(
+        (status = 200, description = "The job's state, or the record, or a chart of it",
+            content((CheckEntry = "application/json"), (String = "image/svg+xml"))),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        NotFound,
+        Conflict,
+        Invalid,
+        Unavailable,
+    ))]
+pub async fn get(
+    State(state): State<AppState>,
+    Extension(arrival): Extension<Arrival>,
+    Path(id): Path<String>,
+    Query(q): Query<EntryQuery>,
+) -> Response {
+    if let Some(kind) = q.chart {
+        return chart(state, arrival, id, kind).await;
+    }
+    let run = async {
+        let s = services(&state)?;
+        if let Some(j) = s.store.job(&id).await? {
+            return Ok(Json(CheckEntry::Job(JobStatus::of(&j))).into_response());
+        }
+        match s.store.get_record(&id).await? {
+            Some(r) => Ok(Json(CheckEntry::Record(r)).into_response()),
+            None => Err(not_found(&id)),
+        }
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// The chart choice of `GET /v1/checks/{id}`.
+#[derive(Debug, Default, serde::Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct EntryQuery {
+    /// Answer with this chart of the check as SVG.
+    #[serde(default)]
+    pub chart: Option<crate::service::chart::ChartKind>,
+}
+
+/// The finished job behind `id` (a job's id, or a record's that a job wrote).
+async fn finished_job(
+    s: &crate::service::store_services::StoreServices,
+    id: &str,
+) -> Result<Job, Problem> {
+    let job_id = match s.store.job(id).await? {
+        Some(j) => j.id,
+        None => match s.store.get_record(id).await? {
+            Some(r) => r.summary.job_id.ok_or_else(|| {
+                conflict(
+                    "this record was written by a synchronous check, which keeps no \
+                          trajectory: submit checks as jobs (POST /v1/checks) to chart them \
+                          later, or ask POST /v1/check?chart=",
+                )
+            })?,
+            None => return Err(not_found(id)),
+        },
+    };
+    let job = s.store.job(&job_id).await?.ok_or_else(|| not_found(id))?;
+    if job.state != JobState::Done {
+        return Err(conflict(&format!(
+            "the job is {}, not done",
+            <&str>::from(job.state)
+        )));
+    }
+    Ok(job)
+}
+
+fn conflict(reason: &str) -> Problem {
+    Error::Conflict(FieldError::new("id", reason)).into()
+}
+
+/// Chart `kind` of a finished job: its request pinned to the revisions it ran against, run
+/// again on the CPU pool; refused when the run does not see what the job saw.
+async fn chart(
+    state: AppState,
+    arrival: Arrival,
+    id: String,
+    kind: crate::service::chart::ChartKind,
+) -> Response {
+    let found = async {
+        let s = services(&state)?;
+        let job = finished_job(&s, &id).await?;
+        let report: serde_json::Value = serde_json::from_str(job.result.as_deref().unwrap_or(""))
+            .map_err(|_| {
+            Problem::from(Error::Storage("the job's report is unreadable".into()))
+        })?;
+        let sources: requests::Sources = serde_json::from_value(report["sources"].clone())
+            .map_err(|_| {
+                Problem::from(Error::Storage("the job's sources are unreadable".into()))
+            })?;
+        Ok::<_, Problem>((job, report, sources))
+    };
+    let (job, report, sources) = match found.await {
+        Ok(f) => f,
+        Err(p) => return p.into_response(),
+    };
+    state
+        .run_response(arrival.0, move |limits| {
+            let req: CheckRequest = requests::from_json(job.request.as_bytes(), "")?;
+            let mut req = req.pinned(&sources);
+            req.record = false;
+            let wanted = crate::service::chart::Wanted::One(kind);
+            let (again, mut charts) = crate::service::chart::run_check(&req, &limits, false, wanted, "query.chart")?;
+            if serde_json::to_value(&again.sources).ok().as_ref() != Some(&report["sources"])
+                || report["trajectory_sha256"] != again.trajectory_sha256.as_str()
+            {
+                return Err(conflict("the platform, payload or trajectory no longer hash as they did when the job ran"));
+            }
+            let svg = super::body::svg(charts.remove(0).chart.svg);
+            Ok(super::body::with_verdict(svg, again.check.verdict))
+        })
+        .await
+}
+
+fn not_found(id: &str) -> Problem {
+    Error::NotFound(FieldError::new(
+        "id",
+        format!(
+            "no job or record '{}'",
+            crate::ground::error::truncate(id, 64)
+        ),
+    ))
+    .into()
+}
+
+/// Cancel a queued or running job.
+#[utoipa::path(delete, path = "/v1/checks/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "A job's id")),
+    responses(
+        (status = 200, description = "Cancelled (or the state it had already reached)", body = JobStatus),
+        Unauthorized,
+        Forbidden,
+        NotFound,
+        Conflict,
+        Unavailable,
+    ))]
+pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    let run = async {
+        let s = services(&state)?;
+        let before = s.store.job(&id).await?.ok_or_else(|| not_found(&id))?;
+        if before.state.is_final() && before.state != JobState::Cancelled {
+            return Err(Error::Conflict(FieldError::new(
+                "id",
+                format!("the job is {} already", <&str>::from(before.state)),
+            ))
+            .into());
+        }
+        s.store.cancel(&id).await?;
+        let j = s.store.job(&id).await?.ok_or_else(|| not_found(&id))?;
+        Ok::<_, Problem>(Json(JobStatus::of(&j)).into_response())
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// A job's progress as server-sent events: `progress` every half second while it is
+/// queued or running, then one `done`, `failed` or `cancelled` with its final state.
+#[utoipa::path(get, path = "/v1/checks/{id}/events", tag = "jobs",
+    params(("id" = String, Path, description = "A job's id")),
+    responses(
+        (status = 200, description = "Server-sent events, each a JobStatus as JSON", content_type = "text/event-stream", body = JobEvent),
+        NotFound,
+        Unavailable,
+    ))]
+pub async fn events(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    let s = match services(&state) {
+        Ok(s) => s,
+        Err(p) => return p.into_response(),
+    };
+    match s.store.job(&id).await {
+        Ok(Some(_)) => {}
+        Ok(None) => return not_found(&id).into_response(),
+        Err(e) => return e.into_response(),
+    }
+    let stream = async_stream(s, id);
+    Sse::new(stream)
+        .keep_alive(KeepAlive::default())
+        .into_response()
+}
+
+/// The event stream of one job, polled from the database (so any replica can serve it).
+fn async_stream(
+    s: Arc<crate::service::store_services::StoreServices>,
+    id: String,
+) -> impl futures_util::Stream<Item = Result<Event, Infallible>> {
+    let state = (s, id, false);
+    futures_util::stream::unfold(state, |(s, id, ended)| async move {
+        if ended {
+            return None;
+        }
+        let job = s.store.job(&id).await.ok().flatten()?;
+        let status = JobStatus::of(&job);
+        let name: &str = match job.state {
+            JobState::Queued | JobState::Running => "progress",
+            other => other.into(),
+        };
+        let event = Event::default()
+            .event(name)
+            .json_data(&status)
+            .unwrap_or_else(|_| Event::default().event(name));
+        if !job.state.is_final() {
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+        Some((Ok(event), (s, id, job.state.is_final())))
+    })
+}
+
+/// One server-sent event of a job (the schema of each event of the stream).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[allow(dead_code)]
+pub struct JobEvent {
+    /// `progress`, then one of `done`, `failed`, `cancelled`.
+    pub event: String,
+    /// The job's `JobStatus` as JSON text.
+    pub data: String,
+}
+
+/// A page of records.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RecordPage {
+    pub records: Vec<RecordSummary>,
+    /// Give it as `cursor` for the next page; absent on the last.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub next: Option<String>,
+}
+
+/// The screening records, newest first.
+#[utoipa::path(get, path = "/v1/checks", tag = "jobs",
+    params(RecordFilter),
+    responses(
+        (status = 200, description = "A page of records", body = RecordPage),
+        Malformed,
+        Unauthorized,
+        Forbidden,
+        Invalid,
+        Unavailable,
+    ))]
+pub async fn list(State(state): State<AppState>, Query(f): Query<RecordFilter>) -> Response {
+    let run = async {
+        let (records, next) = services(&state)?.store.records(&f).await?;
+        Ok::<_, Problem>(Json(RecordPage { records, next }).into_response())
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// Start the runner: it claims queued jobs while fewer than `parallel` run here, and puts
+/// jobs of stopped replicas back in the queue. A job holds one of the `parallel` slots
+/// from its claim to its end, and every extra worker it borrows takes a slot too: the jobs
+/// of a replica never hold more than `parallel` CPU workers, in any phase.
+pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        let Some(s) = state.services().cloned() else {
+            return;
+        };
+        let slots = Arc::new(tokio::sync::Semaphore::new(state.jobs.parallel));
+        let lease = state.jobs.lease;
+        let sweep_every = (lease / 3).min(Duration::from_secs(5));
+        let mut last_sweep = Instant::now() - lease;
+        let mut idle = IDLE_POLL;
+        loop {
+            if last_sweep.elapsed() >= sweep_every {
+                last_sweep = Instant::now();
+                let stale = SystemTime::now() - lease;
+                let before = humantime::format_rfc3339_micros(stale).to_string();
+                if let Ok((requeued, failed)) = s.store.recover(&before, MAX_ATTEMPTS).await
+                    && requeued + failed > 0
+                {
+                    tracing::warn!(requeued, failed, "jobs of a stopped replica recovered");
+                }
+            }
+            let Ok(slot) = slots.clone().acquire_owned().await else {
+                return;
+            };
+            match s.store.claim(&state.jobs.replica).await {
+                Ok(Some(job)) => {
+                    idle = IDLE_POLL;
+                    let st = state.clone();
+                    let quota = slots.clone();
+                    tokio::spawn(async move {
+                        run_job(st, job, quota).await;
+                        drop(slot);
+                    });
+                }
+                Ok(None) => {
+                    drop(slot);
+                    idle = IDLE_POLL;
+                    tokio::time::sleep(idle).await;
+                }
+                Err(_) => {
+                    // The storage fails: ask it less often until it answers again.
+                    drop(slot);
+                    idle = (idle * 2).min(FAILING_POLL);
+                    tokio::time::sleep(idle).await;
+                }
+            }
+        }
+    })
+}
+
+/// Run one claimed job to its end (`run_claimed`), every log line of it, on the CPU pool
+/// too, in a span with the job's id, its attempt and who submitted it.
+async fn run_job(state: AppState, job: Job, quota: Arc<tokio::sync::Semaphore>) {
+    use tracing::Instrument;
+    let span = tracing::info_span!(
+        "job",
+        job = %job.id,
+        attempt = job.attempts,
+        replica = %state.jobs.replica,
+        caller = job.requester.as_deref().unwrap_or("-"),
+    );
+    run_claimed(state, job, quota).instrument(span).await;
+}
+
+/// Run one claimed job to its end: done (report, and record in the same transaction),
+/// failed (problem), or stopped when cancelled. The lease is renewed from the claim on,
+/// while the job waits for a CPU worker too, so a busy replica keeps its jobs.
+async fn run_claimed(state: AppState, job: Job, quota: Arc<tokio::sync::Semaphore>) {
+    let Some(s) = state.services().cloned() else {
+        return;
+    };
+    let replica = state.jobs.replica.clone();
+    let (guard, flag) = CancelOnDrop::new();
+    let progress = Arc::new(Progress::default());
+    let work = compute_job(&state, &job, flag.clone(), progress.clone(), quota);
+    tokio::pin!(work);
+    let outcome = loop {
+        tokio::select! {
+            done = &mut work => break done,
+            _ = tokio::time::sleep(HEARTBEAT) => {
+                let (d, t) = progress.get();
+                if !s.store.heartbeat(&job.id, &replica, d, t).await.unwrap_or(true) {
+                    // Cancelled, or taken back: stop, whether running or still waiting.
+                    flag.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+        }
+    };
+    guard.disarm();
+    let outcome = match outcome {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(Error::Cancelled)) => {
+            metrics::counter!("hexguard_jobs_finished_total", "state" => "cancelled").increment(1);
+            return;
+        }
+        Ok(Err(e)) => Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()),
+        Err(_) => Err(r#"{"type":"https://hexguard.dev/problems/internal","title":"Internal Server Error","status":500,"detail":"the computation failed unexpectedly","errors":[]}"#.to_string()),
+    };
+    let recorded = match &outcome {
+        Ok((_, Some(r))) => Some(r.summary.clone()),
+        _ => None,
+    };
+    let state_label = if outcome.is_ok() { "done" } else { "failed" };
+    match s.store.finish(&job.id, &replica, outcome).await {
+        Ok(true) => {
+            metrics::counter!("hexguard_jobs_finished_total", "state" => state_label).increment(1);
+            tracing::info!(state = state_label, "job finished");
+            if let Some(r) = recorded {
+                log_record(&r);
+            }
+        }
+        Ok(false) => tracing::info!("job was cancelled"),
+        Err(e) => tracing::error!(error = %e, "job result not stored"),
+    }
+}
+
+/// What a job computes: its report as JSON and its record (when asked), once a CPU worker
+/// is free; `Err` of the outer result when the computation panicked. Cancelled (by
+/// `cancel`) while it waits as well as while it runs.
+async fn compute_job(
+    state: &AppState,
+    job: &Job,
+    cancel: Arc<std::sync::atomic::AtomicBool>,
+    progress: Arc<Progress>,
+    quota: Arc<tokio::sync::Semaphore>,
+) -> Result<Result<(String, Option<Record>), Error>, ()> {
+    let permit = tokio::select! {
+        p = state.cpu().clone().acquire_owned() => match p {
+            Ok(p) => p,
+            Err(_) => return Ok(Err(Error::Cancelled)),
+        },
+        _ = cancelled(cancel.clone()) => return Ok(Err(Error::Cancelled)),
+    };
+    let limits = Limits {
+        budget: Budget::from(Instant::now(), state.jobs.timeout)
+            .with_cancel(cancel)
+            .with_progress(progress)
+            .giving_way(),
+        workers: crate::ground::workers::Workers::from_pool(
+            state.cpu().clone(),
+            state.cpu_workers(),
+        )
+        .within_quota(quota),
+        catalog: crate::service::requests::Catalog {
+            requester: job.requester.clone(),
+            ..state.catalog()
+        },
+        ..state.limits().clone()
+    };
+    let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
+    let span = tracing::Span::current();
+    let work = state.cpu_threads().spawn(move || {
+        let _permit = permit;
+        let _span = span.entered();
+        let req: CheckRequest =
+            requests::from_json_within(request.as_bytes(), "", &limits.trajectory)?;
+        let report = requests::check(&req, &limits)?;
+        let rec = record.then(|| {
+            let mut r = requests::record_of(&req, &report, &limits, Some(id.clone()));
+            r.summary.id = uuid::Uuid::new_v4().to_string();
+            r.summary.created_at = crate::service::store::now();
+            r
+        });
+        let mut report = report;
+        report.record_id = rec.as_ref().map(|r| r.summary.id.clone());
+        Ok::<_, Error>((serde_json::to_string(&report).unwrap_or_default(), rec))
+    });
+    work.await.map_err(drop)
+}
+
+/// Resolves once `flag` is raised (polled: the flag is a plain atomic).
+async fn cancelled(flag: Arc<std::sync::atomic::AtomicBool>) {
+    while !flag.load(std::sync::atomic::Ordering::Relaxed) {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}

@@ -1,0 +1,426 @@
+//! POST /v1/check and `hexguard check`: the check report with the tip-over limits and the
+//! advice beside it.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{
+    DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, Sources, machine_with_sources,
+};
+use crate::analysis::advice::{self, Advice};
+use crate::analysis::check::{self, CheckOptions, CheckReport, RunLimits, Verdict};
+use crate::analysis::tipover::{self, TipoverOptions, TipoverReport};
+use crate::description::TrajectoryInput;
+use crate::ground::budget::Work;
+use crate::ground::error::{Error, Result};
+use crate::ground::warning::Warning;
+use crate::trajectory::Trajectory;
+
+/// POST /v1/check.
+#[derive(Debug, Clone, PartialEq, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "platform": "hexapod-6x3",
+    "trajectory": {"analytic": {"duration_s": 10, "sample_rate_hz": 100,
+        "soft_start": {"duration_s": 2},
+        "heave": {"sinusoids": [{"amplitude": 0.1, "frequency_hz": 0.5}]},
+        "pitch": {"sinusoids": [{"amplitude": 2.0, "frequency_hz": 0.5}]}}},
+    "dynamics": {"payload": "6x3-top-assembly"}
+}))]
+pub struct CheckRequest {
+    pub platform: PlatformRef,
+    pub trajectory: TrajectoryInput,
+    #[serde(default)]
+    pub options: CheckOptions,
+    /// Payload, gravity and external wrench: with a payload the report has forces.
+    #[serde(default)]
+    pub dynamics: DynamicsInput,
+    /// Keep a screening record of this check (`GET /v1/checks`); the server may record
+    /// every check anyway.
+    #[serde(default)]
+    pub record: bool,
+    /// What reading the request's files noticed (CSV columns ignored or missing).
+    #[serde(skip)]
+    pub notes: Vec<Warning>,
+}
+
+impl CheckRequest {
+    /// A check of `trajectory` on `platform` with the default options and no payload (the
+    /// CSV body of the HTTP service and the CLI start here).
+    pub fn new(platform: PlatformRef, trajectory: TrajectoryInput) -> Self {
+        Self {
+            platform,
+            trajectory,
+            options: CheckOptions::default(),
+            dynamics: DynamicsInput::default(),
+            record: false,
+            notes: Vec::new(),
+        }
+    }
+
+    /// The same request with a payload and a gravity (m/s^2; `None` for the standard one).
+    pub fn with_payload(mut self, payload: Option<PayloadRef>, gravity_m_s2: Option<f64>) -> Self {
+        self.dynamics.payload = payload;
+        self.dynamics.gravity_m_s2 = gravity_m_s2;
+        self
+    }
+
+    /// The same request listing at most `max_violations` intervals and a series every
+    /// `series_every` samples.
+    pub fn with_listing(mut self, max_violations: usize, series_every: Option<usize>) -> Self {
+        self.options.max_violations = max_violations;
+        self.options.series_every = series_every;
+        self
+    }
+}
+
+/// The answer of a check: the check's own report, and beside it what a request adds (the
+/// tip-over limits, the advice, the lowest natural frequency, where it ran, the record).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Report {
+    #[serde(flatten)]
+    pub check: CheckReport,
+    /// Tip-over limit angles at the neutral pose with this payload (with dynamics, unless
+    /// `options.tipover` is false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tipover: Option<TipoverReport>,
+    /// How to make a failing trajectory pass (unless `options.advice` is false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub advice: Option<Advice>,
+    /// The lowest natural frequency along the trajectory, when the platform gives every
+    /// leg's stiffness and there is something to move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub natural_frequency: Option<NaturalFrequencySummary>,
+    /// What it ran against: names, revisions and the SHA-256 of their descriptions.
+    pub sources: Sources,
+    /// The trajectory as sent, canonical, hashed (SHA-256, hex): the same motion sent again
+    /// gives the same hash.
+    pub trajectory_sha256: String,
+    /// The screening record written for this check, when one was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub record_id: Option<String>,
+}
+
+impl Report {
+    fn of(
+        check: CheckReport,
+        tipover: Option<TipoverReport>,
+        advice: Option<Advice>,
+        sources: Sources,
+    ) -> Self {
+        Self {
+            check,
+            tipover,
+            advice,
+            natural_frequency: None,
+            sources,
+            trajectory_sha256: String::new(),
+            record_id: None,
+        }
+    }
+}
+
+/// Run a check; `limits.budget` stops it early.
+pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
+    Ok(check_with(req, limits, false)?.report)
+}
+
+/// A check with what its charts are drawn from.
+pub struct Checked {
+    /// The report; with `charts`, its series holds every sample (every k-th of a trajectory
+    /// longer than the series limit) whatever the request asked.
+    pub report: Report,
+    pub machine: crate::physics::machine::Machine,
+    pub trajectory: Trajectory,
+}
+
+impl Checked {
+    /// The six natural frequencies (Hz) at the pose of the lowest one along the trajectory.
+    pub fn natural_hz(&self) -> Option<[f64; 6]> {
+        let nf = self.report.natural_frequency.as_ref()?;
+        let dm = self.machine.dynamics.as_ref()?;
+        let (modal, mut data) =
+            crate::physics::frequencies::Modal::new(&self.machine.platform, dm).ok()?;
+        let tr = &self.trajectory;
+        let i = tr.time_s.iter().position(|&t| t >= nf.time_s).unwrap_or(0);
+        let modes = modal.modes(&tr.q[i], &mut data).ok()?;
+        Some(modes.map(|m| m.frequency_hz))
+    }
+}
+
+/// The series stride that keeps every sample of `tr` the limit allows.
+fn chart_stride(req: &CheckRequest, tr: &Trajectory, limits: &Limits) -> usize {
+    let least = tr.len().div_ceil(limits.max_series_rows.max(1)).max(1);
+    req.options.series_every.unwrap_or(1).max(least)
+}
+
+/// Run a check and keep its machine and trajectory; with `charts` the series the charts
+/// need is kept too.
+pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<Checked> {
+    let (machine, sources) = prepare(req, limits)?;
+    let model = &machine.platform;
+    // Refused now if the recent pace says it cannot finish in time (a busy service).
+    let samples = req.trajectory.sample_count();
+    let work = if machine.dynamics.is_some() {
+        Work::SamplesWithForces
+    } else {
+        Work::Samples
+    };
+    limits.budget.afford(work, samples)?;
+    let started = std::time::Instant::now();
+    let tr =
+        Trajectory::from_input_within(&req.trajectory, model, &limits.trajectory, &limits.budget)
+            .map_err(|e| e.within("trajectory"))?;
+    let run = RunLimits {
+        budget: limits.budget.clone(),
+        max_series_rows: limits.max_series_rows,
+        workers: limits.workers.clone(),
+    };
+    let unit = req.trajectory.angle_unit;
+    let mut options = req.options.clone();
+    if charts {
+        options.series_every = Some(chart_stride(req, &tr, limits));
+        // No chart draws the condition number: unless the caller asked for the series too,
+        // the per-sample exact evaluation (an SVD) is skipped.
+        options.series_exact_condition = req.options.series_every.is_some();
+    }
+    let report = check::run(&machine, &tr, &options, unit, &run)?;
+    limits.budget.learn(work, samples, started.elapsed());
+    let advice = (report.verdict == Verdict::Fail && req.options.advice)
+        .then(|| advice::advise(&machine, &tr, &report, &req.options, unit, &run))
+        .transpose()?;
+    let tipover = (machine.dynamics.is_some() && req.options.tipover)
+        .then(|| {
+            let options = TipoverOptions {
+                yaw_deg: model.neutral[5].to_degrees(),
+                ..TipoverOptions::default()
+            };
+            tipover::limits(&machine, &options, &limits.budget)
+                .map(|r| super::tipover::in_axes(r, req.trajectory.axes))
+        })
+        .transpose()?;
+    let mut out = Report::of(report, tipover, advice, sources);
+    out.check.warnings.splice(0..0, req.notes.iter().cloned());
+    if let Some((nf, warning)) = natural_frequency(&machine, &tr, &limits.budget)? {
+        out.natural_frequency = Some(nf);
+        out.check.warnings.extend(warning);
+    }
+    out.trajectory_sha256 = super::description_sha256(&req.trajectory);
+    observe(&out);
+    Ok(Checked {
+        report: out,
+        machine,
+        trajectory: tr,
+    })
+}
+
+/// What can be known of a check without running it: its options, its machine (platform
+/// and payload resolved and validated) and its trajectory's form, sizes and rows. A job is
+/// refused on this before it is accepted, as a synchronous check would be.
+pub fn validate(req: &CheckRequest, limits: &Limits) -> Result<()> {
+    prepare(req, limits)?;
+    crate::trajectory::check_input(&req.trajectory, &limits.trajectory)
+        .map_err(|e| e.within("trajectory"))
+}
+
+/// The options checked and the machine resolved.
+fn prepare(
+    req: &CheckRequest,
+    limits: &Limits,
+) -> Result<(crate::physics::machine::Machine, Sources)> {
+    let s = req.options.soft_start_s;
+    if !(s.is_finite() && s >= 0.0) {
+        return Err(Error::invalid(
+            "options.soft_start_s",
+            format!("must be a finite number of seconds >= 0, got {s}"),
+        ));
+    }
+    machine_with_sources(&req.platform, &req.dynamics, limits, Forces::IfMoving)
+}
+
+/// A finished check in the log (one line, the verdict as the API spells it) and in the
+/// service's metrics (a no-op where no recorder is installed, as in the CLI).
+fn observe(r: &Report) {
+    tracing::info!(
+        verdict = r.check.verdict.label(),
+        platform = %r.check.platform,
+        samples = r.check.samples,
+        violations = r.check.violation_count,
+        trajectory_sha256 = %r.trajectory_sha256,
+        "check finished"
+    );
+    metrics::counter!("hexguard_checks_total", "verdict" => r.check.verdict.label()).increment(1);
+    metrics::counter!("hexguard_check_samples_total").increment(r.check.samples as u64);
+    let Some(d) = &r.check.dynamics else { return };
+    let programs = [
+        (
+            "legs",
+            d.feasibility.as_ref().map(|f| (&f.samples, f.solver_calls)),
+        ),
+        (
+            "hinges",
+            d.hinges.as_ref().map(|h| (&h.samples, h.solver_calls)),
+        ),
+        (
+            "feet",
+            d.base_supports
+                .as_ref()
+                .map(|h| (&h.samples, h.solver_calls)),
+        ),
+    ];
+    for (program, summary) in programs {
+        let Some((counts, calls)) = summary else {
+            continue;
+        };
+        metrics::counter!("hexguard_solver_calls_total", "program" => program)
+            .increment(calls as u64);
+        for (status, n) in counts.by_status().filter(|s| s.1 > 0) {
+            let status = status.label();
+            metrics::counter!("hexguard_force_samples_total", "program" => program, "status" => status)
+                .increment(n as u64);
+        }
+    }
+}
+
+impl CheckRequest {
+    /// The same request naming the registered revisions `sources` found when it ran, so
+    /// that running it again checks against those revisions, not the latest ones.
+    pub fn pinned(mut self, sources: &Sources) -> Self {
+        let pin = |name: &str, rev: Option<i64>| match rev {
+            Some(r) if r > 0 => format!("{}@{r}", super::split_revision(name).0),
+            _ => name.to_string(),
+        };
+        if let PlatformRef::Preset(n) = &self.platform {
+            self.platform = PlatformRef::Preset(pin(n, sources.platform.revision));
+        }
+        if let (Some(PayloadRef::Preset(n)), Some(src)) = (&self.dynamics.payload, &sources.payload)
+        {
+            self.dynamics.payload = Some(PayloadRef::Preset(pin(n, src.revision)));
+        }
+        self
+    }
+}
+
+/// The check, and its record when the request or the server asks for one (`record_all`).
+pub fn check_and_record(req: &CheckRequest, limits: &Limits, record_all: bool) -> Result<Report> {
+    let mut report = check(req, limits)?;
+    record(req, &mut report, limits, record_all)?;
+    Ok(report)
+}
+
+/// Write the record of `report` when the request or the server asks for one.
+pub fn record(
+    req: &CheckRequest,
+    report: &mut Report,
+    limits: &Limits,
+    record_all: bool,
+) -> Result<()> {
+    if !(req.record || record_all) {
+        return Ok(());
+    }
+    let Some(services) = &limits.catalog.services else {
+        return Err(Error::invalid(
+            "record",
+            "no database to record into: start the service (or the CLI) with --database",
+        ));
+    };
+    let written = services.record(record_of(req, report, limits, None))?;
+    report.record_id = Some(written.id);
+    Ok(())
+}
+
+/// The record of a finished check (id and time set by the store unless given).
+pub fn record_of(
+    req: &CheckRequest,
+    report: &Report,
+    limits: &Limits,
+    job_id: Option<String>,
+) -> crate::service::store::Record {
+    let s = &report.sources;
+    crate::service::store::Record {
+        summary: crate::service::store::RecordSummary {
+            id: String::new(),
+            created_at: String::new(),
+            requester: limits.catalog.requester.clone(),
+            platform: s.platform.name.clone(),
+            platform_revision: s.platform.revision,
+            platform_sha256: s.platform.sha256.clone(),
+            payload: s.payload.as_ref().map(|p| p.name.clone()),
+            payload_revision: s.payload.as_ref().and_then(|p| p.revision),
+            payload_sha256: s.payload.as_ref().map(|p| p.sha256.clone()),
+            trajectory_sha256: report.trajectory_sha256.clone(),
+            duration_s: report.check.duration_s,
+            verdict: <&str>::from(report.check.verdict).to_string(),
+            summary: report.check.summary.clone(),
+            violation_count: report.check.violation_count as i64,
+            job_id,
+        },
+        options: serde_json::to_value(&req.options).unwrap_or_default(),
+        report: serde_json::to_value(report).unwrap_or_default(),
+    }
+}
+
+/// The platform's lowest natural frequency along a check's trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct NaturalFrequencySummary {
+    /// The lowest of the six generalised natural frequencies along the trajectory (Hz).
+    pub lowest_hz: f64,
+    pub time_s: f64,
+    /// The DOF that mode mostly moves.
+    pub dominant: crate::ground::pose::Dof,
+    /// The highest frequency of the trajectory's content (Hz): its fastest sinusoid, or where
+    /// 99 % of its acceleration energy lies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub content_hz: Option<f64>,
+    /// The content stays below half the lowest natural frequency (the usual bound of a
+    /// servo-hydraulic control bandwidth); absent when the content is not known (too few
+    /// samples for a spectrum).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub below_half: Option<bool>,
+}
+
+/// The natural-frequency section and its warning, when the machine has masses and every leg
+/// a stiffness (skipped quietly otherwise: the platform says nothing about them).
+fn natural_frequency(
+    machine: &crate::physics::machine::Machine,
+    tr: &Trajectory,
+    budget: &crate::ground::budget::Budget,
+) -> Result<Option<(NaturalFrequencySummary, Option<Warning>)>> {
+    use crate::physics::frequencies::{self, Modal};
+    let Some(dm) = machine.dynamics.as_ref() else {
+        return Ok(None);
+    };
+    let Ok((modal, mut data)) = Modal::new(&machine.platform, dm) else {
+        return Ok(None);
+    };
+    let (mode, time_s) = frequencies::lowest_along(&modal, &mut data, tr, budget)?;
+    let content_hz = tr.content_hz.or_else(|| {
+        crate::trajectory::spectrum::spectrum(tr)
+            .as_ref()
+            .and_then(crate::trajectory::spectrum::content_hz)
+    });
+    let half = mode.frequency_hz / 2.0;
+    let below_half = content_hz.map(|c| c < half);
+    let warning = (below_half == Some(false)).then(|| {
+        Warning::new(
+            crate::ground::warning::WarningKind::NearNaturalFrequency,
+            format!(
+                "the trajectory's content reaches {:.2} Hz, above half the lowest natural \
+                 frequency ({} at t = {time_s:.3} s): a servo loop follows little there and the \
+                 motion may excite the structure",
+                content_hz.unwrap_or(0.0),
+                frequencies::describe(&mode)
+            ),
+        )
+    });
+    Ok(Some((
+        NaturalFrequencySummary {
+            lowest_hz: mode.frequency_hz,
+            time_s,
+            dominant: mode.dominant,
+            content_hz,
+            below_half,
+        },
+        warning,
+    )))
+}

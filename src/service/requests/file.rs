@@ -1,0 +1,154 @@
+//! A check whose trajectory comes as a file, CSV or JSON told apart by content: the body of
+//! `POST /v1/check` with `Content-Type: text/csv`, a multipart request's `trajectory` part,
+//! and `hexguard check --trajectory FILE` (or `-`, standard input). One set of options for
+//! all three: the query string, the multipart `options` part and the CLI flags.
+
+use serde::Deserialize;
+use utoipa::{IntoParams, ToSchema};
+
+use super::{CheckRequest, Limits, PayloadRef, PlatformRef};
+use crate::description::{AngleUnit, Axes, DerivativeMethod, FlatRows, TrajectoryInput};
+use crate::ground::error::Result;
+use crate::trajectory::csv::{self, CsvOptions};
+
+/// Conventions and options of a check whose trajectory is a file. For a JSON trajectory,
+/// the conventions given here override the file's own.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, ToSchema, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct FileCheckOptions {
+    /// Preset name (a query parameter of a CSV body; a multipart request sends a
+    /// `platform` part instead).
+    #[serde(default)]
+    pub platform: Option<String>,
+    /// Payload preset name: with it the report has forces.
+    #[serde(default)]
+    pub payload: Option<String>,
+    /// The poses are absolute in B.
+    #[serde(default)]
+    pub absolute: Option<bool>,
+    /// Unit of angles without a unit suffix: deg (default) or rad.
+    #[serde(default)]
+    pub angle_unit: Option<AngleUnit>,
+    /// z_up (default) or aerospace (x forward, y right, z down).
+    #[serde(default)]
+    pub axes: Option<Axes>,
+    /// smooth (default) or three_point.
+    #[serde(default)]
+    pub derivative_method: Option<DerivativeMethod>,
+    /// Cutoff of the smooth derivative (Hz). Default 20.
+    #[serde(default)]
+    #[param(minimum = 0.001, maximum = 10000)]
+    pub bandwidth_hz: Option<f64>,
+    /// CSV column names the aliases do not know: `name:target,...`, e.g.
+    /// `Zeit:t,HubMM:heave_mm,frame:ignore`.
+    #[serde(default)]
+    pub columns: Option<String>,
+    /// Per-sample series every N samples.
+    #[serde(default)]
+    #[param(minimum = 1)]
+    pub series_every: Option<usize>,
+    /// Most violation intervals listed.
+    #[serde(default)]
+    pub max_violations: Option<usize>,
+    /// Gravity (m/s^2). Default 9.80665.
+    #[serde(default)]
+    pub gravity_m_s2: Option<f64>,
+    /// Answer with this chart as SVG instead of the report (any body, not only a file).
+    #[serde(default)]
+    pub chart: Option<crate::description::ChartKind>,
+    /// Answer with the report and every chart the check has (JSON; any body).
+    #[serde(default)]
+    pub charts: Option<bool>,
+}
+
+impl FileCheckOptions {
+    /// Options as JSON (a multipart `options` part), errors naming the field.
+    pub fn from_json(bytes: &[u8]) -> Result<Self> {
+        super::from_json(bytes, "options")
+    }
+
+    /// The trajectory conventions given here put over `t`'s.
+    fn apply(&self, t: &mut TrajectoryInput) {
+        if let Some(a) = self.absolute {
+            t.absolute = a;
+        }
+        if let Some(u) = self.angle_unit {
+            t.angle_unit = u;
+        }
+        if let Some(a) = self.axes {
+            t.axes = a;
+        }
+        if let Some(m) = self.derivative_method {
+            t.derivatives.method = m;
+        }
+        if let Some(b) = self.bandwidth_hz {
+            t.derivatives.bandwidth_hz = b;
+        }
+    }
+}
+
+/// What a trajectory file holds, by its first character: `{` a trajectory object, `[` an
+/// array of rows, anything else CSV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    Json,
+    JsonRows,
+    Csv,
+}
+
+impl FileKind {
+    pub fn sniff(bytes: &[u8]) -> FileKind {
+        let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        match body.iter().find(|b| !b.is_ascii_whitespace()) {
+            Some(b'{') => FileKind::Json,
+            Some(b'[') => FileKind::JsonRows,
+            _ => FileKind::Csv,
+        }
+    }
+}
+
+/// The check of a trajectory file on `platform` (and the `payload`), with `options`.
+pub fn file_check(
+    platform: PlatformRef,
+    payload: Option<PayloadRef>,
+    bytes: &[u8],
+    options: &FileCheckOptions,
+    limits: &Limits,
+) -> Result<CheckRequest> {
+    let mut notes = Vec::new();
+    let mut trajectory = match FileKind::sniff(bytes) {
+        FileKind::Json => {
+            super::from_json_within::<TrajectoryInput>(bytes, "trajectory", &limits.trajectory)?
+        }
+        FileKind::JsonRows => TrajectoryInput::from_rows(super::from_json_within::<FlatRows>(
+            bytes,
+            "trajectory.rows",
+            &limits.trajectory,
+        )?),
+        FileKind::Csv => {
+            let csv_options = CsvOptions {
+                columns: match &options.columns {
+                    Some(c) => csv::parse_columns(c)?,
+                    None => Vec::new(),
+                },
+                angle_unit: options.angle_unit.unwrap_or_default(),
+            };
+            let read = csv::parse(bytes, &limits.trajectory, &csv_options)
+                .map_err(|e| e.within("trajectory"))?;
+            notes = read.warnings;
+            TrajectoryInput::from_rows(read.rows)
+        }
+    };
+    options.apply(&mut trajectory);
+    let mut req = CheckRequest::new(platform, trajectory)
+        .with_listing(
+            options
+                .max_violations
+                .unwrap_or(crate::analysis::check::CheckOptions::default().max_violations),
+            options.series_every,
+        )
+        .with_payload(payload, options.gravity_m_s2);
+    req.notes = notes;
+    Ok(req)
+}
