@@ -5,7 +5,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 
 use hexguard::service::chart::{self, ChartKind, CheckInput};
-use hexguard::service::requests::{self, CheckRequest, Limits};
+use hexguard::service::requests::{self, CallContext, CheckRequest};
 
 fn charts(c: &mut Criterion) {
     let trajectory: serde_json::Value =
@@ -15,7 +15,7 @@ fn charts(c: &mut Criterion) {
         "dynamics": {"payload": "6x3-top-assembly"}
     }))
     .unwrap();
-    let checked = requests::check_with(&req, &Limits::default(), true).unwrap();
+    let checked = requests::check_with(&req, &CallContext::default(), true).unwrap();
     assert_eq!(
         checked.report.check.series.as_ref().unwrap().time_s.len(),
         60_001

@@ -13,12 +13,12 @@ use hexguard::ground::workers::Workers;
 use hexguard::model::presets;
 use hexguard::physics::dynamics::DynamicsModel;
 use hexguard::physics::frequencies::Modal;
-use hexguard::service::requests::{self, CheckRequest, EnvelopeRequest, Limits, ScanRequest};
+use hexguard::service::requests::{self, CallContext, CheckRequest, EnvelopeRequest, ScanRequest};
 
-fn limits(workers: usize) -> Limits {
-    Limits {
+fn limits(workers: usize) -> CallContext {
+    CallContext {
         workers: Workers::fixed(workers),
-        ..Limits::default()
+        ..CallContext::default()
     }
 }
 

@@ -4,7 +4,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use hexguard::service::requests::{self, CheckRequest, Limits, Services};
+use hexguard::service::requests::{self, CallContext, CheckRequest, Services};
 use hexguard::service::store::{Kind, Store};
 use hexguard::service::store_services::StoreServices;
 
@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
     let req: CheckRequest =
         serde_json::from_value(serde_json::json!({"platform": "hexapod-6x3", "trajectory": tc1}))
             .unwrap();
-    let limits = Limits::default();
+    let limits = CallContext::default();
     let report = requests::check(&req, &limits).unwrap();
     assert_eq!(report.check.samples, 60_001);
     let mut g = c.benchmark_group("registry");

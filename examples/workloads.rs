@@ -11,7 +11,7 @@
 //! `envelope` (the 6x3 datasheet table with its payload), `envelope_full` (with the chart
 //! and polygons), `scan` (the default workspace scan); all on one worker.
 
-use hexguard::service::requests::{self, CheckRequest, EnvelopeRequest, Limits, ScanRequest};
+use hexguard::service::requests::{self, CallContext, CheckRequest, EnvelopeRequest, ScanRequest};
 use serde_json::{Value, json};
 
 fn tc1() -> Value {
@@ -27,7 +27,7 @@ fn check(payload: Option<&str>, feasibility: bool) -> usize {
         body["dynamics"] = json!({"payload": p});
     }
     let req: CheckRequest = serde_json::from_value(body).unwrap();
-    requests::check(&req, &Limits::default())
+    requests::check(&req, &CallContext::default())
         .unwrap()
         .check
         .samples
@@ -39,7 +39,7 @@ fn envelope(full: bool) -> usize {
         body["envelope"] = json!({"frequencies_hz": [], "pairs": []});
     }
     let req: EnvelopeRequest = serde_json::from_value(body).unwrap();
-    requests::envelope(&req, &Limits::default())
+    requests::envelope(&req, &CallContext::default())
         .unwrap()
         .envelope
         .poses_evaluated
@@ -50,7 +50,7 @@ fn scan() -> usize {
         json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}}),
     )
     .unwrap();
-    requests::workspace_scan(&req, &Limits::default())
+    requests::workspace_scan(&req, &CallContext::default())
         .unwrap()
         .scan
         .poses_evaluated

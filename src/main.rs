@@ -17,7 +17,7 @@ use hexguard::ground::workers::Workers;
 use hexguard::model::presets::{self, payloads};
 use hexguard::service::api::{self, ServiceConfig};
 use hexguard::service::requests::{
-    self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef, PlatformSummary,
+    self, CallContext, CheckRequest, FileCheckOptions, PayloadRef, PlatformRef, PlatformSummary,
 };
 use hexguard::service::text;
 use hexguard::trajectory::TrajectoryLimits;
@@ -131,7 +131,7 @@ struct ServeArgs {
     /// single poses: a nice increment from 0 (the same) to 19 (the least), or 'idle'
     /// (Linux SCHED_IDLE: only when nothing else wants the core).
     #[arg(long, env = "HEXGUARD_CPU_PRIORITY", default_value = "10")]
-    cpu_priority: hexguard::service::api::cpu_threads::CpuPriority,
+    cpu_priority: hexguard::service::cpu::CpuPriority,
     /// Open connections at once (1 to 1000000; fewer if the open-file limit is lower).
     #[arg(long, env = "HEXGUARD_MAX_CONNECTIONS", default_value_t = 1024,
           value_parser = count_in(1, 1_000_000))]
@@ -214,18 +214,18 @@ struct LimitArgs {
           value_parser = number_in(0.001, 1e6))]
     max_sample_rate_hz: f64,
     /// Most per-sample series rows in one report (1 to 100000000).
-    #[arg(long, env = "HEXGUARD_MAX_SERIES_ROWS", default_value_t = Limits::default().max_series_rows,
+    #[arg(long, env = "HEXGUARD_MAX_SERIES_ROWS", default_value_t = CallContext::default().max_series_rows,
           value_parser = count_in(1, 100_000_000))]
     max_series_rows: usize,
     /// Most poses or length sets in one kinematics batch (1 to 100000000).
-    #[arg(long, env = "HEXGUARD_MAX_BATCH", default_value_t = Limits::default().max_batch,
+    #[arg(long, env = "HEXGUARD_MAX_BATCH", default_value_t = CallContext::default().max_batch,
           value_parser = count_in(1, 100_000_000))]
     max_batch: usize,
 }
 
 impl LimitArgs {
-    fn limits(&self) -> Limits {
-        Limits {
+    fn limits(&self) -> CallContext {
+        CallContext {
             trajectory: TrajectoryLimits {
                 max_samples: self.max_samples,
                 max_duration_s: self.max_duration_s,
@@ -233,7 +233,7 @@ impl LimitArgs {
             },
             max_series_rows: self.max_series_rows,
             max_batch: self.max_batch,
-            ..Limits::default()
+            ..CallContext::default()
         }
     }
 }
@@ -451,7 +451,7 @@ fn check(args: &CheckArgs) -> ExitCode {
         },
     };
     let (budget, _shown) = cli::progress::budget("check");
-    let limits = Limits {
+    let limits = CallContext {
         budget,
         workers: workers(args.workers),
         catalog,
@@ -489,10 +489,10 @@ fn check(args: &CheckArgs) -> ExitCode {
 /// The check with every chart it has written into `dir` (one SVG per chart, named by kind).
 fn check_with_charts(
     req: &CheckRequest,
-    limits: &Limits,
+    limits: &CallContext,
     dir: &std::path::Path,
 ) -> Result<requests::Report, Error> {
-    let (report, charts) = hexguard::service::chart::run_check(
+    let (report, charts) = hexguard::service::charted::check(
         req,
         limits,
         false,
@@ -531,7 +531,7 @@ fn named_or_file(arg: &str) -> Result<Option<Vec<u8>>, Error> {
     read(&path).map(Some)
 }
 
-fn check_request(args: &CheckArgs, limits: &Limits) -> Result<CheckRequest, Error> {
+fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest, Error> {
     let platform = match named_or_file(&args.platform)? {
         Some(bytes) => PlatformRef::from_text(&bytes)?,
         None => PlatformRef::Preset(args.platform.clone()),

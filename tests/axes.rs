@@ -3,7 +3,7 @@
 
 use hexguard::description::{AnalyticTrajectory, Axes, DofMotion, TrajectoryInput};
 use hexguard::service::requests::{
-    self, CheckRequest, DynamicsRequest, ForwardRequest, InverseRequest, Limits, PayloadRef,
+    self, CallContext, CheckRequest, DynamicsRequest, ForwardRequest, InverseRequest, PayloadRef,
     PlatformRef, Report, TipoverRequest,
 };
 use serde_json::json;
@@ -35,7 +35,7 @@ fn offsets(pitch_deg: f64, axes: Axes) -> TrajectoryInput {
 fn check(t: TrajectoryInput) -> Report {
     let req = CheckRequest::new(PlatformRef::Preset(PLATFORM.into()), t)
         .with_payload(Some(PayloadRef::Preset("6x3-top-assembly".into())), None);
-    requests::check(&req, &Limits::default()).unwrap()
+    requests::check(&req, &CallContext::default()).unwrap()
 }
 
 /// Pitch up 5 deg in aerospace axes is pitch -5 deg in z-up (and sway, heave and yaw flip):
@@ -76,7 +76,7 @@ fn aerospace_pitch_up_lifts_the_nose() {
         "poses": [{"pose": {"pitch": 0.0}}, {"pose": {"pitch": 5.0}}]
     }))
     .unwrap();
-    let r = requests::inverse(&req, &Limits::default()).unwrap();
+    let r = requests::inverse(&req, &CallContext::default()).unwrap();
     // The platform joints ahead of the origin (x > 0) lengthen when the nose goes up.
     let model = hexguard::model::presets::get(PLATFORM).unwrap();
     for (i, leg) in model.legs.iter().enumerate() {
@@ -100,7 +100,7 @@ fn poses_round_trip_through_both_axes() {
             "platform": PLATFORM, "axes": axes, "pose": {"pose": pose}
         }))
         .unwrap();
-        requests::inverse(&req, &Limits::default()).unwrap()
+        requests::inverse(&req, &CallContext::default()).unwrap()
     };
     let aero = inverse("aerospace", &pose);
     let offset = &aero.results[0].offset;
@@ -115,7 +115,7 @@ fn poses_round_trip_through_both_axes() {
         "platform": PLATFORM, "axes": "aerospace", "lengths_m": lengths
     }))
     .unwrap();
-    let back = requests::forward(&fwd, &Limits::default()).unwrap();
+    let back = requests::forward(&fwd, &CallContext::default()).unwrap();
     let o = &back.results[0].offset;
     for (got, want) in [
         (o.surge, 0.05),
@@ -139,7 +139,7 @@ fn dynamics_and_tipover_take_the_axes() {
             "state": {"pose": {"pitch": pitch, "heave": heave}, "acceleration": {"heave": heave * 10.0}}
         }))
         .unwrap();
-        let r = requests::inverse_dynamics(&req, &Limits::default()).unwrap();
+        let r = requests::inverse_dynamics(&req, &CallContext::default()).unwrap();
         serde_json::to_value(&r.results[0]).unwrap()
     };
     assert_eq!(state("aerospace", 4.0, -0.05), state("z_up", -4.0, 0.05));
@@ -149,7 +149,7 @@ fn dynamics_and_tipover_take_the_axes() {
             "tipover": {"directions": 8}
         }))
         .unwrap();
-        requests::tipover_limits(&req, &Limits::default()).unwrap()
+        requests::tipover_limits(&req, &CallContext::default()).unwrap()
     };
     let (a, z) = (tip("aerospace"), tip("z_up"));
     assert_eq!(

@@ -7,7 +7,7 @@ use hexguard::description::{
 };
 use hexguard::model::presets;
 use hexguard::service::requests::{
-    self, CheckRequest, FileCheckOptions, Limits, PlatformRef, Report,
+    self, CallContext, CheckRequest, FileCheckOptions, PlatformRef, Report,
 };
 use hexguard::trajectory::{Trajectory, TrajectoryLimits};
 
@@ -39,10 +39,10 @@ fn csv_check(csv: &str, options: &FileCheckOptions) -> Report {
         None,
         csv.as_bytes(),
         options,
-        &Limits::default(),
+        &CallContext::default(),
     )
     .unwrap();
-    requests::check(&req, &Limits::default()).unwrap()
+    requests::check(&req, &CallContext::default()).unwrap()
 }
 
 /// The same motion as sinusoids, exactly: heave and pitch amplitudes (m, deg) at omega.
@@ -71,7 +71,7 @@ fn analytic(heave_m: f64, pitch_deg: f64, omega_rad_s: f64, duration_s: f64) -> 
         PlatformRef::Preset(PLATFORM.into()),
         TrajectoryInput::from_analytic(a),
     );
-    requests::check(&req, &Limits::default()).unwrap()
+    requests::check(&req, &CallContext::default()).unwrap()
 }
 
 fn peak_accelerations(r: &Report) -> Vec<f64> {
@@ -178,7 +178,7 @@ fn heave_acceleration(csv: &str) -> (Vec<f64>, Vec<f64>) {
         None,
         csv.as_bytes(),
         &FileCheckOptions::default(),
-        &Limits::default(),
+        &CallContext::default(),
     )
     .unwrap();
     let tr = Trajectory::from_input(

@@ -304,7 +304,7 @@ fn no_function_is_longer_than_80_lines() {
 #[test]
 fn the_checks_themselves_see_what_they_look_for() {
     // A test of the tests: each rule flags what it should.
-    let up = imports("use crate::service::requests::Limits;\nuse crate::ground::error;");
+    let up = imports("use crate::service::requests::CallContext;\nuse crate::ground::error;");
     assert!(
         up.contains(&(6, "service::requests".into())) && up.contains(&(0, "ground::error".into()))
     );

@@ -20,7 +20,7 @@ fn http(base: &str) -> Http {
 }
 
 /// A check that fails (stroke and speed) with forces, so its advice runs many whole
-/// checks on every worker it may take: seconds of work.
+/// checks on every worker it may take: over 10 s of work at 120 s, in a release build too.
 fn long_failing_check(duration_s: f64) -> Value {
     json!({
         "platform": "hexapod-6x3-driven-pneumatics",
@@ -61,7 +61,7 @@ async fn a_job_keeps_to_its_share_of_the_workers() {
     })
     .await;
     let h = http(&s.base);
-    let (status, job, _) = h.post("/v1/checks", long_failing_check(20.0)).await;
+    let (status, job, _) = h.post("/v1/checks", long_failing_check(120.0)).await;
     assert_eq!(status, 202, "{job}");
     let id = job["id"].as_str().unwrap().to_string();
     let end = Instant::now() + Duration::from_secs(12);
@@ -161,7 +161,7 @@ async fn a_busy_replica_keeps_the_job_it_claimed() {
     // Its one worker busy for 8 s (the request's budget) with a check that does not end.
     let occupy = {
         let h = http(&a.base);
-        tokio::spawn(async move { h.post("/v1/check", long_failing_check(20.0)).await.0 })
+        tokio::spawn(async move { h.post("/v1/check", long_failing_check(120.0)).await.0 })
     };
     tokio::time::sleep(Duration::from_millis(500)).await;
     let (status, job, _) = h.post("/v1/checks", tiny_check()).await;

@@ -12,7 +12,7 @@ use hexguard::analysis::scan::ScanOptions;
 use hexguard::description::{AngleUnit, Axes, Dof6, PoseInput};
 use hexguard::ground::pose::Dof;
 use hexguard::service::requests::{
-    self, DynamicsInput, EnvelopeRequest, FrequenciesRequest, Limits, PayloadRef, PlatformRef,
+    self, CallContext, DynamicsInput, EnvelopeRequest, FrequenciesRequest, PayloadRef, PlatformRef,
     ScanRequest,
 };
 use hexguard::service::text;
@@ -111,12 +111,12 @@ impl Common {
 }
 
 /// The workers asked for, no deadline, progress shown as `label`.
-fn limits(common: &Common, label: &'static str) -> (Limits, progress::Shown) {
+fn limits(common: &Common, label: &'static str) -> (CallContext, progress::Shown) {
     let (budget, shown) = progress::budget(label);
-    let limits = Limits {
+    let limits = CallContext {
         budget,
         workers: crate::workers(common.workers),
-        ..Limits::default()
+        ..CallContext::default()
     };
     (limits, shown)
 }

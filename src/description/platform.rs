@@ -160,7 +160,7 @@ pub struct SymmetricLayout {
     /// Prefix of the generated leg names (`<prefix>1` ... `<prefix>6`). Default `L`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name_prefix: Option<String>,
-    /// Limits, joints, actuator and masses shared by the six legs; its joint positions must
+    /// CallContext, joints, actuator and masses shared by the six legs; its joint positions must
     /// be absent (the layout places them).
     pub leg: LegDescription,
 }

@@ -99,7 +99,7 @@ impl Default for CheckOptions {
     }
 }
 
-/// Limits a service puts on one check, besides the trajectory's own.
+/// CallContext a service puts on one check, besides the trajectory's own.
 #[derive(Debug, Clone)]
 pub struct RunLimits {
     /// Abandon the check when this runs out.

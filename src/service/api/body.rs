@@ -6,9 +6,9 @@ use axum::http::{HeaderMap, HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::de::DeserializeOwned;
 
-use super::problem::Problem;
 use crate::description::within_bounds;
 use crate::ground::error::{Error, FieldError};
+use crate::service::problem::Problem;
 use crate::trajectory::TrajectoryLimits;
 
 /// The header that carries a check's verdict, for scripts.

@@ -5,9 +5,9 @@
 use axum::body::Bytes;
 use axum::http::{HeaderMap, header};
 
-use super::problem::Problem;
+use crate::service::problem::Problem;
 use crate::service::requests::{
-    self, CheckRequest, FileCheckOptions, Limits, PayloadRef, PlatformRef,
+    self, CallContext, CheckRequest, FileCheckOptions, PayloadRef, PlatformRef,
 };
 
 /// The parts of a check form.
@@ -68,7 +68,7 @@ pub async fn read(headers: &HeaderMap, bytes: Bytes) -> Result<Form, Problem> {
 
 impl Form {
     /// The check request the parts describe.
-    pub fn request(self, limits: &Limits) -> Result<CheckRequest, Problem> {
+    pub fn request(self, limits: &CallContext) -> Result<CheckRequest, Problem> {
         let options = match &self.options {
             Some(o) => FileCheckOptions::from_json(o)?,
             None => FileCheckOptions::default(),

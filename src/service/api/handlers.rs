@@ -9,15 +9,15 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::body::{self, media_type};
-use super::problem::Problem;
-use super::problem::responses::*;
 use super::{AppState, Arrival, form, pool};
 use crate::service::chart::{self, ChartKind, ChartedReport, Wanted};
+use crate::service::problem::Problem;
+use crate::service::problem::responses::*;
 use crate::service::requests::{
-    self, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest, EnvelopeResponse,
-    FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse, FrequenciesRequest,
-    FrequenciesResponse, InverseRequest, InverseResponse, Limits, PayloadRef, PlatformRef, Report,
-    ScanRequest, ScanResponse, TipoverRequest, TipoverResponse,
+    self, CallContext, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest,
+    EnvelopeResponse, FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse,
+    FrequenciesRequest, FrequenciesResponse, InverseRequest, InverseResponse, PayloadRef,
+    PlatformRef, Report, ScanRequest, ScanResponse, TipoverRequest, TipoverResponse,
 };
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -181,7 +181,13 @@ pub async fn check(
             let (report, charts) = match answer {
                 Answer::Report => (requests::check_and_record(&req, &limits, record_all)?, None),
                 Answer::Charts(w) => {
-                    let (r, c) = chart::run_check(&req, &limits, record_all, w, "query.chart")?;
+                    let (r, c) = crate::service::charted::check(
+                        &req,
+                        &limits,
+                        record_all,
+                        w,
+                        "query.chart",
+                    )?;
                     (r, Some(c))
                 }
             };
@@ -259,7 +265,7 @@ impl Answer {
 /// The request a body holds: a JSON check request, or a trajectory file with the platform
 /// and options in the query string.
 fn check_request(
-    limits: &Limits,
+    limits: &CallContext,
     uri: &Uri,
     headers: &HeaderMap,
     bytes: &Bytes,

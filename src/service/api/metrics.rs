@@ -19,8 +19,8 @@ use metrics::{Unit, describe_counter, describe_gauge, describe_histogram, gauge,
 use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
 
 use super::AppState;
-use super::problem::Problem;
-use super::problem::responses::*;
+use crate::service::problem::Problem;
+use crate::service::problem::responses::*;
 
 /// Latency buckets (s): from a single-pose call (~0.1 ms) to a long check (tens of s).
 const SECONDS_BUCKETS: [f64; 16] = [

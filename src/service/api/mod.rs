@@ -6,13 +6,11 @@ pub mod auth;
 mod body;
 pub mod browser;
 mod console;
-pub mod cpu_threads;
 mod form;
 mod handlers;
 mod jobs;
 mod metrics;
 mod pool;
-pub mod problem;
 mod registry;
 mod server;
 
@@ -39,9 +37,9 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::{Config, SwaggerUi};
 
-use crate::service::requests::Limits;
+use crate::service::problem::{self, Problem};
+use crate::service::requests::CallContext;
 pub use pool::AppState;
-use problem::Problem;
 pub use server::{serve, serve_on};
 
 /// Everything a running service is configured with.
@@ -61,7 +59,7 @@ pub struct ServiceConfig {
     pub cpu_workers: usize,
     /// How those computations are scheduled against the threads that read requests and
     /// answer cheap calls (default: nice 10 below them).
-    pub cpu_priority: cpu_threads::CpuPriority,
+    pub cpu_priority: crate::service::cpu::CpuPriority,
     /// Open connections at once; more are closed as they arrive.
     pub max_connections: usize,
     /// A connection that has not sent a request's whole header this long after it opened
@@ -70,7 +68,7 @@ pub struct ServiceConfig {
     /// On shutdown, requests in flight get this long to finish; then every connection is
     /// closed.
     pub shutdown_grace: Duration,
-    pub limits: Limits,
+    pub limits: CallContext,
     /// The database URL (`sqlite://FILE`, `postgres://...`); None: an in-memory SQLite
     /// database that lives as long as the process.
     pub database: Option<String>,
@@ -108,18 +106,18 @@ impl Default for ServiceConfig {
             request_timeout: Duration::from_secs(30),
             max_concurrent_requests: 64,
             cpu_workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
-            cpu_priority: cpu_threads::CpuPriority::Nice(10),
+            cpu_priority: crate::service::cpu::CpuPriority::Nice(10),
             max_connections: 1024,
             header_read_timeout: Duration::from_secs(10),
             shutdown_grace: Duration::from_secs(30),
-            limits: Limits::default(),
+            limits: CallContext::default(),
             database: None,
             record_all: false,
             tokens: None,
             insecure_no_auth: false,
             job_timeout: Duration::from_secs(3600),
             max_jobs: 64,
-            job_lease: jobs::LEASE,
+            job_lease: crate::service::job_runner::LEASE,
             metrics: true,
             replica: None,
             allowed_origins: Vec::new(),

@@ -10,7 +10,7 @@
 //! budget plus one parsed trajectory per worker.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use axum::body::{Body, Bytes};
@@ -20,12 +20,12 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
-use super::cpu_threads::CpuThreads;
-use super::problem::Problem;
 use super::{ServiceConfig, ShutdownFlag, body};
-use crate::ground::budget::{Budget, CancelOnDrop, Pace};
+use crate::ground::budget::{Budget, CancelOnDrop};
 use crate::ground::error::Result;
-use crate::service::requests::Limits;
+use crate::service::cpu::{Cpu, Lane, NoWorker};
+use crate::service::problem::Problem;
+use crate::service::requests::CallContext;
 
 /// Body budget permits are KiB (a semaphore counts at most 2^32 permits).
 const KIB: usize = 1024;
@@ -35,32 +35,14 @@ const KIB: usize = 1024;
 /// worker. 4 KiB holds about forty poses or a small inline platform.
 pub(crate) const EXPRESS_BODY_BYTES: usize = 4 * KIB;
 
-/// Which permits a computation takes, and so where and how it runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Lane {
-    /// The CPU pool: its lowered threads, a budget that gives way.
-    Cpu,
-    /// Small kinematics: the main runtime's blocking threads, normal priority.
-    Express,
-}
-
 /// Shared state of the handlers.
 #[derive(Clone)]
 pub struct AppState {
-    limits: Limits,
+    limits: CallContext,
     timeout: Duration,
     max_body_bytes: usize,
-    cpu: Arc<Semaphore>,
-    cpu_workers: usize,
-    /// The threads the CPU pool's work runs on (lowered in priority).
-    cpu_threads: Arc<CpuThreads>,
-    /// The express lane's workers (as many as the CPU workers), apart from the pool.
-    express: Arc<Semaphore>,
-    /// Requests waiting for a CPU worker.
-    waiting: Arc<AtomicUsize>,
-    /// What checks have cost lately: one that cannot finish in what is left of its budget
-    /// is refused when it reaches a worker, not cancelled halfway.
-    pace: Arc<Pace>,
+    /// The CPU workers, the express lane, who waits, and the pace of recent checks.
+    cpu: Cpu,
     body_kib: Arc<Semaphore>,
     pub(crate) shutting_down: ShutdownFlag,
     /// The database behind the registry, records and jobs (None: the OpenAPI document's
@@ -70,14 +52,14 @@ pub struct AppState {
     pub(crate) record_all: bool,
     /// `/metrics` served (and the recorder installed).
     pub(crate) metrics: bool,
-    pub(crate) jobs: super::jobs::JobConfig,
+    pub(crate) jobs: crate::service::job_runner::JobConfig,
 }
 
 /// The state every handler clones and the limits every computation takes cross threads.
 const _: () = {
     const fn shared<T: Send + Sync>() {}
     shared::<AppState>();
-    shared::<Limits>();
+    shared::<CallContext>();
 };
 
 /// What `/readyz` reads.
@@ -91,18 +73,13 @@ pub struct Load {
 
 impl AppState {
     pub fn new(config: &ServiceConfig) -> Self {
-        let workers = config.cpu_workers.max(1);
+        let cpu = Cpu::new(config.cpu_workers, config.cpu_priority);
         Self {
             limits: config.limits.clone(),
             timeout: config.request_timeout,
             max_body_bytes: config.max_body_bytes,
-            cpu: Arc::new(Semaphore::new(workers)),
-            cpu_workers: workers,
-            // A worker's scan may start more threads of its own; jobs share the permits.
-            cpu_threads: Arc::new(CpuThreads::new(workers + 2, config.cpu_priority)),
-            express: Arc::new(Semaphore::new(workers)),
-            waiting: Arc::new(AtomicUsize::new(0)),
-            pace: Arc::new(Pace::default()),
+            jobs: super::jobs::job_config(config, cpu.workers()),
+            cpu,
             body_kib: Arc::new(Semaphore::new(
                 config.max_buffered_body_bytes.max(config.max_body_bytes) / KIB + 1,
             )),
@@ -110,7 +87,6 @@ impl AppState {
             services: None,
             record_all: config.record_all,
             metrics: config.metrics,
-            jobs: super::jobs::JobConfig::of(config, workers),
         }
     }
 
@@ -127,16 +103,8 @@ impl AppState {
         self.services.as_ref()
     }
 
-    pub(crate) fn cpu(&self) -> &Arc<Semaphore> {
+    pub(crate) fn cpu(&self) -> &Cpu {
         &self.cpu
-    }
-
-    pub(crate) fn cpu_threads(&self) -> &CpuThreads {
-        &self.cpu_threads
-    }
-
-    pub(crate) fn cpu_workers(&self) -> usize {
-        self.cpu_workers
     }
 
     /// The catalog of a call: the database, and the caller.
@@ -150,15 +118,15 @@ impl AppState {
         }
     }
 
-    pub fn limits(&self) -> &Limits {
+    pub fn limits(&self) -> &CallContext {
         &self.limits
     }
 
     pub fn load(&self) -> Load {
         Load {
-            cpu_workers: self.cpu_workers,
-            busy: self.cpu_workers - self.cpu.available_permits().min(self.cpu_workers),
-            waiting: self.waiting.load(Ordering::Relaxed),
+            cpu_workers: self.cpu.workers(),
+            busy: self.cpu.busy(),
+            waiting: self.cpu.waiting(),
             shutting_down: self.shutting_down.load(Ordering::Relaxed),
         }
     }
@@ -197,7 +165,7 @@ impl AppState {
         arrival: Instant,
         headers: HeaderMap,
         body: Body,
-        call: fn(&R, &Limits) -> Result<T>,
+        call: fn(&R, &CallContext) -> Result<T>,
     ) -> Response
     where
         R: DeserializeOwned + 'static,
@@ -214,7 +182,7 @@ impl AppState {
         arrival: Instant,
         headers: HeaderMap,
         body: Body,
-        call: fn(&R, &Limits) -> Result<T>,
+        call: fn(&R, &CallContext) -> Result<T>,
     ) -> Response
     where
         R: DeserializeOwned + 'static,
@@ -233,7 +201,7 @@ impl AppState {
         arrival: Instant,
         headers: HeaderMap,
         body: Body,
-        call: fn(&R, &Limits) -> Result<T>,
+        call: fn(&R, &CallContext) -> Result<T>,
     ) -> Response
     where
         R: DeserializeOwned + 'static,
@@ -243,7 +211,7 @@ impl AppState {
             Ok(b) => b,
             Err(r) => return r,
         };
-        let work = move |limits: Limits| {
+        let work = move |limits: CallContext| {
             let _room = room;
             let req = body::json::<R>(&headers, &bytes, &limits.trajectory)?;
             drop(bytes);
@@ -257,7 +225,7 @@ impl AppState {
     pub async fn run_cpu<T, F>(&self, arrival: Instant, f: F) -> Response
     where
         T: Serialize + Send + 'static,
-        F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
+        F: FnOnce(CallContext) -> std::result::Result<T, Problem> + Send + 'static,
     {
         self.run_response(arrival, move |limits| json_response(&f(limits)?))
             .await
@@ -266,7 +234,7 @@ impl AppState {
     /// `run_cpu` for work that builds its own response (text, headers) on the pool.
     pub async fn run_response<F>(&self, arrival: Instant, f: F) -> Response
     where
-        F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
+        F: FnOnce(CallContext) -> std::result::Result<Response, Problem> + Send + 'static,
     {
         self.run_on(Lane::Cpu, arrival, f).await
     }
@@ -276,7 +244,7 @@ impl AppState {
     pub async fn compute<T, F>(&self, arrival: Instant, f: F) -> std::result::Result<T, Problem>
     where
         T: Send + 'static,
-        F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
+        F: FnOnce(CallContext) -> std::result::Result<T, Problem> + Send + 'static,
     {
         self.run_value(Lane::Cpu, arrival, f).await
     }
@@ -285,7 +253,7 @@ impl AppState {
     /// lane) until it has stopped.
     async fn run_on<F>(&self, lane: Lane, arrival: Instant, f: F) -> Response
     where
-        F: FnOnce(Limits) -> std::result::Result<Response, Problem> + Send + 'static,
+        F: FnOnce(CallContext) -> std::result::Result<Response, Problem> + Send + 'static,
     {
         self.run_value(lane, arrival, f)
             .await
@@ -300,18 +268,25 @@ impl AppState {
     ) -> std::result::Result<T, Problem>
     where
         T: Send + 'static,
-        F: FnOnce(Limits) -> std::result::Result<T, Problem> + Send + 'static,
+        F: FnOnce(CallContext) -> std::result::Result<T, Problem> + Send + 'static,
     {
-        let permit = self.wait_for_worker(lane, arrival).await?;
+        let permit = match self.cpu.worker(lane, Some(self.deadline(arrival))).await {
+            Ok(p) => p,
+            Err(NoWorker::TimedOut) => return Err(timed_out()),
+            Err(NoWorker::Closed) => return Err(shutting_down()),
+        };
         let (guard, flag) = CancelOnDrop::new();
-        let cpu = lane == Lane::Cpu;
         let budget = Budget::from(arrival, self.timeout)
             .with_cancel(flag)
-            .with_pace(self.pace.clone());
-        let limits = Limits {
+            .with_pace(self.cpu.pace().clone());
+        let limits = CallContext {
             // The CPU pool's work gives way to the threads that answer requests.
-            budget: if cpu { budget.giving_way() } else { budget },
-            workers: crate::ground::workers::Workers::from_pool(self.cpu.clone(), self.cpu_workers),
+            budget: if lane == Lane::Cpu {
+                budget.giving_way()
+            } else {
+                budget
+            },
+            workers: self.cpu.extra_workers(),
             catalog: self.catalog(),
             ..self.limits.clone()
         };
@@ -326,12 +301,7 @@ impl AppState {
             f(limits)
         };
         // The CPU pool's work on its lowered threads; the express lane's at normal priority.
-        let task = if cpu {
-            self.cpu_threads.spawn(work)
-        } else {
-            tokio::task::spawn_blocking(work)
-        };
-        let out = task.await.ok();
+        let out = self.cpu.spawn(lane, work).await.ok();
         guard.disarm();
         out.unwrap_or_else(|| {
             tracing::error!("computation panicked");
@@ -342,48 +312,6 @@ impl AppState {
                 vec![],
             ))
         })
-    }
-
-    /// A permit of `lane`, waited for until the request's deadline at most.
-    async fn wait_for_worker(
-        &self,
-        lane: Lane,
-        arrival: Instant,
-    ) -> std::result::Result<OwnedSemaphorePermit, Problem> {
-        let queued = Instant::now();
-        let permits = match lane {
-            Lane::Cpu => &self.cpu,
-            Lane::Express => &self.express,
-        };
-        let permit = {
-            // Counted out however the wait ends: a permit, the deadline, or this future
-            // dropped (the request's timeout, its client gone).
-            let _waiting = Waiting::enter(&self.waiting);
-            let deadline = self.deadline(arrival);
-            tokio::time::timeout_at(deadline.into(), permits.clone().acquire_owned()).await
-        };
-        metrics::histogram!("hexguard_cpu_pool_wait_seconds").record(queued.elapsed());
-        match permit {
-            Err(_) => Err(timed_out()),
-            Ok(Err(_)) => Err(shutting_down()),
-            Ok(Ok(p)) => Ok(p),
-        }
-    }
-}
-
-/// One request counted in `waiting` while this lives.
-struct Waiting<'a>(&'a AtomicUsize);
-
-impl<'a> Waiting<'a> {
-    fn enter(count: &'a AtomicUsize) -> Self {
-        count.fetch_add(1, Ordering::Relaxed);
-        Waiting(count)
-    }
-}
-
-impl Drop for Waiting<'_> {
-    fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::Relaxed);
     }
 }
 

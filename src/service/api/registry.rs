@@ -10,13 +10,13 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
-use super::problem::Problem;
-use super::problem::responses::*;
 use super::{AppState, Arrival};
 use crate::description::{BodyDescription, PlatformDescription};
 use crate::ground::error::{Error, FieldError};
 use crate::model::presets::{self, payloads};
-use crate::model::{Body as MassBody, Platform};
+use crate::service::problem::Problem;
+use crate::service::problem::responses::*;
+use crate::service::register;
 use crate::service::requests::{PlatformDetail, PlatformSummary, Services, description_sha256};
 use crate::service::store::{Kind, Revision};
 
@@ -65,44 +65,37 @@ fn services(
         .ok_or_else(|| Error::Storage("this service runs without a database".into()).into())
 }
 
-/// Names: 1 to 100 characters of `A-Za-z0-9._-`, not starting with a dot or a dash.
-fn check_name(name: &str) -> Result<(), Problem> {
-    let ok = (1..=100).contains(&name.len())
-        && name
-            .bytes()
-            .all(|c| c.is_ascii_alphanumeric() || b"._-".contains(&c))
-        && !name.starts_with(['.', '-']);
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            "name",
-            "1 to 100 characters of A-Z, a-z, 0-9, '.', '_', '-' (not first '.' or '-')",
-        )
-        .into())
-    }
-}
-
-fn read_only(kind: &str, name: &str) -> Problem {
-    Error::Conflict(FieldError::new(
-        "name",
-        format!("'{name}' is a built-in {kind} (revision 0, read-only): choose another name"),
-    ))
-    .into()
-}
-
-async fn json_body<T: serde::de::DeserializeOwned>(
+/// Read a JSON body and make a registration of it, on a CPU worker (validating a large
+/// description is CPU work), then store it and answer.
+async fn register<T, F>(
     state: &AppState,
-    arrival: &Arrival,
-    headers: &HeaderMap,
+    arrival: Arrival,
+    headers: HeaderMap,
     body: Body,
-    what: &str,
-) -> Result<T, Response> {
-    let (bytes, _room) = state.read_body(arrival.0, headers, body).await?;
-    super::body::json::<T>(headers, &bytes, &state.limits().trajectory).map_err(|p| {
-        let _ = what;
-        p.into_response()
-    })
+    make: F,
+) -> Response
+where
+    T: serde::de::DeserializeOwned + 'static,
+    F: FnOnce(T) -> crate::ground::error::Result<register::Registration> + Send + 'static,
+{
+    let (bytes, room) = match state.read_body(arrival.0, &headers, body).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
+    let run = async {
+        let store = &services(state)?.store;
+        let r = state
+            .compute(arrival.0, move |limits| {
+                let _room = room;
+                let d = super::body::json::<T>(&headers, &bytes, &limits.trajectory)?;
+                Ok(make(d)?)
+            })
+            .await?;
+        let by = super::auth::caller();
+        let stored = r.store(store, by.as_deref()).await?;
+        Ok::<_, Problem>(created(r.kind, &r.name, stored))
+    };
+    run.await.unwrap_or_else(IntoResponse::into_response)
 }
 
 fn created(kind: Kind, name: &str, r: (Revision, bool)) -> Response {
@@ -152,29 +145,8 @@ pub async fn put_platform(
     headers: HeaderMap,
     body: Body,
 ) -> Response {
-    let mut d: PlatformDescription =
-        match json_body(&state, &arrival, &headers, body, "platform").await {
-            Ok(d) => d,
-            Err(r) => return r,
-        };
-    let run = async {
-        check_name(&name)?;
-        if presets::NAMES.contains(&name.as_str()) {
-            return Err(read_only("platform", &name));
-        }
-        d.name = name.clone();
-        let p = Platform::from_description(&d).map_err(|e| Problem::from(e.within("platform")))?;
-        let canonical =
-            serde_json::to_string(&p.description).map_err(|e| Error::Storage(e.to_string()))?;
-        let sha = description_sha256(&p.description);
-        let by = super::auth::caller();
-        let r = services(&state)?
-            .store
-            .put(Kind::Platform, &name, &canonical, &sha, by.as_deref())
-            .await?;
-        Ok::<_, Problem>(created(Kind::Platform, &name, r))
-    };
-    run.await.unwrap_or_else(IntoResponse::into_response)
+    let make = move |d: PlatformDescription| register::platform(&name, d);
+    register(&state, arrival, headers, body, make).await
 }
 
 /// Register a payload (its mass properties in P) the same way.
@@ -200,26 +172,8 @@ pub async fn put_payload(
     headers: HeaderMap,
     body: Body,
 ) -> Response {
-    let d: BodyDescription = match json_body(&state, &arrival, &headers, body, "payload").await {
-        Ok(d) => d,
-        Err(r) => return r,
-    };
-    let run = async {
-        check_name(&name)?;
-        if payloads::NAMES.contains(&name.as_str()) {
-            return Err(read_only("payload", &name));
-        }
-        MassBody::from_description(&d, "payload")?;
-        let canonical = serde_json::to_string(&d).map_err(|e| Error::Storage(e.to_string()))?;
-        let sha = description_sha256(&d);
-        let by = super::auth::caller();
-        let r = services(&state)?
-            .store
-            .put(Kind::Payload, &name, &canonical, &sha, by.as_deref())
-            .await?;
-        Ok::<_, Problem>(created(Kind::Payload, &name, r))
-    };
-    run.await.unwrap_or_else(IntoResponse::into_response)
+    let make = move |d: BodyDescription| register::payload(&name, d);
+    register(&state, arrival, headers, body, make).await
 }
 
 /// One platform: a built-in preset (revision 0), or a registered one's latest revision (or
@@ -324,13 +278,9 @@ pub async fn get_payload(
 }
 
 async fn revisions(state: &AppState, kind: Kind, name: &str) -> Response {
-    let builtin = match kind {
-        Kind::Platform => presets::NAMES.contains(&name),
-        Kind::Payload => payloads::NAMES.contains(&name),
-    };
     let run = async {
-        if builtin {
-            return Err(read_only(<&str>::from(kind), name));
+        if register::built_in(kind, name) {
+            return Err(Problem::from(register::read_only(kind, name)));
         }
         let (revisions, retired) = services(state)?.store.revisions(kind, name).await?;
         if revisions.is_empty() {
@@ -379,15 +329,8 @@ pub async fn payload_revisions(
 }
 
 async fn retire(state: &AppState, kind: Kind, name: &str) -> Response {
-    let builtin = match kind {
-        Kind::Platform => presets::NAMES.contains(&name),
-        Kind::Payload => payloads::NAMES.contains(&name),
-    };
     let run = async {
-        if builtin {
-            return Err(read_only(<&str>::from(kind), name));
-        }
-        if services(state)?.store.retire(kind, name).await? {
+        if register::retire(&services(state)?.store, kind, name).await? {
             Ok(StatusCode::NO_CONTENT.into_response())
         } else {
             Ok::<_, Problem>(not_found(<&str>::from(kind), name, None))

@@ -1,12 +1,12 @@
 //! The charts of a check, from its report and series and the platform's limits.
 
 use super::panel::{self, Level, Mark, Panel, Trace};
-use super::{Chart, ChartKind, NamedChart, polar, style};
+use super::{Chart, ChartKind, polar, style};
 use crate::analysis::check::{Series, Verdict, Violation, ViolationKind};
 use crate::ground::error::{Error, Result};
 use crate::model::Platform;
+use crate::service::requests;
 use crate::service::requests::Report;
-use crate::service::requests::{self, CheckRequest, Limits};
 use crate::trajectory::spectrum::Spectrum;
 
 /// What the charts of a check are drawn from.
@@ -74,45 +74,6 @@ pub enum Wanted {
     One(ChartKind),
     /// Every one this check has.
     All,
-}
-
-/// Run the check of `req` and draw the charts `wanted` (`field` names the choice in an
-/// error); the report keeps its series only when the request asked for one, and is recorded
-/// as `requests::check_and_record` would.
-pub fn run_check(
-    req: &CheckRequest,
-    limits: &Limits,
-    record_all: bool,
-    wanted: Wanted,
-    field: &str,
-) -> Result<(Report, Vec<NamedChart>)> {
-    let checked = requests::check_with(req, limits, true)?;
-    // The spectrum (an FFT per DOF) and the modes only for the chart that shows them.
-    let frequencies = matches!(wanted, Wanted::All | Wanted::One(ChartKind::Frequencies));
-    let spectrum = frequencies
-        .then(|| crate::trajectory::spectrum::spectrum(&checked.trajectory))
-        .flatten();
-    let input = CheckInput::of(&checked, spectrum.as_ref());
-    let kinds = match wanted {
-        Wanted::One(k) => vec![k],
-        Wanted::All => input.available(),
-    };
-    let charts = kinds
-        .into_iter()
-        .map(|kind| {
-            limits.budget.check()?;
-            Ok(NamedChart {
-                kind,
-                chart: for_check(&input, kind, field)?,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut report = checked.report;
-    if req.options.series_every.is_none() {
-        report.check.series = None;
-    }
-    requests::record(req, &mut report, limits, record_all)?;
-    Ok((report, charts))
 }
 
 /// Draw chart `kind` of a check; an error naming `field` when this check has no such chart.

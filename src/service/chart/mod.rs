@@ -16,7 +16,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 pub use crate::description::ChartKind;
-pub use check::{CheckInput, Wanted, for_check, run_check};
+pub use check::{CheckInput, Wanted, for_check};
 pub use datasheet::for_envelope;
 
 /// Where a panel's data lie in the picture: data (x, y) maps linearly to pixels, so a

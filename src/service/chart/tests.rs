@@ -4,9 +4,10 @@
 use roxmltree::Document;
 
 use super::style::{self, hex};
-use super::{ChartKind, Frame, Wanted, run_check};
+use super::{ChartKind, Frame, Wanted};
 use crate::analysis::check::ViolationKind;
-use crate::service::requests::{CheckRequest, Limits};
+use crate::service::charted::check as run_check;
+use crate::service::requests::{CallContext, CheckRequest};
 
 /// A heave too deep for the 6x3 (stroke violations at the retracted end), with a payload.
 fn failing() -> CheckRequest {
@@ -65,7 +66,7 @@ fn stroke_chart_shows_limits_bands_and_extremes_where_the_report_has_them() {
     let req = failing();
     let (report, charts) = run_check(
         &req,
-        &Limits::default(),
+        &CallContext::default(),
         false,
         Wanted::One(ChartKind::Strokes),
         "chart",
@@ -81,7 +82,7 @@ fn stroke_chart_shows_limits_bands_and_extremes_where_the_report_has_them() {
     assert_eq!(c.frames.len(), p.legs.len());
     assert!(c.title.starts_with("FAIL - hexapod-6x3"));
     let (checked, _) = (
-        crate::service::requests::check_with(&req, &Limits::default(), true).unwrap(),
+        crate::service::requests::check_with(&req, &CallContext::default(), true).unwrap(),
         (),
     );
     let s = checked.report.check.series.as_ref().unwrap();
@@ -161,7 +162,7 @@ fn stroke_chart_shows_limits_bands_and_extremes_where_the_report_has_them() {
 #[test]
 fn charts_are_deterministic_and_only_those_the_check_has() {
     let req = failing();
-    let l = Limits::default();
+    let l = CallContext::default();
     let (_, a) = run_check(&req, &l, false, Wanted::All, "chart").unwrap();
     let (_, b) = run_check(&req, &l, false, Wanted::All, "chart").unwrap();
     assert_eq!(a, b);
@@ -208,7 +209,7 @@ fn charts_are_deterministic_and_only_those_the_check_has() {
 #[test]
 fn speed_and_force_charts_draw_the_limits_of_the_platform() {
     let req = failing();
-    let l = Limits::default();
+    let l = CallContext::default();
     let p = crate::model::presets::get("hexapod-6x3").unwrap();
     let (_, speeds) = run_check(&req, &l, false, Wanted::One(ChartKind::Speeds), "c").unwrap();
     let c = &speeds[0].chart;
@@ -248,7 +249,7 @@ fn speed_and_force_charts_draw_the_limits_of_the_platform() {
 fn tipover_polar_has_a_point_per_direction() {
     let (report, charts) = run_check(
         &failing(),
-        &Limits::default(),
+        &CallContext::default(),
         false,
         Wanted::One(ChartKind::Tipover),
         "c",
@@ -297,7 +298,7 @@ fn datasheet_charts_have_a_panel_per_dof_and_per_pair() {
             "envelope": {"frequencies_hz": [0.2, 1.0, 4.0], "directions": 12}
         }))
         .unwrap();
-    let e = crate::service::requests::envelope(&req, &Limits::default()).unwrap();
+    let e = crate::service::requests::envelope(&req, &CallContext::default()).unwrap();
     let c = super::for_envelope(&e.platform, &e.envelope, ChartKind::Envelope, "c").unwrap();
     assert_eq!(c.frames.len(), 6);
     let p = super::for_envelope(&e.platform, &e.envelope, ChartKind::Polygons, "c").unwrap();
@@ -322,7 +323,7 @@ fn hinge_chart_draws_the_series_whose_least_value_the_summary_reports() {
         "dynamics": {"payload": "flight-simulator-cabin"}
     }))
     .unwrap();
-    let l = Limits::default();
+    let l = CallContext::default();
     let checked = crate::service::requests::check_with(&req, &l, true).unwrap();
     let s = checked.report.check.series.as_ref().unwrap();
     let h = s.hinges.as_ref().expect("the cabin rests on hinges");
@@ -385,7 +386,7 @@ fn hinge_chart_draws_the_series_whose_least_value_the_summary_reports() {
 #[test]
 fn a_charted_check_reports_what_the_plain_check_reports() {
     let req = failing();
-    let l = Limits::default();
+    let l = CallContext::default();
     let plain = crate::service::requests::check(&req, &l).unwrap();
     let mut charted = crate::service::requests::check_with(&req, &l, true)
         .unwrap()

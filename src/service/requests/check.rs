@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::{
-    DynamicsInput, Forces, Limits, PayloadRef, PlatformRef, Sources, machine_with_sources,
+    CallContext, DynamicsInput, Forces, PayloadRef, PlatformRef, Sources, machine_with_sources,
 };
 use crate::analysis::advice::{self, Advice};
 use crate::analysis::check::{self, CheckOptions, CheckReport, RunLimits, Verdict};
@@ -121,7 +121,7 @@ impl Report {
 }
 
 /// Run a check; `limits.budget` stops it early.
-pub fn check(req: &CheckRequest, limits: &Limits) -> Result<Report> {
+pub fn check(req: &CheckRequest, limits: &CallContext) -> Result<Report> {
     Ok(check_with(req, limits, false)?.report)
 }
 
@@ -149,14 +149,14 @@ impl Checked {
 }
 
 /// The series stride that keeps every sample of `tr` the limit allows.
-fn chart_stride(req: &CheckRequest, tr: &Trajectory, limits: &Limits) -> usize {
+fn chart_stride(req: &CheckRequest, tr: &Trajectory, limits: &CallContext) -> usize {
     let least = tr.len().div_ceil(limits.max_series_rows.max(1)).max(1);
     req.options.series_every.unwrap_or(1).max(least)
 }
 
 /// Run a check and keep its machine and trajectory; with `charts` the series the charts
 /// need is kept too.
-pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<Checked> {
+pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Result<Checked> {
     let (machine, sources) = prepare(req, limits)?;
     let model = &machine.platform;
     // Refused now if the recent pace says it cannot finish in time (a busy service).
@@ -217,7 +217,7 @@ pub fn check_with(req: &CheckRequest, limits: &Limits, charts: bool) -> Result<C
 /// What can be known of a check without running it: its options, its machine (platform
 /// and payload resolved and validated) and its trajectory's form, sizes and rows. A job is
 /// refused on this before it is accepted, as a synchronous check would be.
-pub fn validate(req: &CheckRequest, limits: &Limits) -> Result<()> {
+pub fn validate(req: &CheckRequest, limits: &CallContext) -> Result<()> {
     prepare(req, limits)?;
     crate::trajectory::check_input(&req.trajectory, &limits.trajectory)
         .map_err(|e| e.within("trajectory"))
@@ -226,7 +226,7 @@ pub fn validate(req: &CheckRequest, limits: &Limits) -> Result<()> {
 /// The options checked and the machine resolved.
 fn prepare(
     req: &CheckRequest,
-    limits: &Limits,
+    limits: &CallContext,
 ) -> Result<(crate::physics::machine::Machine, Sources)> {
     let s = req.options.soft_start_s;
     if !(s.is_finite() && s >= 0.0) {
@@ -302,7 +302,11 @@ impl CheckRequest {
 }
 
 /// The check, and its record when the request or the server asks for one (`record_all`).
-pub fn check_and_record(req: &CheckRequest, limits: &Limits, record_all: bool) -> Result<Report> {
+pub fn check_and_record(
+    req: &CheckRequest,
+    limits: &CallContext,
+    record_all: bool,
+) -> Result<Report> {
     let mut report = check(req, limits)?;
     record(req, &mut report, limits, record_all)?;
     Ok(report)
@@ -312,7 +316,7 @@ pub fn check_and_record(req: &CheckRequest, limits: &Limits, record_all: bool) -
 pub fn record(
     req: &CheckRequest,
     report: &mut Report,
-    limits: &Limits,
+    limits: &CallContext,
     record_all: bool,
 ) -> Result<()> {
     if !(req.record || record_all) {
@@ -333,7 +337,7 @@ pub fn record(
 pub fn record_of(
     req: &CheckRequest,
     report: &Report,
-    limits: &Limits,
+    limits: &CallContext,
     job_id: Option<String>,
 ) -> crate::service::store::Record {
     let s = &report.sources;

@@ -4,8 +4,8 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::kinematics::{Frame, batch, item_field, motion_of};
-use super::{DynamicsInput, Forces, Limits, PlatformRef, machine};
+use super::kinematics::{Convention, batch, item_field, motion_of};
+use super::{CallContext, DynamicsInput, Forces, PlatformRef, machine};
 use crate::analysis::envelope::{self, EnvelopeOptions, EnvelopeReport};
 use crate::analysis::scan::{self, ScanOptions, ScanReport};
 use crate::description::{AngleUnit, Axes, PoseInput};
@@ -40,7 +40,7 @@ pub struct EnvelopeResponse {
 }
 
 /// Answer an envelope request.
-pub fn envelope(req: &EnvelopeRequest, limits: &Limits) -> Result<EnvelopeResponse> {
+pub fn envelope(req: &EnvelopeRequest, limits: &CallContext) -> Result<EnvelopeResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
     Ok(EnvelopeResponse {
         platform: machine.platform.name.clone(),
@@ -90,7 +90,7 @@ pub struct FrequenciesResponse {
 }
 
 /// Answer a frequencies request.
-pub fn frequencies(req: &FrequenciesRequest, limits: &Limits) -> Result<FrequenciesResponse> {
+pub fn frequencies(req: &FrequenciesRequest, limits: &CallContext) -> Result<FrequenciesResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::Always)?;
     let dm = machine.dynamics.as_ref().expect("forces asked for");
     let model = &machine.platform;
@@ -98,12 +98,12 @@ pub fn frequencies(req: &FrequenciesRequest, limits: &Limits) -> Result<Frequenc
     let neutral = (req.pose.is_none() && req.poses.is_none()).then(PoseInput::default);
     let one = req.pose.or(neutral);
     let items = batch(&one, &req.poses, ("pose", "poses"), limits.max_batch)?;
-    let frame = Frame::new(req.angle_unit, req.axes);
+    let convention = Convention::new(req.angle_unit, req.axes);
     let mut results = Vec::with_capacity(items.len());
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(one.is_some(), "pose", "poses", i);
-        let (q, _) = motion_of(model, p, req.absolute, frame, &field)?;
+        let (q, _) = motion_of(model, p, req.absolute, convention, &field)?;
         let modes = modal.modes(&q, &mut data).map_err(|e| e.within(&field))?;
         results.push(PoseModes {
             frequencies_hz: modes.map(|m| m.frequency_hz),
@@ -141,7 +141,7 @@ pub struct ScanResponse {
 }
 
 /// Answer a scan request.
-pub fn workspace_scan(req: &ScanRequest, limits: &Limits) -> Result<ScanResponse> {
+pub fn workspace_scan(req: &ScanRequest, limits: &CallContext) -> Result<ScanResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
     if machine.platform.free_count() == 0 {
         return Err(Error::invalid(

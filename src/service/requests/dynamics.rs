@@ -4,8 +4,8 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::kinematics::{Frame, batch, item_field, motion_of};
-use super::{DynamicsInput, Forces, Limits, PlatformRef, machine};
+use super::kinematics::{Convention, batch, item_field, motion_of};
+use super::{CallContext, DynamicsInput, Forces, PlatformRef, machine};
 use crate::description::{AngleUnit, Axes, PoseInput};
 use crate::ground::error::{Error, Result};
 use crate::model::{Body, Platform};
@@ -161,7 +161,7 @@ fn precharge_curve(
 }
 
 /// Answer an inverse-dynamics request.
-pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<DynamicsResponse> {
+pub fn inverse_dynamics(req: &DynamicsRequest, limits: &CallContext) -> Result<DynamicsResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::Always)?;
     let (model, dm) = forces_of(&machine);
     // A pre-charge curve alone needs no state.
@@ -182,8 +182,8 @@ pub fn inverse_dynamics(req: &DynamicsRequest, limits: &Limits) -> Result<Dynami
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let frame = Frame::new(req.angle_unit, req.axes);
-        let (_, m) = motion_of(model, p, req.absolute, frame, &field)?;
+        let convention = Convention::new(req.angle_unit, req.axes);
+        let (_, m) = motion_of(model, p, req.absolute, convention, &field)?;
         let ask = Ask {
             forces: Some(Distribution::LeastSquares),
             supports: false,
@@ -323,7 +323,7 @@ fn state_forces(model: &Platform, data: &StateData) -> StateForces {
 
 /// Answer a feasibility request: per state the force distribution within the capacities,
 /// its margins and, with hinges, the hinge balance.
-pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<FeasibilityResponse> {
+pub fn feasibility(req: &DynamicsRequest, limits: &CallContext) -> Result<FeasibilityResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::Always)?;
     let (model, dm) = forces_of(&machine);
     let items = batch(
@@ -338,8 +338,8 @@ pub fn feasibility(req: &DynamicsRequest, limits: &Limits) -> Result<Feasibility
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(req.state.is_some(), "state", "states", i);
-        let frame = Frame::new(req.angle_unit, req.axes);
-        let (_, m) = motion_of(model, p, req.absolute, frame, &field)?;
+        let convention = Convention::new(req.angle_unit, req.axes);
+        let (_, m) = motion_of(model, p, req.absolute, convention, &field)?;
         let ask = Ask::all(Distribution::Optimum);
         state::evaluate(&machine, &m, ask, &mut data).map_err(|e| e.within(&field))?;
         results.push(state_feasibility(&machine, &data, &mut resp));

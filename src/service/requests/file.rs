@@ -6,7 +6,7 @@
 use serde::Deserialize;
 use utoipa::{IntoParams, ToSchema};
 
-use super::{CheckRequest, Limits, PayloadRef, PlatformRef};
+use super::{CallContext, CheckRequest, PayloadRef, PlatformRef};
 use crate::description::{AngleUnit, Axes, DerivativeMethod, FlatRows, TrajectoryInput};
 use crate::ground::error::Result;
 use crate::trajectory::csv::{self, CsvOptions};
@@ -114,7 +114,7 @@ pub fn file_check(
     payload: Option<PayloadRef>,
     bytes: &[u8],
     options: &FileCheckOptions,
-    limits: &Limits,
+    limits: &CallContext,
 ) -> Result<CheckRequest> {
     let mut notes = Vec::new();
     let mut trajectory = match FileKind::sniff(bytes) {

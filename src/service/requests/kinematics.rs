@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{Limits, PlatformRef};
+use super::{CallContext, PlatformRef};
 use crate::description::{AngleUnit, Axes, Dof6, PoseInput};
 use crate::ground::error::{Error, Result};
 use crate::ground::pose::{Coords, DOF_NAMES, Motion};
@@ -16,12 +16,12 @@ use crate::trajectory::free_names;
 /// How a caller writes six values: the angle unit and the axes. Conversions happen here, at
 /// the edge; inside everything is SI in z-up axes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Frame {
+pub struct Convention {
     pub unit: AngleUnit,
     pub axes: Axes,
 }
 
-impl Frame {
+impl Convention {
     pub fn new(unit: AngleUnit, axes: Axes) -> Self {
         Self { unit, axes }
     }
@@ -48,18 +48,18 @@ impl Frame {
 
 /// Six values of a caller's in SI z-up, and back.
 pub(super) trait Si {
-    fn to_si(self, frame: Frame) -> Coords;
-    fn from_si(q: &Coords, frame: Frame) -> Self;
+    fn to_si(self, frame: Convention) -> Coords;
+    fn from_si(q: &Coords, frame: Convention) -> Self;
 }
 
 impl Si for Dof6 {
-    fn to_si(self, frame: Frame) -> Coords {
+    fn to_si(self, frame: Convention) -> Coords {
         frame.si(&[
             self.surge, self.sway, self.heave, self.roll, self.pitch, self.yaw,
         ])
     }
 
-    fn from_si(q: &Coords, frame: Frame) -> Self {
+    fn from_si(q: &Coords, frame: Convention) -> Self {
         let v = frame.written(q);
         Dof6 {
             surge: v[0],
@@ -200,7 +200,7 @@ fn rates(
     model: &Platform,
     v: &Option<Dof6>,
     order: Order,
-    frame: Frame,
+    frame: Convention,
     field: &str,
 ) -> Result<Coords> {
     let c = v.map_or([0.0; 6], |d| d.to_si(frame));
@@ -276,7 +276,7 @@ pub(super) fn motion_of(
     model: &Platform,
     p: &PoseInput,
     absolute: bool,
-    frame: Frame,
+    frame: Convention,
     field: &str,
 ) -> Result<(Coords, Motion)> {
     let q = absolute_coords(
@@ -303,11 +303,11 @@ pub(super) fn motion_of(
 }
 
 /// Answer an inverse-kinematics request.
-pub fn inverse(req: &InverseRequest, limits: &Limits) -> Result<InverseResponse> {
+pub fn inverse(req: &InverseRequest, limits: &CallContext) -> Result<InverseResponse> {
     let (model, _) = req.platform.resolve(&limits.catalog)?;
     let items = batch(&req.pose, &req.poses, ("pose", "poses"), limits.max_batch)?;
     let unit = req.angle_unit;
-    let frame = Frame::new(unit, req.axes);
+    let frame = Convention::new(unit, req.axes);
     let scale = 1.0 / unit.to_rad();
     let mut data = KinematicsData::new(&model);
     let mut results = Vec::with_capacity(items.len());
@@ -406,7 +406,7 @@ pub struct ForwardResponse {
 }
 
 /// Answer a forward-kinematics request.
-pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse> {
+pub fn forward(req: &ForwardRequest, limits: &CallContext) -> Result<ForwardResponse> {
     let (model, _) = req.platform.resolve(&limits.catalog)?;
     let sets = batch(
         &req.lengths_m,
@@ -415,7 +415,7 @@ pub fn forward(req: &ForwardRequest, limits: &Limits) -> Result<ForwardResponse>
         limits.max_batch,
     )?;
     let unit = req.angle_unit;
-    let frame = Frame::new(unit, req.axes);
+    let frame = Convention::new(unit, req.axes);
     let start = match &req.start {
         Some(s) => Some(absolute_coords(
             &model,

@@ -52,9 +52,10 @@ pub use kinematics::{
 pub use platforms::{PlatformDetail, PlatformSummary};
 pub use tipover::{TipoverRequest, TipoverResponse, tipover_limits};
 
-/// Every size limit of one call, and its time budget.
+/// What one call runs with: its size limits, its time budget, the CPU workers it may
+/// borrow, and the catalog its names resolve in (with who calls).
 #[derive(Debug, Clone)]
-pub struct Limits {
+pub struct CallContext {
     pub trajectory: TrajectoryLimits,
     pub max_series_rows: usize,
     /// Most poses (or length sets) in one kinematics batch.
@@ -67,7 +68,7 @@ pub struct Limits {
     pub catalog: Catalog,
 }
 
-impl Default for Limits {
+impl Default for CallContext {
     fn default() -> Self {
         Self {
             trajectory: TrajectoryLimits::default(),
@@ -363,7 +364,7 @@ enum Forces {
 fn machine(
     platform: &PlatformRef,
     dynamics: &DynamicsInput,
-    limits: &Limits,
+    limits: &CallContext,
     forces: Forces,
 ) -> Result<Machine> {
     Ok(machine_with_sources(platform, dynamics, limits, forces)?.0)
@@ -381,7 +382,7 @@ pub struct Sources {
 fn machine_with_sources(
     platform: &PlatformRef,
     dynamics: &DynamicsInput,
-    limits: &Limits,
+    limits: &CallContext,
     forces: Forces,
 ) -> Result<(Machine, Sources)> {
     let (platform, source) = platform.resolve(&limits.catalog)?;

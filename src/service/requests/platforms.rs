@@ -39,7 +39,7 @@ impl PlatformSummary {
                 .filter(|&k| free[k])
                 .map(|k| DOF_NAMES[k].to_string())
                 .collect(),
-            neutral: Dof6::from_si(&p.neutral, super::kinematics::Frame::default()),
+            neutral: Dof6::from_si(&p.neutral, super::kinematics::Convention::default()),
             condition_number_at_neutral: kinematics::condition_number_at(p, &p.neutral),
             singularity_limit: p.singularity_limit,
         }

@@ -152,12 +152,12 @@ fn check_of(platform: &PlatformRef, dynamics: &DynamicsInput, s: &State) -> Repo
     req.dynamics = dynamics.clone();
     req.options.advice = false;
     req.options.tipover = false;
-    check(&req, &Limits::default()).unwrap()
+    check(&req, &CallContext::default()).unwrap()
 }
 
 /// The feasibility call's verdict per leg agrees with the check's force monitors.
 fn endpoint_and_check_agree(p: &PlatformRef, d: &DynamicsInput, s: &State) {
-    let Ok(answer) = feasibility(&request(p, d, s), &Limits::default()) else {
+    let Ok(answer) = feasibility(&request(p, d, s), &CallContext::default()) else {
         return; // a singular force system: both refuse it (the check as non_finite)
     };
     let r = &answer.results[0];
@@ -197,7 +197,7 @@ fn statics_and_scan_agree(p: &PlatformRef, d: &DynamicsInput, s: &State) {
         qdd: [0.0; 6],
         ..s.clone()
     };
-    let limits = Limits::default();
+    let limits = CallContext::default();
     let Ok(answer) = feasibility(&request(p, d, &rest), &limits) else {
         return;
     };
@@ -254,7 +254,7 @@ fn statics_and_scan_agree(p: &PlatformRef, d: &DynamicsInput, s: &State) {
 /// The case's payload pressed down by `load` times the moving weight more (an external
 /// force on the payload), so that states at rest exceed the capacities too.
 fn loaded(p: &PlatformRef, d: &DynamicsInput, load: f64) -> DynamicsInput {
-    let m = machine(p, d, &Limits::default(), Forces::Always).unwrap();
+    let m = machine(p, d, &CallContext::default(), Forces::Always).unwrap();
     let weight =
         m.dynamics.as_ref().unwrap().body.mass_kg * crate::physics::dynamics::STANDARD_GRAVITY;
     DynamicsInput {
@@ -277,7 +277,7 @@ proptest! {
     ) {
         let (p, d) = &cases()[k];
         let d = &loaded(p, d, load);
-        let m = machine(p, d, &Limits::default(), Forces::Always).unwrap();
+        let m = machine(p, d, &CallContext::default(), Forces::Always).unwrap();
         let s = on_free(&m, &s);
         endpoint_and_check_agree(p, d, &s);
         statics_and_scan_agree(p, d, &s);
@@ -296,7 +296,7 @@ fn a_derated_electric_leg_is_not_within_its_nominal_capacity() {
         qd: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
         qdd: [0.0; 6],
     };
-    let answer = feasibility(&request(&p, &d, &s), &Limits::default()).unwrap();
+    let answer = feasibility(&request(&p, &d, &s), &CallContext::default()).unwrap();
     let r = &answer.results[0];
     assert!(!r.feasible);
     let mut over = 0;

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{DynamicsInput, Forces, Limits, PlatformRef, machine};
+use super::{CallContext, DynamicsInput, Forces, PlatformRef, machine};
 use crate::analysis::tipover::{self, TipoverOptions, TipoverReport};
 use crate::description::Axes;
 use crate::ground::error::{Error, Result};
@@ -39,7 +39,7 @@ pub struct TipoverResponse {
 }
 
 /// Answer a tip-over request.
-pub fn tipover_limits(req: &TipoverRequest, limits: &Limits) -> Result<TipoverResponse> {
+pub fn tipover_limits(req: &TipoverRequest, limits: &CallContext) -> Result<TipoverResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
     if machine.dynamics.is_none() {
         return Err(Error::invalid(
