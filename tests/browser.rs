@@ -150,12 +150,7 @@ async fn run_file(c: &Client, file: &Path, aerospace: bool) {
     axes.select_by_value(if aerospace { "aerospace" } else { "" })
         .await
         .unwrap();
-    c.find(Locator::Id("run"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    click(c, "run").await;
     wait_answer(c).await;
 }
 
@@ -200,27 +195,7 @@ async fn the_console_page_works_in_headless_chromium() {
     let server = Server::default().await;
     let driver = Driver::start();
     let c = browser(&driver).await;
-    c.goto(&server.url("/")).await.unwrap();
-    // The preset list arrives from /v1/platforms.
-    for _ in 0..100 {
-        if script(
-            &c,
-            "return document.querySelectorAll('#platform option').length",
-        )
-        .await
-        .as_u64()
-            > Some(1)
-        {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    c.find(Locator::Id("platform"))
-        .await
-        .unwrap()
-        .select_by_value("flight-simulator")
-        .await
-        .unwrap();
+    open_on_the_flight_simulator(&c, &server).await;
     shot(&c, "1-empty").await;
     let tabs = keyboard_reaches_run(&c).await;
     assert!(
@@ -337,7 +312,144 @@ async fn the_console_page_works_in_headless_chromium() {
     );
     shot(&c, "4-error").await;
     let _ = std::fs::remove_file(&bad);
+    let summary = sinusoids_with_a_record(&c, &server).await;
+    sinusoids_as_a_job(&c, &summary).await;
     c.close().await.unwrap();
+}
+
+/// The sinusoid form with a soft start, a phase and an offset, recorded: the page checks
+/// what the API checks for the same analytic trajectory (and not the one without the soft
+/// start, phase and offset), shows the advice above the violation table, and the record.
+/// Gives the summary shown.
+async fn sinusoids_with_a_record(c: &Client, server: &Server) -> String {
+    open_on_the_flight_simulator(c, server).await;
+    script(
+        c,
+        "document.getElementById('sinusoid-box').open = true; return true",
+    )
+    .await;
+    let fields = [
+        ("duration", "10"),
+        ("soft-start", "2"),
+        ("heave-amplitude", "0.6"),
+        ("heave-frequency", "0.4"),
+        ("heave-phase", "90"),
+        ("heave-offset", "0.05"),
+    ];
+    for (id, value) in fields {
+        let input = c.find(Locator::Id(id)).await.unwrap();
+        input.clear().await.unwrap();
+        input.send_keys(value).await.unwrap();
+    }
+    click(c, "record").await;
+    shot(c, "5-sinusoids").await;
+    click(c, "run").await;
+    wait_answer(c).await;
+    let summary = text_of(c, "summary").await;
+    let api = |heave: Value, soft: Option<f64>| {
+        let mut a = json!({"duration_s": 10, "sample_rate_hz": 100, "heave": heave});
+        if let Some(d) = soft {
+            a["soft_start"] = json!({"duration_s": d});
+        }
+        let body = json!({"platform": "flight-simulator", "trajectory": {"analytic": a}});
+        async move {
+            let res = common::client()
+                .post(server.url("/v1/check"))
+                .json(&body)
+                .send()
+                .await
+                .unwrap();
+            res.json::<Value>().await.unwrap()["summary"].clone()
+        }
+    };
+    let full = json!({"offset": 0.05, "sinusoids": [{"amplitude": 0.6, "frequency_hz": 0.4, "phase": 90}]});
+    let plain = json!({"sinusoids": [{"amplitude": 0.6, "frequency_hz": 0.4}]});
+    assert_eq!(json!(summary), api(full, Some(2.0)).await);
+    assert_ne!(json!(summary), api(plain, None).await);
+    assert!(summary.starts_with("FAIL"), "{summary}");
+    let above = script(
+        c,
+        "return !!(document.getElementById('advice').compareDocumentPosition(\
+         document.getElementById('violations')) & Node.DOCUMENT_POSITION_FOLLOWING)",
+    )
+    .await;
+    assert_eq!(
+        above,
+        json!(true),
+        "the advice comes before the violation table"
+    );
+    let advice = text_of(c, "advice").await;
+    assert!(advice.starts_with("Scale the motion"), "{advice}");
+    let recorded = text_of(c, "record-id").await;
+    let id = recorded
+        .strip_prefix("Recorded as ")
+        .expect("the record is shown");
+    let res = common::client()
+        .get(server.url(&format!("/v1/checks/{id}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200, "record {id}");
+    shot(c, "6-sinusoid-result").await;
+    summary
+}
+
+/// The same form run as a job: the progress bar only goes forward and ends full, and the
+/// job's report is the direct check's (`summary`), recorded.
+async fn sinusoids_as_a_job(c: &Client, summary: &str) {
+    click(c, "as-job").await;
+    click(c, "run").await;
+    wait_answer(c).await;
+    let shown = text_of(c, "summary").await;
+    assert_eq!(shown, summary);
+    let progress = script(c, "return state.progress").await;
+    let p: Vec<f64> = serde_json::from_value(progress).unwrap();
+    assert!(p.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
+    assert_eq!(p.last(), Some(&1.0), "{p:?}");
+    let job = text_of(c, "job-state").await;
+    assert!(job.contains(": done (100 %)"), "{job}");
+    let recorded = text_of(c, "record-id").await;
+    assert!(recorded.starts_with("Recorded as "), "{recorded}");
+    let charts = text_of(c, "charts").await;
+    assert!(charts.contains("?chart=KIND"), "{charts}");
+    shot(c, "7-job").await;
+}
+
+/// The page, once the preset list has arrived from /v1/platforms, on the flight simulator.
+async fn open_on_the_flight_simulator(c: &Client, server: &Server) {
+    c.goto(&server.url("/")).await.unwrap();
+    for _ in 0..100 {
+        let n = script(
+            c,
+            "return document.querySelectorAll('#platform option').length",
+        )
+        .await;
+        if n.as_u64() > Some(1) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    c.find(Locator::Id("platform"))
+        .await
+        .unwrap()
+        .select_by_value("flight-simulator")
+        .await
+        .unwrap();
+}
+
+/// Click the element with id `id`.
+async fn click(c: &Client, id: &str) {
+    c.find(Locator::Id(id))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+}
+
+/// The text of the element with id `id`.
+async fn text_of(c: &Client, id: &str) -> String {
+    c.find(Locator::Id(id)).await.unwrap().text().await.unwrap()
 }
 
 async fn rows(c: &Client) -> usize {
@@ -351,7 +463,7 @@ async fn rows(c: &Client) -> usize {
 async fn charts_with_limits(c: &Client, kinds: &[&str]) {
     let got = script(
         c,
-        "return state.charts.map(c => [c.kind, c.svg.includes('stroke=\"#C81E1E\"'), \
+        "return state.charts.map(c => [c.kind, c.svg.includes('stroke=\"#AA0011\"'), \
         document.querySelector('.chart[data-kind=' + c.kind + '] img').naturalWidth])",
     )
     .await;

@@ -173,3 +173,24 @@ fn the_cli_writes_every_chart_into_a_folder() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--charts"));
 }
+
+/// The tip-over chart of a check written in aerospace axes (y and z flipped) titles its yaw
+/// "0", not the "-0" a flipped zero prints as.
+#[tokio::test]
+async fn a_flipped_zero_yaw_is_titled_zero() {
+    let server = Server::default().await;
+    let mut body: serde_json::Value = serde_json::from_str(&failing()).unwrap();
+    body["trajectory"]["axes"] = json!("aerospace");
+    let res = common::client()
+        .post(server.url("/v1/check?chart=tipover"))
+        .header("content-type", "application/json")
+        .header("accept", "image/svg+xml")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    let svg = res.text().await.unwrap();
+    assert!(svg.contains("yaw 0 deg"), "{svg}");
+    assert!(!svg.contains("-0 deg"), "{svg}");
+}

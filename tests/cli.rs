@@ -89,7 +89,12 @@ fn bad_input_exits_2_with_the_field() {
         "examples/tc1.json",
     ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("no preset named 'nope'"));
+    assert!(
+        stderr(&o).contains("no built-in platform is named 'nope'")
+            && stderr(&o).contains("registered names need the database (`--database URL`"),
+        "{}",
+        stderr(&o)
+    );
 
     let json = dir.join("bad.json");
     std::fs::write(&json, r#"{"rows": [[0, 1, 2]]}"#).unwrap();
@@ -318,5 +323,42 @@ fn datasheet_commands_print_tables() {
             "{}",
             stderr(&o)
         );
+    }
+}
+
+/// Every text answer ends its lines at their last character: the tables' left-aligned last
+/// columns leave no padding for a diff or a copy-paste to trip over.
+#[test]
+fn text_answers_have_no_trailing_spaces() {
+    let runs: [&[&str]; 4] = [
+        &[
+            "check",
+            "--platform",
+            "hexapod-6x3",
+            "--payload",
+            "6x3-top-assembly",
+            "--trajectory",
+            "examples/tc2.json",
+        ],
+        &["envelope", "--platform", "hexapod-6x3", "--directions", "8"],
+        &["frequencies", "--platform", "hydraulic-natural-frequency"],
+        &["scan", "--platform", "hexapod-6x3", "--points-per-dof", "5"],
+    ];
+    for args in runs {
+        let o = hexguard(args);
+        assert!(
+            matches!(o.status.code(), Some(0 | 1)),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+        let out = stdout(&o);
+        assert!(out.lines().count() > 3, "{args:?}: {out}");
+        for line in out.lines() {
+            assert_eq!(
+                line,
+                line.trim_end(),
+                "{args:?}: trailing spaces in {line:?}"
+            );
+        }
     }
 }

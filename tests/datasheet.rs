@@ -164,7 +164,7 @@ async fn a_check_warns_near_the_natural_frequency() {
             (nf["lowest_hz"].as_f64().unwrap() - 19.85).abs() < 0.1,
             "{nf}"
         );
-        assert_eq!(nf["below_half"], !warned, "{nf}");
+        assert_eq!(nf["content_above_half_frequency"], warned, "{nf}");
         let kinds: Vec<&str> = r["warnings"]
             .as_array()
             .unwrap()

@@ -502,7 +502,7 @@ async fn size_limits_give_413() {
     assert_problem(
         &post(&s, "/v1/check", &big).await,
         413,
-        "more than the limit of 100 samples",
+        "200 samples is more than the limit of 100",
     );
     config.limits.max_batch = 1;
     let s = Server::start(config).await;

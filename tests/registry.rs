@@ -441,3 +441,56 @@ async fn a_job_and_its_record_draw_their_charts() {
     assert!(p.to_string().contains("jobs"), "{p}");
     assert_eq!(h.get("/v1/checks/nope?chart=strokes").await.0, 404);
 }
+
+/// What GET gives comes back through PUT: every preset's `description` (and every payload
+/// preset's `body`) registers under a new name as the same description; the whole GET
+/// answer is refused with the member to send.
+#[tokio::test]
+async fn get_then_put_round_trips_every_preset() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    for name in hexguard::model::presets::NAMES {
+        let (st, got) = h.get(&format!("/v1/platforms/{name}")).await;
+        assert_eq!(st, 200, "{got}");
+        let copy = format!("{name}-copy");
+        let (st, whole) = h.put(&format!("/v1/platforms/{copy}"), got.clone()).await;
+        assert_eq!(st, 400, "{whole}");
+        assert_eq!(whole["errors"][0]["field"], "description", "{whole}");
+        assert!(
+            whole["detail"]
+                .as_str()
+                .unwrap()
+                .contains("jq .description"),
+            "{whole}"
+        );
+        let (st, put) = h
+            .put(&format!("/v1/platforms/{copy}"), got["description"].clone())
+            .await;
+        assert_eq!(st, 201, "{name}: {put}");
+        let (_, back) = h.get(&format!("/v1/platforms/{copy}")).await;
+        let mut want = got["description"].clone();
+        want["name"] = json!(copy);
+        assert_eq!(back["description"], want, "{name}");
+    }
+    for name in hexguard::model::presets::payloads::NAMES {
+        let (st, got) = h.get(&format!("/v1/payloads/{name}")).await;
+        assert_eq!(st, 200, "{got}");
+        let copy = format!("{name}-copy");
+        let (st, whole) = h.put(&format!("/v1/payloads/{copy}"), got.clone()).await;
+        assert_eq!(
+            (st, whole["errors"][0]["field"].clone()),
+            (400, json!("body")),
+            "{whole}"
+        );
+        let (st, put) = h
+            .put(&format!("/v1/payloads/{copy}"), got["body"].clone())
+            .await;
+        assert_eq!(st, 201, "{name}: {put}");
+        let (_, back) = h.get(&format!("/v1/payloads/{copy}")).await;
+        assert_eq!(back["body"], got["body"], "{name}");
+        assert_eq!(back["sha256"], got["sha256"], "{name}");
+    }
+}

@@ -284,7 +284,7 @@ async fn a_job_is_refused_before_it_is_accepted() {
         p["detail"]
             .as_str()
             .unwrap()
-            .contains("limit of 100 samples"),
+            .contains("200 samples is more than the limit of 100"),
         "{p}"
     );
     let mut bad = tiny_check();

@@ -369,16 +369,16 @@ fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> Str
         )),
     }
     if s.startup_violations_before > 0 {
+        let n = s.startup_violations_before;
         parts.push(format!(
-            "a {:.1} s soft start {} the {} violation(s) of the first {:.1} s",
+            "easing the motion in over its first {:.1} s (a soft start) {} the {n} {} there",
             s.length_s,
             if s.removes_startup_violations {
                 "removes"
             } else {
                 "does not remove"
             },
-            s.startup_violations_before,
-            s.length_s
+            if n == 1 { "violation" } else { "violations" },
         ));
     }
     let mut out = parts.join("; ");

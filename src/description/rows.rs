@@ -98,7 +98,13 @@ impl<'de> Visitor<'de> for RowsVisitor {
         while let Some(width) = seq.next_element_seed(RowSeed(&mut rows.data))? {
             count += 1;
             if count > max_rows {
-                return Err(beyond(format!("more than the limit of {max_rows} samples")));
+                // The rest only skipped (nothing kept), so the answer names what was sent.
+                while seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    count += 1;
+                }
+                return Err(beyond(format!(
+                    "{count} samples is more than the limit of {max_rows}"
+                )));
             }
 
             if rows.width == 0 {
@@ -183,7 +189,13 @@ mod tests {
         };
         let three = "[[0,1,2,3,4,5,6],[1,1,2,3,4,5,6],[2,1,2,3,4,5,6]]";
         let (r3, beyond) = within_bounds(bounds, || serde_json::from_str::<FlatRows>(three));
-        assert!(beyond && r3.unwrap_err().to_string().contains("limit of 2 samples"));
+        assert!(
+            beyond
+                && r3
+                    .unwrap_err()
+                    .to_string()
+                    .contains("3 samples is more than the limit of 2")
+        );
         let long = "[[0,1,2,3,4,5,6],[11,1,2,3,4,5,6]]";
         let (r2, beyond) = within_bounds(bounds, || serde_json::from_str::<FlatRows>(long));
         assert!(beyond && r2.unwrap_err().to_string().contains("10 s"));

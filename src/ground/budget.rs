@@ -287,7 +287,9 @@ mod tests {
     #[test]
     fn a_giving_way_budget_yields_once_per_interval() {
         let b = Budget::from(Instant::now(), Duration::from_secs(60)).giving_way();
-        let (n, spent) = yields_while_polling(&b, 4 * GIVE_WAY_EVERY);
+        // 80 intervals (20 ms): a thread descheduled for some of them (a loaded machine)
+        // still sees two or more.
+        let (n, spent) = yields_while_polling(&b, 80 * GIVE_WAY_EVERY);
         let most = (spent.as_secs_f64() / GIVE_WAY_EVERY.as_secs_f64()).floor() as u64 + 1;
         assert!(n >= 2, "{n} yields in {spent:?}");
         assert!(n <= most, "{n} yields in {spent:?}, at most {most}");

@@ -242,7 +242,9 @@ mod tests {
                 let acc_fd = (dp.legs[i].length - 2.0 * d.legs[i].length + dm.legs[i].length) / (h * h);
                 let rate_fd2 = (dp.legs[i].rate - dm.legs[i].rate) / (2.0 * h);
                 let s = d.legs[i];
-                let rate_scale = 1e-3 + s.rate.abs();
+                // Floor 1e-2 m/s: the difference's own truncation error (h^2/6 times the
+                // third derivative) reaches a few 1e-9 m/s here, above 1e-6 of a slow rate.
+                let rate_scale = 1e-2 + s.rate.abs();
                 prop_assert!((s.rate - rate_fd).abs() <= 1e-6 * rate_scale, "leg {i} rate {} fd {}", s.rate, rate_fd);
                 // The second difference of lengths carries rounding of order eps*l/h^2 ~ 1e-8;
                 // the central difference of the analytic rate is the sharper check.

@@ -30,9 +30,10 @@ pub struct Mode {
     pub frequency_hz: f64,
     /// The DOF with the largest share of the mode's kinetic energy.
     pub dominant: Dof,
-    /// Each DOF's share of the kinetic energy, phi_k (M_q phi)_k / phi^T M_q phi (surge ...
-    /// yaw; they sum to 1; where DOF couple through M_q the cross terms split evenly, so a
-    /// share may dip slightly below 0 or above 1).
+    /// Each DOF's share of the kinetic energy (surge ... yaw), in [0, 1] and summing to 1:
+    /// phi_k (M_q phi)_k / phi^T M_q phi, the cross terms of coupled DOF split evenly
+    /// between them, which can leave a share a hair below 0; those are set to 0 and the
+    /// rest scaled back to a sum of 1 (`energy_shares`).
     pub energy_share: [f64; 6],
     /// The mode shape as a twist [v (m/s); omega (rad/s)], scaled to unit kinetic energy
     /// (1/2 phi^T M_q phi = 1 J).
@@ -132,6 +133,15 @@ impl<'a> Modal<'a> {
     }
 }
 
+/// Each DOF's share of a mode's kinetic energy from its terms phi_k (M phi)_k, whose sum is
+/// phi^T M phi: negative terms (cross-coupling, a few parts in 1e3 at most) count as 0, so
+/// the shares read as proportions, each in [0, 1], summing to 1.
+pub(crate) fn energy_shares(terms: &[f64; 6]) -> [f64; 6] {
+    let positive = terms.map(|t| t.max(0.0));
+    let total: f64 = positive.iter().sum();
+    positive.map(|t| t / total)
+}
+
 /// The generalised eigenproblem K phi = w^2 M phi, through M's Cholesky factor.
 pub(crate) fn solve(k: &Matrix6<f64>, m: &Matrix6<f64>) -> Result<[Mode; 6]> {
     let not_finite = || {
@@ -150,7 +160,7 @@ pub(crate) fn solve(k: &Matrix6<f64>, m: &Matrix6<f64>) -> Result<[Mode; 6]> {
         let phi = l_inv.transpose() * eig.eigenvectors.column(j);
         let mphi = m * phi;
         let energy = phi.dot(&mphi);
-        let share: [f64; 6] = std::array::from_fn(|d| phi[d] * mphi[d] / energy);
+        let share = energy_shares(&std::array::from_fn(|d| phi[d] * mphi[d]));
         let dominant = (0..6)
             .max_by(|&a, &b| share[a].total_cmp(&share[b]))
             .unwrap_or(0);

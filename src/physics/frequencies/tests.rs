@@ -230,3 +230,51 @@ fn the_large_hexapod_follows_the_paper() {
         );
     }
 }
+
+/// Energy shares read as proportions on every preset, at neutral and tilted off it with an
+/// off-axis payload (where DOF couple): each in [0, 1], summing to 1; and where no term
+/// is negative they are the plain ratios phi_k (M phi)_k / phi^T M phi.
+#[test]
+fn energy_shares_are_proportions() {
+    let heavy = Body {
+        mass_kg: 2000.0,
+        com: Vector3::new(0.3, -0.2, 0.8),
+        inertia: Matrix3::from_diagonal(&Vector3::new(900.0, 1200.0, 700.0)),
+    };
+    let mut checked = 0;
+    for name in presets::NAMES {
+        let model = presets::get(name).unwrap();
+        let Ok(dm) = DynamicsModel::new(model, Some(&heavy), 9.81, Default::default()) else {
+            continue;
+        };
+        let Ok((modal, mut data)) = Modal::new(model, &dm) else {
+            continue;
+        };
+        let mut q = model.neutral;
+        q[3] += 0.05;
+        q[4] -= 0.04;
+        for q in [model.neutral, q] {
+            let Ok(modes) = modal.modes(&q, &mut data) else {
+                continue;
+            };
+            for m in modes {
+                let sum: f64 = m.energy_share.iter().sum();
+                assert!((sum - 1.0).abs() < 1e-12, "{name}: {:?}", m.energy_share);
+                assert!(
+                    m.energy_share.iter().all(|s| (0.0..=1.0).contains(s)),
+                    "{name}: {:?}",
+                    m.energy_share
+                );
+                checked += 1;
+            }
+        }
+    }
+    // Two poses of each preset with legs stiff enough for modes (two of them today).
+    assert!(checked >= 24, "only {checked} modes were computed");
+    let terms = [0.5, 0.3, -0.01, 0.21, 0.0, 0.0];
+    let s = energy_shares(&terms);
+    assert_eq!(s[2], 0.0);
+    assert!((s[0] - 0.5 / 1.01).abs() < 1e-15 && (s.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    let plain = energy_shares(&[0.25, 0.25, 0.5, 0.0, 0.0, 0.0]);
+    assert_eq!(plain, [0.25, 0.25, 0.5, 0.0, 0.0, 0.0]);
+}

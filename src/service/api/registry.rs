@@ -70,8 +70,8 @@ fn services(
 async fn register<T, F>(
     state: &AppState,
     arrival: Arrival,
-    headers: HeaderMap,
-    body: Body,
+    (headers, body): (HeaderMap, Body),
+    member: &'static str,
     make: F,
 ) -> Response
 where
@@ -87,7 +87,8 @@ where
         let r = state
             .compute(arrival.0, move |limits| {
                 let _room = room;
-                let d = super::body::json::<T>(&headers, &bytes, &limits.trajectory)?;
+                let d = super::body::json::<T>(&headers, &bytes, &limits.trajectory)
+                    .map_err(|e| what_get_gave(e, &bytes, member))?;
                 Ok(make(d)?)
             })
             .await?;
@@ -96,6 +97,24 @@ where
         Ok::<_, Problem>(created(r.kind, &r.name, stored))
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// A body that is what `GET` gives (the description wrapped with its revision and hash) is
+/// refused with the member to send (`member`: `description` of a platform, `body` of a
+/// payload), not with "unknown field `summary`".
+fn what_get_gave(e: Problem, bytes: &[u8], member: &str) -> Problem {
+    let wrapped = serde_json::from_slice::<serde_json::Map<String, serde_json::Value>>(bytes)
+        .is_ok_and(|m| m.contains_key(member) && m.contains_key("sha256"));
+    if !wrapped {
+        return e;
+    }
+    Problem::bad_request(
+        member,
+        format!(
+            "this is what GET answers ({member} with its revision and sha256): send its \
+             `{member}` member alone (`jq .{member}`)"
+        ),
+    )
 }
 
 fn created(kind: Kind, name: &str, r: (Revision, bool)) -> Response {
@@ -146,7 +165,7 @@ pub async fn put_platform(
     body: Body,
 ) -> Response {
     let make = move |d: PlatformDescription| register::platform(&name, d);
-    register(&state, arrival, headers, body, make).await
+    register(&state, arrival, (headers, body), "description", make).await
 }
 
 /// Register a payload (its mass properties in P) the same way.
@@ -173,7 +192,7 @@ pub async fn put_payload(
     body: Body,
 ) -> Response {
     let make = move |d: BodyDescription| register::payload(&name, d);
-    register(&state, arrival, headers, body, make).await
+    register(&state, arrival, (headers, body), "body", make).await
 }
 
 /// One platform: a built-in preset (revision 0), or a registered one's latest revision (or

@@ -1,6 +1,6 @@
 //! The charts of a check, from its report and series and the platform's limits.
 
-use super::panel::{self, Level, Mark, Panel, Trace};
+use super::panel::{self, Level, Mark, Panel, Trace, YUnit};
 use super::{Chart, ChartKind, polar, style};
 use crate::analysis::check::{Series, Verdict, Violation, ViolationKind};
 use crate::ground::error::{Error, Result};
@@ -203,7 +203,8 @@ fn strokes(p: &Platform, r: &Report, s: &Series) -> Vec<Panel> {
                 title: format!("leg {} ({})", i + 1, leg.name),
                 x_label: "time (s)".into(),
                 x_time: true,
-                y_label: "stroke (m)".into(),
+                y_label: "stroke".into(),
+                y_unit: YUnit::Metre,
                 x_range: time_range(r),
                 traces: vec![Trace::line(
                     "stroke",
@@ -335,7 +336,8 @@ fn forces(p: &Platform, r: &Report, s: &Series) -> Vec<Panel> {
         title: "actuator force (push > 0)".into(),
         x_label: "time (s)".into(),
         x_time: true,
-        y_label: "force (N)".into(),
+        y_label: "force".into(),
+        y_unit: YUnit::Newton,
         x_range: time_range(r),
         traces,
         levels,
@@ -415,19 +417,26 @@ fn supports(r: &Report, s: &Series) -> Vec<Panel> {
                 .map(|(&t, x)| (t, x.unwrap_or(f64::NAN)))
                 .collect()
         };
-        for (what, unit, values) in [
+        for (what, label, y_unit, values) in [
             (
                 "lift-off margin (least normal reaction)",
-                "N",
+                "lift-off margin".to_string(),
+                YUnit::Newton,
                 &ss.lift_off_margin_n,
             ),
-            ("force-angle stability", "deg", &ss.force_angle_deg),
+            (
+                "force-angle stability",
+                "force-angle stability (deg)".to_string(),
+                YUnit::AsLabelled,
+                &ss.force_angle_deg,
+            ),
         ] {
             panels.push(Panel {
                 title: format!("{name}: {what}"),
                 x_label: "time (s)".into(),
                 x_time: true,
-                y_label: format!("{what} ({unit})"),
+                y_label: label,
+                y_unit,
                 x_range: time_range(r),
                 traces: vec![Trace::line(what, pts(values))],
                 levels: vec![Level::limit(0.0, "zero: lifts off or tips")],

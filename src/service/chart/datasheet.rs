@@ -71,6 +71,7 @@ fn amplitudes(e: &EnvelopeReport) -> Vec<Panel> {
                 y_label: format!("amplitude ({})", unit(c.dof)),
                 x_range: (lo.log10() - 0.05, hi.log10() + 0.05),
                 x_log: true,
+                y_log_when_wide: true,
                 traces: vec![
                     Trace {
                         name: "largest passing amplitude".into(),

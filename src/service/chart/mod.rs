@@ -19,8 +19,9 @@ pub use crate::description::ChartKind;
 pub use check::{CheckInput, Wanted, for_check};
 pub use datasheet::for_envelope;
 
-/// Where a panel's data lie in the picture: data (x, y) maps linearly to pixels, so a
+/// Where a panel's data lie in the picture: drawn (x, y) maps linearly to pixels, so a
 /// reader can mark a time (the console page does) or check a line's value (the tests do).
+/// y is drawn in units of `y_scale` SI units (kN: 1000), as log10 of them when `y_log`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
 pub struct Frame {
     /// Pixel x of `x.0` and of `x.1`.
@@ -33,13 +34,19 @@ pub struct Frame {
     pub x_log: bool,
     /// x is time (s): a marked time can be drawn on it.
     pub x_time: bool,
+    /// The range along y is log10 of the drawn values.
+    pub y_log: bool,
+    /// SI value of one drawn unit along y (1000 where forces are drawn in kN, 0.001 for
+    /// mm; 1 where the label gives the unit).
+    pub y_scale: f64,
 }
 
 impl Frame {
-    /// The data y of pixel row `py`.
+    /// The value (SI, or the label's unit) at pixel row `py`.
     pub fn y_at(&self, py: f64) -> f64 {
         let (a, b) = (self.y_px.0 as f64, self.y_px.1 as f64);
-        self.y.0 + (py - a) / (b - a) * (self.y.1 - self.y.0)
+        let drawn = self.y.0 + (py - a) / (b - a) * (self.y.1 - self.y.0);
+        self.y_scale * if self.y_log { 10f64.powf(drawn) } else { drawn }
     }
 
     /// The data x of pixel column `px` (log10 of it when `x_log`).
@@ -54,9 +61,9 @@ impl Frame {
         a + (x - self.x.0) / (self.x.1 - self.x.0) * (b - a)
     }
 
-    /// Data units per pixel along y.
+    /// Value units (as `y_at`) per pixel along a linear y axis.
     pub fn y_per_px(&self) -> f64 {
-        ((self.y.1 - self.y.0) / (self.y_px.1 - self.y_px.0) as f64).abs()
+        self.y_scale * ((self.y.1 - self.y.0) / (self.y_px.1 - self.y_px.0) as f64).abs()
     }
 }
 

@@ -58,12 +58,95 @@ impl Level {
     }
 }
 
+/// The SI unit of a panel's y values, when the drawing chooses the prefix that reads best.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum YUnit {
+    /// `y_label` carries its own unit.
+    #[default]
+    AsLabelled,
+    /// Newtons: drawn in N, kN or MN.
+    Newton,
+    /// Metres: drawn in mm when every value is under 0.1 m, else in m.
+    Metre,
+}
+
+/// The drawing's unit for values of `unit` whose largest magnitude is `peak`: (SI value of
+/// one drawn unit, its symbol). Forces of tens of kilonewtons read as "53.9 kN", not
+/// "53900"; a 50 mm stroke as "50", not "0.05".
+pub fn engineering(unit: YUnit, peak: f64) -> (f64, &'static str) {
+    match unit {
+        YUnit::AsLabelled => (1.0, ""),
+        YUnit::Newton if peak >= 1e6 => (1e6, "MN"),
+        YUnit::Newton if peak >= 1e3 => (1e3, "kN"),
+        YUnit::Newton => (1.0, "N"),
+        YUnit::Metre if peak < 0.1 => (1e-3, "mm"),
+        YUnit::Metre => (1.0, "m"),
+    }
+}
+
+/// How a panel's y values are drawn: divided by `scale` (SI per drawn unit), on a log10
+/// axis when `log`.
+#[derive(Debug, Clone, Copy)]
+struct YAxis {
+    scale: f64,
+    log: bool,
+    unit: &'static str,
+}
+
+impl YAxis {
+    /// The unit by the panel's largest value; a log axis when asked for and the positive
+    /// trace values span more than a decade.
+    fn of(p: &Panel) -> Self {
+        let values = || {
+            p.traces
+                .iter()
+                .flat_map(|t| t.points.iter().map(|q| q.1))
+                .filter(|v| v.is_finite())
+        };
+        let peak = values()
+            .chain(p.levels.iter().map(|l| l.value))
+            .chain(p.margins.iter().flat_map(|m| [m.0, m.1]))
+            .filter(|v| v.is_finite())
+            .fold(0.0, |a: f64, v| a.max(v.abs()));
+        let (scale, unit) = engineering(p.y_unit, peak);
+        let (lo, hi) = values()
+            .filter(|&v| v > 0.0)
+            .fold((f64::INFINITY, 0.0), |(a, b): (f64, f64), v| {
+                (a.min(v), b.max(v))
+            });
+        let log = p.y_log_when_wide && lo.is_finite() && hi > 10.0 * lo;
+        Self { scale, log, unit }
+    }
+
+    /// A value as drawn (NaN where a log axis has none).
+    fn map(&self, v: f64) -> f64 {
+        let v = v / self.scale;
+        match self.log {
+            true if v > 0.0 => v.log10(),
+            true => f64::NAN,
+            false => v,
+        }
+    }
+
+    fn label(&self, p: &Panel) -> String {
+        match p.y_unit {
+            YUnit::AsLabelled => p.y_label.clone(),
+            _ => format!("{} ({})", p.y_label, self.unit),
+        }
+    }
+}
+
 /// One panel of a chart.
 #[derive(Debug, Clone, Default)]
 pub struct Panel {
     pub title: String,
     pub x_label: String,
+    /// The quantity along y, with its unit unless `y_unit` lets the drawing choose it.
     pub y_label: String,
+    pub y_unit: YUnit,
+    /// Draw y on a log10 axis when the positive values span more than a decade
+    /// (amplitudes over frequency); values <= 0 are then not drawn.
+    pub y_log_when_wide: bool,
     /// The x range (data units; log10 of them when `x_log`).
     pub x_range: (f64, f64),
     /// Draw x on a log10 axis (frequencies).
@@ -140,15 +223,16 @@ pub fn drawing<E: std::fmt::Debug>(e: E) -> Error {
     Error::Drawing(format!("{e:?}"))
 }
 
-/// The y range that shows every trace, level and margin, padded by 6 %.
-fn y_range(p: &Panel) -> (f64, f64) {
+/// The y range (as drawn) that shows every trace, level and margin, padded by 6 %.
+fn y_range(p: &Panel, axis: &YAxis) -> (f64, f64) {
     let values = p
         .traces
         .iter()
         .flat_map(|t| t.points.iter().map(|q| q.1))
         .chain(p.levels.iter().map(|l| l.value))
         .chain(p.margins.iter().flat_map(|m| [m.0, m.1]))
-        .chain(p.include_zero.then_some(0.0))
+        .map(|v| axis.map(v))
+        .chain((p.include_zero && !axis.log).then_some(0.0))
         .filter(|v| v.is_finite());
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
@@ -163,43 +247,33 @@ fn y_range(p: &Panel) -> (f64, f64) {
 }
 
 fn draw_panel(area: &Area, p: &Panel, columns: usize) -> Result<Frame> {
+    let entries = legend_entries(p);
+    let (w, h) = area.dim_in_pixel();
+    let (spots, strip_px) = legend_layout(&entries, w);
+    let (plot, strip) = area.split_vertically(h.saturating_sub(strip_px));
+    let axis = YAxis::of(p);
     let (x0, x1) = p.x_range;
-    let (y0, y1) = y_range(p);
-    let mut chart = ChartBuilder::on(area)
+    let (y0, y1) = y_range(p, &axis);
+    let mut chart = ChartBuilder::on(&plot)
         .caption(&p.title, ("sans-serif", 16))
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(72)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(drawing)?;
-    let log = p.x_log;
-    // On a log axis the ticks fall between decades: two significant digits read best.
-    let x_fmt = move |v: &f64| {
-        if log {
-            format!("{}", round_to(10f64.powf(*v), 2))
-        } else {
-            format!("{}", round_sig(*v))
-        }
-    };
+    let y_desc = axis.label(p);
     chart
         .configure_mesh()
-        .x_labels(if log { 8 } else { 10 })
+        .x_labels(if p.x_log { 8 } else { 10 })
         .x_desc(p.x_label.as_str())
-        .y_desc(p.y_label.as_str())
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&|v| format!("{}", round_sig(*v)))
+        .y_desc(y_desc.as_str())
+        .x_label_formatter(&|v| tick(*v, p.x_log))
+        .y_label_formatter(&|v| tick(*v, axis.log))
         .light_line_style(RGBColor(240, 240, 240))
         .draw()
         .map_err(drawing)?;
-    draw_content(&mut chart, p, (x0, x1), (y0, y1), columns)?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(drawing)?;
+    draw_content(&mut chart, p, &axis, ((x0, x1), (y0, y1)), columns)?;
+    draw_legend(&strip, &entries, &spots)?;
     let (a, b) = (
         chart.backend_coord(&(x0, y0)),
         chart.backend_coord(&(x1, y1)),
@@ -211,15 +285,109 @@ fn draw_panel(area: &Area, p: &Panel, columns: usize) -> Result<Frame> {
         y: (y0, y1),
         x_log: p.x_log,
         x_time: p.x_time,
+        y_log: axis.log,
+        y_scale: axis.scale,
     })
 }
 
-/// A panel's violation intervals, margins, traces, levels and verticals.
+/// A tick label; on a log axis (ticks between decades) two significant digits read best.
+fn tick(v: f64, log: bool) -> String {
+    if log {
+        format!("{}", round_to(10f64.powf(v), 2))
+    } else {
+        format!("{}", round_sig(v))
+    }
+}
+
+/// One line of a legend: a trace, a level or a vertical with a name.
+pub struct Entry<'a> {
+    pub label: &'a str,
+    pub colour: RGBColor,
+    /// Drawn as a dot (a locus, a class of points), else as a line.
+    pub dot: bool,
+}
+
+/// The named traces, levels and verticals of `p`, each (label, colour) once.
+fn legend_entries(p: &Panel) -> Vec<Entry<'_>> {
+    let traces = p.traces.iter().enumerate().map(|(i, t)| Entry {
+        label: &t.name,
+        colour: t.colour.unwrap_or(style::series(i)),
+        dot: t.mark == Mark::Dots,
+    });
+    let lines = p.levels.iter().chain(&p.verticals).map(|l| Entry {
+        label: &l.label,
+        colour: l.colour,
+        dot: false,
+    });
+    let mut out: Vec<Entry> = Vec::new();
+    for e in traces.chain(lines).filter(|e| !e.label.is_empty()) {
+        if !out
+            .iter()
+            .any(|o| o.label == e.label && o.colour == e.colour)
+        {
+            out.push(e);
+        }
+    }
+    out
+}
+
+const LEGEND_FONT_PX: u32 = 12;
+const LEGEND_ROW_PX: i32 = 18;
+
+/// Where each entry goes in a strip `width` px wide (rows of entries, wrapped), and the
+/// strip's height (0 without entries). Text width is estimated at 0.6 em per character,
+/// on the generous side, since an SVG has no font metrics.
+pub fn legend_layout(entries: &[Entry], width: u32) -> (Vec<(i32, i32)>, u32) {
+    if entries.is_empty() {
+        return (Vec::new(), 0);
+    }
+    let (mut x, mut row) = (12, 0);
+    let mut spots = Vec::with_capacity(entries.len());
+    for e in entries {
+        let text = (0.6 * LEGEND_FONT_PX as f64 * e.label.chars().count() as f64) as i32;
+        let w = 26 + text + 18;
+        if x > 12 && x + w > width as i32 - 12 {
+            (x, row) = (12, row + 1);
+        }
+        spots.push((x, 6 + row * LEGEND_ROW_PX));
+        x += w;
+    }
+    (spots, ((row + 1) * LEGEND_ROW_PX + 12) as u32)
+}
+
+/// The legend in its strip (below a panel's plot, beside the polar): a framed box, a line (or dot) and a label per
+/// entry.
+pub fn draw_legend(strip: &Area, entries: &[Entry], spots: &[(i32, i32)]) -> Result<()> {
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let (w, h) = strip.dim_in_pixel();
+    let frame = [(6, 2), (w as i32 - 6, h as i32 - 4)];
+    strip
+        .draw(&Rectangle::new(frame, style::LEGEND_BORDER.stroke_width(1)))
+        .map_err(drawing)?;
+    let font = ("sans-serif", LEGEND_FONT_PX).into_font();
+    for (e, &(x, y)) in entries.iter().zip(spots) {
+        let mid = y + LEGEND_ROW_PX / 2;
+        if e.dot {
+            let dot = Circle::new((x + 9, mid), 3, e.colour.filled());
+            strip.draw(&dot).map_err(drawing)?;
+        } else {
+            let line = PathElement::new(vec![(x, mid), (x + 18, mid)], e.colour.stroke_width(2));
+            strip.draw(&line).map_err(drawing)?;
+        }
+        let text = Text::new(e.label, (x + 24, mid - 7), font.clone());
+        strip.draw(&text).map_err(drawing)?;
+    }
+    Ok(())
+}
+
+/// A panel's violation intervals, margins, traces, levels and verticals, y drawn by `axis`.
 fn draw_content(
     chart: &mut Cart,
     p: &Panel,
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
+    axis: &YAxis,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
     columns: usize,
 ) -> Result<()> {
     let fill = |c: RGBColor| c.filled();
@@ -230,31 +398,33 @@ fn draw_content(
                 .map(|&(a, b)| Rectangle::new([(a, y0), (b.max(a), y1)], fill(style::VIOLATION))),
         )
         .map_err(drawing)?;
+    let margins = p.margins.iter().map(|&(a, b)| (axis.map(a), axis.map(b)));
     chart
         .draw_series(
-            p.margins
-                .iter()
-                .map(|&(a, b)| Rectangle::new([(x0, a), (x1, b)], fill(style::MARGIN))),
+            margins
+                .filter(|m| m.0.is_finite() && m.1.is_finite())
+                .map(|(a, b)| Rectangle::new([(x0, a), (x1, b)], fill(style::MARGIN))),
         )
         .map_err(drawing)?;
     for (i, t) in p.traces.iter().enumerate() {
         let colour = t.colour.unwrap_or(style::series(i));
-        draw_trace(chart, t, colour, (x0, x1), columns)?;
+        draw_trace(chart, t, axis, colour, (x0, x1), columns)?;
     }
     let lines = p
         .levels
         .iter()
-        .map(|l| (l, [(x0, l.value), (x1, l.value)]))
+        .map(|l| (l, axis.map(l.value)))
+        .filter(|(_, y)| y.is_finite())
+        .map(|(l, y)| (l, [(x0, y), (x1, y)]))
         .chain(
             p.verticals
                 .iter()
                 .map(|l| (l, [(l.value, y0), (l.value, y1)])),
         );
     for (l, ends) in lines {
-        let s = chart
+        chart
             .draw_series(LineSeries::new(ends, l.colour.stroke_width(2)))
             .map_err(drawing)?;
-        legend(s, &l.label, l.colour);
     }
     Ok(())
 }
@@ -268,32 +438,29 @@ type Cart<'a, 'b> = ChartContext<
 fn draw_trace(
     chart: &mut Cart,
     t: &Trace,
+    axis: &YAxis,
     c: RGBColor,
     x: (f64, f64),
     columns: usize,
 ) -> Result<()> {
-    let mut labelled = false;
+    let drawn = t.points.iter().map(|&(px, py)| (px, axis.map(py)));
     match t.mark {
         Mark::Line => {
-            for run in columns::min_max(t.points.iter().copied(), x, columns) {
-                let s = chart
+            for run in columns::min_max(drawn, x, columns) {
+                chart
                     .draw_series(LineSeries::new(run, c.stroke_width(1)))
                     .map_err(drawing)?;
-                if !labelled {
-                    legend(s, &t.name, c);
-                    labelled = true;
-                }
             }
         }
         Mark::Dots => {
-            let s = chart
+            let points: Vec<(f64, f64)> = drawn.collect();
+            chart
                 .draw_series(
-                    cells(chart, &t.points)
+                    cells(chart, &points)
                         .into_iter()
                         .map(|p| Circle::new(p, 2, c.filled())),
                 )
                 .map_err(drawing)?;
-            legend(s, &t.name, c);
         }
     }
     Ok(())
@@ -312,17 +479,6 @@ fn cells(chart: &Cart, points: &[(f64, f64)]) -> Vec<(f64, f64)> {
         })
         .copied()
         .collect()
-}
-
-fn legend<DB: DrawingBackend>(
-    s: &mut plotters::chart::SeriesAnno<'_, DB>,
-    label: &str,
-    c: RGBColor,
-) {
-    if !label.is_empty() {
-        s.label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-    }
 }
 
 /// A tick label of at most 4 significant digits, without float noise.

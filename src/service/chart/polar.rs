@@ -47,7 +47,7 @@ pub fn tipover(title: &str, pass: Option<bool>, t: &TipoverReport) -> Result<Cha
     {
         let (root, body) = panel::canvas(&mut svg, HEIGHT_PX, title, pass)?;
         let side = HEIGHT_PX - TITLE_PX;
-        let (plot, _) = body.split_horizontally(side + 80);
+        let (plot, beside) = body.split_horizontally(side + 80);
         let mut chart = ChartBuilder::on(&plot)
             .caption(
                 format!(
@@ -70,14 +70,7 @@ pub fn tipover(title: &str, pass: Option<bool>, t: &TipoverReport) -> Result<Cha
             .map_err(drawing)?;
         rings(&mut chart, t.max_tilt_deg)?;
         directions(&mut chart, &points, &classes)?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::Coordinate(side as i32 + 60, 40))
-            .background_style(WHITE)
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(drawing)?;
+        legend(&beside, &classes)?;
         let (a, b) = (
             chart.backend_coord(&(-r_max, -r_max)),
             chart.backend_coord(&(r_max, r_max)),
@@ -89,6 +82,8 @@ pub fn tipover(title: &str, pass: Option<bool>, t: &TipoverReport) -> Result<Cha
             y: (-r_max, r_max),
             x_log: false,
             x_time: false,
+            y_log: false,
+            y_scale: 1.0,
         };
         root.present().map_err(drawing)?;
     }
@@ -105,6 +100,28 @@ type Cart<'a, 'b> = ChartContext<
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
+/// The legend beside the plot, 40 px down: a dot per binding class, the limit outline.
+fn legend(beside: &panel::Area, classes: &[&str]) -> Result<()> {
+    let entries: Vec<panel::Entry> = classes
+        .iter()
+        .enumerate()
+        .map(|(k, class)| panel::Entry {
+            label: class,
+            colour: style::series(k),
+            dot: true,
+        })
+        .chain(std::iter::once(panel::Entry {
+            label: "tip-over limit",
+            colour: style::LIMIT,
+            dot: false,
+        }))
+        .collect();
+    let column = beside.margin(40, 0, 0, 12);
+    let (spots, height) = panel::legend_layout(&entries, column.dim_in_pixel().0);
+    let (strip, _) = column.split_vertically(height);
+    panel::draw_legend(&strip, &entries, &spots)
+}
+
 /// A dot per direction, coloured by its binding's class, and the outline of the limits.
 fn directions(chart: &mut Cart, points: &[(f64, f64, String)], classes: &[&str]) -> Result<()> {
     for (k, class) in classes.iter().enumerate() {
@@ -116,17 +133,13 @@ fn directions(chart: &mut Cart, points: &[(f64, f64, String)], classes: &[&str])
                     .filter(|p| p.2 == *class)
                     .map(|p| Circle::new((p.0, p.1), 4, c.filled())),
             )
-            .map_err(drawing)?
-            .label(*class)
-            .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+            .map_err(drawing)?;
     }
     let mut outline: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1)).collect();
     outline.extend(outline.first().copied());
     chart
         .draw_series(LineSeries::new(outline, style::LIMIT.stroke_width(2)))
-        .map_err(drawing)?
-        .label("tip-over limit")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style::LIMIT.stroke_width(2)));
+        .map_err(drawing)?;
     Ok(())
 }
 

@@ -292,13 +292,7 @@ fn the_valve_chart_point_gives_the_monitored_flow_ratio() {
 
 #[test]
 fn datasheet_charts_have_a_panel_per_dof_and_per_pair() {
-    let req: crate::service::requests::EnvelopeRequest =
-        serde_json::from_value(serde_json::json!({
-            "platform": "hexapod-6x3",
-            "envelope": {"frequencies_hz": [0.2, 1.0, 4.0], "directions": 12}
-        }))
-        .unwrap();
-    let e = crate::service::requests::envelope(&req, &CallContext::default()).unwrap();
+    let e = datasheet();
     let c = super::for_envelope(&e.platform, &e.envelope, ChartKind::Envelope, "c").unwrap();
     assert_eq!(c.frames.len(), 6);
     let p = super::for_envelope(&e.platform, &e.envelope, ChartKind::Polygons, "c").unwrap();
@@ -396,4 +390,278 @@ fn a_charted_check_reports_what_the_plain_check_reports() {
     assert_eq!(plain, charted);
     let (drawn, _) = run_check(&req, &l, false, Wanted::All, "c").unwrap();
     assert_eq!(plain, drawn);
+}
+
+/// Every chart a request can ask for: the failing check's, the cabin's hinge chart, the
+/// datasheet's two.
+fn every_chart() -> Vec<super::Chart> {
+    let l = CallContext::default();
+    let (_, all) = run_check(&failing(), &l, false, Wanted::All, "c").unwrap();
+    let mut charts: Vec<super::Chart> = all.into_iter().map(|c| c.chart).collect();
+    let cabin: CheckRequest = serde_json::from_value(serde_json::json!({
+        "platform": "flight-simulator",
+        "trajectory": {"analytic": {"duration_s": 4, "sample_rate_hz": 100,
+            "roll": {"sinusoids": [{"amplitude": 6.0, "frequency_hz": 0.5}]}}},
+        "dynamics": {"payload": "flight-simulator-cabin"}
+    }))
+    .unwrap();
+    let (_, hinges) = run_check(&cabin, &l, false, Wanted::One(ChartKind::Hinges), "c").unwrap();
+    charts.extend(hinges.into_iter().map(|c| c.chart));
+    let e = datasheet();
+    for kind in [ChartKind::Envelope, ChartKind::Polygons] {
+        charts.push(super::for_envelope(&e.platform, &e.envelope, kind, "c").unwrap());
+    }
+    charts
+}
+
+/// The 6x3's datasheet at three frequencies and 12 directions.
+fn datasheet() -> crate::service::requests::EnvelopeResponse {
+    let req: crate::service::requests::EnvelopeRequest =
+        serde_json::from_value(serde_json::json!({
+            "platform": "hexapod-6x3",
+            "envelope": {"frequencies_hz": [0.2, 1.0, 4.0], "directions": 12}
+        }))
+        .unwrap();
+    crate::service::requests::envelope(&req, &CallContext::default()).unwrap()
+}
+
+/// A box (x0, y0, x1, y1) in pixels.
+type PxBox = (f64, f64, f64, f64);
+
+fn overlap(a: PxBox, b: PxBox) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+fn bounds(points: &[(f64, f64)]) -> PxBox {
+    points.iter().fold(
+        (f64::MAX, f64::MAX, f64::MIN, f64::MIN),
+        |(a, b, c, d), p| (a.min(p.0), b.min(p.1), c.max(p.0), d.max(p.1)),
+    )
+}
+
+/// Legends stand outside the plotting areas: no legend box overlaps a panel's plot or the
+/// bounding box of any trace, and each holds its labels.
+#[test]
+fn legends_hide_no_trace() {
+    let colours: Vec<String> = style::SERIES
+        .iter()
+        .chain(&style::ROLES)
+        .map(|&c| hex(c))
+        .collect();
+    for c in every_chart() {
+        let doc = Document::parse(&c.svg).unwrap();
+        let legends: Vec<PxBox> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("rect"))
+            .filter(|n| n.attribute("stroke") == Some(hex(style::LEGEND_BORDER).as_str()))
+            .map(|n| {
+                let v = |k| n.attribute(k).unwrap().parse::<f64>().unwrap();
+                (v("x"), v("y"), v("x") + v("width"), v("y") + v("height"))
+            })
+            .collect();
+        assert!(!legends.is_empty(), "{}: no legend", c.title);
+        for f in &c.frames {
+            let plot = bounds(&[
+                (f.x_px.0 as f64, f.y_px.0 as f64),
+                (f.x_px.1 as f64, f.y_px.1 as f64),
+            ]);
+            assert!(
+                legends.iter().all(|&l| !overlap(l, plot)),
+                "{}: a legend over a plot",
+                c.title
+            );
+        }
+        let traces = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline"))
+            .filter(|n| colours.iter().any(|c| n.attribute("stroke") == Some(c)))
+            .map(|n| points(&n))
+            .filter(|p| p.len() > 2);
+        for t in traces {
+            let b = bounds(&t);
+            assert!(
+                legends.iter().all(|&l| !overlap(l, b)),
+                "{}: {b:?}",
+                c.title
+            );
+        }
+        let texts = doc.descendants().filter(|n| n.has_tag_name("text"));
+        let labelled = texts
+            .filter_map(|n| {
+                Some((
+                    n.attribute("x")?.parse().ok()?,
+                    n.attribute("y")?.parse().ok()?,
+                ))
+            })
+            .filter(|&(x, y): &(f64, f64)| {
+                legends
+                    .iter()
+                    .any(|l| overlap(*l, (x, y, x + 1.0, y + 1.0)))
+            })
+            .count();
+        assert!(labelled >= legends.len(), "{}: empty legends", c.title);
+    }
+}
+
+/// The SVG has a text element that reads `text`.
+fn has_text(svg: &str, text: &str) -> bool {
+    let doc = Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .any(|n| n.text().is_some_and(|t| t.trim() == text))
+}
+
+/// Forces of tens of kilonewtons are drawn in kN (the limits still where the platform puts
+/// them, `speed_and_force_charts_draw_the_limits_of_the_platform`), a stroke of a metre in
+/// m; the prefix follows the magnitude.
+#[test]
+fn units_follow_the_magnitude() {
+    use super::panel::{YUnit, engineering};
+    let l = CallContext::default();
+    let (_, forces) =
+        run_check(&failing(), &l, false, Wanted::One(ChartKind::Forces), "c").unwrap();
+    let c = &forces[0].chart;
+    assert!(
+        has_text(&c.svg, "force (kN)") && c.frames[0].y_scale == 1e3,
+        "{}",
+        c.title
+    );
+    let (_, strokes) =
+        run_check(&failing(), &l, false, Wanted::One(ChartKind::Strokes), "c").unwrap();
+    assert!(has_text(&strokes[0].chart.svg, "stroke (m)"));
+    assert_eq!(engineering(YUnit::Newton, 950.0), (1.0, "N"));
+    assert_eq!(engineering(YUnit::Newton, 53_900.0), (1e3, "kN"));
+    assert_eq!(engineering(YUnit::Newton, 2.5e6), (1e6, "MN"));
+    assert_eq!(engineering(YUnit::Metre, 0.05), (1e-3, "mm"));
+    assert_eq!(engineering(YUnit::Metre, 1.45), (1.0, "m"));
+    assert_eq!(engineering(YUnit::AsLabelled, 1e9), (1.0, ""));
+}
+
+/// The amplitude-frequency envelope spans decades (amplitude falls as 1/f^2 where the
+/// acceleration binds): drawn on a log axis exactly where the panel's amplitudes span more
+/// than ten times, and the drawn line reads back the report's amplitudes.
+#[test]
+fn a_wide_amplitude_axis_is_logarithmic() {
+    let e = datasheet();
+    let c = super::for_envelope(&e.platform, &e.envelope, ChartKind::Envelope, "c").unwrap();
+    let doc = Document::parse(&c.svg).unwrap();
+    let mut logs = 0;
+    for (f, curve) in c.frames.iter().zip(&e.envelope.amplitude_frequency) {
+        let a: Vec<f64> = curve.points.iter().map(|p| p.amplitude).collect();
+        let positive = a.iter().copied().filter(|&v| v > 0.0);
+        let (lo, hi) = positive.fold((f64::MAX, 0.0f64), |(l, h), v| (l.min(v), h.max(v)));
+        assert_eq!(f.y_log, hi > 10.0 * lo, "{:?}: {a:?}", curve.dof);
+        logs += usize::from(f.y_log);
+        let line = lines(&doc, &hex(style::series(0)), f)
+            .into_iter()
+            .max_by_key(|q| q.len())
+            .unwrap();
+        for (p, v) in line.iter().zip(a.iter().filter(|&&v| v > 0.0 || !f.y_log)) {
+            let read = f.y_at(p.1);
+            let tol = if f.y_log { 0.02 * v } else { f.y_per_px() };
+            assert!((read - v).abs() <= tol, "{:?}: {read} vs {v}", curve.dof);
+        }
+    }
+    assert!(logs > 0, "no panel of the 6x3's envelope spans a decade");
+}
+
+/// sRGB to CIELAB (D65).
+fn lab(c: (f64, f64, f64)) -> [f64; 3] {
+    let lin = |v: f64| {
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let (r, g, b) = (lin(c.0), lin(c.1), lin(c.2));
+    let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
+    let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
+    let f = |t: f64| {
+        if t > 216.0 / 24389.0 {
+            t.cbrt()
+        } else {
+            (24389.0 / 27.0 * t + 16.0) / 116.0
+        }
+    };
+    [
+        116.0 * f(y) - 16.0,
+        500.0 * (f(x) - f(y)),
+        200.0 * (f(y) - f(z)),
+    ]
+}
+
+/// A colour as seen with full deuteranopia, protanopia or tritanopia (Machado, Oliveira and
+/// Fernandes 2009, severity 1, on linear RGB), back in sRGB [0, 1].
+fn seen(c: plotters::style::RGBColor, m: Option<&[[f64; 3]; 3]>) -> (f64, f64, f64) {
+    let lin = |v: u8| {
+        let v = v as f64 / 255.0;
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let gamma = |v: f64| {
+        let v = v.clamp(0.0, 1.0);
+        if v <= 0.0031308 {
+            12.92 * v
+        } else {
+            1.055 * v.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    let l = [lin(c.0), lin(c.1), lin(c.2)];
+    let Some(m) = m else {
+        return (c.0 as f64 / 255.0, c.1 as f64 / 255.0, c.2 as f64 / 255.0);
+    };
+    let row = |i: usize| gamma(m[i][0] * l[0] + m[i][1] * l[1] + m[i][2] * l[2]);
+    (row(0), row(1), row(2))
+}
+
+/// The trace palette with the line roles: every pair at least 15 CIELAB units apart (CIE76)
+/// in normal vision and under each simulated colour-vision deficiency, and every colour
+/// stands off the white background.
+#[test]
+fn palette_is_told_apart_by_colour_blind_readers() {
+    const DEUTAN: [[f64; 3]; 3] = [
+        [0.367322, 0.860646, -0.227968],
+        [0.280085, 0.672501, 0.047413],
+        [-0.011820, 0.042940, 0.968881],
+    ];
+    const PROTAN: [[f64; 3]; 3] = [
+        [0.152286, 1.052583, -0.204868],
+        [0.114503, 0.786281, 0.099216],
+        [-0.003882, -0.048116, 1.051998],
+    ];
+    const TRITAN: [[f64; 3]; 3] = [
+        [1.255528, -0.076749, -0.178779],
+        [-0.078411, 0.930809, 0.147602],
+        [0.004733, 0.691367, 0.303900],
+    ];
+    let colours: Vec<_> = style::SERIES.iter().chain(&style::ROLES).copied().collect();
+    let white = plotters::style::RGBColor(255, 255, 255);
+    for m in [None, Some(&DEUTAN), Some(&PROTAN), Some(&TRITAN)] {
+        let de = |a, b| {
+            let (p, q) = (lab(seen(a, m)), lab(seen(b, m)));
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        };
+        for (i, &a) in colours.iter().enumerate() {
+            assert!(
+                de(a, white) >= 20.0,
+                "{} on white: {:.1}",
+                hex(a),
+                de(a, white)
+            );
+            for &b in &colours[i + 1..] {
+                assert!(
+                    de(a, b) >= 15.0,
+                    "{} and {}: {:.1}",
+                    hex(a),
+                    hex(b),
+                    de(a, b)
+                );
+            }
+        }
+    }
 }

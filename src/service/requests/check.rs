@@ -376,11 +376,11 @@ pub struct NaturalFrequencySummary {
     /// 99 % of its acceleration energy lies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub content_hz: Option<f64>,
-    /// The content stays below half the lowest natural frequency (the usual bound of a
-    /// servo-hydraulic control bandwidth); absent when the content is not known (too few
-    /// samples for a spectrum).
+    /// True when the content reaches half the lowest natural frequency or more (above the
+    /// usual bound of a servo-hydraulic control bandwidth: the `near_natural_frequency`
+    /// warning); absent when the content is not known (too few samples for a spectrum).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub below_half: Option<bool>,
+    pub content_above_half_frequency: Option<bool>,
 }
 
 /// The natural-frequency section and its warning, when the machine has masses and every leg
@@ -404,8 +404,8 @@ fn natural_frequency(
             .and_then(crate::trajectory::spectrum::content_hz)
     });
     let half = mode.frequency_hz / 2.0;
-    let below_half = content_hz.map(|c| c < half);
-    let warning = (below_half == Some(false)).then(|| {
+    let above_half = content_hz.map(|c| !(c < half));
+    let warning = (above_half == Some(true)).then(|| {
         Warning::new(
             crate::ground::warning::WarningKind::NearNaturalFrequency,
             format!(
@@ -423,7 +423,7 @@ fn natural_frequency(
             time_s,
             dominant: mode.dominant,
             content_hz,
-            below_half,
+            content_above_half_frequency: above_half,
         },
         warning,
     )))

@@ -4,11 +4,11 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::kinematics::{Convention, batch, item_field, motion_of};
+use super::kinematics::{Convention, Si, batch, item_field, motion_of};
 use super::{CallContext, DynamicsInput, Forces, PlatformRef, machine};
 use crate::analysis::envelope::{self, EnvelopeOptions, EnvelopeReport};
 use crate::analysis::scan::{self, ScanOptions, ScanReport};
-use crate::description::{AngleUnit, Axes, PoseInput};
+use crate::description::{AngleUnit, Axes, Dof6, PoseInput};
 use crate::ground::error::{Error, Result};
 use crate::physics::frequencies::{Modal, Mode};
 
@@ -77,6 +77,8 @@ pub struct FrequenciesRequest {
 /// The six modes of one pose, lowest first.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct PoseModes {
+    /// The pose, as offsets from neutral (m, `angle_unit`, in `axes`).
+    pub offset: Dof6,
     pub frequencies_hz: [f64; 6],
     pub modes: Vec<Mode>,
 }
@@ -86,6 +88,9 @@ pub struct FrequenciesResponse {
     pub platform: String,
     /// The moving mass the modes carry (platform body and payload; the legs besides), kg.
     pub moving_mass_kg: f64,
+    pub angle_unit: AngleUnit,
+    /// The axes the poses are given in (mode shapes and shares are in B, z up).
+    pub axes: Axes,
     pub results: Vec<PoseModes>,
 }
 
@@ -103,9 +108,14 @@ pub fn frequencies(req: &FrequenciesRequest, limits: &CallContext) -> Result<Fre
     for (i, p) in items.iter().enumerate() {
         limits.budget.check()?;
         let field = item_field(one.is_some(), "pose", "poses", i);
-        let (q, _) = motion_of(model, p, req.absolute, convention, &field)?;
+        let (q, m) = motion_of(model, p, req.absolute, convention, &field)?;
         let modes = modal.modes(&q, &mut data).map_err(|e| e.within(&field))?;
+        let at: [f64; 6] = std::array::from_fn(|k| match k {
+            0..3 => m.position[k] - model.neutral[k],
+            _ => q[k] - model.neutral[k],
+        });
         results.push(PoseModes {
+            offset: Dof6::from_si(&at, convention),
             frequencies_hz: modes.map(|m| m.frequency_hz),
             modes: modes.to_vec(),
         });
@@ -113,6 +123,8 @@ pub fn frequencies(req: &FrequenciesRequest, limits: &CallContext) -> Result<Fre
     Ok(FrequenciesResponse {
         platform: model.name.clone(),
         moving_mass_kg: dm.body.mass_kg,
+        angle_unit: req.angle_unit,
+        axes: req.axes,
         results,
     })
 }

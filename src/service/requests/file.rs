@@ -60,6 +60,9 @@ pub struct FileCheckOptions {
     /// Answer with the report and every chart the check has (JSON; any body).
     #[serde(default)]
     pub charts: Option<bool>,
+    /// Keep a screening record of this check (`record` of a JSON check).
+    #[serde(default)]
+    pub record: Option<bool>,
 }
 
 impl FileCheckOptions {
@@ -150,5 +153,6 @@ pub fn file_check(
         )
         .with_payload(payload, options.gravity_m_s2);
     req.notes = notes;
+    req.record = options.record.unwrap_or(false);
     Ok(req)
 }

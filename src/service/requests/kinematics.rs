@@ -42,7 +42,8 @@ impl Convention {
     /// Six SI z-up values, written in this frame.
     pub fn written(self, q: &Coords) -> Coords {
         let f = self.factors();
-        std::array::from_fn(|k| q[k] / f[k])
+        // `+ 0.0`: a flipped zero is written 0, not -0.
+        std::array::from_fn(|k| q[k] / f[k] + 0.0)
     }
 }
 

@@ -335,10 +335,7 @@ impl PlatformRef {
                 };
                 match found {
                     Some((p, source)) => Ok((Cow::Owned((*p).clone()), source)),
-                    None if catalog.services.is_none() => {
-                        presets::get(full).map(|p| (Cow::Borrowed(p), preset_source(full)))
-                    }
-                    None => Err(not_registered("platform", full, revision)),
+                    None => Err(not_registered("platform", full, revision, catalog)),
                 }
             }
             PlatformRef::Inline(d) => {
@@ -420,22 +417,28 @@ fn inline_source<T: Serialize>(name: &str, d: &T) -> Source {
     }
 }
 
-/// A 404 for a name that is neither a preset nor registered (or retired, or without that
-/// revision).
-fn not_registered(what: &str, full: &str, revision: Option<i64>) -> Error {
+/// A 404 for a name that is neither built in nor registered (or retired, or without that
+/// revision); without a registry (the CLI without
+/// `--database`, the library's own calls) the sentence says where registered names live.
+fn not_registered(what: &str, full: &str, revision: Option<i64>, catalog: &Catalog) -> Error {
     let names = if what == "platform" {
         presets::NAMES.join(", ")
     } else {
         payloads::NAMES.join(", ")
     };
     let rev = revision.map_or(String::new(), |r| format!(" (revision {r})"));
-    Error::NotFound(crate::FieldError::new(
-        what,
-        format!(
-            "no {what} named '{}'{rev} is registered or built in; the built-in ones are: {names}",
-            crate::ground::error::truncate(full, crate::ground::ceilings::ECHO_CHARS),
+    let name = crate::ground::error::truncate(full, crate::ground::ceilings::ECHO_CHARS);
+    let reason = match catalog.services {
+        Some(_) => format!(
+            "no {what} named '{name}'{rev} is registered or built in; the built-in ones are: {names}"
         ),
-    ))
+        None => format!(
+            "no built-in {what} is named '{name}'{rev} (the built-in ones are: {names}), and \
+             there is no registry to look it up in: registered names need the database \
+             (`--database URL` or HEXGUARD_DATABASE)"
+        ),
+    };
+    Error::NotFound(crate::FieldError::new(what, reason))
 }
 
 fn registered_payload(
@@ -448,7 +451,7 @@ fn registered_payload(
         Some(s) => s.payload(name, revision)?,
         None => None,
     };
-    found.ok_or_else(|| not_registered("payload", full, revision))
+    found.ok_or_else(|| not_registered("payload", full, revision, catalog))
 }
 
 #[cfg(test)]

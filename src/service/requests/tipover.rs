@@ -62,7 +62,7 @@ pub fn tipover_limits(req: &TipoverRequest, limits: &CallContext) -> Result<Tipo
 fn options_from(o: &TipoverOptions, axes: Axes) -> TipoverOptions {
     let s = axes.signs();
     TipoverOptions {
-        yaw_deg: s[5] * o.yaw_deg,
+        yaw_deg: s[5] * o.yaw_deg + 0.0,
         acceleration_m_s2: std::array::from_fn(|k| s[k] * o.acceleration_m_s2[k]),
         ..o.clone()
     }
@@ -83,8 +83,9 @@ pub(super) fn in_axes(mut r: TipoverReport, axes: Axes) -> TipoverReport {
         return r;
     }
     let s = axes.signs();
-    r.yaw_deg *= s[5];
-    r.acceleration_m_s2 = std::array::from_fn(|k| s[k] * r.acceleration_m_s2[k]);
+    // `+ 0.0`: a flipped zero is written 0, not -0.
+    r.yaw_deg = r.yaw_deg * s[5] + 0.0;
+    r.acceleration_m_s2 = std::array::from_fn(|k| s[k] * r.acceleration_m_s2[k] + 0.0);
     std::mem::swap(&mut r.pitch_positive, &mut r.pitch_negative);
     for l in [
         &mut r.roll_positive,

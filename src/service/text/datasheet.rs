@@ -3,6 +3,7 @@
 use std::fmt::Write;
 
 use crate::analysis::envelope::{Limit, Polygon};
+use crate::description::{AngleUnit, Dof6};
 use crate::ground::pose::Dof;
 use crate::service::requests::{EnvelopeResponse, FrequenciesResponse, ScanResponse};
 
@@ -73,7 +74,7 @@ pub fn envelope(r: &EnvelopeResponse) -> String {
         "\n{} poses balanced, {} sinusoid checks run",
         r.envelope.poses_evaluated, r.envelope.checks_run
     );
-    s
+    super::tidy(s)
 }
 
 /// Largest passing amplitude per DOF (rows) and frequency (columns).
@@ -121,6 +122,25 @@ fn polygon(s: &mut String, p: &Polygon) {
     );
 }
 
+/// "heave +0.200 m, pitch -3.00 deg" (offsets from neutral), or "neutral".
+fn offset(p: &Dof6, unit: AngleUnit) -> String {
+    let v = [p.surge, p.sway, p.heave, p.roll, p.pitch, p.yaw];
+    let parts: Vec<String> = Dof::ALL
+        .iter()
+        .zip(v)
+        .filter(|(_, x)| *x != 0.0)
+        .map(|(&d, x)| match d as usize {
+            0..3 => format!("{} {x:+.3} m", name(d)),
+            _ => format!("{} {x:+.2} {}", name(d), unit.label()),
+        })
+        .collect();
+    if parts.is_empty() {
+        "neutral".to_string()
+    } else {
+        parts.join(", ")
+    }
+}
+
 /// The modes of each pose.
 pub fn frequencies(r: &FrequenciesResponse) -> String {
     let mut s = String::new();
@@ -130,7 +150,7 @@ pub fn frequencies(r: &FrequenciesResponse) -> String {
         r.platform, r.moving_mass_kg
     );
     for (i, p) in r.results.iter().enumerate() {
-        let _ = writeln!(s, "\npose {i}:");
+        let _ = writeln!(s, "\npose {}: {}", i + 1, offset(&p.offset, r.angle_unit));
         let _ = writeln!(
             s,
             "  {:>4} {:>10}  {:<6} {:>7}",
@@ -148,7 +168,7 @@ pub fn frequencies(r: &FrequenciesResponse) -> String {
             );
         }
     }
-    s
+    super::tidy(s)
 }
 
 /// The worst value of each metric and where it occurs.
@@ -182,5 +202,5 @@ pub fn scan(r: &ScanResponse) -> String {
             pose.join(", ")
         );
     }
-    s
+    super::tidy(s)
 }

@@ -55,7 +55,18 @@ pub fn render(r: &Report) -> String {
     if let Some(a) = &r.advice {
         let _ = writeln!(s, "\nadvice: {}", a.summary);
     }
-    s
+    tidy(s)
+}
+
+/// The text without the padding that left-aligned last columns leave at line ends (a
+/// terminal shows none, a diff and a copy-paste do).
+fn tidy(s: String) -> String {
+    let mut out = String::with_capacity(s.len());
+    for line in s.lines() {
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
 }
 
 /// "differenced, smooth to 20 Hz (mean window 0.28 s); leg acceleration noise floor 0.021
@@ -100,8 +111,8 @@ fn derivatives(d: &DerivativesReport) -> String {
 /// "natural frequency: lowest 19.85 Hz (surge) at t = 1.250 s; content up to 0.50 Hz,
 /// below half of it".
 fn natural_frequency(s: &mut String, n: &NaturalFrequencySummary) {
-    let content = match (n.content_hz, n.below_half) {
-        (Some(c), Some(true)) => format!("; content up to {c:.2} Hz, below half of it"),
+    let content = match (n.content_hz, n.content_above_half_frequency) {
+        (Some(c), Some(false)) => format!("; content up to {c:.2} Hz, below half of it"),
         (Some(c), _) => format!("; content up to {c:.2} Hz, ABOVE half of it"),
         _ => "; content not known".to_string(),
     };

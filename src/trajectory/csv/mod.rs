@@ -143,11 +143,16 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits, options: &CsvOptions) -> Re
         data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)),
     };
     let mut row = [0.0; 19];
-    for (line, content) in lines {
+    while let Some((line, content)) = lines.next() {
         if rows.len() >= limits.max_samples {
+            // The rest only counted (not parsed), so the answer names what was sent.
+            let sent = rows.len() + 1 + lines.count();
             return Err(Error::TooLarge(FieldError::new(
                 "csv",
-                format!("more than the limit of {} samples", limits.max_samples),
+                format!(
+                    "{sent} samples is more than the limit of {}",
+                    limits.max_samples
+                ),
             )));
         }
         read_line(content, line, sep, decimal_comma, &map, &mut row)?;

@@ -149,3 +149,21 @@ fn a_body_without_line_breaks_says_how_to_send_it() {
     .unwrap_err();
     assert!(e.to_string().contains("not UTF-8"), "{e}");
 }
+
+/// Over the sample limit the answer names the count sent (comments and blank lines not
+/// counted) beside the limit.
+#[test]
+fn too_many_rows_are_counted() {
+    let limits = TrajectoryLimits {
+        max_samples: 3,
+        ..TrajectoryLimits::default()
+    };
+    let text = "t,heave\n0,0\n# a comment\n0.1,0\n0.2,0\n\n0.3,0\n0.4,0\n";
+    let e = parse(text.as_bytes(), &limits, &CsvOptions::default()).unwrap_err();
+    assert!(matches!(e, Error::TooLarge(_)), "{e}");
+    assert!(
+        e.to_string()
+            .contains("5 samples is more than the limit of 3"),
+        "{e}"
+    );
+}

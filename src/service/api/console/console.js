@@ -41,7 +41,7 @@ function sinusoidRows() {
   for (const dof of DOFS) {
     const tr = document.createElement("tr");
     tr.appendChild(make("th", dof));
-    for (const what of ["amplitude", "frequency"]) {
+    for (const what of ["amplitude", "frequency", "phase", "offset"]) {
       const td = document.createElement("td");
       const input = document.createElement("input");
       Object.assign(input, { type: "number", step: "any", id: dof + "-" + what });
@@ -56,11 +56,20 @@ function sinusoidRows() {
 /// The sinusoids entered, as an analytic trajectory; null when none is.
 function analytic() {
   const a = { duration_s: Number($("duration").value), sample_rate_hz: Number($("rate").value) };
+  const soft = Number($("soft-start").value);
+  if (soft > 0) a.soft_start = { duration_s: soft };
   let any = false;
   for (const dof of DOFS) {
-    const amp = $(dof + "-amplitude").value, f = $(dof + "-frequency").value;
-    if (amp !== "" && f !== "") {
-      a[dof] = { sinusoids: [{ amplitude: Number(amp), frequency_hz: Number(f) }] };
+    const v = (what) => $(dof + "-" + what).value;
+    const motion = { sinusoids: [] };
+    if (v("amplitude") !== "" && v("frequency") !== "") {
+      const s = { amplitude: Number(v("amplitude")), frequency_hz: Number(v("frequency")) };
+      if (v("phase") !== "") s.phase = Number(v("phase"));
+      motion.sinusoids.push(s);
+    }
+    if (v("offset") !== "") motion.offset = Number(v("offset"));
+    if (motion.sinusoids.length || "offset" in motion) {
+      a[dof] = motion;
       any = true;
     }
   }
@@ -83,6 +92,8 @@ function form() {
   if ($("axes").value) options.axes = $("axes").value;
   if ($("angle-unit").value) options.angle_unit = $("angle-unit").value;
   if ($("derivative").value) options.derivative_method = $("derivative").value;
+  if ($("columns").value.trim()) options.columns = $("columns").value.trim();
+  if ($("record").checked) options.record = true;
   fd.append("options", new Blob([JSON.stringify(options)], { type: "application/json" }));
   return fd;
 }
@@ -90,24 +101,71 @@ function form() {
 async function run(event) {
   event.preventDefault();
   $("error").hidden = true;
-  const fd = form();
-  if (!fd) {
-    return showProblem(0, { title: "Nothing to check", detail: "choose a trajectory file or enter a sinusoid",
-      errors: [{ field: "trajectory", reason: "no file and no sinusoid" }] });
+  const job = $("as-job").checked;
+  const body = job ? jobRequest() : form();
+  if (!body) {
+    return showProblem(0, { title: "Nothing to check", detail: job ? "a job takes the sinusoid form, not a file"
+      : "choose a trajectory file or enter a sinusoid",
+      errors: [{ field: "trajectory", reason: job ? "no sinusoid, or a file chosen" : "no file and no sinusoid" }] });
   }
   const button = $("run");
   button.disabled = true;
   text(button, "Checking...");
   try {
-    const res = await fetch("/v1/check?charts=true", { method: "POST", body: fd, headers: headers() });
-    const body = await res.json().catch(() => ({ title: "Unreadable answer", detail: "HTTP " + res.status }));
-    if (res.ok) show(body);
-    else showProblem(res.status, body);
+    if (job) return await runJob(body);
+    const res = await fetch("/v1/check?charts=true", { method: "POST", body, headers: headers() });
+    const answer = await res.json().catch(() => ({ title: "Unreadable answer", detail: "HTTP " + res.status }));
+    if (res.ok) show(answer);
+    else showProblem(res.status, answer);
   } catch (e) {
     showProblem(0, { title: "The service cannot be reached", detail: String(e) });
   } finally {
     button.disabled = false;
     text(button, "Run the check");
+  }
+}
+
+/// The sinusoid form as the JSON body of a job (POST /v1/checks); null with a file chosen.
+function jobRequest() {
+  const a = analytic();
+  if (state.file || !a) return null;
+  const pasted = $("platform-json").value.trim();
+  let platform = $("platform").value;
+  if (pasted) {
+    try { platform = JSON.parse(pasted); } catch (e) { platform = pasted; }
+  }
+  const trajectory = a;
+  if ($("axes").value) trajectory.axes = $("axes").value;
+  if ($("angle-unit").value) trajectory.angle_unit = $("angle-unit").value;
+  const req = { platform, trajectory, record: $("record").checked };
+  if ($("payload").value) req.dynamics = { payload: $("payload").value };
+  return req;
+}
+
+/// Submit a job and follow it to its end: the bar shows the fraction done (never going
+/// back), then the report (or the problem) as a direct check's.
+async function runJob(req) {
+  const json = Object.assign({ "Content-Type": "application/json" }, headers());
+  const res = await fetch("/v1/checks", { method: "POST", body: JSON.stringify(req), headers: json });
+  const accepted = await res.json().catch(() => ({ title: "Unreadable answer", detail: "HTTP " + res.status }));
+  if (res.status !== 202) return showProblem(res.status, accepted);
+  const bar = $("job-progress");
+  state.progress = [];
+  bar.value = 0;
+  $("job").hidden = false;
+  for (;;) {
+    const r = await fetch("/v1/checks/" + encodeURIComponent(accepted.id), { headers: headers() });
+    const s = await r.json().catch(() => ({}));
+    if (!r.ok) return showProblem(r.status, s);
+    const done = s.state === "done" ? 1 : s.progress ? s.progress.fraction : 0;
+    bar.value = Math.max(bar.value, done);
+    state.progress.push(bar.value);
+    text($("job-state"), "job " + accepted.id + ": " + s.state + " (" + Math.round(100 * bar.value) + " %)");
+    if (s.state === "done") return show(s.report);
+    if (s.state === "failed" || s.state === "cancelled") {
+      return showProblem(s.problem ? s.problem.status : 0, s.problem || { title: "The job was " + s.state });
+    }
+    await new Promise((ok) => setTimeout(ok, 150));
   }
 }
 
@@ -140,6 +198,9 @@ function show(r) {
   w.replaceChildren(...(r.warnings || []).map((x) => make("li", x.kind + ": " + x.message)));
   if (!w.children.length) w.appendChild(make("li", "none"));
   text($("advice"), r.advice ? r.advice.summary : "none: the check passed or was not advised");
+  const rec = $("record-id");
+  rec.hidden = !r.record_id;
+  text(rec, r.record_id ? "Recorded as " + r.record_id : "");
   charts();
   $("result").hidden = false;
 }
@@ -185,6 +246,7 @@ function charts() {
     div.appendChild(img);
     box.appendChild(div);
   }
+  if (!state.report.charts) text(box, "none: a job's report comes without charts (GET /v1/checks/{id}?chart=KIND draws one)");
 }
 
 /// A vertical line at time `t` on every time panel of every chart.
