@@ -329,10 +329,10 @@ impl<'a> HingeMonitor<'a> {
                 }
             }
         }
-        if let Some(a) = s.data.stability_rad {
-            if a < self.angle.0 {
-                self.angle = (a, t);
-            }
+        if let Some(a) = s.data.stability_rad
+            && a < self.angle.0
+        {
+            self.angle = (a, t);
         }
         finite
     }

@@ -298,15 +298,15 @@ impl<'a> ForceMonitors<'a> {
                 finite.pose(Quantity::CapacityMargin);
             }
         }
-        if let (Some(h), Some(s)) = (&mut self.hinges, &state.hinges) {
-            if !h.step(s, t, sink) {
-                finite.pose(Quantity::HingeReaction);
-            }
+        if let (Some(h), Some(s)) = (&mut self.hinges, &state.hinges)
+            && !h.step(s, t, sink)
+        {
+            finite.pose(Quantity::HingeReaction);
         }
-        if let (Some(f), Some(s)) = (&mut self.feet, &state.feet) {
-            if !f.step(s, t, sink) {
-                finite.pose(Quantity::SupportReaction);
-            }
+        if let (Some(f), Some(s)) = (&mut self.feet, &state.feet)
+            && !f.step(s, t, sink)
+        {
+            finite.pose(Quantity::SupportReaction);
         }
         self.step_legs(state, data, t, sink, finite);
         for (g, &p) in self.gas.iter_mut().zip(&data.gas_pressure) {

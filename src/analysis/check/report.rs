@@ -199,7 +199,7 @@ impl Series {
     }
 
     pub(super) fn wants(&self, i: usize) -> bool {
-        i % self.every == 0
+        i.is_multiple_of(self.every)
     }
 
     /// One row; `forces` is `Some(None)` for a sample of a check with dynamics whose force

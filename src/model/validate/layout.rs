@@ -53,11 +53,11 @@ pub(super) fn validate_layout(l: &SymmetricLayout, errs: &mut Errors) -> bool {
         360.0,
         "deg",
     );
-    if let Some(p) = &l.name_prefix {
-        if p.chars().count() > c::NAME_CHARS {
-            validate_name(p, "symmetric.name_prefix", errs);
-            ok = false;
-        }
+    if let Some(p) = &l.name_prefix
+        && p.chars().count() > c::NAME_CHARS
+    {
+        validate_name(p, "symmetric.name_prefix", errs);
+        ok = false;
     }
     for (f, v) in [
         (

@@ -115,10 +115,10 @@ fn leg_descriptions(
     errs: &mut Errors,
 ) -> Result<(Vec<LegDescription>, usize)> {
     let mut legs = Vec::new();
-    if let Some(l) = &desc.symmetric {
-        if layout::validate_layout(l, errs) {
-            legs.extend(layout::expand(l));
-        }
+    if let Some(l) = &desc.symmetric
+        && layout::validate_layout(l, errs)
+    {
+        legs.extend(layout::expand(l));
     }
     let first_explicit = legs.len();
     legs.extend(desc.legs.iter().cloned());

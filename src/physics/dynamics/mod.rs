@@ -127,18 +127,18 @@ impl DynamicsModel {
 /// Every gas-spring leg must name one of the platform's gas groups once forces are asked for.
 fn check_gas_groups(model: &Platform, e: &mut Errors) {
     for (i, leg) in model.legs.iter().enumerate() {
-        if let Some(g) = &leg.actuator.gas_spring {
-            if g.group.is_none() {
-                let names: Vec<&str> = model.gas_groups.iter().map(|g| g.name.as_str()).collect();
-                e.push(
-                    format!("platform.legs[{i}].actuator.group"),
-                    format!(
-                        "gas-spring leg {} needs the name of one of the platform's gas_groups ({})",
-                        leg.name,
-                        names.join(", ")
-                    ),
-                );
-            }
+        if let Some(g) = &leg.actuator.gas_spring
+            && g.group.is_none()
+        {
+            let names: Vec<&str> = model.gas_groups.iter().map(|g| g.name.as_str()).collect();
+            e.push(
+                format!("platform.legs[{i}].actuator.group"),
+                format!(
+                    "gas-spring leg {} needs the name of one of the platform's gas_groups ({})",
+                    leg.name,
+                    names.join(", ")
+                ),
+            );
         }
     }
 }

@@ -280,13 +280,13 @@ fn named(
                 Err(r) => return Err(Error::invalid(&field, format!("column '{name}': {r}"))),
             },
         };
-        if let Some(col) = col {
-            if std::mem::replace(&mut seen[col.slot], true) {
-                return Err(Error::invalid(
-                    field,
-                    format!("column '{name}' is a second {}", slot_name(col.slot)),
-                ));
-            }
+        if let Some(col) = col
+            && std::mem::replace(&mut seen[col.slot], true)
+        {
+            return Err(Error::invalid(
+                field,
+                format!("column '{name}' is a second {}", slot_name(col.slot)),
+            ));
         }
         map.push(col);
     }
