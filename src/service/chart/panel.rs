@@ -97,20 +97,12 @@ impl YAxis {
     /// The unit by the panel's largest value; a log axis when asked for and the positive
     /// trace values span more than a decade.
     fn of(p: &Panel) -> Self {
-        let values = || {
-            p.traces
-                .iter()
-                .flat_map(|t| t.points.iter().map(|q| q.1))
-                .filter(|v| v.is_finite())
-        };
-        let peak = values()
-            .chain(p.levels.iter().map(|l| l.value))
-            .chain(p.margins.iter().flat_map(|m| [m.0, m.1]))
+        let peak = y_values(p)
             .filter(|v| v.is_finite())
             .fold(0.0, |a: f64, v| a.max(v.abs()));
         let (scale, unit) = engineering(p.y_unit, peak);
-        let (lo, hi) = values()
-            .filter(|&v| v > 0.0)
+        let (lo, hi) = trace_values(p)
+            .filter(|&v| v.is_finite() && v > 0.0)
             .fold((f64::INFINITY, 0.0), |(a, b): (f64, f64), v| {
                 (a.min(v), b.max(v))
             });
@@ -223,14 +215,21 @@ pub fn drawing<E: std::fmt::Debug>(e: E) -> Error {
     Error::Drawing(format!("{e:?}"))
 }
 
-/// The y range (as drawn) that shows every trace, level and margin, padded by 6 %.
-fn y_range(p: &Panel, axis: &YAxis) -> (f64, f64) {
-    let values = p
-        .traces
-        .iter()
-        .flat_map(|t| t.points.iter().map(|q| q.1))
+/// The y values of every trace point (SI).
+fn trace_values(p: &Panel) -> impl Iterator<Item = f64> + '_ {
+    p.traces.iter().flat_map(|t| t.points.iter().map(|q| q.1))
+}
+
+/// The y values a panel must show (SI): traces, levels and margins.
+fn y_values(p: &Panel) -> impl Iterator<Item = f64> + '_ {
+    trace_values(p)
         .chain(p.levels.iter().map(|l| l.value))
         .chain(p.margins.iter().flat_map(|m| [m.0, m.1]))
+}
+
+/// The y range (as drawn) that shows every trace, level and margin, padded by 6 %.
+fn y_range(p: &Panel, axis: &YAxis) -> (f64, f64) {
+    let values = y_values(p)
         .map(|v| axis.map(v))
         .chain((p.include_zero && !axis.log).then_some(0.0))
         .filter(|v| v.is_finite());
@@ -355,8 +354,8 @@ pub fn legend_layout(entries: &[Entry], width: u32) -> (Vec<(i32, i32)>, u32) {
     (spots, ((row + 1) * LEGEND_ROW_PX + 12) as u32)
 }
 
-/// The legend in its strip (below a panel's plot, beside the polar): a framed box, a line (or dot) and a label per
-/// entry.
+/// The legend in its strip (below a panel's plot, beside the polar): a framed box, a line
+/// (or dot) and a label per entry.
 pub fn draw_legend(strip: &Area, entries: &[Entry], spots: &[(i32, i32)]) -> Result<()> {
     if entries.is_empty() {
         return Ok(());
@@ -453,10 +452,9 @@ fn draw_trace(
             }
         }
         Mark::Dots => {
-            let points: Vec<(f64, f64)> = drawn.collect();
             chart
                 .draw_series(
-                    cells(chart, &points)
+                    cells(chart, drawn)
                         .into_iter()
                         .map(|p| Circle::new(p, 2, c.filled())),
                 )
@@ -468,16 +466,15 @@ fn draw_trace(
 
 /// One point per 2 px cell, in first-seen order: a locus of 60 000 samples stays a few
 /// thousand SVG elements.
-fn cells(chart: &Cart, points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+fn cells(chart: &Cart, points: impl IntoIterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
     let mut seen = std::collections::HashSet::new();
     points
-        .iter()
+        .into_iter()
         .filter(|p| p.0.is_finite() && p.1.is_finite())
         .filter(|p| {
             let (x, y) = chart.backend_coord(p);
             seen.insert((x / 2, y / 2))
         })
-        .copied()
         .collect()
 }
 

@@ -565,16 +565,8 @@ fn a_wide_amplitude_axis_is_logarithmic() {
     assert!(logs > 0, "no panel of the 6x3's envelope spans a decade");
 }
 
-/// sRGB to CIELAB (D65).
-fn lab(c: (f64, f64, f64)) -> [f64; 3] {
-    let lin = |v: f64| {
-        if v <= 0.04045 {
-            v / 12.92
-        } else {
-            ((v + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    let (r, g, b) = (lin(c.0), lin(c.1), lin(c.2));
+/// Linear RGB in [0, 1] to CIELAB (D65).
+fn lab([r, g, b]: [f64; 3]) -> [f64; 3] {
     let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
     let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
     let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
@@ -592,9 +584,10 @@ fn lab(c: (f64, f64, f64)) -> [f64; 3] {
     ]
 }
 
-/// A colour as seen with full deuteranopia, protanopia or tritanopia (Machado, Oliveira and
-/// Fernandes 2009, severity 1, on linear RGB), back in sRGB [0, 1].
-fn seen(c: plotters::style::RGBColor, m: Option<&[[f64; 3]; 3]>) -> (f64, f64, f64) {
+/// A colour in linear RGB as seen with full deuteranopia, protanopia or tritanopia (Machado,
+/// Oliveira and Fernandes 2009, severity 1, on linear RGB), clipped to the gamut; `None`:
+/// normal vision.
+fn seen(c: plotters::style::RGBColor, m: Option<&[[f64; 3]; 3]>) -> [f64; 3] {
     let lin = |v: u8| {
         let v = v as f64 / 255.0;
         if v <= 0.04045 {
@@ -603,20 +596,9 @@ fn seen(c: plotters::style::RGBColor, m: Option<&[[f64; 3]; 3]>) -> (f64, f64, f
             ((v + 0.055) / 1.055).powf(2.4)
         }
     };
-    let gamma = |v: f64| {
-        let v = v.clamp(0.0, 1.0);
-        if v <= 0.0031308 {
-            12.92 * v
-        } else {
-            1.055 * v.powf(1.0 / 2.4) - 0.055
-        }
-    };
     let l = [lin(c.0), lin(c.1), lin(c.2)];
-    let Some(m) = m else {
-        return (c.0 as f64 / 255.0, c.1 as f64 / 255.0, c.2 as f64 / 255.0);
-    };
-    let row = |i: usize| gamma(m[i][0] * l[0] + m[i][1] * l[1] + m[i][2] * l[2]);
-    (row(0), row(1), row(2))
+    let Some(m) = m else { return l };
+    std::array::from_fn(|i| (m[i][0] * l[0] + m[i][1] * l[1] + m[i][2] * l[2]).clamp(0.0, 1.0))
 }
 
 /// The trace palette with the line roles: every pair at least 15 CIELAB units apart (CIE76)

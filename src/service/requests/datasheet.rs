@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::kinematics::{Convention, Si, batch, item_field, motion_of};
+use super::kinematics::{Convention, batch, item_field, motion_of, reached};
 use super::{CallContext, DynamicsInput, Forces, PlatformRef, machine};
 use crate::analysis::envelope::{self, EnvelopeOptions, EnvelopeReport};
 use crate::analysis::scan::{self, ScanOptions, ScanReport};
@@ -110,12 +110,8 @@ pub fn frequencies(req: &FrequenciesRequest, limits: &CallContext) -> Result<Fre
         let field = item_field(one.is_some(), "pose", "poses", i);
         let (q, m) = motion_of(model, p, req.absolute, convention, &field)?;
         let modes = modal.modes(&q, &mut data).map_err(|e| e.within(&field))?;
-        let at: [f64; 6] = std::array::from_fn(|k| match k {
-            0..3 => m.position[k] - model.neutral[k],
-            _ => q[k] - model.neutral[k],
-        });
         results.push(PoseModes {
-            offset: Dof6::from_si(&at, convention),
+            offset: reached(model, &q, &m, convention).1,
             frequencies_hz: modes.map(|m| m.frequency_hz),
             modes: modes.to_vec(),
         });

@@ -303,6 +303,15 @@ pub(super) fn motion_of(
     Ok((q, model.motion(&q, &qd, &qdd)))
 }
 
+/// The pose a motion reaches, absolute (its position as the motion has it: a pivot's
+/// follows its attitude) and as an offset from neutral, both in the caller's convention.
+pub(super) fn reached(model: &Platform, q: &Coords, m: &Motion, frame: Convention) -> (Dof6, Dof6) {
+    let mut abs = *q;
+    abs[..3].copy_from_slice(m.position.as_slice());
+    let offset = std::array::from_fn(|k| abs[k] - model.neutral[k]);
+    (Dof6::from_si(&abs, frame), Dof6::from_si(&offset, frame))
+}
+
 /// Answer an inverse-kinematics request.
 pub fn inverse(req: &InverseRequest, limits: &CallContext) -> Result<InverseResponse> {
     let (model, _) = req.platform.resolve(&limits.catalog)?;
@@ -337,11 +346,10 @@ pub fn inverse(req: &InverseRequest, limits: &CallContext) -> Result<InverseResp
                 platform_joint_angle: s.cos_platform.clamp(-1.0, 1.0).acos() * scale,
             })
             .collect();
-        let mut abs = q;
-        abs[..3].copy_from_slice(m.position.as_slice());
+        let (absolute, offset) = reached(&model, &q, &m, frame);
         results.push(PoseKinematics {
-            absolute: Dof6::from_si(&abs, frame),
-            offset: Dof6::from_si(&std::array::from_fn(|k| abs[k] - model.neutral[k]), frame),
+            absolute,
+            offset,
             legs,
             jacobian: data.legs.iter().map(kinematics::jacobian_row).collect(),
             condition_number: kappa,
