@@ -8,6 +8,7 @@ use crate::ground::budget::Budget;
 use crate::ground::error::{Error, Result};
 use crate::ground::pose::DOF_NAMES;
 use crate::ground::warning::{Warning, WarningKind};
+use crate::ground::workers::Workers;
 
 /// Fewest samples the smooth method fits (two windows' worth of a quartic).
 const SMOOTH_MIN_SAMPLES: usize = 9;
@@ -53,6 +54,7 @@ impl Trajectory {
         rows: &FlatRows,
         input: &TrajectoryInput,
         budget: &Budget,
+        workers: &Workers,
     ) -> Result<()> {
         if rows.width == 19 {
             self.derivatives = Some(DerivativeSource::Given);
@@ -69,7 +71,7 @@ impl Trajectory {
         let from_rates = rows.width == 13;
         let x = if from_rates { &self.qd } else { &self.q };
         let (offset, scale) = (if from_rates { 7 } else { 1 }, input.angle_unit.to_rad());
-        let errors = sample_errors(rows, offset, scale, &self.time_s, x, b);
+        let errors = sample_errors(rows, offset, scale, (&self.time_s, x), b, budget, workers)?;
         let step = median_step(&self.time_s);
         let mut method = opt.method;
         if method == DerivativeMethod::Smooth && self.len() < SMOOTH_MIN_SAMPLES {
@@ -84,7 +86,7 @@ impl Trajectory {
             ));
         }
         let floors = match method {
-            DerivativeMethod::Smooth => self.smooth(&errors, b, from_rates, budget)?,
+            DerivativeMethod::Smooth => self.smooth(&errors, b, from_rates, budget, workers)?,
             DerivativeMethod::ThreePoint => self.three_point(&errors, step, from_rates),
         };
         let dofs = std::array::from_fn(|k| {
@@ -129,6 +131,7 @@ impl Trajectory {
         bandwidth_hz: f64,
         from_rates: bool,
         budget: &Budget,
+        workers: &Workers,
     ) -> Result<[ChannelFloor; 6]> {
         let t = &self.time_s;
         let failed = |e: Error| e.within("rows");
@@ -141,6 +144,7 @@ impl Trajectory {
                 bandwidth_hz,
                 (&mut self.qdd, &mut unused),
                 budget,
+                workers,
             )
             .map_err(failed)?;
             // The fit of the rates: its first derivative is the acceleration.
@@ -157,6 +161,7 @@ impl Trajectory {
                 bandwidth_hz,
                 (&mut self.qd, &mut self.qdd),
                 budget,
+                workers,
             )
             .map_err(failed)
         }
@@ -226,13 +231,14 @@ fn sample_errors(
     rows: &FlatRows,
     offset: usize,
     angle_scale: f64,
-    t: &[f64],
-    x: &[crate::ground::pose::Coords],
+    (t, x): (&[f64], &[crate::ground::pose::Coords]),
     bandwidth_hz: f64,
-) -> [SampleError; 6] {
-    let sigma = smooth::noise(t, x, bandwidth_hz);
+    budget: &Budget,
+    workers: &Workers,
+) -> Result<[SampleError; 6]> {
+    let sigma = smooth::noise(t, x, bandwidth_hz, budget, workers).map_err(|e| e.within("rows"))?;
     let mut column = Vec::with_capacity(rows.len());
-    std::array::from_fn(|k| {
+    Ok(std::array::from_fn(|k| {
         column.clear();
         column.extend((0..rows.len()).map(|i| rows.row(i)[offset + k]));
         let si = if k >= 3 { angle_scale } else { 1.0 };
@@ -247,7 +253,7 @@ fn sample_errors(
             half_step: 0.5 * step,
             sigma: beyond,
         }
-    })
+    }))
 }
 
 /// The median step between samples (s).

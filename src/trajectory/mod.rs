@@ -18,6 +18,7 @@ use crate::ground::budget::Budget;
 use crate::ground::ceilings;
 use crate::ground::error::{Error, FieldError, Result};
 use crate::ground::pose::{Coords, DOF_NAMES};
+use crate::ground::workers::Workers;
 use crate::model::Platform;
 
 use crate::description::{AngleUnit, Axes, FlatRows, TrajectoryInput};
@@ -141,23 +142,30 @@ impl Trajectory {
         model: &Platform,
         limits: &TrajectoryLimits,
     ) -> Result<Self> {
-        Self::from_input_within(input, model, limits, &Budget::unlimited())
+        Self::from_input_within(
+            input,
+            model,
+            limits,
+            &Budget::unlimited(),
+            &Workers::default(),
+        )
     }
 
     /// `from_input`, giving up when `budget` runs out (sampling 600 000 samples of 64
-    /// sinusoids takes most of a second).
+    /// sinusoids takes most of a second), the derivatives estimated on the `workers` free.
     pub(crate) fn from_input_within(
         input: &TrajectoryInput,
         model: &Platform,
         limits: &TrajectoryLimits,
         budget: &Budget,
+        workers: &Workers,
     ) -> Result<Self> {
         let scale = input.angle_unit.to_rad();
         let mut tr = Trajectory::default();
         match (&input.rows, &input.analytic) {
             (Some(rows), None) => {
                 tr.fill_from_rows(rows, scale, limits)?;
-                tr.estimate_derivatives(rows, input, budget)?;
+                tr.estimate_derivatives(rows, input, budget, workers)?;
             }
             (None, Some(a)) => {
                 a.sample(scale, limits, budget, &mut tr)

@@ -8,7 +8,7 @@ use std::sync::{Arc, OnceLock};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::description::BodyDescription;
+use crate::description::{BodyDescription, TrajectoryInput};
 use crate::ground::error::Result;
 use crate::model::Platform;
 use crate::service::store::{Record, RecordSummary};
@@ -69,6 +69,45 @@ pub fn description_sha256<T: Serialize>(description: &T) -> String {
     )
 }
 
+/// SHA-256 (hex) of a trajectory as sent: the canonical JSON of everything but its rows,
+/// then, when it has rows, their width and every value as little-endian IEEE 754 bytes. The
+/// same motion sent again, as JSON rows or as CSV, gives the same hash, and 60 000 rows are
+/// hashed from their 3.4 MB of numbers rather than printed as 8 MB of text first.
+pub fn trajectory_sha256(trajectory: &TrajectoryInput) -> String {
+    use sha2::Digest;
+    // Spelt out, not `..`: a new field must be thought about here.
+    let TrajectoryInput {
+        absolute,
+        angle_unit,
+        axes,
+        derivatives,
+        rows,
+        analytic,
+    } = trajectory;
+    let head = TrajectoryInput {
+        absolute: *absolute,
+        angle_unit: *angle_unit,
+        axes: *axes,
+        derivatives: *derivatives,
+        rows: None,
+        analytic: analytic.clone(),
+    };
+    let mut hash = sha2::Sha256::new();
+    hash.update(serde_json::to_vec(&head).expect("trajectories serialize"));
+    if let Some(rows) = rows {
+        hash.update(b"\nrows ");
+        hash.update((rows.width as u64).to_le_bytes());
+        let mut buffer = [0u8; 4096];
+        for chunk in rows.data.chunks(buffer.len() / 8) {
+            for (bytes, v) in buffer.chunks_exact_mut(8).zip(chunk) {
+                bytes.copy_from_slice(&v.to_le_bytes());
+            }
+            hash.update(&buffer[..8 * chunk.len()]);
+        }
+    }
+    hash.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The canonical hash of every preset, computed once.
 pub(crate) fn preset_sha256(name: &str) -> String {
     static HASHES: OnceLock<Vec<(String, String)>> = OnceLock::new();
@@ -112,5 +151,29 @@ mod tests {
         assert_eq!(h, preset_sha256("hexapod-6x3"));
         assert_ne!(h, preset_sha256("flight-simulator"));
         assert_eq!(preset_sha256("6x3-top-assembly").len(), 64);
+    }
+
+    fn hash(json: &str) -> String {
+        trajectory_sha256(&serde_json::from_str(json).unwrap())
+    }
+
+    /// The numbers count, not how they were written; every value, the width and the options
+    /// do.
+    #[test]
+    fn the_trajectory_hash_reads_values_and_options() {
+        let a = hash(r#"{"rows": [[0, 0, 0, 0, 0, 0, 0], [0.1, 0.001, 0, 0, 0, 0, 0]]}"#);
+        let same = hash(r#"{"rows": [[0.0, 0, 0, 0, 0, 0, 0], [1e-1, 1.0e-3, 0, 0, 0, 0, 0]]}"#);
+        assert_eq!(a, same);
+        for other in [
+            r#"{"rows": [[0, 0, 0, 0, 0, 0, 0], [0.1, 0.002, 0, 0, 0, 0, 0]]}"#,
+            r#"{"rows": [[0, 0, 0, 0, 0, 0, 0], [0.1, 0.001, 0, 0, 0, 0, 1e-300]]}"#,
+            r#"{"rows": [[0, 0, 0, 0, 0, 0, 0], [0.1, 0.001, 0, 0, 0, 0, 0]], "absolute": true}"#,
+            r#"{"rows": [[0, 0, 0, 0, 0, 0, 0], [0.1, 0.001, 0, 0, 0, 0, 0]],
+                "derivatives": {"method": "three_point"}}"#,
+            r#"{"rows": [[0, 0, 0, 0, 0, 0, 0]]}"#,
+        ] {
+            assert_ne!(a, hash(other), "{other}");
+        }
+        assert_eq!(a.len(), 64);
     }
 }

@@ -93,8 +93,8 @@ pub struct Report {
     pub natural_frequency: Option<NaturalFrequencySummary>,
     /// What it ran against: names, revisions and the SHA-256 of their descriptions.
     pub sources: Sources,
-    /// The trajectory as sent, canonical, hashed (SHA-256, hex): the same motion sent again
-    /// gives the same hash.
+    /// The trajectory as sent, canonical, hashed (SHA-256, hex; its options as JSON, its rows
+    /// as IEEE 754 bytes): the same motion sent again, as JSON or CSV, gives the same hash.
     pub trajectory_sha256: String,
     /// The screening record written for this check, when one was.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -168,9 +168,14 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
     };
     limits.budget.afford(work, samples)?;
     let started = std::time::Instant::now();
-    let tr =
-        Trajectory::from_input_within(&req.trajectory, model, &limits.trajectory, &limits.budget)
-            .map_err(|e| e.within("trajectory"))?;
+    let tr = Trajectory::from_input_within(
+        &req.trajectory,
+        model,
+        &limits.trajectory,
+        &limits.budget,
+        &limits.workers,
+    )
+    .map_err(|e| e.within("trajectory"))?;
     let run = RunLimits {
         budget: limits.budget.clone(),
         max_series_rows: limits.max_series_rows,
@@ -205,7 +210,7 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
         out.natural_frequency = Some(nf);
         out.check.warnings.extend(warning);
     }
-    out.trajectory_sha256 = super::description_sha256(&req.trajectory);
+    out.trajectory_sha256 = super::trajectory_sha256(&req.trajectory);
     observe(&out);
     Ok(Checked {
         report: out,

@@ -31,7 +31,9 @@ use crate::physics::machine::Machine;
 use crate::trajectory::TrajectoryLimits;
 
 pub use crate::analysis::advice::{Advice, SoftStartAdvice};
-pub use catalog::{Catalog, Services, Source, description_sha256, split_revision};
+pub use catalog::{
+    Catalog, Services, Source, description_sha256, split_revision, trajectory_sha256,
+};
 pub use check::{
     CheckRequest, Checked, NaturalFrequencySummary, Report, check, check_and_record, check_with,
     record, record_of, validate,

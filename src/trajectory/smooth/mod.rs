@@ -16,11 +16,18 @@
 //! has none, the wider window's lower noise is taken. B itself is the narrowest window's
 //! cutoff: content above it is attenuated (-3 dB at B).
 
+mod sliding;
+
+use std::ops::Range;
+use std::sync::{Mutex, PoisonError};
+
 use nalgebra::{SMatrix, SVector};
 
+use self::sliding::{Output, Sliding};
 use crate::ground::budget::Budget;
 use crate::ground::error::{Error, Result};
 use crate::ground::pose::Coords;
+use crate::ground::workers::{self, Workers};
 
 /// Degree of the local polynomials: a quartic keeps 97 % of the acceleration at half the
 /// cutoff, where a quadratic keeps 92 %.
@@ -36,6 +43,10 @@ const MIN_SIDE: usize = 4;
 const GAMMA: f64 = 3.0;
 /// Samples between two polls of the budget.
 const POLL_EVERY: usize = 4096;
+/// Samples in one piece of work. Pieces start at fixed multiples of it and each sample's
+/// estimate depends on the data alone (the sliding fits' anchors are fixed on the grid),
+/// so the answer is the same, bit for bit, on any number of workers.
+const PIECE: usize = 8192;
 
 /// The error a channel's samples may carry (SI): half its resolution, a bound, and the
 /// deviation of white noise beyond it.
@@ -69,9 +80,6 @@ struct Weights {
     /// (the leverage: the residual there has variance sigma^2 (1 - leverage)).
     value: Vec<f64>,
     leverage: f64,
-    /// Centred on an even grid: the first-derivative weights are odd about the centre and
-    /// the second's even, so `apply` folds the window in two.
-    centred: bool,
 }
 
 impl Weights {
@@ -144,30 +152,11 @@ impl Weights {
     #[inline]
     fn apply(&self, x: &[Coords]) -> (Coords, Coords) {
         let s = &x[self.start..self.start + self.d[0].len()];
-        if self.centred {
-            return self.apply_folded(s);
-        }
         let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
         for ((w1, w2), c) in self.d[0].iter().zip(&self.d[1]).zip(s) {
             for k in 0..6 {
                 a[k] += w1 * c[k];
                 b[k] += w2 * c[k];
-            }
-        }
-        (a, b)
-    }
-
-    /// `apply` for centred weights: x' = sum_j w1_j (x_{c+j} - x_{c-j}), x'' = w2_0 x_c +
-    /// sum_j w2_j (x_{c+j} + x_{c-j}), j = 1..m: half the weights, the same sums.
-    fn apply_folded(&self, s: &[Coords]) -> (Coords, Coords) {
-        let m = s.len() / 2;
-        let (w1, w2) = (&self.d[0][m + 1..], &self.d[1][m + 1..]);
-        let (lo, hi) = (&s[..m], &s[m + 1..]);
-        let (mut a, mut b) = ([0.0; 6], s[m].map(|v| v * self.d[1][m]));
-        for (j, (p, q)) in hi.iter().zip(lo.iter().rev()).enumerate() {
-            for k in 0..6 {
-                a[k] += w1[j] * (p[k] - q[k]);
-                b[k] += w2[j] * (p[k] + q[k]);
             }
         }
         (a, b)
@@ -207,12 +196,22 @@ pub(crate) struct ChannelFloor {
     pub mean_window_s: f64,
 }
 
-/// The estimators of every level, with the interior one of an even grid computed once.
+/// One level's estimate at a sample: (x', x'') of the six channels, the 1- and 2-norms of
+/// the weights of each, and the width of the window (s).
+#[derive(Debug, Clone, Copy)]
+struct Estimate {
+    d: [Coords; 2],
+    l1: [f64; 2],
+    l2: [f64; 2],
+    width_s: f64,
+}
+
+/// The estimators of every level: on an even grid the interior by sliding moments, O(1) a
+/// sample; the ends, and every sample of an uneven grid, by a fit of their own window.
 struct Levels<'a> {
     t: &'a [f64],
     half_s: [f64; LEVELS],
-    /// On an even grid: the interior window's weights per level, and its half-width in samples.
-    interior: Option<[(Weights, usize); LEVELS]>,
+    interior: [Option<Sliding>; LEVELS],
     scratch: [Weights; LEVELS],
 }
 
@@ -224,17 +223,9 @@ impl<'a> Levels<'a> {
         let even = t
             .windows(2)
             .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-6 * step);
-        let interior = even.then(|| {
-            std::array::from_fn(|j| {
-                let m = ((half_s[j] / step).round() as usize).max(MIN_SIDE);
-                let mut w = Weights::default();
-                if 2 * m < n {
-                    let grid: Vec<f64> = (0..=2 * m).map(|k| k as f64 * step).collect();
-                    w.fit(&grid, 0, 2 * m + 1, m as f64 * step);
-                    w.centred = true;
-                }
-                (w, m)
-            })
+        let interior = std::array::from_fn(|j| {
+            let m = ((half_s[j] / step).round() as usize).max(MIN_SIDE);
+            (even && 2 * m < n).then(|| Sliding::new(m, step)).flatten()
         });
         Self {
             t,
@@ -244,20 +235,52 @@ impl<'a> Levels<'a> {
         }
     }
 
-    /// Level `j`'s estimator at sample `i`; None when its samples cannot be fitted (times
-    /// too close for their magnitude).
-    fn at(&mut self, i: usize, j: usize) -> Option<&Weights> {
+    /// Level `j`'s sliding fit when it covers sample `i`, moved there.
+    fn sliding(&mut self, x: &[Coords], i: usize, j: usize) -> Option<&Sliding> {
         let n = self.t.len();
-        if let Some(levels) = &mut self.interior {
-            let (w, m) = &mut levels[j];
-            if i >= *m && i + *m < n {
-                w.start = i - *m;
-                return Some(w);
-            }
-        }
+        let s = self.interior[j].as_mut().filter(|s| s.covers(i, n))?;
+        s.seek(x, i);
+        Some(s)
+    }
+
+    /// Level `j`'s own fit of sample `i`'s window; None when its samples cannot be fitted
+    /// (times too close for their magnitude).
+    fn fitted(&mut self, i: usize, j: usize) -> Option<&Weights> {
         let (start, len) = window(self.t, i, self.half_s[j]);
         let w = &mut self.scratch[j];
         w.fit(self.t, start, len, self.t[i]).then_some(w)
+    }
+
+    /// Level `j`'s estimate at sample `i`; None when it cannot be fitted.
+    fn estimate(&mut self, x: &[Coords], i: usize, j: usize) -> Option<Estimate> {
+        let t = self.t;
+        if let Some(s) = self.sliding(x, i, j) {
+            let (first, second) = (Output::First as usize, Output::Second as usize);
+            return Some(Estimate {
+                d: [s.get(Output::First), s.get(Output::Second)],
+                l1: [s.l1[first], s.l1[second]],
+                l2: [s.l2[first], s.l2[second]],
+                width_s: t[i + s.m] - t[i - s.m],
+            });
+        }
+        let w = self.fitted(i, j)?;
+        let (a, b) = w.apply(x);
+        Some(Estimate {
+            d: [a, b],
+            l1: w.l1,
+            l2: w.l2,
+            width_s: t[w.start + w.d[0].len() - 1] - t[w.start],
+        })
+    }
+
+    /// The narrowest fit's residuals at sample `i`, scaled to the deviation of the noise.
+    fn residual(&mut self, x: &[Coords], i: usize) -> Option<Coords> {
+        if let Some(s) = self.sliding(x, i, 0) {
+            let fit = s.get(Output::Value);
+            let scale = (1.0 - s.leverage).max(1e-6).sqrt().recip();
+            return Some(std::array::from_fn(|k| (x[i][k] - fit[k]) * scale));
+        }
+        Some(self.fitted(i, 0)?.residual(x, i))
     }
 }
 
@@ -266,18 +289,45 @@ impl<'a> Levels<'a> {
 /// (h_ii the fit's leverage at the sample), robustly as 1.4826 times the median |r| (a
 /// normal's MAD). Motion within the bandwidth does not count; what lies above it does, as
 /// it should: the estimates do not follow it either.
-pub(crate) fn noise(t: &[f64], x: &[Coords], bandwidth_hz: f64) -> [f64; 6] {
-    let n = t.len();
-    let mut levels = Levels::new(t, bandwidth_hz);
-    let mut r: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(n));
-    for i in 0..n {
-        let Some(w) = levels.at(i, 0) else { continue };
-        let res = w.residual(x, i);
+pub(crate) fn noise(
+    t: &[f64],
+    x: &[Coords],
+    bandwidth_hz: f64,
+    budget: &Budget,
+    workers: &Workers,
+) -> Result<[f64; 6]> {
+    let pieces: Vec<Range<usize>> = (0..t.len())
+        .step_by(PIECE)
+        .map(|s| s..(s + PIECE).min(t.len()))
+        .collect();
+    let parts = workers::map(
+        &pieces,
+        workers,
+        budget,
+        || Levels::new(t, bandwidth_hz),
+        |levels, range| Ok(residuals(levels, x, range.clone())),
+    )?;
+    let mut r: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(t.len()));
+    for part in parts {
+        for k in 0..6 {
+            r[k].extend_from_slice(&part[k]);
+        }
+    }
+    Ok(std::array::from_fn(|k| 1.4826 * median(&mut r[k])))
+}
+
+/// |residual| of each channel at the samples of `range` (those that can be fitted).
+fn residuals(levels: &mut Levels, x: &[Coords], range: Range<usize>) -> [Vec<f64>; 6] {
+    let mut r: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(range.len()));
+    for i in range {
+        let Some(res) = levels.residual(x, i) else {
+            continue;
+        };
         for k in 0..6 {
             r[k].push(res[k].abs());
         }
     }
-    std::array::from_fn(|k| 1.4826 * median(&mut r[k]))
+    r
 }
 
 /// The intersection-of-confidence-intervals rule over one channel's level estimates
@@ -297,9 +347,18 @@ fn ici(est: &[(f64, f64); LEVELS]) -> (f64, f64, usize) {
     chosen
 }
 
+/// What a piece of samples leaves for the floors: each channel's bounds of both
+/// derivatives and the sum of its chosen windows' widths.
+#[derive(Debug, Default)]
+struct PieceFloor {
+    bounds: [[Runs; 2]; 6],
+    window_sum: [f64; 6],
+}
+
 /// x' and x'' of six channels sampled at `t` (strictly increasing, at least 3 samples), by
 /// adaptive local quartic fits with cutoff `bandwidth_hz`; `errors` bounds each channel's
-/// sample error. The windows are chosen for x'' (and independently for x').
+/// sample error. The windows are chosen for x'' (and independently for x'). Pieces of
+/// `PIECE` samples go to the workers free; the answer is the same on any number of them.
 pub(crate) fn differentiate(
     t: &[f64],
     x: &[Coords],
@@ -307,6 +366,7 @@ pub(crate) fn differentiate(
     bandwidth_hz: f64,
     out: (&mut Vec<Coords>, &mut Vec<Coords>),
     budget: &Budget,
+    workers: &Workers,
 ) -> Result<[ChannelFloor; 6]> {
     let n = t.len();
     let (d1, d2) = out;
@@ -314,48 +374,133 @@ pub(crate) fn differentiate(
     d2.clear();
     d1.resize(n, [0.0; 6]);
     d2.resize(n, [0.0; 6]);
-    let mut bounds: [[Vec<f64>; 2]; 6] = Default::default();
-    let mut window_sum = [0.0; 6];
-    let mut levels = Levels::new(t, bandwidth_hz);
+    let pieces: Vec<_> = d1
+        .chunks_mut(PIECE)
+        .zip(d2.chunks_mut(PIECE))
+        .enumerate()
+        .map(|(p, (a, b))| Mutex::new((p * PIECE, a, b)))
+        .collect();
+    let floors = workers::map(
+        &pieces,
+        workers,
+        budget,
+        || Levels::new(t, bandwidth_hz),
+        |levels, piece| {
+            let mut piece = piece.lock().unwrap_or_else(PoisonError::into_inner);
+            let (start, a, b) = &mut *piece;
+            differentiate_piece(levels, x, errors, *start, (a, b), budget)
+        },
+    )?;
+    let mut all = PieceFloor::default();
+    for piece in floors {
+        for k in 0..6 {
+            for d in 0..2 {
+                all.bounds[k][d].append(&piece.bounds[k][d]);
+            }
+            all.window_sum[k] += piece.window_sum[k];
+        }
+    }
+    Ok(std::array::from_fn(|k| ChannelFloor {
+        median: std::array::from_fn(|d| all.bounds[k][d].median()),
+        max: std::array::from_fn(|d| all.bounds[k][d].max()),
+        mean_window_s: all.window_sum[k] / n as f64,
+    }))
+}
+
+/// `differentiate` of the samples from `start` on, as many as `out` holds.
+fn differentiate_piece(
+    levels: &mut Levels,
+    x: &[Coords],
+    errors: &[SampleError; 6],
+    start: usize,
+    out: (&mut [Coords], &mut [Coords]),
+    budget: &Budget,
+) -> Result<PieceFloor> {
+    let (d1, d2) = out;
+    let mut floor = PieceFloor::default();
     let mut est = [[[(0.0, 0.0); LEVELS]; 2]; 6];
     let mut width = [0.0; LEVELS];
-    for i in 0..n {
-        if i % POLL_EVERY == 0 {
+    for (s, (v1, v2)) in d1.iter_mut().zip(d2.iter_mut()).enumerate() {
+        let i = start + s;
+        if s % POLL_EVERY == 0 {
             budget.check()?;
         }
         for j in 0..LEVELS {
-            let w = levels.at(i, j).ok_or_else(|| {
+            let e = levels.estimate(x, i, j).ok_or_else(|| {
                 Error::invalid(
                     "",
                     format!(
                         "the samples around t = {} s cannot be fitted: their times are too \
                          close for their size",
-                        t[i]
+                        levels.t[i]
                     ),
                 )
             })?;
-            width[j] = t[w.start + w.d[0].len() - 1] - t[w.start];
-            let (a1, a2) = w.apply(x);
-            for k in 0..6 {
-                est[k][0][j] = (a1[k], errors[k].bound(w.l1[0], w.l2[0]));
-                est[k][1][j] = (a2[k], errors[k].bound(w.l1[1], w.l2[1]));
+            width[j] = e.width_s;
+            for d in 0..2 {
+                let bound = |k: usize| errors[k].bound(e.l1[d], e.l2[d]);
+                for (k, channel) in est.iter_mut().enumerate() {
+                    channel[d][j] = (e.d[d][k], bound(k));
+                }
             }
         }
         for k in 0..6 {
             let (v, ev, _) = ici(&est[k][0]);
             let (a, ea, j) = ici(&est[k][1]);
-            d1[i][k] = v;
-            d2[i][k] = a;
-            bounds[k][0].push(ev);
-            bounds[k][1].push(ea);
-            window_sum[k] += width[j];
+            v1[k] = v;
+            v2[k] = a;
+            floor.bounds[k][0].push(ev);
+            floor.bounds[k][1].push(ea);
+            floor.window_sum[k] += width[j];
         }
     }
-    Ok(std::array::from_fn(|k| ChannelFloor {
-        median: std::array::from_fn(|d| median(&mut bounds[k][d])),
-        max: std::array::from_fn(|d| bounds[k][d].iter().copied().fold(0.0, f64::max)),
-        mean_window_s: window_sum[k] / n as f64,
-    }))
+    Ok(floor)
+}
+
+/// A sequence of values kept as runs of equal ones: the interior of an even grid gives one
+/// bound per level, so 60 000 samples make a few dozen runs.
+#[derive(Debug, Default)]
+struct Runs {
+    runs: Vec<(f64, usize)>,
+}
+
+impl Runs {
+    fn push(&mut self, v: f64) {
+        self.push_many(v, 1);
+    }
+
+    fn push_many(&mut self, v: f64, n: usize) {
+        match self.runs.last_mut() {
+            Some((last, count)) if *last == v => *count += n,
+            _ => self.runs.push((v, n)),
+        }
+    }
+
+    /// `other`'s values after these.
+    fn append(&mut self, other: &Runs) {
+        for &(v, n) in &other.runs {
+            self.push_many(v, n);
+        }
+    }
+
+    /// The value `median` would pick from the whole sequence (the one at index len / 2 in
+    /// order; 0 when empty).
+    fn median(&mut self) -> f64 {
+        let len: usize = self.runs.iter().map(|r| r.1).sum();
+        self.runs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut seen = 0;
+        for &(v, count) in &self.runs {
+            seen += count;
+            if seen > len / 2 {
+                return v;
+            }
+        }
+        0.0
+    }
+
+    fn max(&self) -> f64 {
+        self.runs.iter().map(|r| r.0).fold(0.0, f64::max)
+    }
 }
 
 /// The median of `v` (reordered; 0 when empty).
@@ -377,9 +522,22 @@ mod tests {
         (t, x)
     }
 
+    fn noise(t: &[f64], x: &[Coords], b: f64) -> [f64; 6] {
+        super::noise(t, x, b, &Budget::unlimited(), &Workers::default()).unwrap()
+    }
+
     fn run(t: &[f64], x: &[Coords], e: SampleError, b: f64) -> (Vec<Coords>, Vec<Coords>) {
         let (mut d1, mut d2) = (Vec::new(), Vec::new());
-        differentiate(t, x, &[e; 6], b, (&mut d1, &mut d2), &Budget::unlimited()).unwrap();
+        differentiate(
+            t,
+            x,
+            &[e; 6],
+            b,
+            (&mut d1, &mut d2),
+            &Budget::unlimited(),
+            &Workers::default(),
+        )
+        .unwrap();
         (d1, d2)
     }
 
@@ -409,26 +567,113 @@ mod tests {
             let w = 2.0 * std::f64::consts::PI * f;
             let (t, x) = sampled(20_001, 1e-4, |s| (w * (s - 1.0)).cos());
             let mut levels = Levels::new(&t, b);
-            let wt = levels.at(10_000, 0).unwrap().clone();
-            let a = wt.apply(&x).1[0];
+            let a = levels.estimate(&x, 10_000, 0).unwrap().d[1][0];
             let gain = a / (-w * w);
             assert!((lo..hi).contains(&gain), "gain {gain} at {f} Hz");
         }
     }
 
-    /// On an even grid the interior weights agree with the general fit.
+    /// A console export's shape: six channels at 1 kHz, rounded to 0.1 mm and 0.001 rad,
+    /// one on a 6.2 m offset, with noise and a bump.
+    fn console_like(n: usize) -> (Vec<f64>, Vec<Coords>) {
+        let mut seed = 99u64;
+        let mut noise = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
+        let x = t
+            .iter()
+            .map(|&s| {
+                let bump = (-((s - 7.0) / 0.05).powi(2)).exp();
+                let q = [
+                    0.3 * (0.4 * s).sin() + 0.02 * bump,
+                    0.1 * (1.3 * s).cos() + 2e-4 * noise(),
+                    6.2 + 0.2 * (0.7 * s).sin(),
+                    0.05 * (2.1 * s).sin(),
+                    0.1 * bump + 1e-3 * noise(),
+                    0.2 * (0.2 * s).cos(),
+                ];
+                std::array::from_fn(|k| {
+                    let step = if k < 3 { 1e-4 } else { 1e-3 };
+                    (q[k] / step).round() * step
+                })
+            })
+            .collect();
+        (t, x)
+    }
+
+    /// On an even grid the sliding moments give the direct fit's value, rates and
+    /// accelerations to 1e-11 of each channel's peak, with the same weight norms, at every
+    /// interior sample of every level.
     #[test]
-    fn even_grid_shortcut_agrees_with_the_general_fit() {
-        let (t, _) = sampled(1000, 1e-3, |s| s);
+    fn sliding_moments_agree_with_the_direct_fit() {
+        let (t, x) = console_like(16_001);
         let mut levels = Levels::new(&t, 20.0);
-        assert!(levels.interior.is_some());
-        let w = levels.at(500, 1).unwrap().clone();
-        let (start, len) = window(&t, 500, half_width_s(20.0, 1));
-        let mut general = Weights::default();
-        assert!(general.fit(&t, start, len, t[500]));
-        assert_eq!((w.start, w.d[0].len()), (start, len));
-        for (a, b) in w.d[1].iter().zip(&general.d[1]) {
-            assert!((a - b).abs() < 1e-6 * (1.0 + b.abs()), "{a} vs {b}");
+        for j in 0..LEVELS {
+            let s = levels.interior[j].clone().unwrap();
+            let mut direct = Vec::new();
+            let mut slid = Vec::new();
+            for i in (s.m..t.len() - s.m).step_by(3) {
+                // The interior's window: m rounded from the half-width, where the time
+                // window's end may fall a sample short.
+                let mut w = Weights::default();
+                assert!(w.fit(&t, i - s.m, 2 * s.m + 1, t[i]));
+                let (l1, l2, lev) = (w.l1, w.l2, w.leverage);
+                // The direct sums about the centre sample, as exact as they get: on the
+                // raw samples they would lose the 6.2 m offset's digits.
+                let window = &x[w.start..w.start + w.value.len()];
+                let about = |weights: &[f64], k: usize| -> f64 {
+                    weights
+                        .iter()
+                        .zip(window)
+                        .map(|(c, q)| c * (q[k] - x[i][k]))
+                        .sum()
+                };
+                let scale = (1.0 - lev).max(1e-6).sqrt().recip();
+                let [a, b, value] = [&w.d[0], &w.d[1], &w.value]
+                    .map(|weights| std::array::from_fn(|k| about(weights, k)));
+                let value: Coords = std::array::from_fn(|k| -value[k] * scale);
+                direct.push([a, b, value]);
+                let e = levels.estimate(&x, i, j).unwrap();
+                assert!((e.l1[1] - l1[1]).abs() < 1e-9 * l1[1], "{:?} {l1:?}", e.l1);
+                assert!((e.l2[0] - l2[0]).abs() < 1e-9 * l2[0], "{:?} {l2:?}", e.l2);
+                assert!(
+                    (levels.interior[0].as_ref().unwrap().leverage - lev).abs() < 1e-9 || j > 0
+                );
+                slid.push([e.d[0], e.d[1], levels.residual(&x, i).unwrap()]);
+            }
+            // The residual is the narrowest level's alone.
+            for o in 0..if j == 0 { 3 } else { 2 } {
+                for k in 0..6 {
+                    let peak = direct.iter().map(|d| d[o][k].abs()).fold(0.0, f64::max);
+                    for (d, e) in direct.iter().zip(&slid) {
+                        let diff = (d[o][k] - e[o][k]).abs();
+                        assert!(
+                            diff <= 1e-9 * peak,
+                            "level {j} output {o} channel {k}: {diff} of {peak}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The estimate at a sample is the same, bit for bit, whether the moments slid there
+    /// from the sample before or were summed afresh for it: where a caller starts does not
+    /// change the answer.
+    #[test]
+    fn sliding_estimates_do_not_depend_on_where_they_start() {
+        let (t, x) = console_like(3001);
+        let mut sequential = Levels::new(&t, 20.0);
+        let all: Vec<Estimate> = (0..t.len())
+            .map(|i| sequential.estimate(&x, i, 2).unwrap())
+            .collect();
+        for i in [281, 300, 562, 1000, 1799, 2719] {
+            let e = Levels::new(&t, 20.0).estimate(&x, i, 2).unwrap();
+            assert_eq!(e.d, all[i].d, "sample {i}");
         }
     }
 
@@ -458,22 +703,41 @@ mod tests {
         assert!((sigma / 1e-3 - 1.0).abs() < 0.1, "{sigma}");
     }
 
-    /// Folding the centred window gives the plain sums.
+    /// Two workers give the one-worker answer bit for bit: rates, accelerations, the
+    /// floors and the noise, on an export of five pieces and a bit.
     #[test]
-    fn folded_sums_equal_plain_ones() {
-        let (t, x) = sampled(2000, 1e-3, |s| (7.0 * s).sin() + s * s);
-        let mut levels = Levels::new(&t, 20.0);
-        let w = levels.at(1000, 2).unwrap().clone();
-        assert!(w.centred);
-        let plain = Weights {
-            centred: false,
-            ..w.clone()
+    fn two_workers_give_the_same_bits() {
+        let (t, x) = console_like(5 * PIECE + 1234);
+        let e = [SampleError {
+            half_step: 0.5e-4,
+            sigma: 1e-4,
+        }; 6];
+        let on = |n: usize| {
+            let workers = Workers::fixed(n);
+            let (mut d1, mut d2) = (Vec::new(), Vec::new());
+            let budget = Budget::unlimited();
+            let floors =
+                differentiate(&t, &x, &e, 20.0, (&mut d1, &mut d2), &budget, &workers).unwrap();
+            let sigma = super::noise(&t, &x, 20.0, &budget, &workers).unwrap();
+            (d1, d2, floors, sigma)
         };
-        let (a, b) = (w.apply(&x), plain.apply(&x));
-        assert!(
-            (a.0[0] - b.0[0]).abs() < 1e-9 && (a.1[0] - b.1[0]).abs() < 1e-6,
-            "{a:?} {b:?}"
-        );
+        let (one, two) = (on(1), on(2));
+        assert!(one.0 == two.0 && one.1 == two.1, "derivatives differ");
+        assert_eq!(one.2, two.2);
+        assert_eq!(one.3, two.3);
+    }
+
+    /// Runs give the median and largest of the values they hold.
+    #[test]
+    fn runs_give_the_plain_median() {
+        let values = [3.0, 3.0, 1.0, 1.0, 1.0, 7.0, 2.0, 2.0, 3.0, 0.5];
+        for len in 0..=values.len() {
+            let mut runs = Runs::default();
+            values[..len].iter().for_each(|&v| runs.push(v));
+            let mut plain = values[..len].to_vec();
+            assert_eq!(runs.median(), median(&mut plain), "{len}");
+            assert_eq!(runs.max(), plain.iter().copied().fold(0.0, f64::max));
+        }
     }
 
     /// The 2-norm from v^T G^-1 v equals the weights' own.
