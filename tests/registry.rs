@@ -453,12 +453,7 @@ async fn get_then_put_round_trips_every_preset() {
         token: None,
     };
     for name in hexguard::model::presets::NAMES {
-        let (st, got) = h.get(&format!("/v1/platforms/{name}")).await;
-        assert_eq!(st, 200, "{got}");
-        let copy = format!("{name}-copy");
-        let (st, whole) = h.put(&format!("/v1/platforms/{copy}"), got.clone()).await;
-        assert_eq!(st, 400, "{whole}");
-        assert_eq!(whole["errors"][0]["field"], "description", "{whole}");
+        let (got, whole, back) = round_trip(&h, "platforms", name, "description").await;
         assert!(
             whole["detail"]
                 .as_str()
@@ -466,31 +461,28 @@ async fn get_then_put_round_trips_every_preset() {
                 .contains("jq .description"),
             "{whole}"
         );
-        let (st, put) = h
-            .put(&format!("/v1/platforms/{copy}"), got["description"].clone())
-            .await;
-        assert_eq!(st, 201, "{name}: {put}");
-        let (_, back) = h.get(&format!("/v1/platforms/{copy}")).await;
         let mut want = got["description"].clone();
-        want["name"] = json!(copy);
+        want["name"] = json!(format!("{name}-copy"));
         assert_eq!(back["description"], want, "{name}");
     }
     for name in hexguard::model::presets::payloads::NAMES {
-        let (st, got) = h.get(&format!("/v1/payloads/{name}")).await;
-        assert_eq!(st, 200, "{got}");
-        let copy = format!("{name}-copy");
-        let (st, whole) = h.put(&format!("/v1/payloads/{copy}"), got.clone()).await;
-        assert_eq!(
-            (st, whole["errors"][0]["field"].clone()),
-            (400, json!("body")),
-            "{whole}"
-        );
-        let (st, put) = h
-            .put(&format!("/v1/payloads/{copy}"), got["body"].clone())
-            .await;
-        assert_eq!(st, 201, "{name}: {put}");
-        let (_, back) = h.get(&format!("/v1/payloads/{copy}")).await;
+        let (got, _, back) = round_trip(&h, "payloads", name, "body").await;
         assert_eq!(back["body"], got["body"], "{name}");
         assert_eq!(back["sha256"], got["sha256"], "{name}");
     }
+}
+
+/// GET `/v1/{kind}/{name}`, PUT that whole answer under `{name}-copy` (a 400 naming
+/// `member`), PUT its `member` (201), GET the copy: (the GET, the 400, the copy).
+async fn round_trip(h: &Http, kind: &str, name: &str, member: &str) -> (Value, Value, Value) {
+    let (st, got) = h.get(&format!("/v1/{kind}/{name}")).await;
+    assert_eq!(st, 200, "{got}");
+    let copy = format!("/v1/{kind}/{name}-copy");
+    let (st, whole) = h.put(&copy, got.clone()).await;
+    assert_eq!(st, 400, "{whole}");
+    assert_eq!(whole["errors"][0]["field"], member, "{whole}");
+    let (st, put) = h.put(&copy, got[member].clone()).await;
+    assert_eq!(st, 201, "{name}: {put}");
+    let (_, back) = h.get(&copy).await;
+    (got, whole, back)
 }

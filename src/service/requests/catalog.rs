@@ -105,7 +105,7 @@ pub fn trajectory_sha256(trajectory: &TrajectoryInput) -> String {
             hash.update(&buffer[..8 * chunk.len()]);
         }
     }
-    hash.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    crate::service::store::hex(&hash.finalize())
 }
 
 /// The canonical hash of every preset, computed once.

@@ -640,9 +640,7 @@ mod tests {
                 let e = levels.estimate(&x, i, j).unwrap();
                 assert!((e.l1[1] - l1[1]).abs() < 1e-9 * l1[1], "{:?} {l1:?}", e.l1);
                 assert!((e.l2[0] - l2[0]).abs() < 1e-9 * l2[0], "{:?} {l2:?}", e.l2);
-                assert!(
-                    (levels.interior[0].as_ref().unwrap().leverage - lev).abs() < 1e-9 || j > 0
-                );
+                assert!((s.leverage - lev).abs() < 1e-9, "{} {lev}", s.leverage);
                 slid.push([e.d[0], e.d[1], levels.residual(&x, i).unwrap()]);
             }
             // The residual is the narrowest level's alone.
