@@ -99,6 +99,28 @@ pub fn heave_request(preset: &str, amplitude_m: f64, duration_s: f64) -> String 
     .to_string()
 }
 
+/// The server binary at a path another user can reach: the build's own may lie under a
+/// folder only its owner may enter (a clone in `mktemp -d` is 0700), so a hard link (or a
+/// copy, across file systems) in the temp folder, made once per test process.
+fn binary_for_others() -> std::path::PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    static LINK: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    LINK.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("hexguard-bin-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let to = dir.join("hexguard");
+        let from = env!("CARGO_BIN_EXE_hexguard");
+        let _ = std::fs::remove_file(&to);
+        if std::fs::hard_link(from, &to).is_err() {
+            std::fs::copy(from, &to).unwrap();
+        }
+        std::fs::set_permissions(&to, std::fs::Permissions::from_mode(0o755)).unwrap();
+        to
+    })
+    .clone()
+}
+
 /// The real `hexguard serve` as a child process on an ephemeral loopback port (for what an
 /// in-process server cannot show: signals, the process's own CPU time, its exit).
 pub struct Process {
@@ -119,7 +141,10 @@ impl Process {
     pub fn start_as(args: &[&str], uid: Option<u32>) -> Process {
         use std::io::BufRead;
         use std::os::unix::process::CommandExt;
-        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_hexguard"));
+        let mut command = match uid {
+            Some(_) => std::process::Command::new(binary_for_others()),
+            None => std::process::Command::new(env!("CARGO_BIN_EXE_hexguard")),
+        };
         if let Some(uid) = uid {
             command.uid(uid).gid(uid);
         }
