@@ -1,6 +1,8 @@
 //! Throughput of the kinematic check: the 6x3 preset (9 legs) over TC1, 60 s at 1 kHz
 //! (60 001 samples), in samples per second on one core. The trajectory is sampled once
 //! outside the timed loop; a second benchmark times sampling plus check, as a request does.
+//! `check` includes the search between samples (the default); `samples_only` is the same
+//! check without it, the baseline of the certification's cost.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::borrow::Cow;
@@ -33,6 +35,24 @@ fn bench(c: &mut Criterion) {
             )
             .unwrap();
             assert_eq!(r.samples, 60_001);
+            r
+        })
+    });
+    let samples_only = CheckOptions {
+        between_samples: false,
+        ..CheckOptions::default()
+    };
+    g.bench_function("samples_only", |b| {
+        b.iter(|| {
+            let r = check::run(
+                &kinematic,
+                &tr,
+                &samples_only,
+                input.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap();
+            assert_eq!(r.coverage.level, check::between::CoverageLevel::Samples);
             r
         })
     });

@@ -27,4 +27,4 @@ for i in range(2 * RATE_HZ + 1):
     acc = ((ap - 2 * a + am) / h**2, (bp - 2 * b + bm) / h**2)
     rows.append([t, 0, 0, 0, a, b, 0, 0, 0, 0, rate[0], rate[1], 0, 0, 0, 0, acc[0], acc[1], 0])
 rows = [[round(x, 9) for x in r] for r in rows]
-json.dump({"rows": rows}, open("two-dof-circle.json", "w"), separators=(",", ":"))
+json.dump({"continues_motion": True, "rows": rows}, open("two-dof-circle.json", "w"), separators=(",", ":"))

@@ -11,7 +11,7 @@ use axum::http::HeaderValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hexguard::Error;
-use hexguard::analysis::check::{CheckOptions, Verdict};
+use hexguard::analysis::check::{CheckOptions, Require, Verdict};
 use hexguard::description::{AngleUnit, Axes, DerivativeMethod};
 use hexguard::ground::workers::Workers;
 use hexguard::model::presets::{self, payloads};
@@ -288,6 +288,14 @@ struct CheckArgs {
     /// Gravity (m/s^2), default 9.80665.
     #[arg(long)]
     gravity_m_s2: Option<f64>,
+    /// The trajectory continues a motion in progress: its first sample's velocity is no step
+    /// from rest (overrides the file).
+    #[arg(long)]
+    continues_motion: bool,
+    /// What a pass needs: `samples` (default) or `certified` (every quantity proven at every
+    /// instant).
+    #[arg(long, value_enum)]
+    require: Option<RequireArg>,
     /// Cores the advice's searches may use (1 to 1024; default: every core).
     #[arg(long, value_parser = count_in(1, 1024))]
     workers: Option<usize>,
@@ -309,6 +317,12 @@ struct CheckArgs {
 /// `--workers N`, or every core.
 fn workers(n: Option<usize>) -> Workers {
     n.map_or_else(Workers::all_cores, Workers::fixed)
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum RequireArg {
+    Samples,
+    Certified,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -562,6 +576,11 @@ fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest,
         series_every: args.series_every,
         max_violations: Some(args.max_violations),
         gravity_m_s2: args.gravity_m_s2,
+        continues_motion: args.continues_motion.then_some(true),
+        require: args.require.map(|r| match r {
+            RequireArg::Samples => Require::Samples,
+            RequireArg::Certified => Require::Certified,
+        }),
         ..FileCheckOptions::default()
     };
     let bytes = read(&args.trajectory)?;

@@ -351,7 +351,7 @@ async fn sinusoids_with_a_record(c: &Client, server: &Server) -> String {
         if let Some(d) = soft {
             a["soft_start"] = json!({"duration_s": d});
         }
-        let body = json!({"platform": "flight-simulator", "trajectory": {"analytic": a}});
+        let body = json!({"platform": "flight-simulator", "trajectory": {"continues_motion": true, "analytic": a}});
         async move {
             let res = common::client()
                 .post(server.url("/v1/check"))

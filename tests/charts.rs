@@ -11,7 +11,7 @@ use serde_json::json;
 fn failing() -> String {
     json!({
         "platform": "hexapod-6x3",
-        "trajectory": {"analytic": {"duration_s": 6, "sample_rate_hz": 200,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 6, "sample_rate_hz": 200,
             "soft_start": {"duration_s": 1},
             "heave": {"sinusoids": [{"amplitude": 0.6, "frequency_hz": 0.4}]}}},
         "dynamics": {"payload": "6x3-top-assembly"}

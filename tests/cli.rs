@@ -206,6 +206,8 @@ fn trajectories_are_sniffed_by_content() {
             "-",
             "--axes",
             "aerospace",
+            // A sine already going at t = 0, not a start from rest.
+            "--continues-motion",
         ])
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())

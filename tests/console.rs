@@ -138,8 +138,14 @@ async fn own_platform_with_a_csv_as_a_form() {
         .await
         .unwrap();
     assert_eq!(res.status(), 200);
-    assert_eq!(res.headers()["hexguard-verdict"], "pass");
+    let header = res.headers()["hexguard-verdict"]
+        .to_str()
+        .unwrap()
+        .to_string();
     let r: serde_json::Value = res.json().await.unwrap();
+    // Rows with estimated derivatives: the rate Hermite between samples, certified.
+    assert_eq!(header, "pass; certified", "{}", r["coverage"]);
+    assert_eq!(r["coverage"]["interpolant"], "rate_hermite");
     assert_eq!(r["platform"], "my-hexapod");
     assert_eq!(r["axes"], "aerospace");
     // Aerospace heave is down: the legs shorten from mid-stroke (0.3 m).
@@ -164,7 +170,7 @@ async fn own_platform_with_a_csv_as_a_form() {
 #[tokio::test]
 async fn scripts_get_the_verdict_in_a_header_and_text_on_request() {
     let s = Server::default().await;
-    for (amplitude, verdict) in [(0.05, "pass"), (2.0, "fail")] {
+    for (amplitude, verdict) in [(0.05, "pass; certified"), (2.0, "fail")] {
         let res = client()
             .post(s.url("/v1/check"))
             .header("content-type", "application/json")
@@ -182,6 +188,8 @@ async fn scripts_get_the_verdict_in_a_header_and_text_on_request() {
                 .starts_with("text/plain")
         );
         let text = res.text().await.unwrap();
-        assert!(text.starts_with(&verdict.to_uppercase()), "{text}");
+        let word = verdict.split(';').next().unwrap().to_uppercase();
+        assert!(text.starts_with(&word), "{text}");
+        assert!(text.contains(&format!("verdict: {verdict}")), "{text}");
     }
 }

@@ -21,7 +21,8 @@ async fn verdict(s: &common::Server, trajectory: Value) -> String {
 }
 
 fn sinusoid(dof: &str, amplitude: f64, hz: f64) -> Value {
-    json!({"analytic": {"duration_s": 1.25 / hz, "sample_rate_hz": 400.0 * hz,
+    // A steady sinusoid, as the datasheet's chart assumes: already going at t = 0.
+    json!({"continues_motion": true, "analytic": {"duration_s": 1.25 / hz, "sample_rate_hz": 400.0 * hz,
         dof: {"sinusoids": [{"amplitude": amplitude, "frequency_hz": hz}]}}})
 }
 
@@ -154,7 +155,7 @@ async fn frequencies_and_scan_answer_and_bad_options_name_their_field() {
 async fn a_check_warns_near_the_natural_frequency() {
     let s = common::Server::default().await;
     for (hz, warned) in [(12.0, true), (2.0, false)] {
-        let body = json!({"platform": "hydraulic-natural-frequency", "trajectory": {"analytic": {
+        let body = json!({"platform": "hydraulic-natural-frequency", "trajectory": {"continues_motion": true, "analytic": {
             "duration_s": 1.0, "sample_rate_hz": 1000.0,
             "heave": {"sinusoids": [{"amplitude": 0.0005, "frequency_hz": hz}]}}}});
         let (status, r) = post(&s, "/v1/check", body).await;
@@ -165,10 +166,11 @@ async fn a_check_warns_near_the_natural_frequency() {
             "{nf}"
         );
         assert_eq!(nf["content_above_half_frequency"], warned, "{nf}");
+        // No warnings at all leaves the field out.
         let kinds: Vec<&str> = r["warnings"]
             .as_array()
-            .unwrap()
-            .iter()
+            .into_iter()
+            .flatten()
             .map(|w| w["kind"].as_str().unwrap())
             .collect();
         assert_eq!(

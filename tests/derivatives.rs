@@ -33,12 +33,18 @@ fn export(rate_hz: f64, duration_s: f64, decimals: usize, f: &Motion<'_>) -> Str
     out
 }
 
+/// The check of an export of a motion already going at its first row (these tests are
+/// about the derivatives, not the start).
 fn csv_check(csv: &str, options: &FileCheckOptions) -> Report {
+    let options = FileCheckOptions {
+        continues_motion: Some(true),
+        ..options.clone()
+    };
     let req = requests::file_check(
         PlatformRef::Preset(PLATFORM.into()),
         None,
         csv.as_bytes(),
-        options,
+        &options,
         &CallContext::default(),
     )
     .unwrap();

@@ -13,7 +13,7 @@ use hexguard::service::api::ServiceConfig;
 use serde_json::json;
 
 fn check_body(dynamics: serde_json::Value, analytic: serde_json::Value) -> String {
-    json!({"platform": "hexapod-6x3", "dynamics": dynamics, "trajectory": {"analytic": analytic}})
+    json!({"platform": "hexapod-6x3", "dynamics": dynamics, "trajectory": {"continues_motion": true, "analytic": analytic}})
         .to_string()
 }
 
@@ -227,7 +227,7 @@ async fn echoes_are_bounded() {
     assert_eq!(res.status(), 404);
     let text = res.text().await.unwrap();
     assert!(text.len() < 4096, "{} bytes", text.len());
-    let req = json!({"platform": name, "trajectory": {"analytic": {"duration_s": 1, "sample_rate_hz": 10}}});
+    let req = json!({"platform": name, "trajectory": {"continues_motion": true, "analytic": {"duration_s": 1, "sample_rate_hz": 10}}});
     let (st, _, body) = post(&s, "/v1/check", &req.to_string()).await;
     assert_eq!(st, 404);
     assert!(body.to_string().len() < 4096);
@@ -259,8 +259,7 @@ async fn echoes_are_bounded() {
         serde_json::to_value(hexguard::model::presets::description("flight-simulator").unwrap())
             .unwrap();
     p["symmetric"]["name_prefix"] = json!("L".repeat(1000));
-    let req =
-        json!({"platform": p, "trajectory": {"analytic": {"duration_s": 1, "sample_rate_hz": 10}}});
+    let req = json!({"platform": p, "trajectory": {"continues_motion": true, "analytic": {"duration_s": 1, "sample_rate_hz": 10}}});
     assert_problem(
         &post(&s, "/v1/check", &req.to_string()).await,
         422,
@@ -474,7 +473,7 @@ fn cpu_is_idle_soon_after_the_last_503() {
     // a budget of 0.25 s: a budget of 1 s let an idle machine finish two of them).
     let body = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
         "options": {"advice": false, "tipover": false},
-        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 599, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.1, "omega_rad_s": 1.0}]}}}})
     .to_string();
     let rt = tokio::runtime::Runtime::new().unwrap();
@@ -575,7 +574,7 @@ mod huge_inputs {
                     "external_wrench": {"force_n": [force, 0.0, force], "point_m": [0.0, point, 0.0]}
                 },
                 "options": {"advice": false, "tipover": false},
-                "trajectory": {"analytic": {"duration_s": 0.5, "sample_rate_hz": 100,
+                "trajectory": {"continues_motion": true, "analytic": {"duration_s": 0.5, "sample_rate_hz": 100,
                     "heave": {"sinusoids": [{"amplitude": amplitude, "omega_rad_s": omega.abs()}]},
                     "roll": {"sinusoids": [{"amplitude": roll, "frequency_hz": 0.5}]}}}
             });

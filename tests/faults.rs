@@ -115,7 +115,7 @@ fn recorded_check(i: usize) -> Value {
     json!({
         "platform": "hexapod-6x3",
         "record": true,
-        "trajectory": {"analytic": {"duration_s": 1, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 1, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.01 + 0.0001 * i as f64, "omega_rad_s": 1.0}]}}}
     })
 }

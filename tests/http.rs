@@ -668,7 +668,7 @@ async fn kinematics_does_not_wait_behind_a_long_check() {
     .await;
     let long = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
         "options": {"tipover": false},
-        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 599, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
     let url = s.url("/v1/check");
     let check = tokio::spawn(async move {

@@ -27,10 +27,10 @@ async fn metrics(base: &str) -> String {
 
 const PASSING: &str = r#"{"platform": "flight-simulator", "dynamics": {"payload": "flight-simulator-cabin"},
     "options": {"tipover": false},
-    "trajectory": {"analytic": {"duration_s": 2, "sample_rate_hz": 100,
+    "trajectory": {"continues_motion": true, "analytic": {"duration_s": 2, "sample_rate_hz": 100,
         "heave": {"sinusoids": [{"amplitude": 0.05, "omega_rad_s": 1.0}]}}}}"#;
 const FAILING: &str = r#"{"platform": "flight-simulator",
-    "trajectory": {"analytic": {"duration_s": 1, "sample_rate_hz": 100,
+    "trajectory": {"continues_motion": true, "analytic": {"duration_s": 1, "sample_rate_hz": 100,
         "heave": {"sinusoids": [{"amplitude": 5.0, "omega_rad_s": 1.0}]}}}}"#;
 
 /// Requests by route template and status, checks by verdict, samples, force-program

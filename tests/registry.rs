@@ -17,7 +17,7 @@ fn flight_simulator() -> Value {
 }
 
 fn heave(platform: &str, amplitude: f64) -> Value {
-    json!({"platform": platform, "trajectory": {"analytic": {"duration_s": 5, "sample_rate_hz": 200,
+    json!({"platform": platform, "trajectory": {"continues_motion": true, "analytic": {"duration_s": 5, "sample_rate_hz": 200,
         "soft_start": {"duration_s": 1},
         "heave": {"sinusoids": [{"amplitude": amplitude, "frequency_hz": 0.5}]}}}})
 }
@@ -215,7 +215,7 @@ async fn jobs_run_report_and_cancel() {
 
     // A long one, cancelled while it runs; then the queue bound.
     let long = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"},
-        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 599, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
     let (_, j, _) = h.post("/v1/checks", long.clone()).await;
     let long_id = j["id"].as_str().unwrap().to_string();
@@ -344,7 +344,7 @@ async fn jobs_survive_a_crash() {
     };
     let mut req = json!({"platform": "hexapod-6x3", "dynamics": {"payload": "6x3-top-assembly"}, "record": true,
         "options": {"tipover": false},
-        "trajectory": {"analytic": {"duration_s": 599, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 599, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.3, "omega_rad_s": 1.0}]}}}});
     let mut ids = Vec::new();
     for _ in 0..4 {
@@ -421,7 +421,7 @@ async fn a_job_and_its_record_draw_their_charts() {
         assert_eq!(res.headers()["content-type"], "image/svg+xml");
         assert_eq!(
             res.headers()["hexguard-verdict"],
-            "pass",
+            "pass; certified",
             "revision 1 passes"
         );
         let svg = res.text().await.unwrap();

@@ -25,7 +25,7 @@ fn long_failing_check(duration_s: f64) -> Value {
     json!({
         "platform": "hexapod-6x3-driven-pneumatics",
         "dynamics": {"payload": "6x3-top-assembly"},
-        "trajectory": {"analytic": {"duration_s": duration_s, "sample_rate_hz": 500,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": duration_s, "sample_rate_hz": 500,
             "heave": {"sinusoids": [{"amplitude": 0.5, "frequency_hz": 0.5}]},
             "pitch": {"sinusoids": [{"amplitude": 20, "frequency_hz": 0.3}]}}}
     })
@@ -198,7 +198,8 @@ fn export(rows: usize) -> String {
     let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
     for i in 0..rows {
         let t = i as f64 / 1000.0;
-        let z = 0.05 * (t * 0.5).sin();
+        // From rest: 1 - cos starts with zero rate.
+        let z = 0.05 * (1.0 - (t * 0.5).cos());
         csv.push_str(&format!(
             "{t:.3},0.000000,0.000000,{z:.6},0.000000,0.000000,0.000000\n"
         ));

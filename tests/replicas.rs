@@ -173,7 +173,7 @@ async fn finished(h: &Http, id: &str) -> Value {
 /// A check job of `duration_s` at 1 kHz on the registered platform, recorded.
 fn job_request(platform: &str, duration_s: f64, payload: bool) -> Value {
     let mut r = json!({"platform": platform, "record": true, "options": {"tipover": false},
-        "trajectory": {"analytic": {"duration_s": duration_s, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": duration_s, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": 0.2, "omega_rad_s": 1.0}]}}}});
     if payload {
         r["platform"] = json!("hexapod-6x3");

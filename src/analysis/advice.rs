@@ -72,8 +72,11 @@ impl Runner<'_> {
         check::run(self.machine, tr, &self.options, self.unit, &self.limits)
     }
 
+    /// It passes, start steps apart: a jump from rest stays at any scale or stretch, and
+    /// the soft start is the remedy the advice gives for it.
     fn passes(&mut self, tr: &Trajectory) -> Result<bool> {
-        Ok(self.run(tr)?.verdict == Verdict::Pass)
+        let r = self.run(tr)?;
+        Ok(r.verdict == Verdict::Pass || only_start_steps(&r))
     }
 
     /// Whether the trajectory `fill` makes at `x` passes.
@@ -84,6 +87,18 @@ impl Runner<'_> {
         self.buf = tr;
         passed
     }
+}
+
+/// Every violation of `r` is a start step (and nothing else keeps it from passing).
+fn only_start_steps(r: &CheckReport) -> bool {
+    let short = r.require == check::Require::Certified
+        && r.coverage.level != check::between::CoverageLevel::Certified;
+    r.violation_count > 0
+        && r.violation_count == r.violations.len()
+        && r.violations
+            .iter()
+            .all(|v| v.kind == check::ViolationKind::StartStep)
+        && !short
 }
 
 /// Advice for `tr`, which failed the check with `failed`.
@@ -126,6 +141,22 @@ pub(crate) fn advise(
         b: (share.count >= 2).then_some(other),
         unused: 0,
     };
+    if only_start_steps(failed) {
+        // The motion passes at full scale and speed: only its start needs the remedy.
+        let soft_start = soft(&mut pair, tr, failed, options.soft_start_s)?;
+        drop(share);
+        let summary = format!(
+            "Only the start fails: the first sample moves, a velocity step from rest; {}.",
+            soft_sentence(&soft_start)
+        );
+        return Ok(Advice {
+            amplitude_scale: Some(1.0),
+            time_stretch: Some(1.0),
+            soft_start,
+            checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
+            summary,
+        });
+    }
     let amplitude_scale = amplitude(&mut pair, tr)?;
     // A time stretch visits the same poses: it cannot cure a pose-only violation.
     let time_stretch = if failed.violations.iter().any(|v| v.kind.pose_only()) {
@@ -353,6 +384,21 @@ fn soft(
     })
 }
 
+/// "easing the motion in over its first 5.0 s (a soft start) removes the 9 violations there".
+fn soft_sentence(s: &SoftStartAdvice) -> String {
+    let n = s.startup_violations_before;
+    format!(
+        "easing the motion in over its first {:.1} s (a soft start) {} the {n} {} there",
+        s.length_s,
+        if s.removes_startup_violations {
+            "removes"
+        } else {
+            "does not remove"
+        },
+        if n == 1 { "violation" } else { "violations" },
+    )
+}
+
 fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> String {
     let mut parts = Vec::new();
     match scale {
@@ -369,17 +415,7 @@ fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> Str
         )),
     }
     if s.startup_violations_before > 0 {
-        let n = s.startup_violations_before;
-        parts.push(format!(
-            "easing the motion in over its first {:.1} s (a soft start) {} the {n} {} there",
-            s.length_s,
-            if s.removes_startup_violations {
-                "removes"
-            } else {
-                "does not remove"
-            },
-            if n == 1 { "violation" } else { "violations" },
-        ));
+        parts.push(soft_sentence(s));
     }
     let mut out = parts.join("; ");
     out.push('.');
@@ -395,6 +431,7 @@ mod tests {
 
     fn heave(amplitude_m: f64, hz: f64) -> Trajectory {
         let input: TrajectoryInput = serde_json::from_value(serde_json::json!({
+            "continues_motion": true,
             "analytic": {"duration_s": 2.0, "sample_rate_hz": 200.0,
                 "heave": {"sinusoids": [{"amplitude": amplitude_m, "frequency_hz": hz}]}}
         }))
@@ -459,6 +496,38 @@ mod tests {
             a.checks_run, 12,
             "scale 0, ten bisection steps, the soft start"
         );
+    }
+
+    /// A motion that starts at full speed from rest: the start step is the only violation;
+    /// the motion passes at full scale and speed, and the soft start removes the step.
+    #[test]
+    fn a_start_step_is_what_the_soft_start_removes() {
+        let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+        let mut tr = heave(0.05, 0.5);
+        tr.continues_motion = false;
+        let (opts, lim) = (CheckOptions::default(), RunLimits::default());
+        let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert!(failed.violation_count > 0);
+        assert!(
+            failed
+                .violations
+                .iter()
+                .all(|v| v.kind == check::ViolationKind::StartStep)
+        );
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert_eq!((a.amplitude_scale, a.time_stretch), (Some(1.0), Some(1.0)));
+        assert_eq!(a.checks_run, 1, "the soft start's check alone");
+        assert!(
+            a.summary.starts_with("Only the start fails"),
+            "{}",
+            a.summary
+        );
+        assert!(
+            a.soft_start.removes_startup_violations && a.soft_start.passes,
+            "{a:?}"
+        );
+        assert!(a.summary.contains("removes the"), "{}", a.summary);
     }
 
     #[test]

@@ -149,6 +149,11 @@ pub struct TrajectoryInput {
     /// How rates and accelerations are estimated for rows without them.
     #[serde(default)]
     pub derivatives: DerivativeOptions,
+    /// The trajectory continues a motion in progress. By default the platform is at rest
+    /// before the first sample, so a first sample that moves is a step in velocity (an
+    /// unbounded acceleration: a `start_step` violation); true says it is not.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub continues_motion: bool,
     /// Sampled rows `[t, surge, sway, heave, roll, pitch, yaw]` (s, m, angle unit),
     /// optionally followed by the 6 rates and then the 6 accelerations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -244,6 +249,7 @@ impl TrajectoryInput {
             angle_unit: AngleUnit::default(),
             axes: Axes::default(),
             derivatives: DerivativeOptions::default(),
+            continues_motion: false,
             rows: Some(rows),
             analytic: None,
         }

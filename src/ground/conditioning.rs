@@ -30,7 +30,7 @@ pub fn condition_number(rows: &[Vector6<f64>], k: usize) -> f64 {
 /// From the Gram matrix G = sum_i r_i r_i^T; for k < 6 its unused diagonal is padded with
 /// trace/k, the mean eigenvalue of the k x k block, which lies between the block's extremes,
 /// so the padded 6 x 6 matrix has the same smallest and largest eigenvalue.
-fn singular_extremes(rows: &[Vector6<f64>], k: usize) -> (f64, f64) {
+pub(crate) fn singular_extremes(rows: &[Vector6<f64>], k: usize) -> (f64, f64) {
     let mut g = Matrix6::zeros();
     for r in rows {
         g.ger(1.0, r, r, 1.0);
@@ -46,7 +46,7 @@ fn singular_extremes(rows: &[Vector6<f64>], k: usize) -> (f64, f64) {
 }
 
 /// hi / lo, capped at `SINGULAR`.
-fn ratio(lo: f64, hi: f64) -> f64 {
+pub(crate) fn ratio(lo: f64, hi: f64) -> f64 {
     if !(lo > 0.0) || !(hi > 0.0) || hi >= lo * SINGULAR {
         SINGULAR
     } else {
@@ -116,6 +116,25 @@ impl ConditionTracker {
             return None;
         }
         Some(ratio(self.sigma_min - delta, self.sigma_max + delta))
+    }
+
+    /// Bounds [lo, hi] on the extreme singular values of `rows` from the reference (Weyl:
+    /// each moves by at most the Frobenius distance), refreshed with an exact evaluation
+    /// when the reference is too far away.
+    pub(crate) fn sigma_bounds(&mut self, rows: &[Vector6<f64>]) -> (f64, f64) {
+        if self.has_reference {
+            let delta = rows
+                .iter()
+                .zip(&self.reference)
+                .map(|(a, b)| (a - b).norm_squared())
+                .sum::<f64>()
+                .sqrt();
+            if delta < 0.25 * self.sigma_min {
+                return (self.sigma_min - delta, self.sigma_max + delta);
+            }
+        }
+        self.exact(rows);
+        (self.sigma_min, self.sigma_max)
     }
 
     /// kappa_2 where it may reach `threshold`, else a bound below it: returns

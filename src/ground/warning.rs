@@ -19,8 +19,6 @@ use utoipa::ToSchema;
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum WarningKind {
-    /// The first sample already moves: from rest that is a step in velocity.
-    StartsMoving,
     /// A leg's peak acceleration is within two noise floors of its limit: the verdict on it
     /// rests on the resolution of the samples.
     AccelerationNearNoiseFloor,

@@ -52,28 +52,34 @@ impl KinematicsData {
 
 /// Solve the inverse kinematics of every leg for one motion state.
 pub fn inverse(model: &Platform, m: &Motion, data: &mut KinematicsData) {
-    let w = m.angular_velocity;
     for (leg, s) in model.legs.iter().zip(data.legs.iter_mut()) {
-        let r = m.rotation * leg.platform;
-        let big_l = m.position + r - leg.base;
-        let length = big_l.norm();
-        let inv_length = 1.0 / length; // one division instead of four
-        let u = big_l * inv_length;
-        let v_p = m.velocity + w.cross(&r);
-        let rate = u.dot(&v_p);
-        let a_p = m.acceleration + m.angular_acceleration.cross(&r) + w.cross(&w.cross(&r));
-        let acceleration = u.dot(&a_p) + (v_p.norm_squared() - rate * rate) * inv_length;
-        *s = LegState {
-            r,
-            length,
-            unit: u,
-            rate,
-            acceleration,
-            joint_velocity: v_p,
-            joint_acceleration: a_p,
-            cos_base: u.dot(&leg.base_joint.axis),
-            cos_platform: u.dot(&(m.rotation * leg.platform_joint.axis)),
-        };
+        *s = leg_state(leg, m);
+    }
+}
+
+/// The kinematic state of one leg for one motion state (BRIEF section 3).
+#[inline(always)]
+pub fn leg_state(leg: &Leg, m: &Motion) -> LegState {
+    let w = m.angular_velocity;
+    let r = m.rotation * leg.platform;
+    let big_l = m.position + r - leg.base;
+    let length = big_l.norm();
+    let inv_length = 1.0 / length; // one division instead of four
+    let u = big_l * inv_length;
+    let v_p = m.velocity + w.cross(&r);
+    let rate = u.dot(&v_p);
+    let a_p = m.acceleration + m.angular_acceleration.cross(&r) + w.cross(&w.cross(&r));
+    let acceleration = u.dot(&a_p) + (v_p.norm_squared() - rate * rate) * inv_length;
+    LegState {
+        r,
+        length,
+        unit: u,
+        rate,
+        acceleration,
+        joint_velocity: v_p,
+        joint_acceleration: a_p,
+        cos_base: u.dot(&leg.base_joint.axis),
+        cos_platform: u.dot(&(m.rotation * leg.platform_joint.axis)),
     }
 }
 

@@ -7,12 +7,38 @@ use crate::ground::ceilings;
 use crate::ground::error::{Error, Errors, FieldError, Result};
 use crate::ground::pose::{Coords, DOF_NAMES};
 
+use super::bounds::{DofBounds, Poly};
 use super::{Trajectory, TrajectoryLimits};
 
 /// Most sinusoids over all six DOF of one trajectory.
 pub(crate) const MAX_SINUSOIDS: usize = 64;
 
 impl SoftStart {
+    /// Upper bounds on |m|, |m'|, |m''|, |m'''| over [ta, tb]: the quintic's Bernstein hull
+    /// on the part inside the ramp, (1, 0, 0, 0) after it. Only the quintic ramp is smooth.
+    fn bounds(&self, ta: f64, tb: f64) -> [f64; 4] {
+        let d = self.duration_s;
+        let (xa, xb) = ((ta / d).max(0.0), (tb / d).min(1.0));
+        if xa >= 1.0 {
+            return [1.0, 0.0, 0.0, 0.0];
+        }
+        let mut p = Poly {
+            c: [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
+        };
+        let mut out = [0.0; 4];
+        let mut scale = 1.0;
+        for o in &mut out {
+            *o = p.max_abs(xa, xb) * scale;
+            p = p.derivative();
+            scale /= d;
+        }
+        // Past the ramp m = 1.
+        if tb >= d {
+            out[0] = out[0].max(1.0);
+        }
+        out
+    }
+
     /// (m, m', m'') at time t.
     fn multiplier(&self, t: f64) -> (f64, f64, f64) {
         let d = self.duration_s;
@@ -37,6 +63,129 @@ struct Wave {
     amplitude: f64,
     omega: f64,
     phase: f64,
+}
+
+/// A validated analytic trajectory in SI: per coordinate q = offset + m(t) sum A sin(w t +
+/// phase), kept beside its samples so that the check can bound it between them.
+#[derive(Debug, Clone)]
+pub struct AnalyticMotion {
+    waves: [Vec<Wave>; 6],
+    offset: Coords,
+    soft_start: Option<SoftStart>,
+    /// `bounds` over the whole trajectory (signs and offsets do not change them).
+    coarse: DofBounds,
+}
+
+impl AnalyticMotion {
+    /// (q, q', q'') at time t: s = sum A sin(w t + p); (m s)' = m' s + m s';
+    /// (m s)'' = m'' s + 2 m' s' + m s''.
+    pub fn at(&self, t: f64) -> [Coords; 3] {
+        let (m, md, mdd) = self.soft_start.map_or((1.0, 0.0, 0.0), |s| s.multiplier(t));
+        let (mut x, mut xd, mut xdd) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+        for k in 0..6 {
+            let (mut s, mut sd, mut sdd) = (0.0, 0.0, 0.0);
+            for w in &self.waves[k] {
+                let (sn, cs) = (w.omega * t + w.phase).sin_cos();
+                s += w.amplitude * sn;
+                sd += w.amplitude * w.omega * cs;
+                sdd -= w.amplitude * w.omega * w.omega * sn;
+            }
+            x[k] = self.offset[k] + m * s;
+            xd[k] = md * s + m * sd;
+            xdd[k] = mdd * s + 2.0 * md * sd + m * sdd;
+        }
+        [x, xd, xdd]
+    }
+
+    /// Smooth everywhere (no linear ramp, whose rate jumps at both of its ends).
+    pub fn is_smooth(&self) -> bool {
+        self.soft_start
+            .is_none_or(|s| matches!(s.shape, RampShape::Quintic))
+    }
+
+    /// The same motion written in other axes: coordinate k times `signs[k]`, then `add[k]`
+    /// added (the offset from neutral made absolute).
+    pub(crate) fn transform(&mut self, signs: &Coords, add: &Coords) {
+        for k in 0..6 {
+            for w in &mut self.waves[k] {
+                w.amplitude *= signs[k];
+            }
+            self.offset[k] = self.offset[k] * signs[k] + add[k];
+        }
+    }
+
+    /// Upper bounds on |q'|, |q''|, |q'''| over [ta, tb]: per sinusoid the largest |sin| of
+    /// its phase over the interval, and the soft start's multiplier by the Leibniz rule with
+    /// |m^(j)| bounded by its polynomial's Bernstein hull.
+    pub(crate) fn bounds(&self, ta: f64, tb: f64) -> DofBounds {
+        let m = self
+            .soft_start
+            .map_or([1.0, 0.0, 0.0, 0.0], |s| s.bounds(ta, tb));
+        let mut b = DofBounds::default();
+        for k in 0..6 {
+            let s: [f64; 4] = std::array::from_fn(|n| self.sinusoid_bound(k, n, ta, tb));
+            // (m s)^(n) = sum_j C(n, j) m^(j) s^(n - j).
+            b.rate[k] = m[1] * s[0] + m[0] * s[1];
+            b.acceleration[k] = m[2] * s[0] + 2.0 * m[1] * s[1] + m[0] * s[2];
+            b.jerk[k] = m[3] * s[0] + 3.0 * m[2] * s[1] + 3.0 * m[1] * s[2] + m[0] * s[3];
+        }
+        b
+    }
+
+    /// `bounds` over any interval, computed once: |s^(n)| <= sum |A| w^n, and the quintic
+    /// soft start's largest |m^(j)|: 1, 1.875 / d, (10 / sqrt 3) / d^2, 60 / d^3.
+    pub(crate) fn coarse_bounds(&self) -> DofBounds {
+        self.coarse
+    }
+
+    fn global_bounds(&self) -> DofBounds {
+        let m = self.soft_start.map_or([1.0, 0.0, 0.0, 0.0], |s| {
+            let d = s.duration_s;
+            [1.0, 1.875 / d, 5.7736 / (d * d), 60.0 / (d * d * d)].map(|x| x * (1.0 + 1e-12))
+        });
+        let mut b = DofBounds::default();
+        for k in 0..6 {
+            let s: [f64; 4] = std::array::from_fn(|n| {
+                let sum: f64 = self.waves[k]
+                    .iter()
+                    .map(|w| w.amplitude.abs() * w.omega.powi(n as i32))
+                    .sum();
+                sum * (1.0 + 1e-12)
+            });
+            b.rate[k] = m[1] * s[0] + m[0] * s[1];
+            b.acceleration[k] = m[2] * s[0] + 2.0 * m[1] * s[1] + m[0] * s[2];
+            b.jerk[k] = m[3] * s[0] + 3.0 * m[2] * s[1] + 3.0 * m[1] * s[2] + m[0] * s[3];
+        }
+        b
+    }
+
+    /// An upper bound on |s^(n)| over [ta, tb] for coordinate k, with
+    /// s^(n) = sum A w^n sin(w t + p + n pi / 2).
+    fn sinusoid_bound(&self, k: usize, n: usize, ta: f64, tb: f64) -> f64 {
+        let shift = n as f64 * std::f64::consts::FRAC_PI_2;
+        let sum: f64 = self.waves[k]
+            .iter()
+            .map(|w| {
+                let (xa, xb) = (
+                    w.omega * ta + w.phase + shift,
+                    w.omega * tb + w.phase + shift,
+                );
+                w.amplitude.abs() * w.omega.powi(n as i32) * max_abs_sin(xa, xb)
+            })
+            .sum();
+        sum * (1.0 + 1e-12)
+    }
+}
+
+/// The largest |sin x| for x in [xa, xb] (xa <= xb), slightly widened for rounding.
+fn max_abs_sin(xa: f64, xb: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    // A crest pi/2 + j pi inside the interval gives 1.
+    let j = ((xa - FRAC_PI_2) / PI).ceil();
+    if xb - xa >= PI || FRAC_PI_2 + j * PI <= xb {
+        return 1.0;
+    }
+    (xa.sin().abs().max(xb.sin().abs()) + 1e-15).min(1.0)
 }
 
 impl AnalyticTrajectory {
@@ -68,9 +217,16 @@ impl AnalyticTrajectory {
         out: &mut Trajectory,
     ) -> Result<()> {
         let waves = self.validate(angle_scale, limits)?;
-        let offsets: Coords = std::array::from_fn(|k| {
+        let offset: Coords = std::array::from_fn(|k| {
             self.dofs()[k].map_or(0.0, |d| d.offset) * if k >= 3 { angle_scale } else { 1.0 }
         });
+        let mut motion = AnalyticMotion {
+            waves,
+            offset,
+            soft_start: self.soft_start,
+            coarse: DofBounds::default(),
+        };
+        motion.coarse = motion.global_bounds();
         let n = self.sample_count() as usize;
         let rate = self.sample_rate_hz;
         let Trajectory {
@@ -92,32 +248,20 @@ impl AnalyticTrajectory {
             }
             // i / rate, not i * (1 / rate): the last sample lands on duration_s exactly.
             let t = i as f64 / rate;
-            let (m, md, mdd) = self.soft_start.map_or((1.0, 0.0, 0.0), |s| s.multiplier(t));
-            let (mut x, mut xd, mut xdd) = ([0.0; 6], [0.0; 6], [0.0; 6]);
-            for k in 0..6 {
-                // s = sum A sin(w t + p); (m s)' = m' s + m s'; (m s)'' = m'' s + 2 m' s' + m s''.
-                let (mut s, mut sd, mut sdd) = (0.0, 0.0, 0.0);
-                for w in &waves[k] {
-                    let (sn, cs) = (w.omega * t + w.phase).sin_cos();
-                    s += w.amplitude * sn;
-                    sd += w.amplitude * w.omega * cs;
-                    sdd -= w.amplitude * w.omega * w.omega * sn;
-                }
-                x[k] = offsets[k] + m * s;
-                xd[k] = md * s + m * sd;
-                xdd[k] = mdd * s + 2.0 * md * sd + m * sdd;
-            }
+            let [x, xd, xdd] = motion.at(t);
             time.push(t);
             q.push(x);
             qd.push(xd);
             qdd.push(xdd);
         }
-        out.content_hz = waves
+        out.content_hz = motion
+            .waves
             .iter()
             .flatten()
             .filter(|w| w.amplitude != 0.0)
             .map(|w| w.omega.abs() / std::f64::consts::TAU)
             .reduce(f64::max);
+        out.analytic = Some(std::sync::Arc::new(motion));
         Ok(())
     }
 

@@ -6,7 +6,6 @@ use super::{DerivativeSource, Trajectory, differentiate, resolution};
 use crate::description::{DerivativeMethod, FlatRows, TrajectoryInput};
 use crate::ground::budget::Budget;
 use crate::ground::error::{Error, Result};
-use crate::ground::pose::DOF_NAMES;
 use crate::ground::warning::{Warning, WarningKind};
 use crate::ground::workers::Workers;
 
@@ -43,6 +42,9 @@ pub struct DofEstimate {
     pub three_point_floor: f64,
     /// Bound on the velocity error, median over the samples.
     pub velocity_floor: f64,
+    /// Its largest value (at the ends, where windows are one-sided): what a first sample's
+    /// velocity may be at rest.
+    pub velocity_floor_max: f64,
     /// Mean width of the smooth method's windows (s); 0 for three-point differences.
     pub mean_window_s: f64,
 }
@@ -103,6 +105,11 @@ impl Trajectory {
                     given_rate
                 } else {
                     floors[k].median[0]
+                },
+                velocity_floor_max: if from_rates {
+                    given_rate
+                } else {
+                    floors[k].max[0]
                 },
                 mean_window_s: floors[k].mean_window_s,
             }
@@ -260,23 +267,4 @@ fn sample_errors(
 fn median_step(t: &[f64]) -> f64 {
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     smooth::median(&mut steps)
-}
-
-/// "heave 0.0500 m/s" for a DOF's value in the caller's units.
-pub(crate) fn dof_amount(
-    k: usize,
-    si: f64,
-    unit: crate::description::AngleUnit,
-    per: &str,
-) -> String {
-    if k >= 3 {
-        format!(
-            "{} {:.4} {}{per}",
-            DOF_NAMES[k],
-            si / unit.to_rad(),
-            unit.label()
-        )
-    } else {
-        format!("{} {si:.4} m{per}", DOF_NAMES[k])
-    }
 }

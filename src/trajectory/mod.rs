@@ -2,9 +2,11 @@
 //! absolute coordinates with their first and second time derivatives (SI, rad).
 
 pub mod analytic;
+mod bounds;
 pub mod csv;
 pub mod differentiate;
 mod estimate;
+pub mod interpolant;
 mod plausibility;
 mod resolution;
 mod smooth;
@@ -24,7 +26,6 @@ use crate::model::Platform;
 use crate::description::{AngleUnit, Axes, FlatRows, TrajectoryInput};
 use crate::ground::warning::Warning;
 
-pub(crate) use estimate::dof_amount;
 pub use estimate::{DerivativeEstimate, DofEstimate};
 
 /// Size limits on one trajectory.
@@ -87,6 +88,13 @@ pub struct Trajectory {
     /// The highest frequency of the motion's content (Hz): the fastest sinusoid of an
     /// analytic trajectory; for samples, see `spectrum::content_hz`.
     pub content_hz: Option<f64>,
+    /// The analytic definition the samples were taken from, in the same coordinates
+    /// (absolute, z-up), for what lies between the samples; none for rows and for the
+    /// scaled or eased copies the advice makes.
+    pub analytic: Option<std::sync::Arc<analytic::AnalyticMotion>>,
+    /// A motion in progress at the first sample (`TrajectoryInput::continues_motion`): its
+    /// velocity there is no step from rest.
+    pub continues_motion: bool,
 }
 
 /// What can be known of `input` without estimating derivatives or sampling: its form, its
@@ -175,6 +183,7 @@ impl Trajectory {
             _ => return Err(one_form()),
         }
         tr.axes = input.axes;
+        tr.continues_motion = input.continues_motion;
         tr.convert_to_z_up(input.axes.signs());
         tr.make_absolute(model, input.absolute, input.angle_unit)?;
         let plausible = plausibility::warnings(&tr, model, input);
@@ -186,6 +195,9 @@ impl Trajectory {
     fn convert_to_z_up(&mut self, signs: [f64; 6]) {
         if signs == [1.0; 6] {
             return;
+        }
+        if let Some(a) = &mut self.analytic {
+            std::sync::Arc::make_mut(a).transform(&signs, &[0.0; 6]);
         }
         for v in [&mut self.q, &mut self.qd, &mut self.qdd] {
             for c in v.iter_mut() {
@@ -327,6 +339,9 @@ impl Trajectory {
                 }
                 self.q[i][k] = x;
             }
+        }
+        if let Some(a) = self.analytic.as_mut().filter(|_| !absolute) {
+            std::sync::Arc::make_mut(a).transform(&[1.0; 6], &neutral);
         }
         Ok(())
     }

@@ -56,7 +56,10 @@ impl Trajectory {
         self.estimate.clone_from(&from.estimate);
         self.warnings.clone_from(&from.warnings);
         self.axes = from.axes;
+        self.continues_motion = from.continues_motion;
         self.content_hz = from.content_hz;
+        // A changed copy is no longer the analytic motion: its samples stand alone.
+        self.analytic = None;
     }
 
     /// Offsets from `neutral` eased in over `length_s` by the quintic r(tau) = 10 tau^3 -
@@ -65,6 +68,7 @@ impl Trajectory {
     pub(crate) fn soft_started(&self, neutral: &Coords, length_s: f64) -> Trajectory {
         let t0 = self.time_s.first().copied().unwrap_or(0.0);
         let mut out = self.clone();
+        out.analytic = None;
         for i in 0..self.len() {
             let tau = ((self.time_s[i] - t0) / length_s).clamp(0.0, 1.0);
             if tau >= 1.0 {

@@ -93,7 +93,8 @@ pub fn assert_problem(got: &(u16, String, serde_json::Value), status: u16, needl
 pub fn heave_request(preset: &str, amplitude_m: f64, duration_s: f64) -> String {
     serde_json::json!({
         "platform": preset,
-        "trajectory": {"analytic": {"duration_s": duration_s, "sample_rate_hz": 1000,
+        "trajectory": {"continues_motion": true,
+            "analytic": {"duration_s": duration_s, "sample_rate_hz": 1000,
             "heave": {"sinusoids": [{"amplitude": amplitude_m, "omega_rad_s": 1.0}]}}}
     })
     .to_string()

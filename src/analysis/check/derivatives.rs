@@ -226,35 +226,3 @@ fn length_gradients(model: &Platform) -> Vec<Coords> {
     }
     g
 }
-
-/// A trajectory whose first sample already moves asks a platform at rest for a step in
-/// velocity (an unbounded acceleration): the 6x3 report's start-up transient. A rate counts
-/// as moving above twice its estimate's velocity floor (or 1e-9 for exact rates); the
-/// message is in the trajectory's units.
-pub(super) fn start_warnings(tr: &Trajectory, unit: AngleUnit) -> Vec<Warning> {
-    let Some(v0) = tr.qd.first() else {
-        return Vec::new();
-    };
-    let floor = |k: usize| {
-        tr.estimate
-            .as_ref()
-            .map_or(0.0, |e| 2.0 * e.dofs[k].velocity_floor)
-            .max(1e-9)
-    };
-    let signs = tr.axes.signs();
-    let moving: Vec<String> = (0..6)
-        .filter(|&k| v0[k].abs() > floor(k))
-        .map(|k| crate::trajectory::dof_amount(k, signs[k] * v0[k], unit, "/s"))
-        .collect();
-    if moving.is_empty() {
-        return Vec::new();
-    }
-    vec![Warning::new(
-        WarningKind::StartsMoving,
-        format!(
-            "the trajectory starts moving ({}): from rest that is a step in velocity, an \
-             unbounded acceleration the check cannot see; start from rest or add a soft start",
-            moving.join(", ")
-        ),
-    )]
-}

@@ -30,6 +30,10 @@ pub enum ViolationKind {
     Speed,
     /// |l''| above the acceleration limit.
     Acceleration,
+    /// The first sample moves while the platform is at rest before it (the trajectory does
+    /// not say `continues_motion`): a step in velocity, an unbounded acceleration. `peak` is
+    /// the leg's rate step |l'| (m/s), `limit` what the data's velocity error allows.
+    StartStep,
     /// Base joint angle above its maximum.
     BaseJointAngle,
     /// Platform joint angle above its maximum.
@@ -167,6 +171,11 @@ pub struct Violation {
     /// For `non_finite`: the quantity that could not be computed at the first such sample.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quantity: Option<Quantity>,
+    /// The peak lies between samples, found on the motion the check assumes there
+    /// (`coverage.interpolant`). With `samples` 0 no sample breaks the limit: `start_s` and
+    /// `end_s` are the first and last times found between samples.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub between_samples: bool,
 }
 
 /// An interval being built.
@@ -216,6 +225,8 @@ pub struct MonitorInfo {
     /// The limit changes along the trajectory (a speed-dependent force limit): the interval
     /// reports the limit at its peak, value - excess.
     pub limit_varies: bool,
+    /// Its violations are found between samples.
+    pub between_samples: bool,
 }
 
 impl MonitorInfo {
@@ -237,6 +248,7 @@ impl MonitorInfo {
             hard_excess: None,
             binding_names: None,
             limit_varies: false,
+            between_samples: false,
         }
     }
 }
@@ -246,11 +258,22 @@ impl MonitorInfo {
 pub struct Tracker {
     pub info: MonitorInfo,
     open: Option<Open>,
+    /// Intervals closed so far.
+    closed: usize,
 }
 
 impl Tracker {
     pub fn new(info: MonitorInfo) -> Self {
-        Self { info, open: None }
+        Self {
+            info,
+            open: None,
+            closed: 0,
+        }
+    }
+
+    /// The intervals this monitor has closed.
+    pub fn count(&self) -> usize {
+        self.closed
     }
 
     /// Feed one sample: `excess` > 0 means the limit is exceeded by that much.
@@ -304,6 +327,7 @@ impl Tracker {
     pub fn close(&mut self, sink: &mut Sink) {
         let Some(o) = self.open.take() else { return };
         sink.total += 1;
+        self.closed += 1;
         if sink.kept.len() >= sink.cap {
             return;
         }
@@ -337,6 +361,7 @@ impl Tracker {
                         .copied()
                 })
                 .flatten(),
+            between_samples: i.between_samples,
         });
     }
 }
@@ -356,6 +381,7 @@ mod tests {
             hard_excess: None,
             binding_names: None,
             limit_varies: false,
+            between_samples: false,
         })
     }
 

@@ -107,7 +107,7 @@ impl LegMonitors {
         }
     }
 
-    fn trackers(&mut self) -> impl Iterator<Item = &mut Tracker> {
+    pub(super) fn trackers(&mut self) -> impl Iterator<Item = &mut Tracker> {
         [
             Some(&mut self.stroke_min),
             Some(&mut self.stroke_max),
@@ -118,6 +118,32 @@ impl LegMonitors {
         ]
         .into_iter()
         .flatten()
+    }
+
+    /// This leg's monitor of `kind`, if it watches that limit.
+    pub(super) fn tracker(&mut self, kind: ViolationKind) -> Option<&mut Tracker> {
+        match kind {
+            ViolationKind::StrokeMin => Some(&mut self.stroke_min),
+            ViolationKind::StrokeMax => Some(&mut self.stroke_max),
+            ViolationKind::Speed => Some(&mut self.speed),
+            ViolationKind::Acceleration => Some(&mut self.accel),
+            ViolationKind::BaseJointAngle => self.base_angle.as_mut(),
+            ViolationKind::PlatformJointAngle => self.platform_angle.as_mut(),
+            _ => None,
+        }
+    }
+
+    /// `tracker`, to read.
+    pub(super) fn get(&self, kind: ViolationKind) -> Option<&Tracker> {
+        match kind {
+            ViolationKind::StrokeMin => Some(&self.stroke_min),
+            ViolationKind::StrokeMax => Some(&self.stroke_max),
+            ViolationKind::Speed => Some(&self.speed),
+            ViolationKind::Acceleration => Some(&self.accel),
+            ViolationKind::BaseJointAngle => self.base_angle.as_ref(),
+            ViolationKind::PlatformJointAngle => self.platform_angle.as_ref(),
+            _ => None,
+        }
     }
 
     /// Close every open interval (at the end of the trajectory).

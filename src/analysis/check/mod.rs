@@ -4,6 +4,7 @@
 //! `run` is the hot loop. It allocates only per call (the workspace) and when a violation
 //! interval closes; per sample it reuses the workspace.
 
+pub mod between;
 mod derivatives;
 mod feasible;
 mod finite;
@@ -11,6 +12,7 @@ mod forces;
 pub mod intervals;
 mod legs;
 mod report;
+mod start;
 mod summary;
 
 use serde::{Deserialize, Serialize};
@@ -63,6 +65,16 @@ pub struct CheckOptions {
     /// whole check by bisection, about 20 times). Default true.
     #[serde(default = "default_true")]
     pub advice: bool,
+    /// Check every leg limit between the samples too, on the motion assumed there (the
+    /// analytic definition, or the quintic Hermite interpolant of the samples), and say in
+    /// `coverage` what the verdict covers. Default true; false checks the samples alone.
+    #[serde(default = "default_true")]
+    pub between_samples: bool,
+    /// What a pass needs: `samples` (default) passes on every limit kept at every sample
+    /// and between them where checked; `certified` passes only when `coverage.level` is
+    /// `certified` too (every quantity proven at every instant).
+    #[serde(default)]
+    pub require: Require,
     /// Soft-start length the advice tries (s). Default 5.
     #[serde(default = "default_soft_start")]
     pub soft_start_s: f64,
@@ -71,6 +83,29 @@ pub struct CheckOptions {
     /// instead of an exact evaluation at every sample.
     #[serde(skip, default = "default_true")]
     pub series_exact_condition: bool,
+}
+
+/// What a pass needs.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    ToSchema,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum Require {
+    /// No limit exceeded where it was checked.
+    #[default]
+    Samples,
+    /// No limit exceeded, and every quantity certified at every instant.
+    Certified,
 }
 
 fn default_soft_start() -> f64 {
@@ -93,6 +128,8 @@ impl Default for CheckOptions {
             feasibility: true,
             tipover: true,
             advice: true,
+            between_samples: true,
+            require: Require::Samples,
             soft_start_s: default_soft_start(),
             series_exact_condition: true,
         }
@@ -204,14 +241,7 @@ pub fn run(
     limits: &RunLimits,
 ) -> Result<CheckReport> {
     let model: &Platform = &machine.platform;
-    let dynamics = machine.dynamics.is_some();
-    let shape = report::SeriesShape {
-        legs: model.legs.len(),
-        forces: dynamics,
-        hinges: dynamics && machine.hinges.is_some(),
-        feet: dynamics && machine.feet.is_some(),
-    };
-    let mut series = report::Series::plan(tr, options, limits, shape)?;
+    let mut series = plan_series(machine, tr, options, limits)?;
     let mut ws = CheckWorkspace::new(machine, options, unit);
     let mut forces = machine
         .dynamics
@@ -222,7 +252,9 @@ pub fn run(
     } else {
         Distribution::LeastSquares
     });
-    limits.budget.announce(tr.len() as u64);
+    // The search between samples counts as a second pass over the samples.
+    let passes = 1 + u64::from(options.between_samples);
+    limits.budget.announce(passes * tr.len() as u64);
     for i in 0..tr.len() {
         if i % BUDGET_STRIDE == 0 {
             limits.budget.check()?;
@@ -243,6 +275,9 @@ pub fn run(
             t,
             &mut ws.sink,
         );
+        if i == 0 {
+            start::check(model, tr, &ws.state.kin.legs, &mut ws.sink);
+        }
         kinematics::scaled_rows(model, &m, &mut ws.state.kin);
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
         let kappa = ws.condition(model, t, wants_series && options.series_exact_condition);
@@ -252,29 +287,120 @@ pub fn run(
         };
         ws.finite.end_sample(t, &mut ws.sink);
         if let Some(s) = series.as_mut().filter(|_| wants_series) {
-            let f = forces.as_ref().map(|_| {
-                solved
-                    .then_some(ws.state.dynamics.as_ref())
-                    .flatten()
-                    .map(|d| d.forces.as_slice())
-            });
-            // A singular force system skipped the supports this sample: none, not the last.
-            let supports = forces
-                .as_ref()
-                .filter(|_| solved)
-                .map_or([None, None], |f| f.supports_sample());
-            s.push(t, &ws.state.kin, kappa, f, supports);
+            push_series(s, t, &ws, forces.as_ref(), solved, kappa);
         }
     }
     // The samples since the last stride, so that done reaches what was announced.
     let counted = tr.len().saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
     limits.budget.advance((tr.len() - counted) as u64);
     ws.close();
+    let findings = search_between(machine, tr, options, unit, limits, &mut ws.sink)?;
     let dynamics = forces.as_mut().map(|f| {
         f.close(&mut ws.sink);
         f.summary(model)
     });
-    Ok(report::build(model, tr, unit, ws, series, dynamics))
+    let coverage = coverage(machine, options, &ws, findings);
+    Ok(report::build(
+        model,
+        tr,
+        unit,
+        ws,
+        series,
+        dynamics,
+        (coverage, options.require),
+    ))
+}
+
+/// The series the options ask for, with the columns this machine has.
+fn plan_series(
+    machine: &Machine,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    limits: &RunLimits,
+) -> Result<Option<Series>> {
+    let dynamics = machine.dynamics.is_some();
+    let shape = report::SeriesShape {
+        legs: machine.platform.legs.len(),
+        forces: dynamics,
+        hinges: dynamics && machine.hinges.is_some(),
+        feet: dynamics && machine.feet.is_some(),
+    };
+    report::Series::plan(tr, options, limits, shape)
+}
+
+/// One row of the series: the kinematics, and the forces and supports where solved.
+fn push_series(
+    s: &mut Series,
+    t: f64,
+    ws: &CheckWorkspace,
+    forces: Option<&forces::ForceMonitors>,
+    solved: bool,
+    kappa: f64,
+) {
+    let f = forces.map(|_| {
+        solved
+            .then_some(ws.state.dynamics.as_ref())
+            .flatten()
+            .map(|d| d.forces.as_slice())
+    });
+    // A singular force system skipped the supports this sample: none, not the last.
+    let supports = forces
+        .filter(|_| solved)
+        .map_or([None, None], |f| f.supports_sample());
+    s.push(t, &ws.state.kin, kappa, f, supports);
+}
+
+/// The search between samples, when asked and possible.
+fn search_between(
+    machine: &Machine,
+    tr: &Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+    sink: &mut intervals::Sink,
+) -> Result<between::Findings> {
+    if !options.between_samples {
+        return Ok(between::Findings::NotSearched(
+            "not looked between samples (options.between_samples is false)".into(),
+        ));
+    }
+    let ip = match tr.interpolant() {
+        Ok(ip) => ip,
+        Err(why) => {
+            limits.budget.advance(tr.len() as u64);
+            return Ok(between::Findings::NotSearched(why.into()));
+        }
+    };
+    let b = between::Between::new(&machine.platform, ip, unit.label(), 1.0 / unit.to_rad());
+    Ok(b.run(tr, &limits.budget, sink)?.finish())
+}
+
+/// What the verdict covers: the leg limits from the search, the rest at samples only.
+fn coverage(
+    machine: &Machine,
+    options: &CheckOptions,
+    ws: &CheckWorkspace,
+    findings: between::Findings,
+) -> between::Coverage {
+    let violated = |k: ViolationKind| ws.sink.kept.iter().any(|v| v.kind == k);
+    let mut only = Vec::new();
+    if !findings.searched_singularity() {
+        only.push((ViolationKind::Singularity, ws.singularity.count() > 0));
+    }
+    if machine.dynamics.is_some() {
+        let mut kinds = vec![ViolationKind::ForcePush, ViolationKind::ForcePull];
+        if options.feasibility {
+            kinds.push(ViolationKind::ForceDistribution);
+        }
+        if machine.hinges.is_some() {
+            kinds.push(ViolationKind::PayloadHinges);
+        }
+        if machine.feet.is_some() {
+            kinds.push(ViolationKind::BaseSupports);
+        }
+        only.extend(kinds.into_iter().map(|k| (k, violated(k))));
+    }
+    between::Coverage::assemble(&ws.legs, ws.singularity.count() > 0, findings, &only)
 }
 
 #[cfg(test)]

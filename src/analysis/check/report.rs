@@ -4,7 +4,7 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::derivatives::{self, DerivativesReport};
+use super::derivatives::DerivativesReport;
 pub use super::summary::{LegSummary, Peak, SingularitySummary, StrokeUse};
 use super::{CheckOptions, CheckWorkspace, RunLimits, Violation};
 use crate::description::{AngleUnit, Axes};
@@ -241,6 +241,10 @@ impl Series {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct CheckReport {
     pub verdict: Verdict,
+    /// What the verdict covers: every instant (`certified`) or the samples, per quantity.
+    pub coverage: super::between::Coverage,
+    /// What a pass needed (`options.require`).
+    pub require: super::Require,
     /// One line for a console or a log.
     pub summary: String,
     pub platform: String,
@@ -271,6 +275,19 @@ pub struct CheckReport {
     pub series: Option<Series>,
 }
 
+impl CheckReport {
+    /// The verdict with what it covers, as the `hexguard-verdict` header and the text
+    /// answer give it: `fail`, `pass; certified` (every instant) or `pass; at samples`.
+    pub fn verdict_text(&self) -> &'static str {
+        use super::between::CoverageLevel;
+        match (self.verdict, self.coverage.level) {
+            (Verdict::Fail, _) => "fail",
+            (Verdict::Pass, CoverageLevel::Certified) => "pass; certified",
+            (Verdict::Pass, CoverageLevel::Samples) => "pass; at samples",
+        }
+    }
+}
+
 pub(super) fn build(
     model: &Platform,
     tr: &Trajectory,
@@ -278,9 +295,17 @@ pub(super) fn build(
     ws: CheckWorkspace,
     series: Option<Series>,
     dynamics: Option<super::DynamicsSummary>,
+    (coverage, require): (super::between::Coverage, super::Require),
 ) -> CheckReport {
     let angle_scale = 1.0 / unit.to_rad();
     let mut violations = ws.sink.kept;
+    let mut count = ws.sink.total;
+    let longest_step = tr
+        .time_s
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(0.0, f64::max);
+    super::between::merge(&mut violations, &mut count, longest_step);
     violations.sort_by(|a, b| {
         a.start_s
             .total_cmp(&b.start_s)
@@ -300,13 +325,16 @@ pub(super) fn build(
         limit: model.singularity_limit,
         exact_evaluations: ws.cond.exact_evaluations,
     };
-    let count = ws.sink.total;
+    let short = require == super::Require::Certified
+        && coverage.level != super::between::CoverageLevel::Certified;
     let mut report = CheckReport {
-        verdict: if count == 0 {
+        verdict: if count == 0 && !short {
             Verdict::Pass
         } else {
             Verdict::Fail
         },
+        coverage,
+        require,
         summary: String::new(),
         platform: model.name.clone(),
         samples: tr.len(),
@@ -324,9 +352,6 @@ pub(super) fn build(
         dynamics,
         series,
     };
-    report
-        .warnings
-        .extend(derivatives::start_warnings(tr, unit));
     let noise = report.derivatives.warnings(&report.legs);
     report.warnings.extend(noise);
     report.summary = summary_line(&report);
@@ -387,8 +412,16 @@ fn summary_line(r: &CheckReport) -> String {
         r.samples, r.duration_s, r.platform
     );
     if r.verdict == Verdict::Pass {
+        let covers = match r.coverage.level {
+            super::between::CoverageLevel::Certified => "at any instant (certified)",
+            super::between::CoverageLevel::Samples => "at the samples",
+        };
         let tight = tightest_margin(r);
-        return format!("PASS: {head}: no limit exceeded; tightest margin {tight}");
+        return format!("PASS: {head}: no limit exceeded {covers}; tightest margin {tight}");
+    }
+    if r.violation_count == 0 {
+        let why = r.coverage.reason.as_deref().unwrap_or_default();
+        return format!("FAIL: {head}: certification required, but not certified: {why}");
     }
     let mut kinds: Vec<String> = Vec::new();
     for v in &r.violations {
@@ -409,6 +442,16 @@ fn summary_line(r: &CheckReport) -> String {
         .first()
         .map(|v| format!("; first at t = {:.3} s", v.start_s))
         .unwrap_or_default();
+    let between = r
+        .violations
+        .iter()
+        .filter(|v| v.between_samples && v.samples == 0)
+        .count();
+    let first = if between > 0 {
+        format!("{first}; {between} only between samples")
+    } else {
+        first
+    };
     format!(
         "FAIL: {head}: {} violation interval{} ({}{more}){first}",
         r.violation_count,

@@ -26,7 +26,11 @@ fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
             phase: 0.0,
         }],
     });
-    TrajectoryInput::from_analytic(a)
+    // A test signal: the motion is already going at t = 0 (start_step has its own test).
+    TrajectoryInput {
+        continues_motion: true,
+        ..TrajectoryInput::from_analytic(a)
+    }
 }
 
 /// The kinematic check of a platform (no dynamics).
@@ -65,30 +69,90 @@ fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::model::Body) -> C
     )
     .unwrap()
 }
+/// From rest, a first sample that moves is a velocity step: a `start_step` on every leg it
+/// moves, its size the leg's rate there (heave 0.05 m/s at 1 rad/s: u_z 0.05 m/s). A motion
+/// in progress, or eased in from rest, has none.
 #[test]
-fn a_trajectory_that_starts_moving_is_warned_about() {
+fn a_trajectory_that_starts_moving_fails_with_a_start_step() {
     let model = presets::get("hexapod-6x3").unwrap();
     let mut input = heave(0.05, 1.0, 2.0);
+    input.continues_motion = false;
     let r = check("hexapod-6x3", &input, &CheckOptions::default());
-    assert!(
-        r.warnings[0].message.contains("heave 0.0500 m/s"),
-        "{:?}",
-        r.warnings
+    assert_eq!(r.verdict, Verdict::Fail);
+    let steps: Vec<&Violation> = r
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::StartStep)
+        .collect();
+    assert_eq!(steps.len(), model.legs.len(), "{}", r.summary);
+    let mut d = KinematicsData::new(model);
+    kinematics::inverse(model, &model.at_rest(&model.neutral), &mut d);
+    for v in &steps {
+        let u_z = d.legs[v.leg.unwrap() - 1].unit.z;
+        assert!((v.peak - 0.05 * u_z).abs() < 1e-12, "{v:?}");
+        assert_eq!((v.start_s, v.samples, v.unit), (0.0, 1, "m/s"));
+    }
+    input.continues_motion = true;
+    assert_eq!(
+        check("hexapod-6x3", &input, &CheckOptions::default()).verdict,
+        Verdict::Pass
     );
+    input.continues_motion = false;
     input.analytic.as_mut().unwrap().soft_start = Some(crate::description::SoftStart {
         duration_s: 1.0,
         shape: crate::description::RampShape::Quintic,
     });
-    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-    let r = run(
-        model,
-        &tr,
-        &CheckOptions::default(),
-        AngleUnit::Deg,
-        &RunLimits::default(),
-    )
-    .unwrap();
-    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    let r = check("hexapod-6x3", &input, &CheckOptions::default());
+    assert_eq!(r.verdict, Verdict::Pass, "{}", r.summary);
+}
+
+/// A console export eased in from rest (quintic over 2 s, rounded to 0.1 mm and 0.001 deg,
+/// 100 Hz, with noise) starts at rest within the data's own velocity error: no start step;
+/// the same motion cut in at full speed has one.
+#[test]
+fn an_eased_export_starts_at_rest_and_a_cut_one_does_not() {
+    let export = |eased: bool| {
+        let mut seed = 7u64;
+        let mut noise = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-5
+        };
+        let data: Vec<f64> = (0..2001)
+            .flat_map(|i| {
+                let t = i as f64 * 0.01;
+                let x = (t / 2.0).min(1.0);
+                let ease = if eased {
+                    x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
+                } else {
+                    1.0
+                };
+                let heave = 0.1 * ease * (1.2 * t).sin() + noise();
+                let roll = 3.0 * ease * (0.8 * t).sin();
+                let q = |v: f64, step: f64| (v / step).round() * step;
+                [t, 0.0, 0.0, q(heave, 1e-4), q(roll, 1e-3), 0.0, 0.0]
+            })
+            .collect();
+        TrajectoryInput::from_rows(crate::description::FlatRows { width: 7, data })
+    };
+    let eased = check("hexapod-6x3", &export(true), &CheckOptions::default());
+    assert!(
+        eased
+            .violations
+            .iter()
+            .all(|v| v.kind != ViolationKind::StartStep),
+        "{:?}",
+        eased.violations
+    );
+    let cut = check("hexapod-6x3", &export(false), &CheckOptions::default());
+    assert!(
+        cut.violations
+            .iter()
+            .any(|v| v.kind == ViolationKind::StartStep),
+        "{}",
+        cut.summary
+    );
 }
 
 #[test]
@@ -147,10 +211,9 @@ fn heave_beyond_the_stroke_gives_one_interval_per_crest() {
         assert!((v.excess - (top - leg.usable_stroke_m().1)).abs() < 1e-6);
         assert!(v.start_s < v.peak_time_s && v.peak_time_s < v.end_s);
         // Crest of sin(t) at pi/2 + 2 pi k.
-        assert!(
-            ((v.peak_time_s - std::f64::consts::FRAC_PI_2) % (2.0 * std::f64::consts::PI)).abs()
-                < 2e-3
-        );
+        let tau = std::f64::consts::TAU;
+        let r = (v.peak_time_s - std::f64::consts::FRAC_PI_2).rem_euclid(tau);
+        assert!(r.min(tau - r) < 2e-3, "{v:?}");
     }
     assert!(
         r.violations

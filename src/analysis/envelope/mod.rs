@@ -358,6 +358,8 @@ fn sinusoid(machine: &Machine, k: usize, f: f64, amplitude: f64) -> Trajectory {
         }));
     }
     tr.derivatives = Some(crate::trajectory::DerivativeSource::Analytic);
+    // A steady sinusoid: what the machine sustains, not how it starts.
+    tr.continues_motion = true;
     tr
 }
 
@@ -375,10 +377,13 @@ fn chart_point(
     let bound = excursion
         .min(row.max_velocity.value / w)
         .min(row.max_acceleration.value / (w * w));
+    // The chart's points are bisected on the samples (SAMPLES_PER_PERIOD a period), as the
+    // datasheet's bounds are.
     let options = CheckOptions {
         tipover: false,
         advice: false,
         max_violations: 1,
+        between_samples: false,
         ..CheckOptions::default()
     };
     let limits = RunLimits {

@@ -14,10 +14,10 @@ use crate::trajectory::TrajectoryLimits;
 /// The header that carries a check's verdict, for scripts.
 pub const VERDICT_HEADER: &str = "hexguard-verdict";
 
-/// `res` with the verdict in its header.
-pub fn with_verdict(mut res: Response, verdict: crate::analysis::check::Verdict) -> Response {
+/// `res` with the verdict in its header (`CheckReport::verdict_text`).
+pub fn with_verdict(mut res: Response, verdict: &'static str) -> Response {
     res.headers_mut()
-        .insert(VERDICT_HEADER, HeaderValue::from_static(verdict.label()));
+        .insert(VERDICT_HEADER, HeaderValue::from_static(verdict));
     res
 }
 

@@ -134,7 +134,7 @@ pub struct CheckForm {
         content((CheckRequest = "application/json"), (String = "text/csv"), (CheckForm = "multipart/form-data"))),
     responses(
         (status = 200, description = "The report (verdict pass or fail)",
-            headers(("hexguard-verdict" = String, description = "pass or fail")),
+            headers(("hexguard-verdict" = String, description = "fail, pass; certified (every instant) or pass; at samples")),
             content((ChartedReport = "application/json"), (String = "text/plain"), (String = "image/svg+xml"))),
         Malformed,
         NotFound,
@@ -203,10 +203,10 @@ pub async fn check(
             match (answer, charts) {
                 (Answer::Charts(Wanted::One(_)), Some(mut c)) => Ok(body::with_verdict(
                     body::svg(c.remove(0).chart.svg),
-                    report.check.verdict,
+                    report.check.verdict_text(),
                 )),
                 (_, Some(charts)) => {
-                    let verdict = report.check.verdict;
+                    let verdict = report.check.verdict_text();
                     let res = pool::json_response(&ChartedReport {
                         report,
                         charts: Some(charts),
@@ -307,7 +307,7 @@ fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
     } else {
         pool::json_response(report)?
     };
-    Ok(body::with_verdict(res, report.check.verdict))
+    Ok(body::with_verdict(res, report.check.verdict_text()))
 }
 
 /// Inverse kinematics of one pose or a batch.

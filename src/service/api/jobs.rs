@@ -331,7 +331,7 @@ async fn chart(
                 return Err(conflict("the platform, payload or trajectory no longer hash as they did when the job ran"));
             }
             let svg = super::body::svg(charts.remove(0).chart.svg);
-            Ok(super::body::with_verdict(svg, again.check.verdict))
+            Ok(super::body::with_verdict(svg, again.check.verdict_text()))
         })
         .await
 }

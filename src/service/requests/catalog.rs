@@ -81,6 +81,7 @@ pub fn trajectory_sha256(trajectory: &TrajectoryInput) -> String {
         angle_unit,
         axes,
         derivatives,
+        continues_motion,
         rows,
         analytic,
     } = trajectory;
@@ -89,6 +90,7 @@ pub fn trajectory_sha256(trajectory: &TrajectoryInput) -> String {
         angle_unit: *angle_unit,
         axes: *axes,
         derivatives: *derivatives,
+        continues_motion: *continues_motion,
         rows: None,
         analytic: analytic.clone(),
     };

@@ -63,6 +63,16 @@ pub struct FileCheckOptions {
     /// Keep a screening record of this check (`record` of a JSON check).
     #[serde(default)]
     pub record: Option<bool>,
+    /// The trajectory continues a motion in progress: its first sample's velocity is no
+    /// step from rest (`continues_motion` of a JSON trajectory).
+    #[serde(default)]
+    pub continues_motion: Option<bool>,
+    /// Check between samples too (default true; `options.between_samples`).
+    #[serde(default)]
+    pub between_samples: Option<bool>,
+    /// What a pass needs: samples (default) or certified (`options.require`).
+    #[serde(default)]
+    pub require: Option<crate::analysis::check::Require>,
 }
 
 impl FileCheckOptions {
@@ -87,6 +97,9 @@ impl FileCheckOptions {
         }
         if let Some(b) = self.bandwidth_hz {
             t.derivatives.bandwidth_hz = b;
+        }
+        if let Some(c) = self.continues_motion {
+            t.continues_motion = c;
         }
     }
 }
@@ -154,5 +167,11 @@ pub fn file_check(
         .with_payload(payload, options.gravity_m_s2);
     req.notes = notes;
     req.record = options.record.unwrap_or(false);
+    if let Some(b) = options.between_samples {
+        req.options.between_samples = b;
+    }
+    if let Some(r) = options.require {
+        req.options.require = r;
+    }
     Ok(req)
 }

@@ -19,6 +19,7 @@ pub fn render(r: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", r.check.summary);
     let _ = writeln!(s, "derivatives: {}", derivatives(&r.check.derivatives));
+    let _ = writeln!(s, "verdict: {}", coverage(&r.check));
     for w in &r.check.warnings {
         let _ = writeln!(s, "warning: {}", w.message);
     }
@@ -65,6 +66,23 @@ fn tidy(s: String) -> String {
     for line in s.lines() {
         out.push_str(line.trim_end());
         out.push('\n');
+    }
+    out
+}
+
+/// "pass; certified (analytic between samples)" or "pass; at samples (checked at samples
+/// only: singularity)".
+fn coverage(c: &crate::analysis::check::CheckReport) -> String {
+    let mut out = c.verdict_text().to_string();
+    if let Some(i) = c.coverage.interpolant {
+        let _ = write!(
+            out,
+            " ({} between samples)",
+            <&str>::from(i).replace('_', " ")
+        );
+    }
+    if let Some(why) = &c.coverage.reason {
+        let _ = write!(out, "; {why}");
     }
     out
 }
@@ -160,7 +178,11 @@ fn violations(s: &mut String, r: &Report) {
         "kind", "leg", "start_s", "end_s", "peak", "peak_at_s", "limit", "excess"
     );
     for v in &r.check.violations {
-        let note = if v.beyond_mechanical_end == Some(true) {
+        let note = if v.between_samples && v.samples == 0 {
+            "  (only between samples)".to_string()
+        } else if v.between_samples {
+            "  (peak between samples)".to_string()
+        } else if v.beyond_mechanical_end == Some(true) {
             "  (past the mechanical end stop)".to_string()
         } else if let Some(q) = v.quantity {
             format!("  ({} not computable)", q.label())

@@ -1,0 +1,206 @@
+//! Rigorous bounds on a leg's length, rate, acceleration and joint angles over a time
+//! interval, from its states at both ends and bounds on the platform's motion in between
+//! (docs/certification.md gives the derivation).
+
+use crate::model::Leg;
+use crate::model::kinematics::{LegExcess, LegState};
+use crate::trajectory::interpolant::DofBounds;
+
+use super::super::ViolationKind;
+
+/// Upper bounds on the platform's motion over an interval: |p'|, |p''|, |p'''| of its
+/// reference point (m/s, m/s^2, m/s^3) and |omega|, |alpha|, |alpha'| (rad/s, rad/s^2,
+/// rad/s^3).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct MotionBounds {
+    v: f64,
+    a: f64,
+    j: f64,
+    w: f64,
+    alpha: f64,
+    alpha_rate: f64,
+}
+
+impl MotionBounds {
+    /// From per-coordinate bounds. With R = Rz(psi) Ry(theta) Rx(phi),
+    /// omega = phi' e_r + theta' e_p + psi' z with unit e_r = Rz Ry x, e_p = Rz y, and
+    /// |e_p'| <= |psi'|, |e_r'| <= |psi'| + |theta'|; differentiating twice more and taking
+    /// norms term by term gives the bounds below. `pinned`: a pivot holds the reference point.
+    pub fn new(b: &DofBounds, pinned: bool) -> Self {
+        let norm3 = |c: &[f64; 6]| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+        let (r1, r2, r3) = (&b.rate, &b.acceleration, &b.jerk);
+        let (p1, t1, y1) = (r1[3], r1[4], r1[5]);
+        let (p2, t2, y2) = (r2[3], r2[4], r2[5]);
+        let (p3, t3, y3) = (r3[3], r3[4], r3[5]);
+        let e_r1 = y1 + t1; // |e_r'|
+        let e_r2 = y2 + t2 + t1 * y1 + e_r1 * e_r1; // |e_r''|
+        let e_p2 = y2 + y1 * y1; // |e_p''|
+        let translation = if pinned { 0.0 } else { 1.0 };
+        Self {
+            v: translation * norm3(r1),
+            a: translation * norm3(r2),
+            j: translation * norm3(r3),
+            w: p1 + t1 + y1,
+            alpha: p2 + t2 + y2 + p1 * e_r1 + t1 * y1,
+            alpha_rate: p3 + t3 + y3 + 2.0 * p2 * e_r1 + 2.0 * t2 * y1 + p1 * e_r2 + t1 * e_p2,
+        }
+    }
+
+    /// Bounds on the motion of a platform joint `arm_m` from the reference point:
+    /// v_p = v + w x r, a_p = a + alpha x r + w x (w x r), and
+    /// j_p = j + alpha' x r + 2 alpha x (w x r) + w x (alpha x r) + w x (w x (w x r)).
+    pub fn point(&self, arm_m: f64) -> PointBounds {
+        let w = self.w;
+        PointBounds {
+            v: self.v + w * arm_m,
+            a: self.a + (self.alpha + w * w) * arm_m,
+            j: self.j + (self.alpha_rate + 3.0 * self.alpha * w + w * w * w) * arm_m,
+            w,
+        }
+    }
+}
+
+/// Upper bounds on one platform joint's speed, acceleration and jerk, and on |omega|.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PointBounds {
+    pub v: f64,
+    a: f64,
+    j: f64,
+    pub w: f64,
+}
+
+/// Enclosures of one leg's quantities over an interval.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LegEnclosure {
+    length: (f64, f64),
+    rate: (f64, f64),
+    acceleration: (f64, f64),
+    cos_base_min: f64,
+    cos_platform_min: f64,
+}
+
+#[cfg(test)]
+impl LegEnclosure {
+    /// The state's quantities lie inside (to rounding).
+    pub fn contains(&self, s: &LegState) -> bool {
+        let inside = |(lo, hi): (f64, f64), x: f64| lo - 1e-12 <= x && x <= hi + 1e-12;
+        inside(self.length, s.length)
+            && inside(self.rate, s.rate)
+            && inside(self.acceleration, s.acceleration)
+            && s.cos_base >= self.cos_base_min - 1e-12
+            && s.cos_platform >= self.cos_platform_min - 1e-12
+    }
+}
+
+/// [lo, hi] of f over an interval of length h with end values fa, fb, |f'| <= d1 and,
+/// when known, |f''| <= d2: f <= fa + d1 (t - a) and f <= fb + d1 (b - t) meet at
+/// (fa + fb + d1 h) / 2; and f - (its chord) <= d2 (t - a)(b - t) / 2 <= d2 h^2 / 8.
+fn between(fa: f64, fb: f64, h: f64, d1: f64, d2: Option<f64>) -> (f64, f64) {
+    let mid = 0.5 * (fa + fb);
+    let (mut lo, mut hi) = (mid - 0.5 * d1 * h, mid + 0.5 * d1 * h);
+    if let Some(d2) = d2 {
+        let bow = d2 * h * h / 8.0;
+        lo = lo.max(fa.min(fb) - bow);
+        hi = hi.min(fa.max(fb) + bow);
+    }
+    (lo, hi)
+}
+
+/// The leg's quantities over [a, b] (h = b - a) from its states there. With u the leg's
+/// unit vector, |u'| <= |v_p| / l, and from l'' = u . a_p + (|v_p|^2 - l'^2) / l:
+/// |l''| <= a_p + v_p^2 / l and |l'''| <= j_p + 5 v_p a_p / l + 3 v_p^3 / l^2.
+/// None when the bounds let the leg's length reach zero.
+pub(super) fn enclose(
+    sa: &LegState,
+    sb: &LegState,
+    p: &PointBounds,
+    h: f64,
+) -> Option<LegEnclosure> {
+    let l_min = between(sa.length, sb.length, h, p.v, None).0;
+    if !(l_min > 0.0) {
+        return None;
+    }
+    let accel = p.a + p.v * p.v / l_min;
+    let jerk = p.j + 5.0 * p.v * p.a / l_min + 3.0 * p.v * p.v * p.v / (l_min * l_min);
+    let turn = p.v / l_min;
+    Some(LegEnclosure {
+        length: between(sa.length, sb.length, h, p.v, Some(accel)),
+        rate: between(sa.rate, sb.rate, h, accel, Some(jerk)),
+        acceleration: between(sa.acceleration, sb.acceleration, h, jerk, None),
+        cos_base_min: between(sa.cos_base, sb.cos_base, h, turn, None).0,
+        // The platform joint's axis turns with the platform.
+        cos_platform_min: between(sa.cos_platform, sb.cos_platform, h, turn + p.w, None).0,
+    })
+}
+
+/// (value, excess) of limit `kind` of `leg` at a state, as the sampled check measures it.
+pub(super) fn excess_at(kind: ViolationKind, leg: &Leg, s: &LegState) -> (f64, f64) {
+    kind_excess(kind, &crate::model::kinematics::leg_excess(leg, s), s)
+}
+
+/// `excess_at` from the state's excesses, computed once for every kind.
+pub(super) fn kind_excess(kind: ViolationKind, e: &LegExcess, s: &LegState) -> (f64, f64) {
+    match kind {
+        ViolationKind::StrokeMin => (e.stroke_m, e.retracted_m),
+        ViolationKind::StrokeMax => (e.stroke_m, e.extended_m),
+        ViolationKind::Speed => (s.rate.abs(), e.speed_m_s),
+        ViolationKind::Acceleration => (s.acceleration.abs(), e.acceleration_m_s2),
+        ViolationKind::BaseJointAngle => (e.base_angle.angle_rad, e.base_angle.excess_rad),
+        _ => (e.platform_angle.angle_rad, e.platform_angle.excess_rad),
+    }
+}
+
+/// Every watched limit of `leg` holds over the enclosure (no bound above zero), and both
+/// ends are within: the step needs no more thought.
+pub(super) fn within_all(leg: &Leg, e: &LegEnclosure, ends: &[LegExcess; 2]) -> bool {
+    let (usable_min, usable_max) = leg.usable_stroke_m();
+    let stroke = (e.length.0 - leg.min_length_m, e.length.1 - leg.min_length_m);
+    let abs_max = |(lo, hi): (f64, f64)| lo.abs().max(hi.abs());
+    let angles = |cos_min: f64, joint: &crate::model::Joint| {
+        joint.max_angle_rad.is_none() || cos_min >= joint.max_angle_cos
+    };
+    stroke.0 >= usable_min
+        && stroke.1 <= usable_max
+        && abs_max(e.rate) <= leg.max_speed_m_s
+        && abs_max(e.acceleration) <= leg.max_acceleration_m_s2
+        && angles(e.cos_base_min, &leg.base_joint)
+        && angles(e.cos_platform_min, &leg.platform_joint)
+        && ends.iter().all(|x| {
+            x.retracted_m <= 0.0
+                && x.extended_m <= 0.0
+                && x.speed_m_s <= 0.0
+                && x.acceleration_m_s2 <= 0.0
+        })
+}
+
+/// An upper bound on the excess of limit `kind` of `leg` anywhere in an enclosure.
+pub(super) fn excess_bound(kind: ViolationKind, leg: &Leg, e: &LegEnclosure) -> f64 {
+    let (usable_min, usable_max) = leg.usable_stroke_m();
+    let abs_max = |(lo, hi): (f64, f64)| lo.abs().max(hi.abs());
+    match kind {
+        ViolationKind::StrokeMin => usable_min - (e.length.0 - leg.min_length_m),
+        ViolationKind::StrokeMax => e.length.1 - leg.min_length_m - usable_max,
+        ViolationKind::Speed => abs_max(e.rate) - leg.max_speed_m_s,
+        ViolationKind::Acceleration => abs_max(e.acceleration) - leg.max_acceleration_m_s2,
+        ViolationKind::BaseJointAngle => leg.base_joint.angle_excess(e.cos_base_min).excess_rad,
+        _ => {
+            leg.platform_joint
+                .angle_excess(e.cos_platform_min)
+                .excess_rad
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn between_takes_the_tighter_of_both_bounds() {
+        // f = t^2 on [0, 1]: |f'| <= 2, |f''| <= 2: chord bound 1 + 0.25, slope bound 1.5.
+        let (lo, hi) = between(0.0, 1.0, 1.0, 2.0, Some(2.0));
+        assert_eq!((lo, hi), (-0.25, 1.25));
+        let (lo, hi) = between(0.0, 1.0, 1.0, 2.0, None);
+        assert_eq!((lo, hi), (-0.5, 1.5));
+    }
+}

@@ -1,0 +1,365 @@
+//! What holds between the samples: every leg limit (stroke, speed, acceleration, joint
+//! angles) over every step of the motion the check assumes between samples (the analytic
+//! definition, or the quintic Hermite interpolant of the samples).
+//!
+//! Per step, rigorous bounds on the leg's quantities (`bounds`) decide most steps at once;
+//! a step whose bound straddles a limit is bisected, branch and bound on the excess, until
+//! it is decided (within), a violation is found at some instant (reported with its time, as
+//! a violation `between_samples`), or the depth runs out (undecided, with the bound left).
+//! docs/certification.md says what is proven and under which assumptions.
+
+mod bounds;
+mod coverage;
+mod search;
+mod singularity;
+
+use crate::ground::budget::Budget;
+use crate::ground::error::Result;
+use crate::model::kinematics::{self, KinematicsData, LegState};
+use crate::model::{Leg, Platform};
+use crate::trajectory::Trajectory;
+use crate::trajectory::interpolant::Interpolant;
+
+pub use coverage::{Coverage, CoverageLevel, CoverageStatus, QuantityCoverage, Undecided};
+
+use super::intervals::{Sink, ViolationKind};
+use super::legs::LegMonitors;
+use bounds::MotionBounds;
+pub(super) use coverage::{Findings, LegKindStats};
+
+/// The leg limits certified between samples, in the order the coverage lists them.
+pub(super) const LEG_KINDS: [ViolationKind; 6] = [
+    ViolationKind::StrokeMin,
+    ViolationKind::StrokeMax,
+    ViolationKind::Speed,
+    ViolationKind::Acceleration,
+    ViolationKind::BaseJointAngle,
+    ViolationKind::PlatformJointAngle,
+];
+
+/// Bisections of one step for one limit: a step is 2^-24 of its length at the deepest.
+const MAX_DEPTH: u32 = 24;
+/// Evaluations of one step for one limit before it is left undecided.
+const MAX_EVALS: usize = 256;
+/// Evaluations of the whole search, per step and leg: a noisy export whose every step
+/// straddles a limit costs a few times the sampled check, then is left undecided.
+const EVALS_PER_STEP_AND_LEG: usize = 4;
+/// Once a violation is found, the peak is located to this fraction of its excess.
+const PEAK_TOLERANCE: f64 = 1e-3;
+/// Steps between two looks at the budget.
+const BUDGET_STRIDE: usize = 256;
+
+/// A part of a step with the leg's states at both ends.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    ta: f64,
+    sa: LegState,
+    tb: f64,
+    sb: LegState,
+    depth: u32,
+}
+
+impl search::Part for Node {
+    fn span(&self) -> (f64, f64) {
+        (self.ta, self.tb)
+    }
+
+    fn depth(&self) -> u32 {
+        self.depth
+    }
+}
+
+/// What a step holds for one limit of one leg.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Outcome {
+    Within,
+    /// (time, value, excess) of the worst instant found.
+    Violated(f64, f64, f64),
+    /// (time, the largest bound on the excess left).
+    Undecided(f64, f64),
+}
+
+/// The per-call workspace of the search between samples.
+pub(super) struct Between<'a> {
+    model: &'a Platform,
+    ip: Interpolant<'a>,
+    pinned: bool,
+    /// Per leg, the platform joint's distance from the point the pose moves (the platform
+    /// origin, or a pivot's centre).
+    arms: Vec<f64>,
+    monitors: Vec<LegMonitors>,
+    stats: [LegKindStats; 6],
+    stack: Vec<Node>,
+    /// The condition number's search (free platforms; a pivot's is checked at samples).
+    singularity: Option<singularity::SingularitySearch>,
+    /// Evaluations left to the whole search.
+    evals_left: usize,
+}
+
+impl<'a> Between<'a> {
+    pub fn new(
+        model: &'a Platform,
+        ip: Interpolant<'a>,
+        angle_unit: &'static str,
+        scale: f64,
+    ) -> Self {
+        let pivot = model.mobility.pivot();
+        let arms = model
+            .legs
+            .iter()
+            .map(|l| pivot.map_or(l.platform.norm(), |(_, c)| (l.platform - c).norm()))
+            .collect();
+        let monitors = model
+            .legs
+            .iter()
+            .enumerate()
+            .map(|(i, leg)| {
+                let mut m = LegMonitors::new(i, leg, angle_unit, scale);
+                m.trackers().for_each(|t| t.info.between_samples = true);
+                m
+            })
+            .collect();
+        Self {
+            model,
+            ip,
+            pinned: pivot.is_some(),
+            arms,
+            monitors,
+            stats: Default::default(),
+            stack: Vec::with_capacity(2 * MAX_DEPTH as usize + 2),
+            singularity: pivot
+                .is_none()
+                .then(|| singularity::SingularitySearch::new(model)),
+            evals_left: 0,
+        }
+    }
+
+    /// Search every step of `tr`; violations found go to `sink`.
+    pub fn run(mut self, tr: &Trajectory, budget: &Budget, sink: &mut Sink) -> Result<Self> {
+        self.evals_left = EVALS_PER_STEP_AND_LEG * tr.len() * self.model.legs.len();
+        if let Some(s) = &mut self.singularity {
+            s.evals_left = EVALS_PER_STEP_AND_LEG * tr.len();
+        }
+        let mut prev = KinematicsData::new(self.model);
+        let mut cur = prev.clone();
+        self.states(tr, 0, &mut prev);
+        for k in 0..tr.len().saturating_sub(1) {
+            if k % BUDGET_STRIDE == 0 {
+                budget.check()?;
+                budget.advance(BUDGET_STRIDE.min(tr.len() - k) as u64);
+            }
+            self.states(tr, k + 1, &mut cur);
+            self.step(tr, k, &prev, &cur, sink);
+            std::mem::swap(&mut prev, &mut cur);
+        }
+        for m in &mut self.monitors {
+            m.close(sink);
+        }
+        if let Some(s) = &mut self.singularity {
+            s.tracker.close(sink);
+        }
+        Ok(self)
+    }
+
+    /// The kinematics at sample i, with the scaled Jacobian's rows.
+    fn states(&self, tr: &Trajectory, i: usize, out: &mut KinematicsData) {
+        let m = self.model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(self.model, &m, out);
+        if self.singularity.is_some() {
+            kinematics::scaled_rows(self.model, &m, out);
+        }
+    }
+
+    /// One step: a cheap bound per leg and limit, a search where it straddles the limit.
+    fn step(
+        &mut self,
+        tr: &Trajectory,
+        k: usize,
+        prev: &KinematicsData,
+        cur: &KinematicsData,
+        sink: &mut Sink,
+    ) {
+        let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+        // The coarse bounds decide most steps; the step's own only where they do not.
+        let coarse = MotionBounds::new(&self.ip.coarse_bounds(k, ta, tb), self.pinned);
+        let mut fine: Option<MotionBounds> = None;
+        let (prev_legs, cur_legs) = (&prev.legs, &cur.legs);
+        for (i, leg) in self.model.legs.iter().enumerate() {
+            let (sa, sb) = (&prev_legs[i], &cur_legs[i]);
+            let ex = [sa, sb].map(|s| kinematics::leg_excess(leg, s));
+            let arm = self.arms[i];
+            let enc = bounds::enclose(sa, sb, &coarse.point(arm), tb - ta);
+            if enc.is_some_and(|e| bounds::within_all(leg, &e, &ex)) {
+                // The common case, far from every limit: nothing to record but the step.
+                self.monitors[i]
+                    .trackers()
+                    .for_each(|t| t.step(ta, 0.0, -1.0, sink));
+                continue;
+            }
+            let mut fine_enc = None;
+            for (j, &kind) in LEG_KINDS.iter().enumerate() {
+                if !monitored(leg, kind) {
+                    continue;
+                }
+                let ends = [0, 1].map(|e| bounds::kind_excess(kind, &ex[e], [sa, sb][e]).1);
+                // Only an excess beyond what the samples show is news.
+                let floor = ends[0].max(ends[1]).max(0.0);
+                let bound_of = |e: Option<bounds::LegEnclosure>| {
+                    e.map_or(f64::INFINITY, |e| bounds::excess_bound(kind, leg, &e))
+                };
+                let decided = bound_of(enc) <= floor || {
+                    let mb = *fine.get_or_insert_with(|| {
+                        MotionBounds::new(&self.ip.bounds(k, ta, tb), self.pinned)
+                    });
+                    let e = *fine_enc
+                        .get_or_insert_with(|| bounds::enclose(sa, sb, &mb.point(arm), tb - ta));
+                    bound_of(e) <= floor
+                };
+                let outcome = if decided {
+                    Outcome::Within
+                } else {
+                    self.stats[j].refined_steps += 1;
+                    let node = Node {
+                        ta,
+                        sa: *sa,
+                        tb,
+                        sb: *sb,
+                        depth: 0,
+                    };
+                    self.search(k, i, kind, node, floor)
+                };
+                self.record(i, j, kind, outcome, ta, sink);
+            }
+        }
+        if let Some(s) = &mut self.singularity {
+            s.step(
+                self.model,
+                &self.ip,
+                k,
+                (ta, prev),
+                (tb, cur),
+                &coarse,
+                &self.arms,
+                sink,
+            );
+        }
+    }
+
+    fn record(
+        &mut self,
+        i: usize,
+        j: usize,
+        kind: ViolationKind,
+        o: Outcome,
+        t: f64,
+        sink: &mut Sink,
+    ) {
+        let Some(tracker) = self.monitors[i].tracker(kind) else {
+            return;
+        };
+        match o {
+            Outcome::Violated(t, value, excess) => tracker.step(t, value, excess, sink),
+            Outcome::Within => tracker.step(t, 0.0, -1.0, sink),
+            Outcome::Undecided(t_u, bound) => {
+                tracker.step(t, 0.0, -1.0, sink);
+                self.stats[j].undecided(i, t_u, bound);
+            }
+        }
+    }
+
+    /// Branch and bound on the excess of one limit of leg `i` over a part of step `k`.
+    /// Only an excess above `floor` (>= 0) counts as found.
+    fn search(
+        &mut self,
+        k: usize,
+        i: usize,
+        kind: ViolationKind,
+        root: Node,
+        floor: f64,
+    ) -> Outcome {
+        let (model, ip, pinned, arm) = (self.model, self.ip, self.pinned, self.arms[i]);
+        let leg = &model.legs[i];
+        search::branch_and_bound(
+            &mut self.stack,
+            root,
+            floor,
+            &mut self.evals_left,
+            |n| {
+                let mb = MotionBounds::new(&ip.bounds(k, n.ta, n.tb), pinned);
+                let enc = bounds::enclose(&n.sa, &n.sb, &mb.point(arm), n.tb - n.ta);
+                enc.map_or(f64::INFINITY, |e| bounds::excess_bound(kind, leg, &e))
+            },
+            |n, tm| {
+                let [q, qd, qdd] = ip.state(k, tm);
+                let sm = kinematics::leg_state(leg, &model.motion(&q, &qd, &qdd));
+                let depth = n.depth + 1;
+                let left = Node {
+                    tb: tm,
+                    sb: sm,
+                    depth,
+                    ..*n
+                };
+                let right = Node {
+                    ta: tm,
+                    sa: sm,
+                    depth,
+                    ..*n
+                };
+                (bounds::excess_at(kind, leg, &sm), left, right)
+            },
+        )
+    }
+
+    /// What was found: per leg limit, the monitors, and the condition number's.
+    pub fn finish(self) -> Findings {
+        Findings::Searched {
+            interpolant: self.ip.kind(),
+            stats: Box::new(self.stats),
+            monitors: self.monitors,
+            singularity: self.singularity.map(|s| (s.stats, s.tracker.count())),
+        }
+    }
+}
+
+/// Fold what the search found into the sampled intervals: a violation found between samples
+/// that touches a sampled interval of the same limit (within `step_s`, the longest step)
+/// raises that interval's peak where it is larger and is not counted again; one that stands
+/// alone has no violating samples. `total` is the count of every interval.
+pub(super) fn merge(violations: &mut Vec<super::Violation>, total: &mut usize, step_s: f64) {
+    let (found, mut kept): (Vec<_>, Vec<_>) = violations.drain(..).partition(|v| v.between_samples);
+    for mut v in found {
+        let touching = kept.iter_mut().find(|w| {
+            !w.between_samples
+                && (w.kind, w.leg) == (v.kind, v.leg)
+                && v.start_s <= w.end_s + step_s
+                && v.end_s >= w.start_s - step_s
+        });
+        match touching {
+            Some(w) => {
+                if v.excess > w.excess {
+                    (w.peak, w.peak_time_s, w.excess) = (v.peak, v.peak_time_s, v.excess);
+                    w.beyond_mechanical_end = v.beyond_mechanical_end;
+                    w.between_samples = true;
+                }
+                *total -= 1;
+            }
+            None => {
+                v.samples = 0;
+                kept.push(v);
+            }
+        }
+    }
+    *violations = kept;
+}
+
+/// The check watches this limit of this leg (joint angles only where a limit is given).
+pub(super) fn monitored(leg: &Leg, kind: ViolationKind) -> bool {
+    match kind {
+        ViolationKind::BaseJointAngle => leg.base_joint.max_angle_rad.is_some(),
+        ViolationKind::PlatformJointAngle => leg.platform_joint.max_angle_rad.is_some(),
+        _ => true,
+    }
+}
+
+#[cfg(test)]
+mod tests;

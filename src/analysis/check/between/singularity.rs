@@ -1,0 +1,216 @@
+//! The condition number between samples (free platforms): over a step the scaled Jacobian
+//! moves by at most |J'|_F h / 2 from its nearer end, and by Weyl's inequality so does each
+//! singular value, so kappa(t) <= (sigma_max + D) / (sigma_min - D) from either end.
+
+use crate::ground::conditioning::{self, ConditionTracker};
+use crate::model::Platform;
+use crate::model::kinematics::{self, KinematicsData};
+use crate::trajectory::interpolant::Interpolant;
+
+use super::super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
+use super::bounds::MotionBounds;
+use super::{LegKindStats, MAX_DEPTH, Outcome};
+
+/// (sigma_min, sigma_max) bounds at one end of an interval.
+type Sigma = (f64, f64);
+
+/// A part of a step with the singular-value bounds at both ends.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    ta: f64,
+    a: Sigma,
+    tb: f64,
+    b: Sigma,
+    depth: u32,
+}
+
+/// The search for the condition number's limit between samples.
+pub(super) struct SingularitySearch {
+    cond: ConditionTracker,
+    pub tracker: Tracker,
+    pub stats: LegKindStats,
+    mid: KinematicsData,
+    stack: Vec<Node>,
+    /// Exact evaluations left to the whole search.
+    pub evals_left: usize,
+}
+
+impl SingularitySearch {
+    pub fn new(model: &Platform) -> Self {
+        let mut info = MonitorInfo::new(
+            ViolationKind::Singularity,
+            None,
+            model.singularity_limit,
+            "1",
+        );
+        info.between_samples = true;
+        Self {
+            cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
+            tracker: Tracker::new(info),
+            stats: LegKindStats::default(),
+            mid: KinematicsData::new(model),
+            stack: Vec::with_capacity(2 * MAX_DEPTH as usize + 2),
+            evals_left: 0,
+        }
+    }
+
+    /// One step between the states `a` and `b` (their `rows` filled), at times ta and tb.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        model: &Platform,
+        ip: &Interpolant,
+        k: usize,
+        (ta, a): (f64, &KinematicsData),
+        (tb, b): (f64, &KinematicsData),
+        mb: &MotionBounds,
+        arms: &[f64],
+        sink: &mut Sink,
+    ) {
+        let limit = model.singularity_limit;
+        let rate = jacobian_rate(model, mb, arms, a, b, tb - ta);
+        let (sa, sb) = (
+            self.cond.sigma_bounds(&a.rows),
+            self.cond.sigma_bounds(&b.rows),
+        );
+        let mut node = Node {
+            ta,
+            a: sa,
+            tb,
+            b: sb,
+            depth: 0,
+        };
+        let outcome = if bound(&node, rate) < limit {
+            Outcome::Within
+        } else {
+            let exact = |rows: &[_]| conditioning::singular_extremes(rows, model.free_count());
+            (node.a, node.b) = (exact(&a.rows), exact(&b.rows));
+            let ends = [node.a, node.b].map(|s| conditioning::ratio(s.0, s.1));
+            // An end beyond the limit is the sampled check's violation.
+            if ends.iter().any(|&e| e > limit) || bound(&node, rate) < limit {
+                Outcome::Within
+            } else {
+                self.stats.refined_steps += 1;
+                self.search(model, ip, k, node, rate)
+            }
+        };
+        match outcome {
+            Outcome::Violated(t, v, e) => self.tracker.step(t, v, e, sink),
+            Outcome::Within => self.tracker.step(ta, 0.0, -1.0, sink),
+            Outcome::Undecided(t, e) => {
+                self.tracker.step(ta, 0.0, -1.0, sink);
+                self.stats.undecided(0, t, e);
+            }
+        }
+    }
+
+    /// Branch and bound on kappa - limit over a part of step `k`.
+    fn search(
+        &mut self,
+        model: &Platform,
+        ip: &Interpolant,
+        k: usize,
+        root: Node,
+        rate: f64,
+    ) -> Outcome {
+        let limit = model.singularity_limit;
+        let mid = &mut self.mid;
+        super::search::branch_and_bound(
+            &mut self.stack,
+            root,
+            0.0,
+            &mut self.evals_left,
+            |n| bound(n, rate) - limit,
+            |n, tm| {
+                let [q, qd, qdd] = ip.state(k, tm);
+                let m = model.motion(&q, &qd, &qdd);
+                kinematics::inverse(model, &m, mid);
+                kinematics::scaled_rows(model, &m, mid);
+                let sm = conditioning::singular_extremes(&mid.rows, model.free_count());
+                let kappa = conditioning::ratio(sm.0, sm.1);
+                let depth = n.depth + 1;
+                let left = Node {
+                    tb: tm,
+                    b: sm,
+                    depth,
+                    ..*n
+                };
+                let right = Node {
+                    ta: tm,
+                    a: sm,
+                    depth,
+                    ..*n
+                };
+                ((kappa, kappa - limit), left, right)
+            },
+        )
+    }
+}
+
+impl super::search::Part for Node {
+    fn span(&self) -> (f64, f64) {
+        (self.ta, self.tb)
+    }
+
+    fn depth(&self) -> u32 {
+        self.depth
+    }
+}
+
+/// The bound over a whole step from exact singular values at both ends.
+#[cfg(test)]
+pub(super) fn step_bound(
+    model: &Platform,
+    mb: &MotionBounds,
+    arms: &[f64],
+    a: &KinematicsData,
+    b: &KinematicsData,
+    h: f64,
+) -> f64 {
+    let exact = |d: &KinematicsData| conditioning::singular_extremes(&d.rows, model.free_count());
+    let node = Node {
+        ta: 0.0,
+        a: exact(a),
+        tb: h,
+        b: exact(b),
+        depth: 0,
+    };
+    bound(&node, jacobian_rate(model, mb, arms, a, b, h))
+}
+
+/// The largest condition number the interval may reach: from the nearer end, the rows move
+/// by at most rate * (tb - ta) / 2.
+fn bound(n: &Node, rate: f64) -> f64 {
+    let d = 0.5 * rate * (n.tb - n.ta);
+    let at = |s: Sigma| conditioning::ratio(s.0 - d, s.1 + d);
+    at(n.a).max(at(n.b))
+}
+
+/// An upper bound on |J'|_F over the step: row i = [u; (r x u) / L_c] with |u'| <= v_p / l
+/// and |(r x u)'| = |(w x r) x u + r x u'| <= (w + v_p / l) |r|.
+fn jacobian_rate(
+    model: &Platform,
+    mb: &MotionBounds,
+    arms: &[f64],
+    a: &KinematicsData,
+    b: &KinematicsData,
+    h: f64,
+) -> f64 {
+    let inv_lc = 1.0 / model.characteristic_length_m;
+    let sum: f64 = model
+        .actuated
+        .iter()
+        .map(|&i| {
+            let p = mb.point(arms[i]);
+            let l_min = 0.5 * (a.legs[i].length + b.legs[i].length - p.v * h);
+            let turn = if l_min > 0.0 {
+                p.v / l_min
+            } else {
+                f64::INFINITY
+            };
+            let arm = (p.w + turn) * arms[i] * inv_lc;
+            turn * turn + arm * arm
+        })
+        .sum();
+    sum.sqrt()
+}

@@ -1,0 +1,324 @@
+use proptest::prelude::*;
+
+use super::bounds::{self, MotionBounds};
+use super::*;
+use crate::analysis::check::{self, CheckOptions, RunLimits, Verdict};
+use crate::description::{
+    AnalyticTrajectory, AngleUnit, DofMotion, RampShape, Sinusoid, SoftStart, TrajectoryInput,
+};
+use crate::ground::conditioning;
+use crate::model::presets;
+use crate::physics::machine::Machine;
+use crate::trajectory::TrajectoryLimits;
+
+fn wave(amplitude: f64, hz: f64, phase: f64) -> DofMotion {
+    DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude,
+            frequency_hz: Some(hz),
+            omega_rad_s: None,
+            phase,
+        }],
+    }
+}
+
+fn analytic(duration_s: f64, rate_hz: f64) -> AnalyticTrajectory {
+    AnalyticTrajectory {
+        duration_s,
+        sample_rate_hz: rate_hz,
+        soft_start: None,
+        surge: None,
+        sway: None,
+        heave: None,
+        roll: None,
+        pitch: None,
+        yaw: None,
+    }
+}
+
+/// The check of a motion already going at its first sample (start steps are not the point).
+fn run(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> check::CheckReport {
+    let model = presets::get(preset).unwrap();
+    let input = TrajectoryInput {
+        continues_motion: true,
+        ..input.clone()
+    };
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+    check::run(
+        &machine,
+        &tr,
+        options,
+        AngleUnit::Deg,
+        &RunLimits::default(),
+    )
+    .unwrap()
+}
+
+/// Heave 0.83 m at 0.1 Hz on the 6x3: its crest at t = 2.5 s passes the usable stroke, and
+/// 1 Hz samples at whole seconds miss it. Sampling passes it; the search finds the crest
+/// between samples, at the time and with the excess that 1 kHz samples show.
+#[test]
+fn a_violation_only_between_samples_is_found() {
+    let mut a = analytic(4.0, 1.0);
+    a.heave = Some(wave(0.83, 0.1, 0.0));
+    let sparse = |d: f64| {
+        let mut a = a.clone();
+        a.duration_s = d;
+        TrajectoryInput::from_analytic(a)
+    };
+    let off = CheckOptions {
+        between_samples: false,
+        ..Default::default()
+    };
+    // 0 to 4 s at 1 Hz: samples at 2 and 3 s (0.79 m) are within, the crest between.
+    let at_samples = run("hexapod-6x3", &sparse(4.0), &off);
+    assert_eq!(at_samples.verdict, Verdict::Pass, "{}", at_samples.summary);
+    assert_eq!(at_samples.coverage.level, CoverageLevel::Samples);
+    let searched = run("hexapod-6x3", &sparse(4.0), &CheckOptions::default());
+    assert_eq!(searched.verdict, Verdict::Fail);
+    let mut dense = a.clone();
+    dense.duration_s = 4.0;
+    dense.sample_rate_hz = 1000.0;
+    let truth = run("hexapod-6x3", &TrajectoryInput::from_analytic(dense), &off);
+    for v in &searched.violations {
+        assert!(
+            v.between_samples && v.kind == ViolationKind::StrokeMax,
+            "{v:?}"
+        );
+        let same = truth
+            .violations
+            .iter()
+            .find(|w| w.leg == v.leg && w.kind == v.kind)
+            .unwrap();
+        assert!((v.peak_time_s - 2.5).abs() < 0.01, "{v:?}");
+        // Located to the search's tolerance of the dense samples' peak (at 2.5 s exactly).
+        assert!(
+            (v.excess - same.excess).abs() <= 2e-3 * same.excess,
+            "{v:?} {same:?}"
+        );
+    }
+    assert_eq!(searched.violations.len(), 6);
+}
+
+/// A well-sampled trajectory far from its limits is certified, and the search changes
+/// nothing in the sampled answer.
+#[test]
+fn a_passing_trajectory_is_certified_and_unchanged() {
+    let mut a = analytic(10.0, 100.0);
+    a.soft_start = Some(SoftStart {
+        duration_s: 2.0,
+        shape: RampShape::Quintic,
+    });
+    a.heave = Some(wave(0.1, 0.5, 0.0));
+    a.roll = Some(wave(3.0, 0.3, 20.0));
+    a.yaw = Some(wave(5.0, 0.2, 0.0));
+    let input = TrajectoryInput::from_analytic(a);
+    let on = run("hexapod-6x3", &input, &CheckOptions::default());
+    let off = run(
+        "hexapod-6x3",
+        &input,
+        &CheckOptions {
+            between_samples: false,
+            ..Default::default()
+        },
+    );
+    assert_eq!(on.verdict, Verdict::Pass);
+    assert_eq!(
+        on.coverage.level,
+        CoverageLevel::Certified,
+        "{:?}",
+        on.coverage
+    );
+    assert!(
+        on.coverage
+            .quantities
+            .iter()
+            .all(|q| q.status == CoverageStatus::Certified)
+    );
+    assert_eq!(
+        (on.legs.clone(), on.singularity.max_condition_number),
+        (off.legs, off.singularity.max_condition_number)
+    );
+    // Required certification: met here, not by the samples alone.
+    let require = CheckOptions {
+        require: check::Require::Certified,
+        ..Default::default()
+    };
+    assert_eq!(run("hexapod-6x3", &input, &require).verdict, Verdict::Pass);
+    let both = CheckOptions {
+        between_samples: false,
+        ..require
+    };
+    let r = run("hexapod-6x3", &input, &both);
+    assert_eq!(r.verdict, Verdict::Fail);
+    assert!(
+        r.summary.contains("certification required"),
+        "{}",
+        r.summary
+    );
+}
+
+/// A linear soft start is not smooth: the answer says so and stays at samples.
+#[test]
+fn a_linear_ramp_is_checked_at_samples_only() {
+    let mut a = analytic(4.0, 100.0);
+    a.soft_start = Some(SoftStart {
+        duration_s: 1.0,
+        shape: RampShape::Linear,
+    });
+    a.heave = Some(wave(0.05, 0.5, 0.0));
+    let r = run(
+        "hexapod-6x3",
+        &TrajectoryInput::from_analytic(a),
+        &CheckOptions::default(),
+    );
+    assert_eq!(r.coverage.level, CoverageLevel::Samples);
+    assert!(
+        r.coverage
+            .reason
+            .as_deref()
+            .unwrap()
+            .contains("linear soft start")
+    );
+}
+
+/// Every enclosure over a step contains a dense sampling of the interpolant's leg lengths,
+/// rates, accelerations, joint-angle cosines and condition number.
+fn enclosures_hold(
+    preset: &str,
+    tr: &Trajectory,
+    k: usize,
+    parts: usize,
+) -> std::result::Result<(), TestCaseError> {
+    let model = presets::get(preset).unwrap();
+    let ip = tr.interpolant().unwrap();
+    let pivot = model.mobility.pivot();
+    let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+    for mb in [ip.bounds(k, ta, tb), ip.coarse_bounds(k, ta, tb)] {
+        enclosures_hold_with(model, tr, k, parts, MotionBounds::new(&mb, pivot.is_some()))?;
+    }
+    Ok(())
+}
+
+fn enclosures_hold_with(
+    model: &crate::model::Platform,
+    tr: &Trajectory,
+    k: usize,
+    parts: usize,
+    mb: MotionBounds,
+) -> std::result::Result<(), TestCaseError> {
+    let preset = &model.name;
+    let ip = tr.interpolant().unwrap();
+    let pivot = model.mobility.pivot();
+    let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+    let at = |t: f64| {
+        let [q, qd, qdd] = ip.state(k, t);
+        let m = model.motion(&q, &qd, &qdd);
+        let mut d = crate::model::kinematics::KinematicsData::new(model);
+        kinematics::inverse(model, &m, &mut d);
+        d
+    };
+    let (a, b) = (at(ta), at(tb));
+    for (i, leg) in model.legs.iter().enumerate() {
+        let arm = pivot.map_or(leg.platform.norm(), |(_, c)| (leg.platform - c).norm());
+        let Some(e) = bounds::enclose(&a.legs[i], &b.legs[i], &mb.point(arm), tb - ta) else {
+            continue;
+        };
+        for j in 0..=parts {
+            let s = at(ta + (tb - ta) * j as f64 / parts as f64).legs[i];
+            for &kind in &LEG_KINDS {
+                if monitored(leg, kind) {
+                    let (_, excess) = bounds::excess_at(kind, leg, &s);
+                    let bound = bounds::excess_bound(kind, leg, &e);
+                    prop_assert!(
+                        excess <= bound + 1e-12,
+                        "{preset} leg {i} {kind:?}: {excess} > {bound}"
+                    );
+                }
+            }
+            prop_assert!(e.contains(&s), "{preset} leg {i}: {s:?} outside {e:?}");
+        }
+    }
+    Ok(())
+}
+
+fn sines(amplitudes: [f64; 6], hz: [f64; 6], phase: f64, rate_hz: f64) -> TrajectoryInput {
+    let mut a = analytic(2.0, rate_hz);
+    let deg = |x: f64| x.to_degrees();
+    a.surge = Some(wave(amplitudes[0], hz[0], phase));
+    a.sway = Some(wave(amplitudes[1], hz[1], 2.0 * phase));
+    a.heave = Some(wave(amplitudes[2], hz[2], 0.5 * phase));
+    a.roll = Some(wave(deg(amplitudes[3]), hz[3], phase));
+    a.pitch = Some(wave(deg(amplitudes[4]), hz[4], 3.0 * phase));
+    a.yaw = Some(wave(deg(amplitudes[5]), hz[5], phase));
+    TrajectoryInput::from_analytic(a)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// On every preset with six free DOF, for analytic motion and for the quintic Hermite
+    /// interpolant of its samples.
+    #[test]
+    fn enclosures_contain_the_motion(
+        amp in prop::array::uniform6(0.0f64..0.04),
+        hz in prop::array::uniform6(0.05f64..3.0),
+        phase in 0.0f64..360.0,
+        rate in 2.0f64..50.0,
+        step in 0usize..3,
+    ) {
+        for model in presets::all() {
+            if model.mobility.pivot().is_some() {
+                continue;
+            }
+            let input = sines(amp, hz, phase, rate);
+            let Ok(tr) = Trajectory::from_input(&input, model, &TrajectoryLimits::default()) else {
+                continue;
+            };
+            enclosures_hold(&model.name, &tr, step, 64)?;
+            let mut rows = tr.clone();
+            rows.analytic = None;
+            enclosures_hold(&model.name, &rows, step, 64)?;
+            // Estimated derivatives: the rate Hermite.
+            rows.derivatives = Some(crate::trajectory::DerivativeSource::Differenced);
+            prop_assert_eq!(rows.interpolant().unwrap().kind(), crate::trajectory::interpolant::InterpolantKind::RateHermite);
+            enclosures_hold(&model.name, &rows, step, 64)?;
+        }
+    }
+}
+
+/// The condition-number bound over a step contains the exact value inside it.
+#[test]
+fn the_condition_bound_contains_the_exact_value() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let input = sines(
+        [0.05, 0.04, 0.08, 0.1, 0.08, 0.2],
+        [0.7, 0.9, 0.5, 1.1, 0.8, 0.6],
+        30.0,
+        5.0,
+    );
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let ip = tr.interpolant().unwrap();
+    let arms: Vec<f64> = model.legs.iter().map(|l| l.platform.norm()).collect();
+    for k in 0..tr.len() - 1 {
+        let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+        let mb = MotionBounds::new(&ip.bounds(k, ta, tb), false);
+        let state = |t: f64| {
+            let [q, qd, qdd] = ip.state(k, t);
+            let m = model.motion(&q, &qd, &qdd);
+            let mut d = crate::model::kinematics::KinematicsData::new(model);
+            kinematics::inverse(model, &m, &mut d);
+            kinematics::scaled_rows(model, &m, &mut d);
+            d
+        };
+        let (a, b) = (state(ta), state(tb));
+        let bound = singularity::step_bound(model, &mb, &arms, &a, &b, tb - ta);
+        for j in 0..=32 {
+            let s = state(ta + (tb - ta) * j as f64 / 32.0);
+            let kappa = conditioning::condition_number(&s.rows, model.free_count());
+            assert!(kappa <= bound, "step {k}: {kappa} > {bound}");
+        }
+    }
+}
