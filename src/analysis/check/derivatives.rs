@@ -1,7 +1,6 @@
 //! The report's `derivatives` section: how the rates and accelerations were obtained and
 //! the error the samples' resolution and noise leave in them, per DOF and per leg, with the
-//! warnings that follow (a limit within reach of the noise, a noise-dominated estimate,
-//! a trajectory that starts moving).
+//! warnings that follow (a limit within reach of the noise, a noise-dominated estimate).
 
 use serde::Serialize;
 use utoipa::ToSchema;

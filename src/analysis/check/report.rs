@@ -265,7 +265,8 @@ pub struct CheckReport {
     pub violations_truncated: bool,
     pub legs: Vec<LegSummary>,
     pub singularity: SingularitySummary,
-    /// Things to know that are not limit violations (e.g. a trajectory that starts moving).
+    /// Things to know that are not limit violations (e.g. an acceleration within reach of
+    /// the data's noise; a start from rest is a `start_step` violation, not a warning).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<Warning>,
     /// Forces, capacities and gas pressures, when a payload (or platform body) was given.
