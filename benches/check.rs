@@ -2,7 +2,8 @@
 //! (60 001 samples), in samples per second on one core. The trajectory is sampled once
 //! outside the timed loop; a second benchmark times sampling plus check, as a request does.
 //! `check` includes the search between samples (the default); `samples_only` is the same
-//! check without it, the baseline of the certification's cost.
+//! check without it, the baseline of the certification's cost; `check_in_tube` adds a
+//! 3 mm / 0.05 deg tolerance tube to `check`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::borrow::Cow;
@@ -53,6 +54,30 @@ fn bench(c: &mut Criterion) {
             )
             .unwrap();
             assert_eq!(r.coverage.level, check::between::CoverageLevel::Samples);
+            r
+        })
+    });
+    // The tolerance tube of the README (3 mm, 0.05 deg): the same check, every leg quantity
+    // widened at every sample and in every enclosure.
+    let tube = CheckOptions {
+        tracking_error: Some(check::tube::TrackingError {
+            position_m: Some(0.003),
+            angle_deg: Some(0.05),
+            ..Default::default()
+        }),
+        ..CheckOptions::default()
+    };
+    g.bench_function("check_in_tube", |b| {
+        b.iter(|| {
+            let r = check::run(
+                &kinematic,
+                &tr,
+                &tube,
+                input.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap();
+            assert!(r.tube.is_some());
             r
         })
     });

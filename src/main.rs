@@ -296,6 +296,8 @@ struct CheckArgs {
     /// instant).
     #[arg(long, value_enum)]
     require: Option<RequireArg>,
+    #[command(flatten)]
+    what_if: WhatIfArgs,
     /// Cores the advice's searches may use (1 to 1024; default: every core).
     #[arg(long, value_parser = count_in(1, 1024))]
     workers: Option<usize>,
@@ -312,6 +314,38 @@ struct CheckArgs {
     database: Option<String>,
     #[command(flatten)]
     limits: LimitArgs,
+}
+
+/// The tolerance tube and the derating of a check (`options.tracking_error`, `options.derate`).
+#[derive(Args)]
+struct WhatIfArgs {
+    /// Tolerance tube: the platform may be this far from its commanded position (m).
+    #[arg(long)]
+    tracking_error_position_m: Option<f64>,
+    /// Tolerance tube: and this far from its commanded orientation (deg).
+    #[arg(long)]
+    tracking_error_angle_deg: Option<f64>,
+    /// Tolerance tube: each platform joint this far from its commanded velocity (m/s).
+    #[arg(long)]
+    tracking_error_velocity_m_s: Option<f64>,
+    /// Tolerance tube: each platform joint this far from its commanded acceleration (m/s^2).
+    #[arg(long)]
+    tracking_error_acceleration_m_s2: Option<f64>,
+    /// Keep this much more stroke free at each end of every leg (m).
+    #[arg(long)]
+    derate_stroke_m: Option<f64>,
+    /// Factor on every speed limit, in (0, 1].
+    #[arg(long)]
+    derate_speed: Option<f64>,
+    /// Factor on every acceleration limit, in (0, 1].
+    #[arg(long)]
+    derate_acceleration: Option<f64>,
+    /// Factor on every actuator capacity, in (0, 1].
+    #[arg(long)]
+    derate_force: Option<f64>,
+    /// Taken off every monitored joint-angle limit (deg).
+    #[arg(long)]
+    derate_joint_angle_deg: Option<f64>,
 }
 
 /// `--workers N`, or every core.
@@ -581,6 +615,15 @@ fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest,
             RequireArg::Samples => Require::Samples,
             RequireArg::Certified => Require::Certified,
         }),
+        tracking_error_position_m: args.what_if.tracking_error_position_m,
+        tracking_error_angle_deg: args.what_if.tracking_error_angle_deg,
+        tracking_error_velocity_m_s: args.what_if.tracking_error_velocity_m_s,
+        tracking_error_acceleration_m_s2: args.what_if.tracking_error_acceleration_m_s2,
+        derate_stroke_m: args.what_if.derate_stroke_m,
+        derate_speed: args.what_if.derate_speed,
+        derate_acceleration: args.what_if.derate_acceleration,
+        derate_force: args.what_if.derate_force,
+        derate_joint_angle_deg: args.what_if.derate_joint_angle_deg,
         ..FileCheckOptions::default()
     };
     let bytes = read(&args.trajectory)?;

@@ -364,3 +364,55 @@ fn text_answers_have_no_trailing_spaces() {
         }
     }
 }
+
+/// What-ifs from the command line: a tolerance tube prints what it took of each margin, a
+/// derating that lowers the speed limit below TC1's peak fails it, one that would raise a
+/// limit exits 2 naming the field.
+#[test]
+fn a_tube_and_a_derating_from_the_command_line() {
+    let tc1 = [
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--trajectory",
+        "examples/tc1.json",
+    ];
+    let with = |extra: &[&str]| hexguard(&[&tc1[..], extra].concat());
+    let o = with(&[
+        "--tracking-error-position-m",
+        "0.003",
+        "--tracking-error-angle-deg",
+        "0.05",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("in the tracking tube"), "{out}");
+    assert!(
+        out.contains("tracking tube {\"position_m\":0.003,\"angle_deg\":0.05}"),
+        "{out}"
+    );
+    assert!(
+        out.contains("on the commanded motion only: singularity"),
+        "{out}"
+    );
+    let o = with(&["--derate-speed", "0.25", "--format", "json"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["derated"]["speed"], 0.25);
+    assert!(
+        r["violations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v["kind"] == "speed"),
+        "{}",
+        r["summary"]
+    );
+    let o = with(&["--derate-speed", "1.5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("options.derate.speed"),
+        "{}",
+        stderr(&o)
+    );
+}

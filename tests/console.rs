@@ -193,3 +193,79 @@ async fn scripts_get_the_verdict_in_a_header_and_text_on_request() {
         assert!(text.contains(&format!("verdict: {verdict}")), "{text}");
     }
 }
+
+/// A console export asks what-ifs in the query: a tracking tube (the report says what it
+/// took of each margin), a derating (the limits in the report are the derated ones), and a
+/// derating that would raise a limit or a negative tube is a 422 naming the field.
+#[tokio::test]
+async fn a_console_export_asks_for_a_tube_and_a_derating_in_the_query() {
+    let s = Server::default().await;
+    // Quantised to 0.1 mm as consoles write it.
+    let csv = export("time,heave_mm\n", |t, z| format!("{t:.2},{:.1}\n", z * 1e3));
+    let (st, _, plain) = check_csv(&s, "&continues_motion=true", &csv).await;
+    assert_eq!(st, 200, "{plain}");
+    assert!(plain.get("tube").is_none());
+    let tube =
+        "&continues_motion=true&tracking_error_position_m=0.003&tracking_error_angle_deg=0.05";
+    let (st, _, r) = check_csv(&s, tube, &csv).await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(r["verdict"], "pass", "{r}");
+    assert!(
+        r["summary"].as_str().unwrap().contains("tracking tube"),
+        "{}",
+        r["summary"]
+    );
+    assert_eq!(r["tube"]["tracking_error"]["position_m"], 0.003);
+    let limits = r["tube"]["limits"].as_array().unwrap();
+    let stroke = limits.iter().find(|u| u["kind"] == "stroke_max").unwrap();
+    // The stroke takes at least the position error and at most it plus the angle on the
+    // 6x3's arms (its platform joints are under 3 m from the platform origin).
+    let allowance = stroke["allowance"].as_f64().unwrap();
+    assert!(
+        (0.003..0.003 + 0.05f64.to_radians() * 3.0).contains(&allowance),
+        "{stroke}"
+    );
+    let commanded = stroke["margin_commanded"].as_f64().unwrap();
+    let left = stroke["margin_in_tube"].as_f64().unwrap();
+    assert!((commanded - allowance - left).abs() < 1e-12, "{stroke}");
+    assert!(
+        r["tube"]["commanded_only"]
+            .as_array()
+            .unwrap()
+            .contains(&"singularity".into())
+    );
+
+    // A twentieth of the speed limit (0.075 m/s): the same export now breaks it, against the derated limit.
+    let speed = plain["legs"][0]["speed_m_s"].clone();
+    let (st, _, r) = check_csv(&s, "&continues_motion=true&derate_speed=0.05", &csv).await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(r["verdict"], "fail", "{r}");
+    assert_eq!(r["derated"]["speed"], 0.05);
+    let v = r["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|v| v["kind"] == "speed")
+        .unwrap();
+    let limit = speed["limit"].as_f64().unwrap() * 0.05;
+    assert!(
+        (v["limit"].as_f64().unwrap() - limit).abs() < 1e-12,
+        "{v} {speed}"
+    );
+    assert!(
+        r["summary"].as_str().unwrap().contains("derated"),
+        "{}",
+        r["summary"]
+    );
+
+    for (query, field) in [
+        ("&derate_speed=1.5", "options.derate.speed"),
+        (
+            "&tracking_error_position_m=-0.001",
+            "options.tracking_error.position_m",
+        ),
+        ("&derate_stroke_m=5", "options.derate.stroke_m"),
+    ] {
+        assert_problem(&check_csv(&s, query, &csv).await, 422, field);
+    }
+}

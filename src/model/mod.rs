@@ -5,6 +5,7 @@
 //! gas groups as indices, the pivot as a `Mobility`.
 
 mod body;
+pub mod derate;
 mod hinge;
 pub mod kinematics;
 pub mod presets;

@@ -3,8 +3,40 @@
 
 use super::finite::NonFiniteMonitor;
 use super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
-use crate::model::kinematics::{self, LegState};
+use super::tube::{self, Allowance, TubeCheck};
+use crate::model::kinematics::{self, LegExcess, LegState};
 use crate::model::{Leg, Platform};
+
+/// The leg limits certified between samples, in the order the coverage lists them.
+pub(super) const LEG_KINDS: [ViolationKind; 6] = [
+    ViolationKind::StrokeMin,
+    ViolationKind::StrokeMax,
+    ViolationKind::Speed,
+    ViolationKind::Acceleration,
+    ViolationKind::BaseJointAngle,
+    ViolationKind::PlatformJointAngle,
+];
+
+/// The check watches this limit of this leg (joint angles only where a limit is given).
+pub(super) fn monitored(leg: &Leg, kind: ViolationKind) -> bool {
+    match kind {
+        ViolationKind::BaseJointAngle => leg.base_joint.max_angle_rad.is_some(),
+        ViolationKind::PlatformJointAngle => leg.platform_joint.max_angle_rad.is_some(),
+        _ => true,
+    }
+}
+
+/// (value, excess) of limit `kind` from a state's excesses, computed once for every kind.
+pub(super) fn kind_excess(kind: ViolationKind, e: &LegExcess, s: &LegState) -> (f64, f64) {
+    match kind {
+        ViolationKind::StrokeMin => (e.stroke_m, e.retracted_m),
+        ViolationKind::StrokeMax => (e.stroke_m, e.extended_m),
+        ViolationKind::Speed => (s.rate.abs(), e.speed_m_s),
+        ViolationKind::Acceleration => (s.acceleration.abs(), e.acceleration_m_s2),
+        ViolationKind::BaseJointAngle => (e.base_angle.angle_rad, e.base_angle.excess_rad),
+        _ => (e.platform_angle.angle_rad, e.platform_angle.excess_rad),
+    }
+}
 
 /// Per-leg running extremes: (value, time).
 #[derive(Debug, Clone, Copy)]
@@ -154,8 +186,10 @@ impl LegMonitors {
     }
 }
 
-/// Feed every leg's monitors and extremes with the current kinematic state.
+/// Feed every leg's monitors and extremes with the current kinematic state; with a tube,
+/// the monitors see the worst motion in it (the extremes stay the commanded motion's).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn step(
     model: &Platform,
     states: &[LegState],
@@ -164,6 +198,7 @@ pub(super) fn step(
     finite: &mut NonFiniteMonitor,
     t: f64,
     sink: &mut Sink,
+    mut tube: Option<&mut TubeCheck>,
 ) {
     for (i, ((leg, s), (lm, st))) in model
         .legs
@@ -175,21 +210,55 @@ pub(super) fn step(
         finite.kinematics(i, s);
         let e = kinematics::leg_excess(leg, s);
         st.update(s, e.stroke_m, t);
-        lm.stroke_min.step(t, e.stroke_m, e.retracted_m, sink);
-        lm.stroke_max.step(t, e.stroke_m, e.extended_m, sink);
-        lm.speed.step(t, s.rate.abs(), e.speed_m_s, sink);
-        lm.accel
-            .step(t, s.acceleration.abs(), e.acceleration_m_s2, sink);
-        if let Some(tr) = &mut lm.base_angle {
-            tr.step(t, e.base_angle.angle_rad, e.base_angle.excess_rad, sink);
+        match tube.as_deref_mut() {
+            None => feed(lm, s, &e, &Allowance::ZERO, t, sink),
+            Some(tc) => {
+                let a = tc.tube.at(i, s);
+                let cos = tube::widened_cosines(s, &a);
+                let w = tube::widen_with(leg, &e, &a, cos);
+                feed(lm, s, &w, &a, t, sink);
+                for (j, &kind) in LEG_KINDS[..4].iter().enumerate() {
+                    let excess = kind_excess(kind, &w, s).1;
+                    tc.note(i, j, -excess, a.of(kind), t);
+                }
+                let angles = [
+                    (4, &leg.base_joint, s.cos_base, cos[0]),
+                    (5, &leg.platform_joint, s.cos_platform, cos[1]),
+                ];
+                for (j, joint, commanded, widened) in angles {
+                    if joint.max_angle_rad.is_some() {
+                        tc.note(i, j, widened, commanded, t);
+                    }
+                }
+            }
         }
-        if let Some(tr) = &mut lm.platform_angle {
-            tr.step(
-                t,
-                e.platform_angle.angle_rad,
-                e.platform_angle.excess_rad,
-                sink,
-            );
-        }
+    }
+}
+
+/// One leg's monitors with its (widened) excesses `e` and the allowance `a` in them.
+#[inline(always)]
+fn feed(lm: &mut LegMonitors, s: &LegState, e: &LegExcess, a: &Allowance, t: f64, sink: &mut Sink) {
+    lm.stroke_min
+        .step(t, e.stroke_m - a.length_m, e.retracted_m, sink);
+    lm.stroke_max
+        .step(t, e.stroke_m + a.length_m, e.extended_m, sink);
+    lm.speed
+        .step(t, s.rate.abs() + a.rate_m_s, e.speed_m_s, sink);
+    lm.accel.step(
+        t,
+        s.acceleration.abs() + a.acceleration_m_s2,
+        e.acceleration_m_s2,
+        sink,
+    );
+    if let Some(tr) = &mut lm.base_angle {
+        tr.step(t, e.base_angle.angle_rad, e.base_angle.excess_rad, sink);
+    }
+    if let Some(tr) = &mut lm.platform_angle {
+        tr.step(
+            t,
+            e.platform_angle.angle_rad,
+            e.platform_angle.excess_rad,
+            sink,
+        );
     }
 }

@@ -14,6 +14,7 @@ mod legs;
 mod report;
 mod start;
 mod summary;
+pub mod tube;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -75,6 +76,15 @@ pub struct CheckOptions {
     /// `certified` too (every quantity proven at every instant).
     #[serde(default)]
     pub require: Require,
+    /// The tolerance tube: how far the platform may be off the commanded motion. A pass then
+    /// needs every motion in the tube within every leg limit (`tube` in the report says how
+    /// much of each margin it took). Absent: the commanded motion alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking_error: Option<tube::TrackingError>,
+    /// Request-level derating of the platform's limits, for a what-if without editing its
+    /// description. Absent: the described limits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derate: Option<crate::model::derate::Derate>,
     /// Soft-start length the advice tries (s). Default 5.
     #[serde(default = "default_soft_start")]
     pub soft_start_s: f64,
@@ -130,6 +140,8 @@ impl Default for CheckOptions {
             advice: true,
             between_samples: true,
             require: Require::Samples,
+            tracking_error: None,
+            derate: None,
             soft_start_s: default_soft_start(),
             series_exact_condition: true,
         }
@@ -170,13 +182,20 @@ pub struct CheckWorkspace {
     sink: Sink,
     /// The largest exact condition number so far, and when.
     kappa_max: (f64, f64),
+    /// The tolerance tube, when asked.
+    tube: Option<tube::TubeCheck>,
 }
 
 impl CheckWorkspace {
-    pub fn new(machine: &Machine, options: &CheckOptions, unit: AngleUnit) -> Self {
+    pub fn new(machine: &Machine, options: &CheckOptions, unit: AngleUnit) -> Result<Self> {
         let model: &Platform = &machine.platform;
         let angle_scale = 1.0 / unit.to_rad();
-        Self {
+        let tube = options
+            .tracking_error
+            .as_ref()
+            .map(|te| tube::TubeCheck::new(te, model))
+            .transpose()?;
+        Ok(Self {
             state: StateData::new(machine),
             cond: ConditionTracker::new(model.actuated.len(), model.free_count()),
             legs: model
@@ -195,7 +214,8 @@ impl CheckWorkspace {
             finite: finite::NonFiniteMonitor::new(model),
             sink: Sink::new(options.max_violations),
             kappa_max: (0.0, 0.0),
-        }
+            tube,
+        })
     }
 
     /// The condition number of this sample: exact where it may break the limit or raise the
@@ -242,7 +262,7 @@ pub fn run(
 ) -> Result<CheckReport> {
     let model: &Platform = &machine.platform;
     let mut series = plan_series(machine, tr, options, limits)?;
-    let mut ws = CheckWorkspace::new(machine, options, unit);
+    let mut ws = CheckWorkspace::new(machine, options, unit)?;
     let mut forces = machine
         .dynamics
         .as_ref()
@@ -274,6 +294,7 @@ pub fn run(
             &mut ws.finite,
             t,
             &mut ws.sink,
+            ws.tube.as_mut(),
         );
         if i == 0 {
             start::check(model, tr, &ws.state.kin.legs, &mut ws.sink);
@@ -294,12 +315,14 @@ pub fn run(
     let counted = tr.len().saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
     limits.budget.advance((tr.len() - counted) as u64);
     ws.close();
-    let findings = search_between(machine, tr, options, unit, limits, &mut ws.sink)?;
+    let tube = ws.tube.as_ref().map(|t| &t.tube);
+    let findings = search_between(machine, tr, options, unit, limits, tube, &mut ws.sink)?;
     let dynamics = forces.as_mut().map(|f| {
         f.close(&mut ws.sink);
         f.summary(model)
     });
     let coverage = coverage(machine, options, &ws, findings);
+    let tube = tube_report(machine, options, &mut ws);
     Ok(report::build(
         model,
         tr,
@@ -307,7 +330,7 @@ pub fn run(
         ws,
         series,
         dynamics,
-        (coverage, options.require),
+        (coverage, options.require, tube),
     ))
 }
 
@@ -357,6 +380,7 @@ fn search_between(
     options: &CheckOptions,
     unit: AngleUnit,
     limits: &RunLimits,
+    tube: Option<&tube::Tube>,
     sink: &mut intervals::Sink,
 ) -> Result<between::Findings> {
     if !options.between_samples {
@@ -371,7 +395,13 @@ fn search_between(
             return Ok(between::Findings::NotSearched(why.into()));
         }
     };
-    let b = between::Between::new(&machine.platform, ip, unit.label(), 1.0 / unit.to_rad());
+    let b = between::Between::new(
+        &machine.platform,
+        ip,
+        tube,
+        unit.label(),
+        1.0 / unit.to_rad(),
+    );
     Ok(b.run(tr, &limits.budget, sink)?.finish())
 }
 
@@ -387,20 +417,35 @@ fn coverage(
     if !findings.searched_singularity() {
         only.push((ViolationKind::Singularity, ws.singularity.count() > 0));
     }
-    if machine.dynamics.is_some() {
-        let mut kinds = vec![ViolationKind::ForcePush, ViolationKind::ForcePull];
-        if options.feasibility {
-            kinds.push(ViolationKind::ForceDistribution);
-        }
-        if machine.hinges.is_some() {
-            kinds.push(ViolationKind::PayloadHinges);
-        }
-        if machine.feet.is_some() {
-            kinds.push(ViolationKind::BaseSupports);
-        }
-        only.extend(kinds.into_iter().map(|k| (k, violated(k))));
-    }
+    only.extend(force_kinds(machine, options).map(|k| (k, violated(k))));
     between::Coverage::assemble(&ws.legs, ws.singularity.count() > 0, findings, &only)
+}
+
+/// What the tube took of each margin; the quantities it does not widen.
+fn tube_report(
+    machine: &Machine,
+    options: &CheckOptions,
+    ws: &mut CheckWorkspace,
+) -> Option<tube::TubeReport> {
+    let t = ws.tube.take()?;
+    let mut commanded_only = vec![ViolationKind::Singularity];
+    commanded_only.extend(force_kinds(machine, options));
+    Some(t.report(&ws.legs, commanded_only))
+}
+
+/// The force limits a check of `machine` watches (none without dynamics).
+fn force_kinds(machine: &Machine, options: &CheckOptions) -> impl Iterator<Item = ViolationKind> {
+    let dynamics = machine.dynamics.is_some();
+    [
+        (ViolationKind::ForcePush, true),
+        (ViolationKind::ForcePull, true),
+        (ViolationKind::ForceDistribution, options.feasibility),
+        (ViolationKind::PayloadHinges, machine.hinges.is_some()),
+        (ViolationKind::BaseSupports, machine.feet.is_some()),
+    ]
+    .into_iter()
+    .filter(move |&(_, on)| dynamics && on)
+    .map(|(k, _)| k)
 }
 
 #[cfg(test)]

@@ -274,6 +274,9 @@ pub struct CheckReport {
     pub dynamics: Option<super::DynamicsSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// What the tolerance tube (`options.tracking_error`) took of each margin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tube: Option<super::tube::TubeReport>,
 }
 
 impl CheckReport {
@@ -296,7 +299,11 @@ pub(super) fn build(
     ws: CheckWorkspace,
     series: Option<Series>,
     dynamics: Option<super::DynamicsSummary>,
-    (coverage, require): (super::between::Coverage, super::Require),
+    (coverage, require, tube): (
+        super::between::Coverage,
+        super::Require,
+        Option<super::tube::TubeReport>,
+    ),
 ) -> CheckReport {
     let angle_scale = 1.0 / unit.to_rad();
     let mut violations = ws.sink.kept;
@@ -352,6 +359,7 @@ pub(super) fn build(
         warnings: tr.warnings.clone(),
         dynamics,
         series,
+        tube,
     };
     let noise = report.derivatives.warnings(&report.legs);
     report.warnings.extend(noise);
@@ -409,8 +417,15 @@ fn or_zero(x: f64) -> f64 {
 /// "PASS: ..." or "FAIL: ...", with the tightest margin or the worst violations.
 fn summary_line(r: &CheckReport) -> String {
     let head = format!(
-        "{} samples over {:.3} s on {}",
-        r.samples, r.duration_s, r.platform
+        "{} samples over {:.3} s on {}{}",
+        r.samples,
+        r.duration_s,
+        r.platform,
+        if r.tube.is_some() {
+            " in the tracking tube"
+        } else {
+            ""
+        }
     );
     if r.verdict == Verdict::Pass {
         let covers = match r.coverage.level {
@@ -418,7 +433,8 @@ fn summary_line(r: &CheckReport) -> String {
             super::between::CoverageLevel::Samples => "at the samples",
         };
         let tight = tightest_margin(r);
-        return format!("PASS: {head}: no limit exceeded {covers}; tightest margin {tight}");
+        let tube = r.tube.as_ref().map_or(String::new(), |t| t.summary());
+        return format!("PASS: {head}: no limit exceeded {covers}; tightest margin {tight}{tube}");
     }
     if r.violation_count == 0 {
         let why = r.coverage.reason.as_deref().unwrap_or_default();

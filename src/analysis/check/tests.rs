@@ -746,3 +746,83 @@ fn a_check_of_nothing_finite_reports_no_infinity() {
             .all(|l| l.stroke.min_m == 0.0 && l.stroke.max_m == 0.0)
     );
 }
+
+fn with_tube(position_m: f64) -> CheckOptions {
+    CheckOptions {
+        tracking_error: Some(tube::TrackingError {
+            position_m: Some(position_m),
+            ..Default::default()
+        }),
+        ..CheckOptions::default()
+    }
+}
+
+/// A tube of no width goes through every widening and answers what the plain check does,
+/// to the bit: the same verdict, violations, coverage and extremes, passing or failing.
+#[test]
+fn a_tube_of_no_width_is_the_plain_check_to_the_bit() {
+    for input in [
+        heave(0.05, 1.0, 6.0),
+        heave(0.8, 1.0, 4.0 * std::f64::consts::PI),
+    ] {
+        let plain = check("hexapod-6x3", &input, &CheckOptions::default());
+        let tubed = check("hexapod-6x3", &input, &with_tube(0.0));
+        assert_eq!(tubed.verdict, plain.verdict);
+        assert_eq!(tubed.violations, plain.violations);
+        assert_eq!(tubed.violation_count, plain.violation_count);
+        assert_eq!(tubed.coverage, plain.coverage);
+        assert_eq!(tubed.legs, plain.legs);
+        assert!(plain.tube.is_none());
+        let t = tubed.tube.unwrap();
+        assert!(t.limits.iter().all(|u| u.allowance == 0.0), "{t:?}");
+    }
+}
+
+/// A slow heave whose tightest stroke margin is 5 mm: a 4 mm position tube passes with
+/// 1 mm left (80 % of the margin used), a 6 mm one fails by 1 mm, found between samples
+/// or at them, on the stroke alone.
+#[test]
+fn a_tube_that_uses_4_of_5_mm_passes_and_one_of_6_mm_fails() {
+    let omega = 0.5;
+    let input = |a: f64| heave(a, omega, std::f64::consts::TAU / omega / 2.0);
+    let margin = |a: f64| {
+        let r = check("hexapod-6x3", &input(a), &CheckOptions::default());
+        let m = r.legs.iter().map(|l| l.stroke.margin_extended_m);
+        m.fold(f64::INFINITY, f64::min)
+    };
+    // The crest height that leaves 5 mm, by bisection on the checked margin.
+    let (mut lo, mut hi) = (0.1, 1.0);
+    assert!(margin(lo) > 0.005 && margin(hi) < 0.005);
+    while hi - lo > 1e-9 {
+        let mid = 0.5 * (lo + hi);
+        if margin(mid) > 0.005 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let a = 0.5 * (lo + hi);
+    let pass = check("hexapod-6x3", &input(a), &with_tube(0.004));
+    assert_eq!(pass.verdict, Verdict::Pass, "{}", pass.summary);
+    let used = pass.tube.as_ref().unwrap();
+    let stroke = used
+        .limits
+        .iter()
+        .find(|u| u.kind == ViolationKind::StrokeMax)
+        .unwrap();
+    assert!((stroke.margin_in_tube - 0.001).abs() < 1e-6, "{stroke:?}");
+    assert!((stroke.share.unwrap() - 0.8).abs() < 1e-3, "{stroke:?}");
+    assert!(pass.summary.contains("tracking tube"), "{}", pass.summary);
+
+    let fail = check("hexapod-6x3", &input(a), &with_tube(0.006));
+    assert_eq!(fail.verdict, Verdict::Fail, "{}", fail.summary);
+    assert!(
+        fail.violations
+            .iter()
+            .all(|v| v.kind == ViolationKind::StrokeMax),
+        "{:?}",
+        fail.violations
+    );
+    let worst = fail.violations.iter().map(|v| v.excess).fold(0.0, f64::max);
+    assert!((worst - 0.001).abs() < 1e-6, "{worst}");
+}

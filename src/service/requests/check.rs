@@ -99,6 +99,10 @@ pub struct Report {
     /// The screening record written for this check, when one was.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub record_id: Option<String>,
+    /// The derating the check ran with (`options.derate`): every limit in this report is
+    /// the derated one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub derated: Option<crate::model::derate::Derate>,
 }
 
 impl Report {
@@ -116,6 +120,7 @@ impl Report {
             sources,
             trajectory_sha256: String::new(),
             record_id: None,
+            derated: None,
         }
     }
 }
@@ -205,6 +210,12 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
         })
         .transpose()?;
     let mut out = Report::of(report, tipover, advice, sources);
+    if let Some(d) = req.options.derate {
+        out.derated = Some(d);
+        out.check
+            .summary
+            .push_str("; limits derated (options.derate)");
+    }
     out.check.warnings.splice(0..0, req.notes.iter().cloned());
     if let Some((nf, warning)) = natural_frequency(&machine, &tr, &limits.budget)? {
         out.natural_frequency = Some(nf);
@@ -240,7 +251,16 @@ fn prepare(
             format!("must be a finite number of seconds >= 0, got {s}"),
         ));
     }
-    machine_with_sources(&req.platform, &req.dynamics, limits, Forces::IfMoving)
+    if let Some(te) = &req.options.tracking_error {
+        te.validate("options.tracking_error")?;
+    }
+    machine_with_sources(
+        &req.platform,
+        &req.dynamics,
+        limits,
+        Forces::IfMoving,
+        req.options.derate.as_ref(),
+    )
 }
 
 /// A finished check in the log (one line, the verdict as the API spells it) and in the

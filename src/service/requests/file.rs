@@ -6,6 +6,9 @@
 use serde::Deserialize;
 use utoipa::{IntoParams, ToSchema};
 
+use crate::analysis::check::tube::TrackingError;
+use crate::model::derate::Derate;
+
 use super::{CallContext, CheckRequest, PayloadRef, PlatformRef};
 use crate::description::{AngleUnit, Axes, DerivativeMethod, FlatRows, TrajectoryInput};
 use crate::ground::error::Result;
@@ -73,12 +76,62 @@ pub struct FileCheckOptions {
     /// What a pass needs: samples (default) or certified (`options.require`).
     #[serde(default)]
     pub require: Option<crate::analysis::check::Require>,
+    /// Tolerance tube (`options.tracking_error.position_m`, m).
+    #[serde(default)]
+    pub tracking_error_position_m: Option<f64>,
+    /// Tolerance tube (`options.tracking_error.angle_deg`, deg).
+    #[serde(default)]
+    pub tracking_error_angle_deg: Option<f64>,
+    /// Tolerance tube (`options.tracking_error.velocity_m_s`, m/s).
+    #[serde(default)]
+    pub tracking_error_velocity_m_s: Option<f64>,
+    /// Tolerance tube (`options.tracking_error.acceleration_m_s2`, m/s^2).
+    #[serde(default)]
+    pub tracking_error_acceleration_m_s2: Option<f64>,
+    /// Derating (`options.derate.stroke_m`, m at each end).
+    #[serde(default)]
+    pub derate_stroke_m: Option<f64>,
+    /// Derating (`options.derate.speed`, a factor in (0, 1]).
+    #[serde(default)]
+    pub derate_speed: Option<f64>,
+    /// Derating (`options.derate.acceleration`, a factor in (0, 1]).
+    #[serde(default)]
+    pub derate_acceleration: Option<f64>,
+    /// Derating (`options.derate.force`, a factor in (0, 1]).
+    #[serde(default)]
+    pub derate_force: Option<f64>,
+    /// Derating (`options.derate.joint_angle_deg`, deg).
+    #[serde(default)]
+    pub derate_joint_angle_deg: Option<f64>,
 }
 
 impl FileCheckOptions {
     /// Options as JSON (a multipart `options` part), errors naming the field.
     pub fn from_json(bytes: &[u8]) -> Result<Self> {
         super::from_json(bytes, "options")
+    }
+
+    /// The tolerance tube these options give, if any of its fields is set.
+    fn tracking_error(&self) -> Option<TrackingError> {
+        let te = TrackingError {
+            position_m: self.tracking_error_position_m,
+            angle_deg: self.tracking_error_angle_deg,
+            velocity_m_s: self.tracking_error_velocity_m_s,
+            acceleration_m_s2: self.tracking_error_acceleration_m_s2,
+        };
+        (te != TrackingError::default()).then_some(te)
+    }
+
+    /// The derating these options give, if any of its fields is set.
+    fn derate(&self) -> Option<Derate> {
+        let d = Derate {
+            stroke_m: self.derate_stroke_m,
+            speed: self.derate_speed,
+            acceleration: self.derate_acceleration,
+            force: self.derate_force,
+            joint_angle_deg: self.derate_joint_angle_deg,
+        };
+        (d != Derate::default()).then_some(d)
     }
 
     /// The trajectory conventions given here put over `t`'s.
@@ -173,5 +226,7 @@ pub fn file_check(
     if let Some(r) = options.require {
         req.options.require = r;
     }
+    req.options.tracking_error = options.tracking_error();
+    req.options.derate = options.derate();
     Ok(req)
 }

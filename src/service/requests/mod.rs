@@ -366,7 +366,7 @@ fn machine(
     limits: &CallContext,
     forces: Forces,
 ) -> Result<Machine> {
-    Ok(machine_with_sources(platform, dynamics, limits, forces)?.0)
+    Ok(machine_with_sources(platform, dynamics, limits, forces, None)?.0)
 }
 
 /// What a call ran against: the platform and the payload.
@@ -377,14 +377,19 @@ pub struct Sources {
     pub payload: Option<Source>,
 }
 
-/// `machine`, and where its platform and payload came from.
+/// `machine`, and where its platform and payload came from; with `derate`, the platform's
+/// limits derated before anything is built on them.
 fn machine_with_sources(
     platform: &PlatformRef,
     dynamics: &DynamicsInput,
     limits: &CallContext,
     forces: Forces,
+    derate: Option<&crate::model::derate::Derate>,
 ) -> Result<(Machine, Sources)> {
-    let (platform, source) = platform.resolve(&limits.catalog)?;
+    let (mut platform, source) = platform.resolve(&limits.catalog)?;
+    if let Some(d) = derate {
+        platform = Cow::Owned(platform.derated(d, "options.derate")?);
+    }
     let mut sources = Sources {
         platform: source,
         payload: None,

@@ -25,6 +25,13 @@ pub fn render(r: &Report) -> String {
     }
     violations(&mut s, r);
     legs(&mut s, r);
+    if let Some(t) = &r.check.tube {
+        tube(&mut s, t);
+    }
+    if let Some(d) = &r.derated {
+        let json = serde_json::to_string(d).unwrap_or_default();
+        let _ = writeln!(s, "\nlimits derated (options.derate): {json}");
+    }
     if let Some(d) = &r.check.dynamics {
         forces(&mut s, d);
     }
@@ -237,6 +244,34 @@ fn legs(s: &mut String, r: &Report) {
             if l.actuated { "" } else { "  passive" }
         );
     }
+}
+
+/// Per leg limit, where the tracking tube left the least margin.
+fn tube(s: &mut String, t: &crate::analysis::check::tube::TubeReport) {
+    let json = serde_json::to_string(&t.tracking_error).unwrap_or_default();
+    let _ = writeln!(s, "\ntracking tube {json}, least margin left per limit:");
+    let _ = writeln!(
+        s,
+        "  {:<20} {:<6} {:>9} {:>12} {:>12} {:>12} {:>7}  unit",
+        "limit", "leg", "at [s]", "commanded", "tube takes", "left", "share"
+    );
+    for u in &t.limits {
+        let share = u.share.map_or("-".into(), |x| format!("{:.1}%", 100.0 * x));
+        let _ = writeln!(
+            s,
+            "  {:<20} {:<6} {:>9.3} {:>12.5} {:>12.5} {:>12.5} {:>7}  {}",
+            u.kind.label(),
+            u.leg_name,
+            u.time_s,
+            u.margin_commanded,
+            u.allowance,
+            u.margin_in_tube,
+            share,
+            u.unit
+        );
+    }
+    let only: Vec<&str> = t.commanded_only.iter().map(|k| k.label()).collect();
+    let _ = writeln!(s, "  on the commanded motion only: {}", only.join(", "));
 }
 
 fn forces(s: &mut String, d: &DynamicsSummary) {

@@ -7,6 +7,8 @@ use crate::model::kinematics::{LegExcess, LegState};
 use crate::trajectory::interpolant::DofBounds;
 
 use super::super::ViolationKind;
+use super::super::legs::kind_excess;
+use super::super::tube::{self, Tube};
 
 /// Upper bounds on the platform's motion over an interval: |p'|, |p''|, |p'''| of its
 /// reference point (m/s, m/s^2, m/s^3) and |omega|, |alpha|, |alpha'| (rad/s, rad/s^2,
@@ -64,7 +66,7 @@ impl MotionBounds {
 #[derive(Debug, Clone, Copy)]
 pub(super) struct PointBounds {
     pub v: f64,
-    a: f64,
+    pub a: f64,
     j: f64,
     pub w: f64,
 }
@@ -77,6 +79,23 @@ pub(super) struct LegEnclosure {
     acceleration: (f64, f64),
     cos_base_min: f64,
     cos_platform_min: f64,
+}
+
+impl LegEnclosure {
+    /// Widened by leg `i`'s tube allowance over the interval, from the least length and the
+    /// joint's speed and acceleration bounds (the allowance grows with each: bounds in give
+    /// a bound out; the normal part of the speed is at most the speed).
+    pub fn widened(self, tube: &Tube, i: usize, p: &PointBounds) -> Self {
+        let a = tube.allowance(i, self.length.0, p.v, p.a, p.v);
+        let wide = |(lo, hi): (f64, f64), d: f64| (lo - d, hi + d);
+        Self {
+            length: wide(self.length, a.length_m),
+            rate: wide(self.rate, a.rate_m_s),
+            acceleration: wide(self.acceleration, a.acceleration_m_s2),
+            cos_base_min: tube::widen_cos(self.cos_base_min, a.base_turn),
+            cos_platform_min: tube::widen_cos(self.cos_platform_min, a.platform_turn),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -136,18 +155,6 @@ pub(super) fn enclose(
 /// (value, excess) of limit `kind` of `leg` at a state, as the sampled check measures it.
 pub(super) fn excess_at(kind: ViolationKind, leg: &Leg, s: &LegState) -> (f64, f64) {
     kind_excess(kind, &crate::model::kinematics::leg_excess(leg, s), s)
-}
-
-/// `excess_at` from the state's excesses, computed once for every kind.
-pub(super) fn kind_excess(kind: ViolationKind, e: &LegExcess, s: &LegState) -> (f64, f64) {
-    match kind {
-        ViolationKind::StrokeMin => (e.stroke_m, e.retracted_m),
-        ViolationKind::StrokeMax => (e.stroke_m, e.extended_m),
-        ViolationKind::Speed => (s.rate.abs(), e.speed_m_s),
-        ViolationKind::Acceleration => (s.acceleration.abs(), e.acceleration_m_s2),
-        ViolationKind::BaseJointAngle => (e.base_angle.angle_rad, e.base_angle.excess_rad),
-        _ => (e.platform_angle.angle_rad, e.platform_angle.excess_rad),
-    }
 }
 
 /// Every watched limit of `leg` holds over the enclosure (no bound above zero), and both

@@ -5,8 +5,8 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::super::intervals::{MonitorInfo, ViolationKind};
+use super::super::legs::LEG_KINDS;
 use super::super::legs::LegMonitors;
-use super::LEG_KINDS;
 use crate::trajectory::interpolant::InterpolantKind;
 
 /// How much of the motion the verdict covers.

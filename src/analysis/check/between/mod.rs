@@ -23,19 +23,10 @@ use crate::trajectory::interpolant::Interpolant;
 pub use coverage::{Coverage, CoverageLevel, CoverageStatus, QuantityCoverage, Undecided};
 
 use super::intervals::{Sink, ViolationKind};
-use super::legs::LegMonitors;
-use bounds::MotionBounds;
+use super::legs::{LEG_KINDS, LegMonitors, kind_excess, monitored};
+use super::tube::{self, Tube};
+use bounds::{LegEnclosure, MotionBounds, PointBounds};
 pub(super) use coverage::{Findings, LegKindStats};
-
-/// The leg limits certified between samples, in the order the coverage lists them.
-pub(super) const LEG_KINDS: [ViolationKind; 6] = [
-    ViolationKind::StrokeMin,
-    ViolationKind::StrokeMax,
-    ViolationKind::Speed,
-    ViolationKind::Acceleration,
-    ViolationKind::BaseJointAngle,
-    ViolationKind::PlatformJointAngle,
-];
 
 /// Bisections of one step for one limit: a step is 2^-24 of its length at the deepest.
 const MAX_DEPTH: u32 = 24;
@@ -87,6 +78,8 @@ pub(super) struct Between<'a> {
     /// Per leg, the platform joint's distance from the point the pose moves (the platform
     /// origin, or a pivot's centre).
     arms: Vec<f64>,
+    /// The tolerance tube every bound and evaluation is widened by, when asked.
+    tube: Option<&'a Tube>,
     monitors: Vec<LegMonitors>,
     stats: [LegKindStats; 6],
     stack: Vec<Node>,
@@ -100,15 +93,12 @@ impl<'a> Between<'a> {
     pub fn new(
         model: &'a Platform,
         ip: Interpolant<'a>,
+        tube: Option<&'a Tube>,
         angle_unit: &'static str,
         scale: f64,
     ) -> Self {
         let pivot = model.mobility.pivot();
-        let arms = model
-            .legs
-            .iter()
-            .map(|l| pivot.map_or(l.platform.norm(), |(_, c)| (l.platform - c).norm()))
-            .collect();
+        let arms = tube::arms(model);
         let monitors = model
             .legs
             .iter()
@@ -124,6 +114,7 @@ impl<'a> Between<'a> {
             ip,
             pinned: pivot.is_some(),
             arms,
+            tube,
             monitors,
             stats: Default::default(),
             stack: Vec::with_capacity(2 * MAX_DEPTH as usize + 2),
@@ -186,22 +177,27 @@ impl<'a> Between<'a> {
         let (prev_legs, cur_legs) = (&prev.legs, &cur.legs);
         for (i, leg) in self.model.legs.iter().enumerate() {
             let (sa, sb) = (&prev_legs[i], &cur_legs[i]);
-            let ex = [sa, sb].map(|s| kinematics::leg_excess(leg, s));
+            let plain = [sa, sb].map(|s| kinematics::leg_excess(leg, s));
             let arm = self.arms[i];
-            let enc = bounds::enclose(sa, sb, &coarse.point(arm), tb - ta);
-            if enc.is_some_and(|e| bounds::within_all(leg, &e, &ex)) {
+            let enc = enclose(self.tube, i, sa, sb, &coarse.point(arm), tb - ta);
+            // The (widened) enclosure holds the ends' tube too: the plain ends suffice here.
+            if enc.is_some_and(|e| bounds::within_all(leg, &e, &plain)) {
                 // The common case, far from every limit: nothing to record but the step.
                 self.monitors[i]
                     .trackers()
                     .for_each(|t| t.step(ta, 0.0, -1.0, sink));
                 continue;
             }
+            let ex = match self.tube {
+                Some(_) => [sa, sb].map(|s| excesses(self.tube, i, leg, s)),
+                None => plain,
+            };
             let mut fine_enc = None;
             for (j, &kind) in LEG_KINDS.iter().enumerate() {
                 if !monitored(leg, kind) {
                     continue;
                 }
-                let ends = [0, 1].map(|e| bounds::kind_excess(kind, &ex[e], [sa, sb][e]).1);
+                let ends = [0, 1].map(|e| kind_excess(kind, &ex[e], [sa, sb][e]).1);
                 // Only an excess beyond what the samples show is news.
                 let floor = ends[0].max(ends[1]).max(0.0);
                 let bound_of = |e: Option<bounds::LegEnclosure>| {
@@ -211,8 +207,9 @@ impl<'a> Between<'a> {
                     let mb = *fine.get_or_insert_with(|| {
                         MotionBounds::new(&self.ip.bounds(k, ta, tb), self.pinned)
                     });
-                    let e = *fine_enc
-                        .get_or_insert_with(|| bounds::enclose(sa, sb, &mb.point(arm), tb - ta));
+                    let e = *fine_enc.get_or_insert_with(|| {
+                        enclose(self.tube, i, sa, sb, &mb.point(arm), tb - ta)
+                    });
                     bound_of(e) <= floor
                 };
                 let outcome = if decided {
@@ -278,6 +275,7 @@ impl<'a> Between<'a> {
         floor: f64,
     ) -> Outcome {
         let (model, ip, pinned, arm) = (self.model, self.ip, self.pinned, self.arms[i]);
+        let tube = self.tube;
         let leg = &model.legs[i];
         search::branch_and_bound(
             &mut self.stack,
@@ -286,7 +284,7 @@ impl<'a> Between<'a> {
             &mut self.evals_left,
             |n| {
                 let mb = MotionBounds::new(&ip.bounds(k, n.ta, n.tb), pinned);
-                let enc = bounds::enclose(&n.sa, &n.sb, &mb.point(arm), n.tb - n.ta);
+                let enc = enclose(tube, i, &n.sa, &n.sb, &mb.point(arm), n.tb - n.ta);
                 enc.map_or(f64::INFINITY, |e| bounds::excess_bound(kind, leg, &e))
             },
             |n, tm| {
@@ -305,7 +303,7 @@ impl<'a> Between<'a> {
                     depth,
                     ..*n
                 };
-                (bounds::excess_at(kind, leg, &sm), left, right)
+                (reading(tube, i, kind, leg, &sm), left, right)
             },
         )
     }
@@ -352,13 +350,52 @@ pub(super) fn merge(violations: &mut Vec<super::Violation>, total: &mut usize, s
     *violations = kept;
 }
 
-/// The check watches this limit of this leg (joint angles only where a limit is given).
-pub(super) fn monitored(leg: &Leg, kind: ViolationKind) -> bool {
-    match kind {
-        ViolationKind::BaseJointAngle => leg.base_joint.max_angle_rad.is_some(),
-        ViolationKind::PlatformJointAngle => leg.platform_joint.max_angle_rad.is_some(),
-        _ => true,
+/// Leg `i`'s excesses at state `s`, of the worst motion in the tube when there is one.
+fn excesses(tube: Option<&Tube>, i: usize, leg: &Leg, s: &LegState) -> kinematics::LegExcess {
+    let e = kinematics::leg_excess(leg, s);
+    match tube {
+        Some(t) => tube::widen(leg, s, &e, &t.at(i, s)),
+        None => e,
     }
+}
+
+/// (value, excess) of limit `kind` of leg `i` at state `s`, as the sampled check measures
+/// it (the worst motion in the tube when there is one).
+fn reading(
+    tube: Option<&Tube>,
+    i: usize,
+    kind: ViolationKind,
+    leg: &Leg,
+    s: &LegState,
+) -> (f64, f64) {
+    match tube {
+        None => bounds::excess_at(kind, leg, s),
+        Some(t) => {
+            let a = t.at(i, s);
+            let (value, excess) = kind_excess(
+                kind,
+                &tube::widen(leg, s, &kinematics::leg_excess(leg, s), &a),
+                s,
+            );
+            (tube::worst_value(kind, value, &a), excess)
+        }
+    }
+}
+
+/// Leg `i`'s enclosure over a step, widened by the tube's allowance over it.
+fn enclose(
+    tube: Option<&Tube>,
+    i: usize,
+    sa: &LegState,
+    sb: &LegState,
+    p: &PointBounds,
+    h: f64,
+) -> Option<LegEnclosure> {
+    let e = bounds::enclose(sa, sb, p, h)?;
+    Some(match tube {
+        Some(t) => e.widened(t, i, p),
+        None => e,
+    })
 }
 
 #[cfg(test)]

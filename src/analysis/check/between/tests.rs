@@ -196,8 +196,20 @@ fn enclosures_hold(
     let ip = tr.interpolant().unwrap();
     let pivot = model.mobility.pivot();
     let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+    // A tube of 3 mm, 0.05 deg, 0.01 m/s and 0.1 m/s^2: the widened enclosure holds every
+    // widened excess.
+    let te = crate::analysis::check::tube::TrackingError {
+        position_m: Some(0.003),
+        angle_deg: Some(0.05),
+        velocity_m_s: Some(0.01),
+        acceleration_m_s2: Some(0.1),
+    };
+    let tube = Tube::new(&te, model).unwrap();
     for mb in [ip.bounds(k, ta, tb), ip.coarse_bounds(k, ta, tb)] {
-        enclosures_hold_with(model, tr, k, parts, MotionBounds::new(&mb, pivot.is_some()))?;
+        for t in [None, Some(&tube)] {
+            let mb = MotionBounds::new(&mb, pivot.is_some());
+            enclosures_hold_with(model, tr, k, parts, mb, t)?;
+        }
     }
     Ok(())
 }
@@ -208,6 +220,7 @@ fn enclosures_hold_with(
     k: usize,
     parts: usize,
     mb: MotionBounds,
+    tube: Option<&Tube>,
 ) -> std::result::Result<(), TestCaseError> {
     let preset = &model.name;
     let ip = tr.interpolant().unwrap();
@@ -223,15 +236,22 @@ fn enclosures_hold_with(
     let (a, b) = (at(ta), at(tb));
     for (i, leg) in model.legs.iter().enumerate() {
         let arm = pivot.map_or(leg.platform.norm(), |(_, c)| (leg.platform - c).norm());
-        let Some(e) = bounds::enclose(&a.legs[i], &b.legs[i], &mb.point(arm), tb - ta) else {
+        let Some(e) = enclose(tube, i, &a.legs[i], &b.legs[i], &mb.point(arm), tb - ta) else {
             continue;
         };
         for j in 0..=parts {
             let s = at(ta + (tb - ta) * j as f64 / parts as f64).legs[i];
             for &kind in &LEG_KINDS {
                 if monitored(leg, kind) {
-                    let (_, excess) = bounds::excess_at(kind, leg, &s);
-                    let bound = bounds::excess_bound(kind, leg, &e);
+                    let (_, mut excess) = reading(tube, i, kind, leg, &s);
+                    let mut bound = bounds::excess_bound(kind, leg, &e);
+                    if matches!(
+                        kind,
+                        ViolationKind::BaseJointAngle | ViolationKind::PlatformJointAngle
+                    ) {
+                        // An angle within its limit has no excess measured (-1), only "within".
+                        (excess, bound) = (excess.max(0.0), bound.max(0.0));
+                    }
                     prop_assert!(
                         excess <= bound + 1e-12,
                         "{preset} leg {i} {kind:?}: {excess} > {bound}"

@@ -1,0 +1,143 @@
+//! What the tube took of each margin: per leg limit, the sample where the least was left.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::super::intervals::ViolationKind;
+use super::super::legs::{LEG_KINDS, LegMonitors};
+use super::{TrackingError, Tube};
+use crate::ground::error::Result;
+use crate::model::Platform;
+
+/// How much of one limit's margin the tube used, where it left the least (at the samples).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct TubeUse {
+    pub kind: ViolationKind,
+    /// 1-based leg number.
+    pub leg: usize,
+    pub leg_name: String,
+    /// The sample where the least margin was left (s).
+    pub time_s: f64,
+    /// The commanded motion's margin there (in `unit`).
+    pub margin_commanded: f64,
+    /// What the tube took of it (in `unit`).
+    pub allowance: f64,
+    /// margin_commanded - allowance: negative when some motion in the tube breaks the limit.
+    pub margin_in_tube: f64,
+    /// allowance / margin_commanded, when the commanded margin is positive.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub share: Option<f64>,
+    pub unit: &'static str,
+}
+
+/// What the tube did to a check.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct TubeReport {
+    /// The tracking error the check allowed for.
+    pub tracking_error: TrackingError,
+    /// Per leg limit: the leg and sample where the least margin was left in the tube.
+    pub limits: Vec<TubeUse>,
+    /// Quantities the tube does not widen: checked on the commanded motion only.
+    pub commanded_only: Vec<ViolationKind>,
+}
+
+/// Where one limit of one leg had the least margin in the tube: (score, x, time), the
+/// least score kept. Strokes and rates: (margin left, allowance); joint angles: (the widened
+/// angle's cosine, the commanded one's), turned into angles only for the report.
+pub(in crate::analysis::check) type Least = (f64, f64, f64);
+
+/// The tube of a check with what it has measured so far.
+pub(in crate::analysis::check) struct TubeCheck {
+    pub tube: Tube,
+    pub input: TrackingError,
+    /// Per leg, per `LEG_KINDS` entry.
+    pub least: Vec<[Least; 6]>,
+}
+
+impl TubeCheck {
+    pub fn new(input: &TrackingError, model: &Platform) -> Result<Self> {
+        Ok(Self {
+            tube: Tube::new(input, model)?,
+            input: *input,
+            least: vec![[(f64::INFINITY, 0.0, 0.0); 6]; model.legs.len()],
+        })
+    }
+
+    /// Note leg `i`'s `score` of limit `j` at `t` (see `Least`).
+    #[inline]
+    pub fn note(&mut self, i: usize, j: usize, score: f64, x: f64, t: f64) {
+        let slot = &mut self.least[i][j];
+        if score < slot.0 {
+            *slot = (score, x, t);
+        }
+    }
+}
+
+impl TubeCheck {
+    /// The report: per leg limit, where the tube left the least margin, in the monitors'
+    /// units.
+    pub fn report(
+        &self,
+        monitors: &[LegMonitors],
+        commanded_only: Vec<ViolationKind>,
+    ) -> TubeReport {
+        let mut limits = Vec::new();
+        for (j, &kind) in LEG_KINDS.iter().enumerate() {
+            let least = self
+                .least
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l[j].0 < f64::INFINITY)
+                .min_by(|a, b| a.1[j].0.total_cmp(&b.1[j].0));
+            let Some((i, l)) = least else { continue };
+            let Some(info) = monitors[i].get(kind).map(|t| &t.info) else {
+                continue;
+            };
+            let (score, x, time_s) = l[j];
+            let (margin, allowance) = match kind {
+                ViolationKind::BaseJointAngle | ViolationKind::PlatformJointAngle => {
+                    let acos = |c: f64| c.clamp(-1.0, 1.0).acos();
+                    (info.limit - acos(score), acos(score) - acos(x))
+                }
+                _ => (score, x),
+            };
+            let commanded = margin + allowance;
+            limits.push(TubeUse {
+                kind,
+                leg: i + 1,
+                leg_name: info.leg_name.clone().unwrap_or_default(),
+                time_s,
+                margin_commanded: commanded * info.scale,
+                allowance: allowance * info.scale,
+                margin_in_tube: margin * info.scale,
+                share: (commanded > 0.0).then(|| allowance / commanded),
+                unit: info.unit,
+            });
+        }
+        TubeReport {
+            tracking_error: self.input,
+            limits,
+            commanded_only,
+        }
+    }
+}
+
+impl TubeReport {
+    /// "; in the tracking tube the least margin left is ...", for the summary line.
+    pub(in crate::analysis::check) fn summary(&self) -> String {
+        let least = self.limits.iter().min_by(|a, b| {
+            let rel = |u: &TubeUse| u.margin_in_tube / u.margin_commanded.abs().max(1e-300);
+            rel(a).total_cmp(&rel(b))
+        });
+        least.map_or(String::new(), |u| {
+            format!(
+                "; in the tracking tube {} {} keeps {:.4} {} of {:.4}",
+                u.kind.label(),
+                u.leg_name,
+                u.margin_in_tube,
+                u.unit,
+                u.margin_commanded
+            )
+        })
+    }
+}

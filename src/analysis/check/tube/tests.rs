@@ -1,0 +1,137 @@
+use proptest::prelude::*;
+
+use super::*;
+use crate::model::kinematics::leg_state;
+use crate::model::presets;
+
+/// The rotation angle between two orientations (rad).
+fn angle_between(a: &nalgebra::Matrix3<f64>, b: &nalgebra::Matrix3<f64>) -> f64 {
+    let c = ((a * b.transpose()).trace() - 1.0) / 2.0;
+    c.clamp(-1.0, 1.0).acos()
+}
+
+#[test]
+fn a_tube_of_no_width_allows_nothing() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tube = Tube::new(&TrackingError::default(), model).unwrap();
+    let a = tube.allowance(0, 2.0, 0.7, 9.0, 0.3);
+    assert_eq!(a, Allowance::ZERO);
+}
+
+#[test]
+fn a_tube_that_reaches_the_base_joint_bounds_nothing() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let te = TrackingError {
+        position_m: Some(3.0),
+        ..Default::default()
+    };
+    let a = Tube::new(&te, model)
+        .unwrap()
+        .allowance(0, 2.0, 0.0, 0.0, 0.0);
+    assert!(a.length_m.is_infinite() && a.acceleration_m_s2.is_infinite());
+}
+
+#[test]
+fn negative_or_huge_tracking_errors_are_refused_by_field() {
+    let te = TrackingError {
+        position_m: Some(-0.001),
+        angle_deg: Some(120.0),
+        ..Default::default()
+    };
+    let e = te
+        .validate("options.tracking_error")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("options.tracking_error.position_m"), "{e}");
+    assert!(e.contains("options.tracking_error.angle_deg"), "{e}");
+}
+
+/// Enclosures hold: any state off the commanded one (pose, rates, accelerations perturbed),
+/// with the tube set to just contain it (its measured position, rotation and joint velocity
+/// and acceleration errors), moves every leg's length, rate, acceleration and joint angles
+/// by at most the allowance computed from the commanded state. Every preset.
+fn allowance_holds(preset: &str, q: [f64; 6], qd: [f64; 6], qdd: [f64; 6], d: [[f64; 6]; 3]) {
+    let model = presets::get(preset).unwrap();
+    let add = |a: [f64; 6], b: [f64; 6]| std::array::from_fn::<f64, 6, _>(|k| a[k] + b[k]);
+    let m = model.motion(&q, &qd, &qdd);
+    let m2 = model.motion(&add(q, d[0]), &add(qd, d[1]), &add(qdd, d[2]));
+    let states: Vec<_> = model
+        .legs
+        .iter()
+        .map(|l| (leg_state(l, &m), leg_state(l, &m2)))
+        .collect();
+    let max = |f: &dyn Fn(&LegState, &LegState) -> f64| {
+        states.iter().map(|(a, b)| f(a, b)).fold(0.0, f64::max)
+    };
+    let te = TrackingError {
+        position_m: Some((m2.position - m.position).norm()),
+        angle_deg: Some(angle_between(&m2.rotation, &m.rotation).to_degrees()),
+        velocity_m_s: Some(max(&|a, b| (b.joint_velocity - a.joint_velocity).norm())),
+        acceleration_m_s2: Some(max(&|a, b| {
+            (b.joint_acceleration - a.joint_acceleration).norm()
+        })),
+    };
+    let tube = Tube::new(&te, model).unwrap();
+    let acos = |c: f64| c.clamp(-1.0, 1.0).acos();
+    for (i, (a, b)) in states.iter().enumerate() {
+        let al = tube.at(i, a);
+        let tol = 1e-9;
+        assert!(
+            (b.length - a.length).abs() <= al.length_m + tol,
+            "{preset} leg {i} length"
+        );
+        assert!(
+            (b.rate - a.rate).abs() <= al.rate_m_s + tol,
+            "{preset} leg {i} rate"
+        );
+        assert!(
+            (b.acceleration - a.acceleration).abs() <= al.acceleration_m_s2 + tol,
+            "{preset} leg {i} acceleration: {} > {}",
+            (b.acceleration - a.acceleration).abs(),
+            al.acceleration_m_s2
+        );
+        assert!((acos(b.cos_base) - acos(a.cos_base)).abs() <= al.base_turn.angle_rad() + tol);
+        assert!(
+            (acos(b.cos_platform) - acos(a.cos_platform)).abs()
+                <= al.platform_turn.angle_rad() + tol
+        );
+    }
+}
+
+fn coords(scale: [f64; 6]) -> impl Strategy<Value = [f64; 6]> {
+    prop::array::uniform6(-1.0..1.0f64).prop_map(move |u| std::array::from_fn(|k| u[k] * scale[k]))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn the_allowance_bounds_every_state_in_the_tube(
+        preset in prop::sample::select(presets::NAMES.to_vec()),
+        q in coords([0.05, 0.05, 0.05, 0.05, 0.05, 0.05]),
+        qd in coords([0.3, 0.3, 0.3, 0.3, 0.3, 0.3]),
+        qdd in coords([3.0, 3.0, 3.0, 2.0, 2.0, 2.0]),
+        dq in coords([0.004, 0.004, 0.004, 0.002, 0.002, 0.002]),
+        dqd in coords([0.02, 0.02, 0.02, 0.01, 0.01, 0.01]),
+        dqdd in coords([0.2, 0.2, 0.2, 0.1, 0.1, 0.1]),
+    ) {
+        let model = presets::get(preset).unwrap();
+        let neutral = model.neutral;
+        let q = std::array::from_fn(|k| neutral[k] + q[k]);
+        allowance_holds(preset, q, qd, qdd, [dq, dqd, dqdd]);
+    }
+
+    /// Fast and smooth: the leg's turning (|v_perp|^2 / l) dominates its acceleration.
+    #[test]
+    fn the_allowance_bounds_fast_smooth_states_in_the_tube(
+        preset in prop::sample::select(presets::NAMES.to_vec()),
+        q in coords([0.05, 0.05, 0.05, 0.05, 0.05, 0.05]),
+        qd in coords([1.5, 1.5, 0.5, 1.0, 1.0, 1.0]),
+        dq in coords([0.004, 0.004, 0.004, 0.002, 0.002, 0.002]),
+        dqd in coords([0.1, 0.1, 0.1, 0.05, 0.05, 0.05]),
+    ) {
+        let model = presets::get(preset).unwrap();
+        let neutral = model.neutral;
+        let q = std::array::from_fn(|k| neutral[k] + q[k]);
+        allowance_holds(preset, q, qd, [0.0; 6], [dq, dqd, [0.0; 6]]);
+    }
+}
