@@ -296,6 +296,9 @@ struct CheckArgs {
     /// instant).
     #[arg(long, value_enum)]
     require: Option<RequireArg>,
+    /// No advice for a failing check (how far to scale, slow or soften it).
+    #[arg(long)]
+    no_advice: bool,
     #[command(flatten)]
     what_if: WhatIfArgs,
     /// Cores the advice's searches may use (1 to 1024; default: every core).
@@ -615,6 +618,7 @@ fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest,
             RequireArg::Samples => Require::Samples,
             RequireArg::Certified => Require::Certified,
         }),
+        advice: args.no_advice.then_some(false),
         tracking_error_position_m: args.what_if.tracking_error_position_m,
         tracking_error_angle_deg: args.what_if.tracking_error_angle_deg,
         tracking_error_velocity_m_s: args.what_if.tracking_error_velocity_m_s,

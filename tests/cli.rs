@@ -366,8 +366,8 @@ fn text_answers_have_no_trailing_spaces() {
 }
 
 /// What-ifs from the command line: a tolerance tube prints what it took of each margin, a
-/// derating that lowers the speed limit below TC1's peak fails it, one that would raise a
-/// limit exits 2 naming the field.
+/// derating that lowers the speed limit below TC1's peak fails it (`--no-advice`: without
+/// the advice), one that would raise a limit exits 2 naming the field.
 #[test]
 fn a_tube_and_a_derating_from_the_command_line() {
     let tc1 = [
@@ -395,10 +395,11 @@ fn a_tube_and_a_derating_from_the_command_line() {
         out.contains("on the commanded motion only: singularity"),
         "{out}"
     );
-    let o = with(&["--derate-speed", "0.25", "--format", "json"]);
+    let o = with(&["--derate-speed", "0.25", "--format", "json", "--no-advice"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(r["derated"]["speed"], 0.25);
+    assert!(r.get("advice").is_none(), "--no-advice: {}", r["advice"]);
     assert!(
         r["violations"]
             .as_array()

@@ -257,6 +257,13 @@ async fn a_console_export_asks_for_a_tube_and_a_derating_in_the_query() {
         "{}",
         r["summary"]
     );
+    assert_eq!(r["advice"]["status"], "complete", "{}", r["advice"]);
+    // The advice can be turned off in the query.
+    let query = "&continues_motion=true&derate_speed=0.05&advice=false";
+    let (st, _, quiet) = check_csv(&s, query, &csv).await;
+    assert_eq!(st, 200, "{quiet}");
+    assert!(quiet.get("advice").is_none(), "{quiet}");
+    assert_eq!(quiet["violations"], r["violations"]);
 
     for (query, field) in [
         ("&derate_speed=1.5", "options.derate.speed"),

@@ -34,9 +34,21 @@ pub struct SoftStartAdvice {
     pub passes: bool,
 }
 
+/// Whether the advice finished.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum AdviceStatus {
+    /// Every search finished: the figures are checked answers.
+    Complete,
+    /// Its share of the time budget ran out first: no figures, the verdict stands.
+    Incomplete,
+}
+
 /// Advice for a failing trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct Advice {
+    pub status: AdviceStatus,
     /// Largest scale of the offsets from neutral (to 0.001) at which the check passes;
     /// absent when even the neutral pose at rest fails.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -45,7 +57,9 @@ pub struct Advice {
     /// violations do not depend on speed: stroke, joint angle, singularity, static load).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_stretch: Option<f64>,
-    pub soft_start: SoftStartAdvice,
+    /// What a soft start does (absent when the advice is incomplete).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub soft_start: Option<SoftStartAdvice>,
     /// Whole checks that decided this advice (the same on any number of workers; a second
     /// worker may run a few more ahead whose answers go unused).
     pub checks_run: usize,
@@ -150,9 +164,10 @@ pub(crate) fn advise(
             soft_sentence(&soft_start)
         );
         return Ok(Advice {
+            status: AdviceStatus::Complete,
             amplitude_scale: Some(1.0),
             time_stretch: Some(1.0),
-            soft_start,
+            soft_start: Some(soft_start),
             checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
             summary,
         });
@@ -168,12 +183,31 @@ pub(crate) fn advise(
     drop(share);
     let summary = summary(amplitude_scale, time_stretch, &soft_start);
     Ok(Advice {
+        status: AdviceStatus::Complete,
         amplitude_scale,
         time_stretch,
-        soft_start,
+        soft_start: Some(soft_start),
         checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
         summary,
     })
+}
+
+impl Advice {
+    /// The advice that did not finish within its `share_s` of the time budget.
+    pub fn incomplete(share_s: f64) -> Self {
+        Advice {
+            status: AdviceStatus::Incomplete,
+            amplitude_scale: None,
+            time_stretch: None,
+            soft_start: None,
+            checks_run: 0,
+            summary: format!(
+                "The advice did not finish within its share of the time budget ({share_s:.1} s) \
+                 and was stopped; the verdict above is complete. Send `advice: false` to skip it, \
+                 or submit the check as a job (POST /v1/checks) for a longer budget."
+            ),
+        }
+    }
 }
 
 /// One runner, or two that check side by side.
@@ -524,7 +558,9 @@ mod tests {
             a.summary
         );
         assert!(
-            a.soft_start.removes_startup_violations && a.soft_start.passes,
+            a.soft_start
+                .as_ref()
+                .is_some_and(|s| s.removes_startup_violations && s.passes),
             "{a:?}"
         );
         assert!(a.summary.contains("removes the"), "{}", a.summary);

@@ -154,6 +154,22 @@ impl Budget {
         }
     }
 
+    /// A part of this budget: `fraction` of what is left of it from now (all of it without a
+    /// deadline), with the same cancellation, progress and pace. Its deadline passing ends
+    /// the part's work only, and the rest of this budget is still there for the answer.
+    pub fn share(&self, fraction: f64) -> Self {
+        let mut part = self.clone();
+        if let Some(d) = self.deadline {
+            let now = Instant::now();
+            let left = d
+                .saturating_duration_since(now)
+                .mul_f64(fraction.clamp(0.0, 1.0));
+            part.deadline = Some(now + left);
+            part.total_s = left.as_secs_f64();
+        }
+        part
+    }
+
     /// The same budget, its polls also offering the core to other threads now and then.
     pub(crate) fn giving_way(mut self) -> Self {
         self.give_way = true;

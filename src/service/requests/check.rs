@@ -197,7 +197,7 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
     let report = check::run(&machine, &tr, &options, unit, &run)?;
     limits.budget.learn(work, samples, started.elapsed());
     let advice = (report.verdict == Verdict::Fail && req.options.advice)
-        .then(|| advice::advise(&machine, &tr, &report, &req.options, unit, &run))
+        .then(|| advise(&machine, &tr, &report, &req.options, unit, &run))
         .transpose()?;
     let tipover = (machine.dynamics.is_some() && req.options.tipover)
         .then(|| {
@@ -228,6 +228,37 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
         machine,
         trajectory: tr,
     })
+}
+
+/// The share of what is left of the budget, after the check, that the advice may use: the
+/// verdict is never lost to its searches.
+const ADVICE_SHARE: f64 = 0.5;
+
+/// The advice of a failed check within `ADVICE_SHARE` of the budget left; when that share
+/// runs out first, an `incomplete` advice beside the full verdict.
+fn advise(
+    machine: &crate::physics::machine::Machine,
+    tr: &Trajectory,
+    report: &CheckReport,
+    options: &CheckOptions,
+    unit: crate::description::AngleUnit,
+    run: &RunLimits,
+) -> Result<Advice> {
+    let share = RunLimits {
+        budget: run.budget.share(ADVICE_SHARE),
+        ..run.clone()
+    };
+    match advice::advise(machine, tr, report, options, unit, &share) {
+        // The share's own deadline, not the request's: the answer still has time.
+        Err(Error::DeadlineExceeded { budget_s }) if run.budget.check().is_ok() => {
+            tracing::info!(
+                share_s = budget_s,
+                "advice stopped at its share of the budget"
+            );
+            Ok(Advice::incomplete(budget_s))
+        }
+        other => other,
+    }
 }
 
 /// What can be known of a check without running it: its options, its machine (platform
@@ -452,4 +483,66 @@ fn natural_frequency(
         },
         warning,
     )))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::{Duration, Instant};
+
+    use super::*;
+    use crate::ground::budget::Budget;
+
+    /// Heave 0.8 m on the 6x3 for 20 s at 1 kHz: the stroke fails at every crest.
+    fn failing() -> CheckRequest {
+        let body = serde_json::json!({
+            "platform": "hexapod-6x3",
+            "trajectory": {"continues_motion": true, "analytic": {"duration_s": 20, "sample_rate_hz": 1000,
+                "heave": {"sinusoids": [{"amplitude": 0.8, "omega_rad_s": 1.0}]}}}
+        });
+        serde_json::from_value(body).unwrap()
+    }
+
+    /// The advice may use half of what the check left of the budget: with a budget of six
+    /// checks, the check's verdict comes back whole, and its advice (a dozen checks) says it
+    /// is incomplete, well before the budget ends.
+    #[test]
+    fn the_verdict_is_not_lost_to_the_advice() {
+        let mut req = failing();
+        req.options.advice = false;
+        let started = Instant::now();
+        let alone = check(&req, &CallContext::default()).unwrap();
+        let one = started.elapsed().max(Duration::from_millis(20));
+        assert_eq!(alone.check.verdict, Verdict::Fail);
+
+        req.options.advice = true;
+        let limits = CallContext {
+            budget: Budget::from(Instant::now(), 6 * one),
+            ..CallContext::default()
+        };
+        let started = Instant::now();
+        let r = check(&req, &limits).unwrap();
+        assert!(
+            started.elapsed() < 6 * one,
+            "{:?} of {:?}",
+            started.elapsed(),
+            6 * one
+        );
+        assert_eq!(r.check.violations, alone.check.violations);
+        let a = r.advice.unwrap();
+        assert_eq!(a.status, advice::AdviceStatus::Incomplete, "{a:?}");
+        assert!(a.amplitude_scale.is_none() && a.soft_start.is_none());
+        assert!(
+            a.summary.contains("share of the time budget"),
+            "{}",
+            a.summary
+        );
+
+        // Unlimited, the same advice completes.
+        let full = check(&req, &CallContext::default())
+            .unwrap()
+            .advice
+            .unwrap();
+        assert_eq!(full.status, advice::AdviceStatus::Complete);
+        assert!(full.amplitude_scale.is_some());
+    }
 }

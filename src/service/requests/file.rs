@@ -76,6 +76,9 @@ pub struct FileCheckOptions {
     /// What a pass needs: samples (default) or certified (`options.require`).
     #[serde(default)]
     pub require: Option<crate::analysis::check::Require>,
+    /// For a failing check, the advice (`options.advice`, default true).
+    #[serde(default)]
+    pub advice: Option<bool>,
     /// Tolerance tube (`options.tracking_error.position_m`, m).
     #[serde(default)]
     pub tracking_error_position_m: Option<f64>,
@@ -225,6 +228,9 @@ pub fn file_check(
     }
     if let Some(r) = options.require {
         req.options.require = r;
+    }
+    if let Some(a) = options.advice {
+        req.options.advice = a;
     }
     req.options.tracking_error = options.tracking_error();
     req.options.derate = options.derate();
