@@ -299,6 +299,9 @@ struct CheckArgs {
     /// No advice for a failing check (how far to scale, slow or soften it).
     #[arg(long)]
     no_advice: bool,
+    /// The text answer lists every violation interval, not only the events.
+    #[arg(long)]
+    rows: bool,
     #[command(flatten)]
     what_if: WhatIfArgs,
     /// Cores the advice's searches may use (1 to 1024; default: every core).
@@ -528,7 +531,7 @@ fn check(args: &CheckArgs) -> ExitCode {
             "{}",
             serde_json::to_string_pretty(&report).expect("report serializes")
         ),
-        Format::Text => print!("{}", text::render(&report)),
+        Format::Text => print!("{}", text::render(&report, args.rows)),
     }
     if report.check.verdict == Verdict::Pass {
         ExitCode::SUCCESS

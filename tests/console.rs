@@ -276,3 +276,85 @@ async fn a_console_export_asks_for_a_tube_and_a_derating_in_the_query() {
         assert_problem(&check_csv(&s, query, &csv).await, 422, field);
     }
 }
+
+/// Ten minutes of gentle heave and pitch at 100 Hz, quantised as a console writes them,
+/// with one 0.2 s heave bump of 6 cm at 400 s.
+fn recorded_run_with_a_bump() -> String {
+    let mut out = String::from("time,heave_mm,pitch_deg\n");
+    for i in 0..=60_000 {
+        let t = i as f64 / 100.0;
+        let mut h = 0.1 * (std::f64::consts::TAU * 0.05 * t).sin();
+        let tb = t - 400.0;
+        if (0.0..=0.2).contains(&tb) {
+            h += 0.03 * (1.0 - (std::f64::consts::TAU * tb / 0.2).cos());
+        }
+        let p = 3.0 * (std::f64::consts::TAU * 0.1 * t).sin();
+        out.push_str(&format!("{t:.2},{:.1},{p:.3}\n", h * 1e3));
+    }
+    out
+}
+
+/// The bump is one event at 400.00 to 400.20 s (legs and kinds grouped, not 20 rows),
+/// driven by heave, with a local remedy that passes when the whole run is checked again
+/// with it; the text answer lists the event, and the rows only on request.
+#[tokio::test]
+async fn one_bump_in_a_recorded_run_is_one_event_with_a_local_remedy() {
+    let s = Server::default().await;
+    let csv = recorded_run_with_a_bump();
+    let path = "/v1/check?platform=flight-simulator&continues_motion=true";
+    let (st, _, r) = send(&s, path, &csv, "text/csv").await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(r["verdict"], "fail");
+    let events = r["events"].as_array().unwrap();
+    assert_eq!(events.len(), 1, "{events:?}");
+    let e = &events[0];
+    let (start, end) = (e["start_s"].as_f64().unwrap(), e["end_s"].as_f64().unwrap());
+    assert!(
+        (start - 400.0).abs() < 0.011 && (end - 400.2).abs() < 0.011,
+        "{e}"
+    );
+    assert_eq!(e["binding_kind"], "acceleration", "{e}");
+    assert_eq!(e["driven_by"]["dof"], "heave", "{e}");
+    assert_eq!(e["legs"].as_array().unwrap().len(), 6);
+    assert!(
+        r["violation_count"].as_u64().unwrap() > 6,
+        "{}",
+        r["summary"]
+    );
+    let advice = &r["advice"];
+    assert_eq!(advice["status"], "complete", "{advice}");
+    assert_eq!(advice["events"][0]["event"], 0);
+    let remedy = &advice["events"][0]["remedy"];
+    let scale = remedy["scale"].as_f64().unwrap();
+    assert!(scale > 0.0 && scale < 1.0, "{remedy}");
+    assert_eq!(remedy["ramp_s"], 1.0);
+    assert_eq!(advice["local_remedies_pass"], true, "{advice}");
+    assert!(
+        advice["summary"]
+            .as_str()
+            .unwrap()
+            .starts_with("At 400.00 to 400.20 s (acceleration, driven by heave"),
+        "{advice}"
+    );
+
+    // Text: the event and its remedy; the rows on request.
+    for (query, rows) in [("", false), ("&rows=true", true)] {
+        let res = client()
+            .post(s.url(&format!("{path}{query}")))
+            .header("content-type", "text/csv")
+            .header("accept", "text/plain")
+            .body(csv.clone())
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 200);
+        let text = res.text().await.unwrap();
+        assert!(text.contains("\nevents (1 from "), "{text}");
+        assert!(
+            text.contains("heave 100%") || text.contains("heave 9"),
+            "{text}"
+        );
+        assert!(text.contains("scale to "), "{text}");
+        assert_eq!(text.contains("\nviolations ("), rows, "{text}");
+    }
+}

@@ -27,6 +27,7 @@ use crate::description::{AngleUnit, Axes, FlatRows, TrajectoryInput};
 use crate::ground::warning::Warning;
 
 pub use estimate::{DerivativeEstimate, DofEstimate};
+pub use transform::LocalScale;
 
 /// Size limits on one trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,6 +6,7 @@
 
 pub mod between;
 mod derivatives;
+pub mod events;
 mod feasible;
 mod finite;
 mod forces;

@@ -263,6 +263,9 @@ pub struct CheckReport {
     pub violations: Vec<Violation>,
     /// True when `violations` lists fewer intervals than `violation_count`.
     pub violations_truncated: bool,
+    /// The listed violations grouped into events (overlapping or within 1 s of each other),
+    /// each with its binding limit and the DOF that drives it.
+    pub events: Vec<super::events::Event>,
     pub legs: Vec<LegSummary>,
     pub singularity: SingularitySummary,
     /// Things to know that are not limit violations (e.g. an acceleration within reach of
@@ -354,6 +357,7 @@ pub(super) fn build(
         violation_count: count,
         violations_truncated: violations.len() < count,
         violations,
+        events: Vec::new(),
         legs,
         singularity,
         warnings: tr.warnings.clone(),
@@ -363,6 +367,7 @@ pub(super) fn build(
     };
     let noise = report.derivatives.warnings(&report.legs);
     report.warnings.extend(noise);
+    report.events = super::events::group(model, tr, &report.violations, angle_scale);
     report.summary = summary_line(&report);
     report
 }
@@ -469,8 +474,19 @@ fn summary_line(r: &CheckReport) -> String {
     } else {
         first
     };
+    // Events group the listed intervals: with some left out, there may be more.
+    let events = format!(
+        " in {} event{}{}",
+        r.events.len(),
+        if r.events.len() == 1 { "" } else { "s" },
+        if r.violations_truncated {
+            " or more"
+        } else {
+            ""
+        }
+    );
     format!(
-        "FAIL: {head}: {} violation interval{} ({}{more}){first}",
+        "FAIL: {head}: {} violation interval{}{events} ({}{more}){first}",
         r.violation_count,
         if r.violation_count == 1 { "" } else { "s" },
         kinds[..shown].join(", ")

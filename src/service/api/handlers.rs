@@ -155,7 +155,7 @@ pub async fn check(
         Err(r) => return r,
     };
     let text = body::wants_text(&headers);
-    let answer = match Answer::of(&uri, &headers) {
+    let (answer, rows) = match Answer::of(&uri, &headers) {
         Ok(a) => a,
         Err(p) => return p.into_response(),
     };
@@ -213,7 +213,7 @@ pub async fn check(
                     })?;
                     Ok(body::with_verdict(res, verdict))
                 }
-                _ => check_response(&report, text),
+                _ => check_response(&report, text.then_some(rows)),
             }
         })
         .await
@@ -233,13 +233,22 @@ struct ChartQuery {
     chart: Option<ChartKind>,
     #[serde(default)]
     charts: Option<bool>,
+    /// A text answer lists every violation interval, not only the events.
+    #[serde(default)]
+    rows: Option<bool>,
 }
 
 impl Answer {
-    fn of(uri: &Uri, headers: &HeaderMap) -> Result<Self, Problem> {
+    /// The answer, and whether a text answer lists every violation row.
+    fn of(uri: &Uri, headers: &HeaderMap) -> Result<(Self, bool), Problem> {
         let q = Query::<ChartQuery>::try_from_uri(uri)
             .map_err(|e| Problem::bad_request("query", e.body_text()))?
             .0;
+        let rows = q.rows.unwrap_or(false);
+        Ok((Self::chosen(&q, headers)?, rows))
+    }
+
+    fn chosen(q: &ChartQuery, headers: &HeaderMap) -> Result<Self, Problem> {
         let svg = body::accepts(headers, "image/svg+xml");
         Ok(match (q.chart, q.charts.unwrap_or(false)) {
             (Some(_), true) => {
@@ -295,13 +304,14 @@ fn check_request(
     )?)
 }
 
-/// The report as JSON or text, with the verdict in a header.
-fn check_response(report: &Report, text: bool) -> Result<Response, Problem> {
-    let res = if text {
+/// The report as JSON, or as text (`Some(rows)`: with every violation row or the events
+/// alone), with the verdict in a header.
+fn check_response(report: &Report, text: Option<bool>) -> Result<Response, Problem> {
+    let res = if let Some(rows) = text {
         pool::finite_or_problem(report)?;
         (
             [(header::CONTENT_TYPE, "text/plain; charset=utf-8")],
-            crate::service::text::render(report),
+            crate::service::text::render(report, rows),
         )
             .into_response()
     } else {

@@ -63,6 +63,9 @@ pub struct FileCheckOptions {
     /// Answer with the report and every chart the check has (JSON; any body).
     #[serde(default)]
     pub charts: Option<bool>,
+    /// A text answer lists every violation interval, not only the events (any body).
+    #[serde(default)]
+    pub rows: Option<bool>,
     /// Keep a screening record of this check (`record` of a JSON check).
     #[serde(default)]
     pub record: Option<bool>,

@@ -13,9 +13,9 @@ use crate::analysis::tipover::{LimitStatus, TipoverReport};
 use crate::ground::conditioning;
 use crate::service::requests::{NaturalFrequencySummary, Report};
 
-/// The report as a few aligned tables: summary, violations, legs, forces, feasibility,
-/// hinges, singularity, tip-over limits and advice.
-pub fn render(r: &Report) -> String {
+/// The report as a few aligned tables: summary, events (and with `rows` every violation
+/// interval), legs, forces, feasibility, hinges, singularity, tip-over limits and advice.
+pub fn render(r: &Report, rows: bool) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", r.check.summary);
     let _ = writeln!(s, "derivatives: {}", derivatives(&r.check.derivatives));
@@ -23,7 +23,10 @@ pub fn render(r: &Report) -> String {
     for w in &r.check.warnings {
         let _ = writeln!(s, "warning: {}", w.message);
     }
-    violations(&mut s, r);
+    events(&mut s, r, rows);
+    if rows {
+        violations(&mut s, r);
+    }
     legs(&mut s, r);
     if let Some(t) = &r.check.tube {
         tube(&mut s, t);
@@ -167,6 +170,78 @@ fn sig3(x: f64) -> String {
     }
     let decimals = (2 - x.abs().log10().floor() as i32).max(0) as usize;
     format!("{x:.decimals$}")
+}
+
+/// One line per event: its span, binding limit, worst excess, what drives it, its legs and
+/// kinds, and the local remedy the advice found.
+fn events(s: &mut String, r: &Report, rows: bool) {
+    let c = &r.check;
+    if c.events.is_empty() {
+        return;
+    }
+    let hint = if rows {
+        ""
+    } else {
+        "; every interval with --rows or ?rows=true"
+    };
+    let _ = writeln!(
+        s,
+        "\nevents ({} from {} violation intervals{hint}):",
+        c.events.len(),
+        c.violations.len()
+    );
+    let _ = writeln!(
+        s,
+        "  {:>3} {:>10} {:>10} {:<21} {:<6} {:>12} {:<6} {:<15} {:>4}  {:<24} remedy",
+        "#", "start_s", "end_s", "binding", "leg", "excess", "unit", "driven by", "legs", "kinds"
+    );
+    for (i, e) in c.events.iter().enumerate() {
+        let driver = e.driven_by.as_ref().map_or("-".into(), |d| {
+            format!("{} {:.0}%", <&str>::from(d.dof), 100.0 * d.share)
+        });
+        let kinds: Vec<&str> = e.kinds.iter().map(|k| k.label()).collect();
+        let _ = writeln!(
+            s,
+            "  {:>3} {:>10.3} {:>10.3} {:<21} {:<6} {:>12} {:<6} {:<15} {:>4}  {:<24} {}",
+            i + 1,
+            e.start_s,
+            e.end_s,
+            e.binding_kind.label(),
+            e.binding_leg.as_deref().unwrap_or("-"),
+            cell(e.worst_excess),
+            e.unit,
+            driver,
+            e.legs.len(),
+            kinds.join(","),
+            remedy(r, i),
+        );
+    }
+}
+
+/// "scale to 29.5% over 39.00..41.19 s", what the advice says for event `i`.
+fn remedy(r: &Report, i: usize) -> String {
+    use crate::analysis::advice::{AdviceStatus, NoLocalRemedy};
+    let Some(a) = r.advice.as_ref() else {
+        return "-".into();
+    };
+    if a.status == AdviceStatus::Incomplete {
+        return "advice incomplete".into();
+    }
+    match a.events.iter().find(|e| e.event == i) {
+        Some(e) => match (e.remedy, e.no_remedy) {
+            (Some(w), _) => format!(
+                "scale to {:.1}% over {:.2}..{:.2} s",
+                100.0 * w.scale,
+                w.start_s - w.ramp_s,
+                w.end_s + w.ramp_s
+            ),
+            (None, Some(NoLocalRemedy::StartStep)) => "soft start".into(),
+            (None, Some(NoLocalRemedy::SpansTheMotion)) => "global scale".into(),
+            (None, Some(NoLocalRemedy::TooManyEvents)) => "global scale (many events)".into(),
+            (None, _) => "none passes".into(),
+        },
+        None => "-".into(),
+    }
 }
 
 fn violations(s: &mut String, r: &Report) {

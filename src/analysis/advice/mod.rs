@@ -1,6 +1,7 @@
-//! Advice for a failing trajectory: the largest amplitude scale in (0, 1] and the smallest
-//! time stretch >= 1 at which it passes every check, and whether a soft start removes the
-//! violations of its first seconds. Each answer comes from re-running the whole check
+//! Advice for a failing trajectory: per event, the largest amplitude scale over its window
+//! at which the window passes (`local`); then the largest amplitude scale in (0, 1] and
+//! the smallest time stretch >= 1 at which the whole trajectory passes every check, and
+//! whether a soft start removes the violations of its first seconds. Each answer comes from re-running the whole check
 //! (kinematics, dynamics, feasibility, hinges) on the transformed trajectory, by bisection,
 //! and the value reported is one that was checked and passed.
 
@@ -12,6 +13,9 @@ use crate::description::AngleUnit;
 use crate::ground::error::Result;
 use crate::physics::machine::Machine;
 use crate::trajectory::Trajectory;
+
+mod local;
+pub use local::{EventAdvice, NoLocalRemedy};
 
 /// Bisection stops when the amplitude bracket is this narrow.
 pub(crate) const AMPLITUDE_TOLERANCE: f64 = 1e-3;
@@ -49,6 +53,12 @@ pub enum AdviceStatus {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct Advice {
     pub status: AdviceStatus,
+    /// Per event of the report (`events`, in order): a local remedy, re-checked.
+    pub events: Vec<EventAdvice>,
+    /// The whole check passes with every local remedy applied together; absent when no
+    /// event has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub local_remedies_pass: Option<bool>,
     /// Largest scale of the offsets from neutral (to 0.001) at which the check passes;
     /// absent when even the neutral pose at rest fails.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -156,22 +166,11 @@ pub(crate) fn advise(
         unused: 0,
     };
     if only_start_steps(failed) {
-        // The motion passes at full scale and speed: only its start needs the remedy.
-        let soft_start = soft(&mut pair, tr, failed, options.soft_start_s)?;
+        let advice = start_only(&mut pair, tr, failed, options.soft_start_s);
         drop(share);
-        let summary = format!(
-            "Only the start fails: the first sample moves, a velocity step from rest; {}.",
-            soft_sentence(&soft_start)
-        );
-        return Ok(Advice {
-            status: AdviceStatus::Complete,
-            amplitude_scale: Some(1.0),
-            time_stretch: Some(1.0),
-            soft_start: Some(soft_start),
-            checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
-            summary,
-        });
+        return advice;
     }
+    let local = local::remedies(&mut pair, tr, failed)?;
     let amplitude_scale = amplitude(&mut pair, tr)?;
     // A time stretch visits the same poses: it cannot cure a pose-only violation.
     let time_stretch = if failed.violations.iter().any(|v| v.kind.pose_only()) {
@@ -181,11 +180,40 @@ pub(crate) fn advise(
     };
     let soft_start = soft(&mut pair, tr, failed, options.soft_start_s)?;
     drop(share);
-    let summary = summary(amplitude_scale, time_stretch, &soft_start);
+    let summary = capitalised(
+        local_summary(failed, &local) + &global_summary(amplitude_scale, time_stretch, &soft_start),
+    );
     Ok(Advice {
         status: AdviceStatus::Complete,
+        events: local.events,
+        local_remedies_pass: local.together_pass,
         amplitude_scale,
         time_stretch,
+        soft_start: Some(soft_start),
+        checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
+        summary,
+    })
+}
+
+/// The motion passes at full scale and speed: only its start needs the remedy.
+fn start_only(
+    pair: &mut Pair,
+    tr: &Trajectory,
+    failed: &CheckReport,
+    soft_s: f64,
+) -> Result<Advice> {
+    let soft_start = soft(pair, tr, failed, soft_s)?;
+    let local = local::remedies(pair, tr, failed)?;
+    let summary = format!(
+        "Only the start fails: the first sample moves, a velocity step from rest; {}.",
+        soft_sentence(&soft_start)
+    );
+    Ok(Advice {
+        status: AdviceStatus::Complete,
+        events: local.events,
+        local_remedies_pass: local.together_pass,
+        amplitude_scale: Some(1.0),
+        time_stretch: Some(1.0),
         soft_start: Some(soft_start),
         checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
         summary,
@@ -197,6 +225,8 @@ impl Advice {
     pub fn incomplete(share_s: f64) -> Self {
         Advice {
             status: AdviceStatus::Incomplete,
+            events: Vec::new(),
+            local_remedies_pass: None,
             amplitude_scale: None,
             time_stretch: None,
             soft_start: None,
@@ -305,19 +335,25 @@ impl Bisection<'_> {
 fn amplitude(pair: &mut Pair, tr: &Trajectory) -> Result<Option<f64>> {
     let neutral = pair.a.machine.platform.neutral;
     let scaled = |a: f64, out: &mut Trajectory| tr.scaled_into(&neutral, a, out);
+    largest_scale(pair, &scaled)
+}
+
+/// The largest `x` in [0, 1] (to `AMPLITUDE_TOLERANCE`) at which `fill(x)` passes, by
+/// bisection, given that 1 fails; None when 0 fails too.
+fn largest_scale(pair: &mut Pair, fill: Fill) -> Result<Option<f64>> {
     let search = Bisection {
         lo: 0.0,
         hi: 1.0,
         pass_up: true,
         mid: |lo, hi| 0.5 * (lo + hi),
         done: |lo, hi| hi - lo <= AMPLITUDE_TOLERANCE,
-        trajectory: &scaled,
+        trajectory: fill,
     };
-    // The neutral pose at rest, and the first midpoint beside it.
+    // Scale 0, and the first midpoint beside it.
     let (rest, half) = pair.both(
-        |r| r.passes_at(&scaled, 0.0),
+        |r| r.passes_at(fill, 0.0),
         pair.parallel()
-            .then_some(|r: &mut Runner| r.passes_at(&scaled, 0.5)),
+            .then_some(|r: &mut Runner| r.passes_at(fill, 0.5)),
     )?;
     if !rest {
         pair.unused += usize::from(half.is_some());
@@ -433,7 +469,45 @@ fn soft_sentence(s: &SoftStartAdvice) -> String {
     )
 }
 
-fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> String {
+/// "at 400.00 to 400.20 s (speed, driven by heave 92 %): scale ...; with these local
+/// remedies the whole check passes. Globally: ", or nothing when there are no events.
+fn local_summary(failed: &CheckReport, local: &local::Local) -> String {
+    const LISTED: usize = 3;
+    // The events a local remedy was tried for; the others are the soft start's or the
+    // global scale's, which follow.
+    let tried: Vec<&EventAdvice> = local
+        .events
+        .iter()
+        .filter(|a| a.remedy.is_some() || a.no_remedy == Some(NoLocalRemedy::NoScalePasses))
+        .collect();
+    let mut parts: Vec<String> = tried
+        .iter()
+        .take(LISTED)
+        .map(|a| local::sentence(&failed.events[a.event], a))
+        .collect();
+    if parts.is_empty() {
+        return String::new();
+    }
+    if tried.len() > LISTED {
+        parts.push(format!("{} more events", tried.len() - LISTED));
+    }
+    let mut out = parts.join("; ");
+    match local.together_pass {
+        Some(true) => out += "; with these local remedies the whole check passes",
+        Some(false) => out += "; with these local remedies it still fails",
+        None => {}
+    }
+    out + ". Globally: "
+}
+
+fn capitalised(s: String) -> String {
+    match s.chars().next() {
+        Some(c) => c.to_uppercase().collect::<String>() + &s[c.len_utf8()..],
+        None => s,
+    }
+}
+
+fn global_summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> String {
     let mut parts = Vec::new();
     match scale {
         Some(a) => parts.push(format!(
@@ -453,7 +527,7 @@ fn summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> Str
     }
     let mut out = parts.join("; ");
     out.push('.');
-    out[..1].to_uppercase() + &out[1..]
+    out
 }
 
 #[cfg(test)]
@@ -564,6 +638,144 @@ mod tests {
             "{a:?}"
         );
         assert!(a.summary.contains("removes the"), "{}", a.summary);
+    }
+
+    /// Gentle heave and pitch for `duration_s` at 100 Hz, with a 0.2 s raised-cosine heave
+    /// bump of 6 cm at `bump_s`: about 24 m/s^2 on the legs against their 10.
+    fn bumped(duration_s: f64, bump_s: f64) -> Trajectory {
+        let model = presets::get("flight-simulator").unwrap();
+        let n = model.neutral;
+        let (len, amp) = (0.2, 0.06);
+        let w = std::f64::consts::TAU / len;
+        let motion = |t: f64| {
+            let (wh, wp) = (std::f64::consts::TAU * 0.05, std::f64::consts::TAU * 0.1);
+            let (hp, pp) = (0.1, 3f64.to_radians());
+            let mut q = n;
+            let (mut v, mut a) = ([0.0; 6], [0.0; 6]);
+            q[2] += hp * (wh * t).sin();
+            v[2] = hp * wh * (wh * t).cos();
+            a[2] = -hp * wh * wh * (wh * t).sin();
+            q[4] += pp * (wp * t).sin();
+            v[4] = pp * wp * (wp * t).cos();
+            a[4] = -pp * wp * wp * (wp * t).sin();
+            let tb = t - bump_s;
+            if (0.0..=len).contains(&tb) {
+                q[2] += 0.5 * amp * (1.0 - (w * tb).cos());
+                v[2] += 0.5 * amp * w * (w * tb).sin();
+                a[2] += 0.5 * amp * w * w * (w * tb).cos();
+            }
+            (q, v, a)
+        };
+        let time_s: Vec<f64> = (0..=(duration_s * 100.0) as usize)
+            .map(|i| i as f64 / 100.0)
+            .collect();
+        let states: Vec<_> = time_s.iter().map(|&t| motion(t)).collect();
+        Trajectory {
+            q: states.iter().map(|s| s.0).collect(),
+            qd: states.iter().map(|s| s.1).collect(),
+            qdd: states.iter().map(|s| s.2).collect(),
+            time_s,
+            derivatives: Some(crate::trajectory::DerivativeSource::Given),
+            continues_motion: true,
+            ..Trajectory::default()
+        }
+    }
+
+    /// One bump in a minute of gentle motion: one event at the bump, heave drives it, and
+    /// the local remedy passes when the whole trajectory is checked again with it, while a
+    /// little more amplitude in the window fails.
+    #[test]
+    fn one_bump_is_one_event_with_a_local_remedy_that_passes() {
+        let model = presets::get("flight-simulator").unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+        let tr = bumped(60.0, 40.0);
+        let (opts, lim) = (CheckOptions::default(), RunLimits::default());
+        let run = |t: &Trajectory| check::run(&machine, t, &opts, AngleUnit::Deg, &lim).unwrap();
+        let failed = run(&tr);
+        assert_eq!(failed.verdict, Verdict::Fail);
+        assert_eq!(failed.events.len(), 1, "{:?}", failed.events);
+        let e = &failed.events[0];
+        assert!(
+            (e.start_s - 40.0).abs() < 0.011 && (e.end_s - 40.2).abs() < 0.011,
+            "{e:?}"
+        );
+        assert_eq!(e.binding_kind, check::ViolationKind::Acceleration);
+        assert_eq!(e.legs.len(), 6);
+        assert_eq!(
+            e.driven_by.as_ref().map(|d| d.dof),
+            Some(crate::ground::pose::Dof::Heave)
+        );
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        let remedy = a.events[0].remedy.expect("a local scale passes");
+        assert!(remedy.scale > 0.2 && remedy.scale < 0.6, "{remedy:?}");
+        assert_eq!(a.local_remedies_pass, Some(true));
+        assert!(
+            a.summary.starts_with("At 40.00 to 40.")
+                && a.summary.contains("(acceleration, driven by heave"),
+            "{}",
+            a.summary
+        );
+        let n = model.neutral;
+        let with = |s: f64| {
+            let mut out = Trajectory::default();
+            tr.scaled_locally_into(
+                &n,
+                &[crate::trajectory::LocalScale { scale: s, ..remedy }],
+                &mut out,
+            );
+            run(&out).verdict
+        };
+        assert_eq!(with(remedy.scale), Verdict::Pass);
+        assert_eq!(
+            with(remedy.scale + 2.0 * AMPLITUDE_TOLERANCE),
+            Verdict::Fail
+        );
+        // The global remedies stay, after the events; the bump sets both scales.
+        assert!(
+            a.amplitude_scale
+                .is_some_and(|s| s <= remedy.scale + AMPLITUDE_TOLERANCE)
+        );
+        assert!(
+            a.summary.contains(". Globally: scale the motion to"),
+            "{}",
+            a.summary
+        );
+    }
+
+    /// A slow heave past the strokes every half cycle for a minute: more events than local
+    /// remedies are tried for, so none is (the global scale is the answer), and no
+    /// together-check runs.
+    #[test]
+    fn a_motion_that_fails_throughout_gets_the_global_scale() {
+        let input: TrajectoryInput = serde_json::from_value(serde_json::json!({
+            "continues_motion": true,
+            "analytic": {"duration_s": 60.0, "sample_rate_hz": 50.0,
+                "heave": {"sinusoids": [{"amplitude": 1.0, "frequency_hz": 0.1}]}}
+        }))
+        .unwrap();
+        let model = presets::get("flight-simulator").unwrap();
+        let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+        let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+        let (opts, lim) = (CheckOptions::default(), RunLimits::default());
+        let failed = check::run(&machine, &tr, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert!(
+            failed.events.len() > local::MAX_EVENT_REMEDIES,
+            "{}",
+            failed.events.len()
+        );
+        let a = advise(&machine, &tr, &failed, &opts, AngleUnit::Deg, &lim).unwrap();
+        assert_eq!(a.events.len(), failed.events.len());
+        assert!(
+            a.events
+                .iter()
+                .all(|e| e.no_remedy == Some(NoLocalRemedy::TooManyEvents))
+        );
+        assert_eq!(a.local_remedies_pass, None);
+        assert!(
+            a.summary.starts_with("Scale the motion to"),
+            "{}",
+            a.summary
+        );
     }
 
     #[test]
