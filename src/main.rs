@@ -21,6 +21,7 @@ use hexguard::service::requests::{
 };
 use hexguard::service::text;
 use hexguard::trajectory::TrajectoryLimits;
+use hexguard::trajectory::csv::DuplicateTimes;
 
 mod cli;
 
@@ -276,6 +277,10 @@ struct CheckArgs {
     /// `Zeit:t,HubMM:heave_mm,frame:ignore`.
     #[arg(long)]
     columns: Option<String>,
+    /// A CSV line that repeats the previous line's time: refused (`error`, the default) or
+    /// dropped and counted in a warning (`drop`).
+    #[arg(long, value_enum)]
+    duplicate_times: Option<DuplicatesArg>,
     /// Per-sample series every N samples (JSON output).
     #[arg(long, value_parser = count_in(1, usize::MAX))]
     series_every: Option<usize>,
@@ -376,6 +381,12 @@ enum AxesArg {
     #[value(name = "z_up")]
     ZUp,
     Aerospace,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DuplicatesArg {
+    Error,
+    Drop,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -613,6 +624,10 @@ fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest,
         }),
         bandwidth_hz: args.bandwidth_hz,
         columns: args.columns.clone(),
+        duplicate_times: args.duplicate_times.map(|d| match d {
+            DuplicatesArg::Error => DuplicateTimes::Error,
+            DuplicatesArg::Drop => DuplicateTimes::Drop,
+        }),
         series_every: args.series_every,
         max_violations: Some(args.max_violations),
         gravity_m_s2: args.gravity_m_s2,

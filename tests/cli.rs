@@ -64,7 +64,7 @@ fn bad_input_exits_2_with_the_field() {
     let csv = dir.join("bad.csv");
     std::fs::write(
         &csv,
-        "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n",
+        "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n2,0,0,0,0,0,0\n",
     )
     .unwrap();
     let o = hexguard(&[
@@ -74,11 +74,28 @@ fn bad_input_exits_2_with_the_field() {
         "--trajectory",
         csv.to_str().unwrap(),
     ]);
+    // The repeated time of line 3 (1-based, the header is line 1), and how to drop it.
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("trajectory.rows[1][0]") && stderr(&o).contains("strictly increase"),
+        stderr(&o).contains("trajectory.csv.line[3].t")
+            && stderr(&o).contains("--duplicate-times drop"),
         "{}",
         stderr(&o)
+    );
+    let o = hexguard(&[
+        "check",
+        "--platform",
+        "hexapod-6x3",
+        "--duplicate-times",
+        "drop",
+        "--trajectory",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("1 line repeated the time of the line before"),
+        "{}",
+        stdout(&o)
     );
 
     let o = hexguard(&[

@@ -358,3 +358,62 @@ async fn one_bump_in_a_recorded_run_is_one_event_with_a_local_remedy() {
         assert_eq!(text.contains("\nviolations ("), rows, "{text}");
     }
 }
+
+/// Headers as consoles write them, over HTTP: units in brackets and parentheses, a trailing
+/// separator, repeated frames (refused with their 1-based line, or dropped on request), a
+/// `columns=` suggestion for names nobody knows, and millimetres without a unit refused
+/// instead of failing on every sample.
+#[tokio::test]
+async fn headers_as_consoles_write_them() {
+    let s = Server::default().await;
+    let plain = export("time,heave_mm\n", |t, z| format!("{t:.2},{:.1}\n", z * 1e3));
+    let (st, _, want) = check_csv(&s, "&continues_motion=true", &plain).await;
+    assert_eq!(st, 200, "{want}");
+    let bracketed = export("Time [s];Heave (mm);\n", |t, z| {
+        format!("{t:.2};{:.1};\n", z * 1e3).replace('.', ",")
+    });
+    let (st, _, got) = check_csv(&s, "&continues_motion=true", &bracketed).await;
+    assert_eq!(st, 200, "{got}");
+    assert_eq!(peak(&got), peak(&want));
+    assert_eq!(got["warnings"], want["warnings"], "no column left unused");
+
+    // A frame written twice: refused at its line (header line 1, so sample 101 is line 102),
+    // or dropped and counted.
+    let mut lines: Vec<&str> = plain.lines().collect();
+    let twice = lines[101];
+    lines.insert(102, twice);
+    let doubled = lines.join("\n") + "\n";
+    let got = check_csv(&s, "&continues_motion=true", &doubled).await;
+    assert_problem(&got, 422, "trajectory.csv.line[103].t");
+    assert_problem(&got, 422, "duplicate_times=drop");
+    let query = "&continues_motion=true&duplicate_times=drop";
+    let (st, _, dropped) = check_csv(&s, query, &doubled).await;
+    assert_eq!(st, 200, "{dropped}");
+    assert_eq!(peak(&dropped), peak(&want));
+    let kinds: Vec<&str> = dropped["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["kind"].as_str().unwrap())
+        .collect();
+    assert!(kinds.contains(&"duplicate_times_dropped"), "{kinds:?}");
+
+    let got = check_csv(&s, "", "Zeit,Hub\n0,1\n0.01,1\n").await;
+    assert_problem(&got, 422, "columns=Zeit:t,Hub:<dof>_<unit>");
+
+    // Millimetres with no unit: a refusal naming the header; with the unit said to be
+    // metres, the caller meant it: a check (that fails) with the warning.
+    let mm = export("time,heave\n", |t, z| format!("{t:.2},{:.1}\n", z * 1e3));
+    let got = check_csv(&s, "&continues_motion=true", &mm).await;
+    assert_problem(&got, 422, "trajectory.csv.header");
+    assert_problem(&got, 422, "heave_mm");
+    let metres = mm.replacen("time,heave", "time,heave_m", 1);
+    let (st, _, r) = check_csv(&s, "&continues_motion=true&advice=false", &metres).await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(r["verdict"], "fail");
+    assert!(
+        r["warnings"]
+            .to_string()
+            .contains("translations_probably_millimetres")
+    );
+}

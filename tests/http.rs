@@ -173,7 +173,7 @@ async fn csv_and_json_rows_give_the_same_report() {
     assert_problem(
         &send(&s, "/v1/check?platform=hexapod-6x3", csv_nan, "text/csv").await,
         422,
-        "trajectory.rows[1][1]",
+        "trajectory.csv.line[3].surge",
     );
     let csv_inf =
         "t,surge,sway,heave,roll,pitch,yaw\n0,0,0,0,0,0,0\n0.1,0,0,0,inf,0,0\n0.2,0,0,0,0,0,0\n";

@@ -118,6 +118,21 @@ impl Error {
         }
     }
 
+    /// The same error with every field path rewritten by `f`.
+    pub fn map_fields(self, f: impl Fn(&str) -> String) -> Self {
+        let g = |mut e: FieldError| {
+            e.field = f(&e.field);
+            e
+        };
+        match self {
+            Error::Invalid(v) => Error::Invalid(v.into_iter().map(g).collect()),
+            Error::Malformed(e) => Error::Malformed(g(e)),
+            Error::TooLarge(e) => Error::TooLarge(g(e)),
+            Error::NotFound(e) => Error::NotFound(g(e)),
+            other => other,
+        }
+    }
+
     /// The field errors this error carries (empty for a deadline).
     pub(crate) fn field_errors(&self) -> Vec<FieldError> {
         match self {

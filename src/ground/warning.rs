@@ -37,6 +37,8 @@ pub enum WarningKind {
     ColumnsIgnored,
     /// DOF columns absent from a CSV, taken as zero.
     ColumnsMissing,
+    /// CSV lines that repeated the previous line's time, dropped (`duplicate_times: drop`).
+    DuplicateTimesDropped,
     /// The trajectory's content reaches half the platform's lowest natural frequency, above
     /// which a servo loop cannot follow it well.
     NearNaturalFrequency,

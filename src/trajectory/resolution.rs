@@ -10,7 +10,8 @@ const ON_GRID: f64 = 1e-6;
 const ON_GRID_SHARE: f64 = 0.99;
 
 /// The step the values are rounded to, in their unit: the coarsest decimal step 10^-k every
-/// value is a whole multiple of, else the smallest change between neighbours when nearly
+/// value is a whole multiple of (or a whole multiple of it that every value lies on, such
+/// as 0.5 mm on a 0.1 mm grid), else the smallest change between neighbours when nearly
 /// every value is a whole multiple of it (binary or encoder steps), else 0 (no grid found,
 /// or the channel never moves).
 pub(crate) fn resolution(x: &[f64]) -> f64 {
@@ -23,7 +24,7 @@ pub(crate) fn resolution(x: &[f64]) -> f64 {
     for k in 0..=MAX_DECIMALS {
         let step = 10f64.powi(-k);
         if x.iter().all(|&v| on_grid(v, step)) {
-            return step;
+            return coarser(x, step);
         }
     }
     let step = common_step(x);
@@ -32,6 +33,20 @@ pub(crate) fn resolution(x: &[f64]) -> f64 {
         step
     } else {
         0.0
+    }
+}
+
+/// A whole multiple of the decimal `step` that every value lies on too (a 0.5 mm grid is on
+/// the 0.1 mm one as well), or `step`.
+fn coarser(x: &[f64], step: f64) -> f64 {
+    let g = common_step(x);
+    let n = (g / step).round();
+    let first = x[0];
+    let whole = n >= 2.0 && (g / step - n).abs() <= ON_GRID;
+    if whole && x.iter().all(|&v| on_grid(v - first, g)) {
+        g
+    } else {
+        step
     }
 }
 
@@ -85,8 +100,32 @@ mod tests {
         assert_eq!(resolution(&x), 1e-4);
         let mm: Vec<f64> = (0..100).map(|i| (i as f64 * 0.37).round() * 1e-3).collect();
         assert_eq!(resolution(&mm), 1e-3);
-        let whole: Vec<f64> = (0..100).map(|i| (i * 5) as f64).collect();
+        // Whole numbers moving in fives are on a grid of 5.
+        let fives: Vec<f64> = (0..100).map(|i| (i * 5) as f64).collect();
+        assert_eq!(resolution(&fives), 5.0);
+        let whole: Vec<f64> = (0..100).map(|i| (i * 3 % 7) as f64).collect();
         assert_eq!(resolution(&whole), 1.0);
+    }
+
+    /// A 0.5 mm or 0.25 mm grid (written with 4 decimals, so on the 0.1 mm one too) and a
+    /// 1/1024 m encoder step.
+    #[test]
+    fn finds_grids_coarser_than_their_decimals() {
+        let on = |q: f64| -> Vec<f64> {
+            (0..2000)
+                .map(|i| (0.2 * (i as f64 * 1e-3).sin() / q).round() * q)
+                .collect()
+        };
+        for q in [5e-4, 2.5e-4, 2f64.powi(-10)] {
+            let r = resolution(&on(q));
+            assert!((r - q).abs() < 1e-9 * q, "{q}: {r}");
+        }
+        // Written to 4 decimals: values like 0.0005 are decimal text too.
+        let text: Vec<f64> = on(5e-4)
+            .iter()
+            .map(|v| format!("{v:.4}").parse().unwrap())
+            .collect();
+        assert!((resolution(&text) - 5e-4).abs() < 1e-12);
     }
 
     #[test]

@@ -63,8 +63,9 @@ pub struct Advice {
     /// absent when even the neutral pose at rest fails.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub amplitude_scale: Option<f64>,
-    /// Smallest time stretch (to 1 %) at which it passes; absent when 16x does not (the
-    /// violations do not depend on speed: stroke, joint angle, singularity, static load).
+    /// Smallest time stretch (to 1 %) at which it passes; absent when 16x does not, or when
+    /// a violation depends on the pose alone (stroke, joint angle, singularity: the same
+    /// poses at any speed; none is tried then).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_stretch: Option<f64>,
     /// What a soft start does (absent when the advice is incomplete).
@@ -173,15 +174,24 @@ pub(crate) fn advise(
     let local = local::remedies(&mut pair, tr, failed)?;
     let amplitude_scale = amplitude(&mut pair, tr)?;
     // A time stretch visits the same poses: it cannot cure a pose-only violation.
-    let time_stretch = if failed.violations.iter().any(|v| v.kind.pose_only()) {
-        None
-    } else {
+    let mut pose_kinds: Vec<&str> = failed
+        .violations
+        .iter()
+        .filter(|v| v.kind.pose_only())
+        .map(|v| v.kind.label())
+        .collect();
+    pose_kinds.sort_unstable();
+    pose_kinds.dedup();
+    let time_stretch = if pose_kinds.is_empty() {
         stretch(&mut pair, tr)?
+    } else {
+        None
     };
     let soft_start = soft(&mut pair, tr, failed, options.soft_start_s)?;
     drop(share);
     let summary = capitalised(
-        local_summary(failed, &local) + &global_summary(amplitude_scale, time_stretch, &soft_start),
+        local_summary(failed, &local)
+            + &global_summary(amplitude_scale, time_stretch, &pose_kinds, &soft_start),
     );
     Ok(Advice {
         status: AdviceStatus::Complete,
@@ -507,7 +517,14 @@ fn capitalised(s: String) -> String {
     }
 }
 
-fn global_summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice) -> String {
+/// The global remedies; `pose_kinds` the violated kinds that depend on the pose alone (no
+/// stretch was tried for them).
+fn global_summary(
+    scale: Option<f64>,
+    stretch: Option<f64>,
+    pose_kinds: &[&str],
+    s: &SoftStartAdvice,
+) -> String {
     let mut parts = Vec::new();
     match scale {
         Some(a) => parts.push(format!(
@@ -516,10 +533,12 @@ fn global_summary(scale: Option<f64>, stretch: Option<f64>, s: &SoftStartAdvice)
         )),
         None => parts.push("no amplitude scale passes (the neutral pose at rest fails)".into()),
     }
-    match stretch {
-        Some(k) => parts.push(format!("or run it {k:.2} times slower")),
-        None => parts.push(format!(
-            "no slow-down up to {MAX_STRETCH}x passes (its violations do not depend on speed)"
+    match (stretch, pose_kinds.is_empty()) {
+        (Some(k), _) => parts.push(format!("or run it {k:.2} times slower")),
+        (None, true) => parts.push(format!("no slow-down up to {MAX_STRETCH}x passes")),
+        (None, false) => parts.push(format!(
+            "no slow-down helps: its {} violations are the same poses at any speed",
+            pose_kinds.join(", ")
         )),
     }
     if s.startup_violations_before > 0 {

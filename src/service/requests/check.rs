@@ -13,7 +13,7 @@ use crate::analysis::tipover::{self, TipoverOptions, TipoverReport};
 use crate::description::TrajectoryInput;
 use crate::ground::budget::Work;
 use crate::ground::error::{Error, Result};
-use crate::ground::warning::Warning;
+use crate::ground::warning::{Warning, WarningKind};
 use crate::trajectory::Trajectory;
 
 /// POST /v1/check.
@@ -42,6 +42,10 @@ pub struct CheckRequest {
     /// What reading the request's files noticed (CSV columns ignored or missing).
     #[serde(skip)]
     pub notes: Vec<Warning>,
+    /// A CSV's translation columns carried no unit: translations that look like
+    /// millimetres are refused rather than warned of.
+    #[serde(skip)]
+    pub unitless_translations: bool,
 }
 
 impl CheckRequest {
@@ -55,6 +59,7 @@ impl CheckRequest {
             dynamics: DynamicsInput::default(),
             record: false,
             notes: Vec::new(),
+            unitless_translations: false,
         }
     }
 
@@ -161,6 +166,27 @@ fn chart_stride(req: &CheckRequest, tr: &Trajectory, limits: &CallContext) -> us
 
 /// Run a check and keep its machine and trajectory; with `charts` the series the charts
 /// need is kept too.
+/// A CSV whose translations carry no unit and reach far beyond the stroke is refused: a
+/// check of millimetres read as metres fails on every sample and says nothing useful.
+fn refuse_millimetres(req: &CheckRequest, tr: &Trajectory) -> Result<()> {
+    let looks = tr
+        .warnings
+        .iter()
+        .find(|w| w.kind == WarningKind::TranslationsProbablyMillimetres);
+    match looks {
+        Some(w) if req.unitless_translations => Err(Error::invalid(
+            "trajectory.csv.header",
+            format!(
+                "{}; the CSV's surge, sway and heave columns carry no unit, so they were read \
+                 as metres: name the unit in the header (heave_mm, Heave [mm]) or map the \
+                 column (columns=heave:heave_mm)",
+                w.message
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Result<Checked> {
     let (machine, sources) = prepare(req, limits)?;
     let model = &machine.platform;
@@ -181,6 +207,7 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
         &limits.workers,
     )
     .map_err(|e| e.within("trajectory"))?;
+    refuse_millimetres(req, &tr)?;
     let run = RunLimits {
         budget: limits.budget.clone(),
         max_series_rows: limits.max_series_rows,

@@ -47,6 +47,10 @@ pub struct FileCheckOptions {
     /// `Zeit:t,HubMM:heave_mm,frame:ignore`.
     #[serde(default)]
     pub columns: Option<String>,
+    /// A CSV line that repeats the previous line's time: `error` (default, refused with its
+    /// line number) or `drop` (dropped, counted in a warning).
+    #[serde(default)]
+    pub duplicate_times: Option<csv::DuplicateTimes>,
     /// Per-sample series every N samples.
     #[serde(default)]
     #[param(minimum = 1)]
@@ -192,6 +196,7 @@ pub fn file_check(
     limits: &CallContext,
 ) -> Result<CheckRequest> {
     let mut notes = Vec::new();
+    let mut unitless_translations = false;
     let mut trajectory = match FileKind::sniff(bytes) {
         FileKind::Json => {
             super::from_json_within::<TrajectoryInput>(bytes, "trajectory", &limits.trajectory)?
@@ -208,10 +213,12 @@ pub fn file_check(
                     None => Vec::new(),
                 },
                 angle_unit: options.angle_unit.unwrap_or_default(),
+                duplicate_times: options.duplicate_times.unwrap_or_default(),
             };
             let read = csv::parse(bytes, &limits.trajectory, &csv_options)
                 .map_err(|e| e.within("trajectory"))?;
             notes = read.warnings;
+            unitless_translations = read.unitless_translations;
             TrajectoryInput::from_rows(read.rows)
         }
     };
@@ -225,6 +232,7 @@ pub fn file_check(
         )
         .with_payload(payload, options.gravity_m_s2);
     req.notes = notes;
+    req.unitless_translations = unitless_translations;
     req.record = options.record.unwrap_or(false);
     if let Some(b) = options.between_samples {
         req.options.between_samples = b;

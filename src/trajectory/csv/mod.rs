@@ -9,9 +9,13 @@
 //! - Header names: `t`/`time`, `surge`/`x`, `sway`/`y`, `heave`/`z`, `roll`/`phi`,
 //!   `pitch`/`theta`, `yaw`/`psi`; `v_<dof>` a rate and `a_<dof>` an acceleration; a unit
 //!   suffix sets the column's unit (`_s`, `_ms`; `_m`, `_mm`, `_cm`; `_deg`, `_rad`), per s
-//!   and per s^2 for rates and accelerations. `columns` maps any other names. Unknown columns
-//!   are ignored with a warning naming them; a missing DOF column is taken as zero, with a
-//!   warning.
+//!   and per s^2 for rates and accelerations; a unit in brackets, parentheses or after a
+//!   slash reads the same (`Time [s]`, `Heave (mm)`, `pitch/deg`). `columns` maps any other
+//!   names. Unknown columns are ignored with a warning naming them (and a `columns=`
+//!   suggestion); a missing DOF column is taken as zero, with a warning.
+//! - One trailing separator per line is ignored. Every row is checked here, so errors name
+//!   the file's 1-based line (`csv.line[12].heave`); a line repeating the previous line's time
+//!   is refused, or dropped with `duplicate_times: drop` (counted in a warning).
 //!
 //! Values come out in s, m and the trajectory's angle unit.
 
@@ -30,6 +34,29 @@ pub struct CsvOptions {
     pub columns: Vec<(String, String)>,
     /// The unit angles come out in (columns without a unit suffix are taken to be in it).
     pub angle_unit: AngleUnit,
+    /// What to do with a line whose time repeats the line before (a frame written twice).
+    pub duplicate_times: DuplicateTimes,
+}
+
+/// What to do with a line whose time repeats the previous line's.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Deserialize,
+    serde::Serialize,
+    utoipa::ToSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum DuplicateTimes {
+    /// Refuse the file, naming the line (the default: a repeat may hide a broken export).
+    #[default]
+    Error,
+    /// Drop the repeated lines (the first of each time stays) and count them in a warning.
+    Drop,
 }
 
 /// `name:target,name:target` (or `=`) as a column mapping.
@@ -53,6 +80,9 @@ pub fn parse_columns(text: &str) -> Result<Vec<(String, String)>> {
 pub struct CsvRows {
     pub rows: FlatRows,
     pub warnings: Vec<Warning>,
+    /// A surge, sway or heave column came without a unit (taken as metres): translations
+    /// far beyond the stroke are then refused as probably millimetres, not just warned of.
+    pub unitless_translations: bool,
 }
 
 /// Where a column goes in a flat row, and the factor to s, m or the angle unit.
@@ -60,6 +90,8 @@ pub struct CsvRows {
 struct Column {
     slot: usize,
     factor: f64,
+    /// The header gave a unit (a suffix, brackets or a slash).
+    unit_given: bool,
 }
 
 /// How fields are separated.
@@ -83,9 +115,17 @@ fn clean(f: &str) -> &str {
     f.trim().trim_matches('"').trim()
 }
 
+/// The fields of a line; one trailing separator (`t,heave,`) ends the line, no empty field.
 fn fields(line: &str, sep: Separator) -> Vec<&str> {
     match sep {
-        Separator::Char(c) => line.split(c).map(clean).collect(),
+        Separator::Char(c) => {
+            let line = line.trim_end();
+            line.strip_suffix(c)
+                .unwrap_or(line)
+                .split(c)
+                .map(clean)
+                .collect()
+        }
         Separator::Spaces => line.split_whitespace().map(clean).collect(),
     }
 }
@@ -138,11 +178,61 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits, options: &CsvOptions) -> Re
         let names: Vec<String> = first_fields.iter().map(|s| s.to_string()).collect();
         named(&names, options, &mut warnings)?
     };
+    let layout = Layout {
+        sep,
+        decimal_comma,
+        map: &map,
+        width,
+    };
+    let capacity = (text.len() / 8).min(limits.max_samples * width);
+    let (rows, dropped) = body(lines, &layout, limits, options, capacity)?;
+    if dropped > 0 {
+        warnings.push(Warning::new(
+            WarningKind::DuplicateTimesDropped,
+            format!(
+                "{dropped} {} repeated the time of the line before and {} dropped",
+                if dropped == 1 { "line" } else { "lines" },
+                if dropped == 1 { "was" } else { "were" }
+            ),
+        ));
+    }
+    let unitless_translations = map
+        .iter()
+        .flatten()
+        .any(|c| (1..=3).contains(&c.slot) && !c.unit_given);
+    Ok(CsvRows {
+        rows,
+        warnings,
+        unitless_translations,
+    })
+}
+
+/// How a file's lines are laid out: separator, decimal comma, columns, row width.
+struct Layout<'a> {
+    sep: Separator,
+    decimal_comma: bool,
+    map: &'a [Option<Column>],
+    width: usize,
+}
+
+/// The data lines as rows, each checked here so that errors name the file's line; with
+/// the number of repeated-time lines dropped.
+fn body<'t>(
+    mut lines: impl Iterator<Item = (usize, &'t str)>,
+    layout: &Layout,
+    limits: &TrajectoryLimits,
+    options: &CsvOptions,
+    capacity: usize,
+) -> Result<(FlatRows, usize)> {
+    let width = layout.width;
     let mut rows = FlatRows {
         width,
-        data: Vec::with_capacity((text.len() / 8).min(limits.max_samples * width)),
+        data: Vec::with_capacity(capacity),
     };
     let mut row = [0.0; 19];
+    let ceilings = super::row_ceilings(width, options.angle_unit.to_rad());
+    let mut last: Option<(f64, usize)> = None;
+    let mut dropped = 0usize;
     while let Some((line, content)) = lines.next() {
         if rows.len() >= limits.max_samples {
             // The rest only counted (not parsed), so the answer names what was sent.
@@ -155,10 +245,52 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits, options: &CsvOptions) -> Re
                 ),
             )));
         }
-        read_line(content, line, sep, decimal_comma, &map, &mut row)?;
-        rows.data.extend_from_slice(&row[..width]);
+        let (sep, comma) = (layout.sep, layout.decimal_comma);
+        read_line(content, line, sep, comma, layout.map, &mut row)?;
+        let r = &row[..width];
+        super::check_row(r, 0, &ceilings).map_err(|e| at_line(e, line))?;
+        if let Some((t, before)) = last
+            && r[0] == t
+        {
+            match options.duplicate_times {
+                DuplicateTimes::Drop => {
+                    dropped += 1;
+                    continue;
+                }
+                DuplicateTimes::Error => return Err(repeated(line, before, t)),
+            }
+        }
+        if let Some((t, _)) = last {
+            super::check_step(t, r[0], 0).map_err(|e| at_line(e, line))?;
+        }
+        last = Some((r[0], line));
+        rows.data.extend_from_slice(r);
     }
-    Ok(CsvRows { rows, warnings })
+    Ok((rows, dropped))
+}
+
+/// A row error (`rows[0][j]`) as the file's line (`csv.line[12].heave`), 1-based.
+fn at_line(e: Error, line: usize) -> Error {
+    e.map_fields(|f| {
+        let slot = f
+            .strip_prefix("rows[0][")
+            .and_then(|r| r.strip_suffix(']'))
+            .and_then(|j| j.parse::<usize>().ok());
+        match slot {
+            Some(j) => format!("csv.line[{line}].{}", slot_name(j)),
+            None => format!("csv.line[{line}]"),
+        }
+    })
+}
+
+fn repeated(line: usize, before: usize, t: f64) -> Error {
+    Error::invalid(
+        format!("csv.line[{line}].t"),
+        format!(
+            "repeats the time {t} s of line {before} (a frame written twice?); send \
+             duplicate_times=drop (on the CLI --duplicate-times drop) to drop repeated lines"
+        ),
+    )
 }
 
 /// One line's numbers into their slots of `row` (slots no column fills stay 0).
@@ -228,6 +360,7 @@ fn positional(n: usize, warnings: &mut Vec<Warning>) -> Result<(Vec<Option<Colum
             (c < width).then_some(Column {
                 slot: c,
                 factor: 1.0,
+                unit_given: false,
             })
         })
         .collect();
@@ -295,8 +428,9 @@ fn named(
         warnings.push(Warning::new(
             WarningKind::ColumnsIgnored,
             format!(
-                "columns not used: {} (map them with `columns` if they are motion)",
-                unknown.join(", ")
+                "columns not used: {} (map them with `columns` if they are motion{})",
+                unknown.join(", "),
+                suggestion(&unknown, false)
             ),
         ));
     }
@@ -312,19 +446,23 @@ fn complete(seen: &[bool; 19], unknown: &[String], warnings: &mut Vec<Warning>) 
             format!(
                 "no motion columns found{}; columns are t, surge (x), sway (y), heave (z), \
                  roll (phi), pitch (theta), yaw (psi), with optional unit suffixes, or map them \
-                 with `columns`",
+                 with `columns`{}",
                 if unknown.is_empty() {
                     String::new()
                 } else {
                     format!(" among {}", unknown.join(", "))
-                }
+                },
+                suggestion(unknown, !seen[0])
             ),
         ));
     }
     if !seen[0] {
         return Err(Error::invalid(
             "csv.header",
-            "the time column is missing (t, time, time_s or time_ms)",
+            format!(
+                "the time column is missing (t, time, time_s or time_ms){}",
+                suggestion(unknown, true)
+            ),
         ));
     }
     let width = if seen[13..].iter().any(|&b| b) {
@@ -356,6 +494,27 @@ fn complete(seen: &[bool; 19], unknown: &[String], warnings: &mut Vec<Warning>) 
     Ok(width)
 }
 
+/// ", e.g. columns=Zeit:t,Hub:<dof>_<unit>" for the unmatched names (the first as the time
+/// when that is missing); nothing when all matched.
+fn suggestion(unknown: &[String], time_missing: bool) -> String {
+    if unknown.is_empty() {
+        return String::new();
+    }
+    let pairs: Vec<String> = unknown
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let target = if i == 0 && time_missing {
+                "t"
+            } else {
+                "<dof>_<unit>"
+            };
+            format!("{n}:{target}")
+        })
+        .collect();
+    format!(", e.g. columns={}", pairs.join(","))
+}
+
 /// `t`, `heave`, `v_heave`, `a_heave` for a slot.
 fn slot_name(s: usize) -> String {
     match s {
@@ -369,7 +528,7 @@ fn slot_name(s: usize) -> String {
 /// The column a name denotes: `Ok(None)` for a name that is not one of ours, `Err` for one
 /// that is but with a unit that does not fit.
 fn column(name: &str, angle_unit: AngleUnit) -> std::result::Result<Option<Column>, String> {
-    let name = name.trim().to_ascii_lowercase();
+    let name = with_unit_suffix(name);
     let (offset, rest) = match name.split_at_checked(2) {
         Some(("v_", r)) => (7, r),
         Some(("a_", r)) => (13, r),
@@ -387,15 +546,53 @@ fn column(name: &str, angle_unit: AngleUnit) -> std::result::Result<Option<Colum
         if offset != 1 {
             return Ok(None);
         }
-        return factor(unit, Kind::Time, angle_unit).map(|f| Some(Column { slot: 0, factor: f }));
+        return factor(unit, Kind::Time, angle_unit).map(|f| {
+            Some(Column {
+                slot: 0,
+                factor: f,
+                unit_given: unit.is_some(),
+            })
+        });
     };
     let kind = if dof >= 3 { Kind::Angle } else { Kind::Length };
     factor(unit, kind, angle_unit).map(|f| {
         Some(Column {
             slot: offset + dof,
             factor: f,
+            unit_given: unit.is_some(),
         })
     })
+}
+
+/// A header name as our names write it: lower case, and a unit in brackets, parentheses
+/// or after a slash as the suffix: `Time [s]` is `time_s`, `Heave (mm)` `heave_mm`,
+/// `pitch/deg` `pitch_deg`, `v_heave [m/s]` `v_heave_m` (the `v_` and `a_` prefixes say
+/// per s and per s^2, so `/s` and `/s^2` go).
+fn with_unit_suffix(name: &str) -> String {
+    let name = name.trim().to_ascii_lowercase();
+    let bracket = name
+        .rfind(['[', '('])
+        .filter(|_| name.ends_with([']', ')']))
+        .map(|open| (&name[..open], &name[open + 1..name.len() - 1]));
+    let Some((base, unit)) = bracket.or_else(|| name.split_once('/')) else {
+        return name;
+    };
+    let unit: String = unit.chars().filter(|c| !c.is_whitespace()).collect();
+    let unit = ["/s^2", "/s2", "/s\u{b2}", "/s"]
+        .iter()
+        .find_map(|p| unit.strip_suffix(p))
+        .unwrap_or(&unit);
+    let unit = match unit {
+        "\u{b0}" | "degree" | "degrees" => "deg",
+        "sec" => "s",
+        u => u,
+    };
+    let base = base.trim().replace([' ', '-'], "_");
+    if unit.is_empty() {
+        base
+    } else {
+        format!("{base}_{unit}")
+    }
 }
 
 /// `Some(None)` for time, `Some(Some(k))` for DOF k, `None` for anything else.

@@ -167,3 +167,91 @@ fn too_many_rows_are_counted() {
         "{e}"
     );
 }
+
+fn fields_of(e: &Error) -> Vec<String> {
+    e.field_errors().into_iter().map(|f| f.field).collect()
+}
+
+#[test]
+fn units_in_brackets_parentheses_and_after_a_slash_read_as_suffixes() {
+    let r = read("Time [s],Heave (mm),pitch/deg,Roll [rad]\n0,1,2,0.1\n0.01,1,2,0.1\n").unwrap();
+    let row = r.rows.row(1);
+    assert_eq!(row[0], 0.01);
+    assert_eq!(row[3], 1e-3);
+    assert_eq!(row[5], 2.0);
+    assert!((row[4] - 0.1f64.to_degrees()).abs() < 1e-12);
+    assert_eq!(kinds(&r), [WarningKind::ColumnsMissing]);
+    for (name, ours) in [
+        ("v_heave [m/s]", "v_heave_m"),
+        ("a_pitch (deg/s^2)", "a_pitch_deg"),
+        ("Time (sec)", "time_s"),
+        ("Yaw [\u{b0}]", "yaw_deg"),
+        ("  Heave ", "heave"),
+        ("heave_mm", "heave_mm"),
+    ] {
+        assert_eq!(with_unit_suffix(name), ours);
+    }
+    // A unit that does not fit is still refused, by the name the file gave.
+    let e = read("t,Heave [deg]\n0,1\n0.01,1\n").unwrap_err();
+    assert!(e.to_string().contains("Heave [deg]"), "{e}");
+}
+
+#[test]
+fn unmatched_columns_get_a_columns_suggestion() {
+    let e = read("Zeit,Hub\n0,1\n0.01,1\n").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("e.g. columns=Zeit:t,Hub:<dof>_<unit>"),
+        "{e}"
+    );
+    let e = read("Zeit,heave\n0,1\n0.01,1\n").unwrap_err();
+    assert!(e.to_string().contains("e.g. columns=Zeit:t"), "{e}");
+    let r = read("t,heave,Frame\n0,1,1\n0.01,1,2\n").unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.message.contains("columns=Frame:<dof>_<unit>"))
+    );
+}
+
+#[test]
+fn a_trailing_separator_is_no_column() {
+    let r = read("t,heave,\n0,1,\n0.01,1,\n").unwrap();
+    assert_eq!(kinds(&r), [WarningKind::ColumnsMissing]);
+    let r = read("t;heave;\n0;1,5;\n0,01;1,5;\n").unwrap();
+    assert_eq!(r.rows.row(1)[3], 1.5);
+}
+
+#[test]
+fn row_errors_name_the_file_line_from_one() {
+    let e = read("t,heave\n# comment\n0,1\n0.01,1\n0.02,nan\n").unwrap_err();
+    assert_eq!(fields_of(&e), ["csv.line[5].heave"]);
+    let e = read("t,heave\n0,1\n0.02,1\n0.01,1\n").unwrap_err();
+    assert_eq!(fields_of(&e), ["csv.line[4].t"]);
+    assert!(e.to_string().contains("does not come after"), "{e}");
+    let e = read("t,heave\n0,1\n0.01,1e12\n").unwrap_err();
+    assert_eq!(fields_of(&e), ["csv.line[3].heave"]);
+}
+
+#[test]
+fn repeated_times_are_refused_or_dropped() {
+    let text = "t,heave\n0,1\n0.01,1\n0.01,1\n0.02,1\n0.02,1\n0.03,1\n";
+    let e = read(text).unwrap_err();
+    assert_eq!(fields_of(&e), ["csv.line[4].t"]);
+    assert!(e.to_string().contains("of line 3"), "{e}");
+    assert!(e.to_string().contains("duplicate_times=drop"), "{e}");
+    let options = CsvOptions {
+        duplicate_times: DuplicateTimes::Drop,
+        ..CsvOptions::default()
+    };
+    let r = parse(text.as_bytes(), &TrajectoryLimits::default(), &options).unwrap();
+    assert_eq!(r.rows.len(), 4);
+    let times: Vec<f64> = (0..4).map(|i| r.rows.row(i)[0]).collect();
+    assert_eq!(times, [0.0, 0.01, 0.02, 0.03]);
+    let w = r
+        .warnings
+        .iter()
+        .find(|w| w.kind == WarningKind::DuplicateTimesDropped)
+        .unwrap();
+    assert!(w.message.starts_with("2 lines repeated"), "{}", w.message);
+}
