@@ -161,7 +161,10 @@ async fn a_busy_replica_keeps_the_job_it_claimed() {
     // Its one worker busy for 8 s (the request's budget) with a check that does not end.
     let occupy = {
         let h = http(&a.base);
-        tokio::spawn(async move { h.post("/v1/check", long_failing_check(120.0)).await.0 })
+        tokio::spawn(async move {
+            let (status, body, _) = h.post("/v1/check", long_failing_check(120.0)).await;
+            (status, body["advice"]["status"].clone())
+        })
     };
     tokio::time::sleep(Duration::from_millis(500)).await;
     let (status, job, _) = h.post("/v1/checks", tiny_check()).await;
@@ -175,10 +178,12 @@ async fn a_busy_replica_keeps_the_job_it_claimed() {
     // An idle replica on the same database, ready to take back a lease that runs out.
     let b = Server::start(replica("idle")).await;
     let done = wait_final(&h, &id, Duration::from_secs(30)).await;
-    assert_eq!(
-        occupy.await.unwrap(),
-        503,
-        "the occupying check ran out of time"
+    // It ran into a deadline either way: the check's own (503), or, when the verdict was in
+    // first, the advice's share of what was left (a FAIL with the advice incomplete).
+    let (status, advice) = occupy.await.unwrap();
+    assert!(
+        status == 503 || (status == 200 && advice == "incomplete"),
+        "the occupying check ran out of time: {status} {advice}"
     );
     assert_eq!(done["state"], "done", "{done}");
     assert_eq!(
