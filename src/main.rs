@@ -17,7 +17,8 @@ use hexguard::ground::workers::Workers;
 use hexguard::model::presets::{self, payloads};
 use hexguard::service::api::{self, ServiceConfig};
 use hexguard::service::requests::{
-    self, CallContext, CheckRequest, FileCheckOptions, PayloadRef, PlatformRef, PlatformSummary,
+    self, CallContext, CheckRequest, FileCheckOptions, FileSource, PayloadRef, PlatformRef,
+    PlatformSummary,
 };
 use hexguard::service::text;
 use hexguard::trajectory::TrajectoryLimits;
@@ -239,10 +240,12 @@ impl LimitArgs {
     }
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Format {
     Json,
     Text,
+    /// The console limits (`envelope` only): per DOF min, max, speed and acceleration.
+    Csv,
 }
 
 #[derive(Args)]
@@ -315,6 +318,9 @@ struct CheckArgs {
     /// Write a screening record into `--database` (and resolve registered names there).
     #[arg(long)]
     record: bool,
+    /// A name for the check in its record (default: the trajectory's file name).
+    #[arg(long)]
+    label: Option<String>,
     /// Draw every chart this check has into DIR as SVG (strokes.svg, speeds.svg, ...;
     /// DIR is created).
     #[arg(long, value_name = "DIR")]
@@ -495,6 +501,9 @@ fn bad_input(e: &Error) -> ExitCode {
 }
 
 fn check(args: &CheckArgs) -> ExitCode {
+    if let Err(e) = cli::datasheet::csv_refused(args.format) {
+        return bad_input(&e);
+    }
     let rt = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,
         Err(e) => return bad_input(&Error::Storage(format!("cannot start the runtime: {e}"))),
@@ -542,7 +551,7 @@ fn check(args: &CheckArgs) -> ExitCode {
             "{}",
             serde_json::to_string_pretty(&report).expect("report serializes")
         ),
-        Format::Text => print!("{}", text::render(&report, args.rows)),
+        _ => print!("{}", text::render(&report, args.rows)),
     }
     if report.check.verdict == Verdict::Pass {
         ExitCode::SUCCESS
@@ -646,10 +655,22 @@ fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest,
         derate_acceleration: args.what_if.derate_acceleration,
         derate_force: args.what_if.derate_force,
         derate_joint_angle_deg: args.what_if.derate_joint_angle_deg,
+        label: args.label.clone(),
         ..FileCheckOptions::default()
     };
     let bytes = read(&args.trajectory)?;
-    requests::file_check(platform, payload, &bytes, &options, limits)
+    let source = FileSource {
+        platform,
+        payload,
+        options,
+        // Standard input has no name.
+        file_name: args
+            .trajectory
+            .file_name()
+            .filter(|n| *n != "-")
+            .map(|n| n.to_string_lossy().into_owned()),
+    };
+    source.check(&bytes, limits)
 }
 
 fn platforms(name: Option<&str>) -> ExitCode {

@@ -57,6 +57,40 @@ fn failing_check_exits_1_and_json_parses() {
     );
 }
 
+/// A recorded check is labelled with the trajectory's file name unless `--label` names it.
+#[test]
+fn a_recorded_check_is_labelled_with_its_file_name() {
+    let dir = std::env::temp_dir().join(format!("hexguard-label-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = format!("sqlite://{}", dir.join("records.db").display());
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "check",
+            "--platform",
+            "hexapod-6x3",
+            "--trajectory",
+            "examples/tc2.json",
+            "--format",
+            "json",
+            "--record",
+            "--database",
+            &db,
+        ];
+        args.extend_from_slice(extra);
+        let o = hexguard(&args);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&stdout(&o)).unwrap()
+    };
+    let named = run(&[]);
+    assert_eq!(named["label"], "tc2.json");
+    assert_eq!(named["file_name"], "tc2.json");
+    assert!(named["record_id"].is_string(), "{named}");
+    let labelled = run(&["--label", "pre-flight 7"]);
+    assert_eq!(labelled["label"], "pre-flight 7");
+    assert_eq!(labelled["file_name"], "tc2.json");
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn bad_input_exits_2_with_the_field() {
     let dir = std::env::temp_dir().join(format!("hexguard-cli-{}", std::process::id()));

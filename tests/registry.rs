@@ -134,6 +134,7 @@ async fn checks_leave_records() {
     for a in [0.05, 0.1, 2.0] {
         let mut req = heave("flight-simulator", a);
         req["record"] = json!(true);
+        req["label"] = json!(format!("heave {a} m"));
         let (st, r, _) = h.post("/v1/check", req).await;
         assert_eq!(st, 200, "{r}");
         ids.push(r["record_id"].as_str().unwrap().to_string());
@@ -146,6 +147,7 @@ async fn checks_leave_records() {
         .get("/v1/checks?verdict=fail&platform=flight-simulator")
         .await;
     assert_eq!(fails["records"].as_array().unwrap().len(), 1);
+    assert_eq!(fails["records"][0]["label"], "heave 2 m");
     let (_, one) = h.get(&format!("/v1/checks/{}", ids[0])).await;
     assert_eq!(
         one["report"]["record_id"].as_str(),
@@ -163,6 +165,115 @@ async fn checks_leave_records() {
     assert_eq!(rest["records"].as_array().unwrap().len(), 1);
     assert_eq!(h.get("/v1/checks?since=yesterday").await.0, 422);
     assert_eq!(h.get("/v1/checks/none").await.0, 404);
+}
+
+/// A console export of 6 s at 100 Hz as a console writes it: a heave from rest, quantised to
+/// 0.1 mm, units in brackets.
+fn console_export(amplitude_m: f64) -> String {
+    let mut csv = String::from("Time [s];Heave [mm];Pitch [deg]\n");
+    for i in 0..=600 {
+        let t = i as f64 / 100.0;
+        let z = amplitude_m * (1.0 - (std::f64::consts::PI * t / 3.0).cos()) * 1e3;
+        csv.push_str(&format!(
+            "{t:.2};{z:.1};{:.3}\n",
+            0.5 * z / amplitude_m / 1e3
+        ));
+    }
+    csv
+}
+
+/// POST a file body (`text/csv`) and read the JSON answer.
+async fn post_csv(h: &Http, path: &str, csv: &str) -> (u16, Value) {
+    let res = common::client()
+        .post(format!("{}{path}", h.base))
+        .header("content-type", "text/csv")
+        .body(csv.to_string())
+        .send()
+        .await
+        .unwrap();
+    let status = res.status().as_u16();
+    (status, res.json().await.unwrap_or(Value::Null))
+}
+
+/// Console exports go wherever a JSON trajectory goes: a CSV check records with its label,
+/// a CSV body and a form become jobs whose reports and records are the synchronous check's,
+/// the form's file name labels its record; a bad file or label is refused at submission.
+#[tokio::test]
+async fn console_exports_are_recorded_and_run_as_jobs() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let csv = console_export(0.1);
+    let q = "platform=flight-simulator&record=true";
+    let (st, sync) = post_csv(&h, &format!("/v1/check?{q}&label=run%2042"), &csv).await;
+    assert_eq!(st, 200, "{sync}");
+    let (_, rec) = h
+        .get(&format!(
+            "/v1/checks/{}",
+            sync["record_id"].as_str().unwrap()
+        ))
+        .await;
+    assert_eq!(rec["label"], "run 42", "{rec}");
+    assert!(rec.get("file_name").is_none(), "a body has no file name");
+    assert_eq!(rec["trajectory_sha256"], sync["trajectory_sha256"]);
+
+    let (st, job) = post_csv(&h, &format!("/v1/checks?{q}&label=csv-job"), &csv).await;
+    assert_eq!(st, 202, "{job}");
+    let done = wait_final(&h, job["id"].as_str().unwrap(), Duration::from_secs(30)).await;
+    assert_eq!(done["state"], "done", "{done}");
+    let report = &done["report"];
+    assert_eq!(
+        report["check"], sync["check"],
+        "a CSV job reports what the check does"
+    );
+    assert_eq!(report["trajectory_sha256"], sync["trajectory_sha256"]);
+    let (_, listed) = h.get("/v1/checks?label=csv-job").await;
+    let listed = listed["records"].as_array().unwrap();
+    assert_eq!(listed.len(), 1, "{listed:?}");
+    assert_eq!(listed[0]["job_id"], job["id"]);
+
+    let form = reqwest::multipart::Form::new()
+        .text(
+            "options",
+            r#"{"platform": "flight-simulator", "record": true}"#,
+        )
+        .part(
+            "trajectory",
+            reqwest::multipart::Part::text(csv.clone()).file_name("exports/takeoff.csv"),
+        );
+    let res = common::client()
+        .post(format!("{}/v1/checks", h.base))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 202);
+    let job: Value = res.json().await.unwrap();
+    let done = wait_final(&h, job["id"].as_str().unwrap(), Duration::from_secs(30)).await;
+    let (_, rec) = h
+        .get(&format!(
+            "/v1/checks/{}",
+            done["report"]["record_id"].as_str().unwrap()
+        ))
+        .await;
+    assert_eq!(
+        (rec["label"].as_str(), rec["file_name"].as_str()),
+        (Some("takeoff.csv"), Some("takeoff.csv")),
+        "{rec}"
+    );
+
+    let bad = csv.replacen("0.01;", "0.01;x", 1);
+    let (st, p) = post_csv(&h, &format!("/v1/checks?{q}"), &bad).await;
+    assert_eq!(st, 422, "{p}");
+    assert_eq!(
+        p["errors"][0]["field"], "trajectory.csv.line[3].heave",
+        "{p}"
+    );
+    let (st, p) = post_csv(&h, "/v1/checks?platform=flight-simulator&label=a%0Ab", &csv).await;
+    assert_eq!(st, 422, "{p}");
+    assert_eq!(p["errors"][0]["field"], "label", "{p}");
 }
 
 fn urlencode(s: &str) -> String {

@@ -37,6 +37,10 @@ pub struct Common {
     /// Cores to spread the work over (1 to 1024; default: every core).
     #[arg(long, value_parser = crate::count_in(1, 1024))]
     workers: Option<usize>,
+    /// The axes poses and answers are written in: z-up (default) or aerospace (x forward,
+    /// y right, z down).
+    #[arg(long, value_enum)]
+    axes: Option<AxesArg>,
 }
 
 #[derive(Args)]
@@ -53,6 +57,9 @@ pub struct EnvelopeArgs {
     /// Directions per combined polygon (8 to 360).
     #[arg(long)]
     directions: Option<usize>,
+    /// The unit of the answer's rotations (default deg).
+    #[arg(long, value_enum)]
+    angle_unit: Option<Unit>,
 }
 
 #[derive(Args)]
@@ -67,8 +74,6 @@ pub struct FrequenciesArgs {
     absolute: bool,
     #[arg(long, value_enum)]
     angle_unit: Option<Unit>,
-    #[arg(long, value_enum)]
-    axes: Option<AxesArg>,
 }
 
 #[derive(Args)]
@@ -87,6 +92,13 @@ pub struct ScanArgs {
 }
 
 impl Common {
+    fn axes(&self) -> Axes {
+        match self.axes {
+            Some(AxesArg::Aerospace) => Axes::Aerospace,
+            _ => Axes::ZUp,
+        }
+    }
+
     fn platform(&self) -> Result<PlatformRef, Error> {
         Ok(match named_or_file(&self.platform)? {
             Some(bytes) => PlatformRef::from_text(&bytes)?,
@@ -121,25 +133,40 @@ fn limits(common: &Common, label: &'static str) -> (CallContext, progress::Shown
     (limits, shown)
 }
 
-/// Print the answer as text or JSON; exit 0, or 1 when `pass` is false.
+/// Print the answer as text, JSON or (the envelope's console limits) CSV; exit 0, or 1 when
+/// `pass` is false. `csv` is checked before the work by `csv_refused`.
 fn print<T: Serialize>(
     format: Format,
     answer: &T,
-    text: impl Fn(&T) -> String,
+    text: fn(&T) -> String,
+    csv: Option<fn(&T) -> String>,
     pass: bool,
 ) -> ExitCode {
-    match format {
-        Format::Json => println!(
+    match (format, csv) {
+        (Format::Json, _) => println!(
             "{}",
             serde_json::to_string_pretty(answer).expect("the answer serializes")
         ),
-        Format::Text => print!("{}", text(answer)),
+        (Format::Csv, Some(csv)) => print!("{}", csv(answer)),
+        _ => print!("{}", text(answer)),
     }
     if pass {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     }
+}
+
+/// `--format csv` is the envelope's console limits; other commands refuse it.
+pub fn csv_refused(format: Format) -> Result<(), Error> {
+    if format == Format::Csv {
+        return Err(Error::invalid(
+            "--format",
+            "csv is the console-limits table of `hexguard envelope`; this command prints text \
+             or json",
+        ));
+    }
+    Ok(())
 }
 
 /// A comma-separated list, each item parsed by `item`; errors name `flag`.
@@ -177,6 +204,11 @@ fn envelope_request(a: &EnvelopeArgs) -> Result<EnvelopeRequest, Error> {
         platform: a.common.platform()?,
         dynamics: a.common.dynamics()?,
         envelope: options,
+        axes: a.common.axes(),
+        angle_unit: match a.angle_unit {
+            Some(Unit::Rad) => AngleUnit::Rad,
+            _ => AngleUnit::Deg,
+        },
     })
 }
 
@@ -186,7 +218,13 @@ pub fn envelope(a: &EnvelopeArgs) -> ExitCode {
         requests::envelope(&req, &limits)
     });
     match answer {
-        Ok(r) => print(a.common.format, &r, text::envelope, true),
+        Ok(r) => print(
+            a.common.format,
+            &r,
+            text::envelope,
+            Some(text::console_limits),
+            true,
+        ),
         Err(e) => bad_input(&e),
     }
 }
@@ -228,22 +266,21 @@ fn frequencies_request(a: &FrequenciesArgs) -> Result<FrequenciesRequest, Error>
             Some(Unit::Rad) => AngleUnit::Rad,
             _ => AngleUnit::Deg,
         },
-        axes: match a.axes {
-            Some(AxesArg::Aerospace) => Axes::Aerospace,
-            _ => Axes::ZUp,
-        },
+        axes: a.common.axes(),
         pose: None,
         poses: (!poses.is_empty()).then_some(poses),
     })
 }
 
 pub fn frequencies(a: &FrequenciesArgs) -> ExitCode {
-    let answer = frequencies_request(a).and_then(|req| {
-        let (limits, _shown) = limits(&a.common, "frequencies");
-        requests::frequencies(&req, &limits)
-    });
+    let answer = csv_refused(a.common.format)
+        .and_then(|()| frequencies_request(a))
+        .and_then(|req| {
+            let (limits, _shown) = limits(&a.common, "frequencies");
+            requests::frequencies(&req, &limits)
+        });
     match answer {
-        Ok(r) => print(a.common.format, &r, text::frequencies, true),
+        Ok(r) => print(a.common.format, &r, text::frequencies, None, true),
         Err(e) => bad_input(&e),
     }
 }
@@ -255,19 +292,22 @@ pub fn scan(a: &ScanArgs) -> ExitCode {
     }
     options.min_natural_frequency_hz = a.min_natural_frequency_hz;
     options.refine = !a.no_refine;
-    let answer = a.common.platform().and_then(|platform| {
-        let req = ScanRequest {
-            platform,
-            dynamics: a.common.dynamics()?,
-            scan: options,
-        };
-        let (limits, _shown) = limits(&a.common, "scan");
-        requests::workspace_scan(&req, &limits)
-    });
+    let answer = csv_refused(a.common.format)
+        .and_then(|()| a.common.platform())
+        .and_then(|platform| {
+            let req = ScanRequest {
+                platform,
+                dynamics: a.common.dynamics()?,
+                scan: options,
+                axes: a.common.axes(),
+            };
+            let (limits, _shown) = limits(&a.common, "scan");
+            requests::workspace_scan(&req, &limits)
+        });
     match answer {
         Ok(r) => {
             let pass = r.scan.pass;
-            print(a.common.format, &r, text::scan, pass)
+            print(a.common.format, &r, text::scan, None, pass)
         }
         Err(e) => bad_input(&e),
     }

@@ -17,7 +17,7 @@ use crate::ground::budget::{Budget, CancelOnDrop, Progress};
 use crate::ground::error::Error;
 use crate::service::cpu::{Cpu, Lane};
 use crate::service::problem::Problem;
-use crate::service::requests::{self, CallContext, Catalog, CheckRequest, Services};
+use crate::service::requests::{self, CallContext, Catalog, Services};
 use crate::service::store::{Job, Record};
 use crate::service::store_services::{StoreServices, log_record};
 
@@ -216,8 +216,7 @@ async fn compute_job(
     let work = state.cpu.spawn(Lane::Cpu, move || {
         let _permit = permit;
         let _span = span.entered();
-        let req: CheckRequest =
-            requests::from_json_within(request.as_bytes(), "", &limits.trajectory)?;
+        let req = requests::stored_request(&request, &limits)?;
         let report = requests::check(&req, &limits)?;
         let rec = record.then(|| {
             let mut r = requests::record_of(&req, &report, &limits, Some(id.clone()));

@@ -16,6 +16,9 @@ const SMOOTH_MIN_SAMPLES: usize = 9;
 #[derive(Debug, Clone, PartialEq)]
 pub struct DerivativeEstimate {
     pub method: DerivativeMethod,
+    /// The method the request asked for (smooth falls back to three-point on too few
+    /// samples).
+    pub requested: DerivativeMethod,
     /// The smooth method's cutoff (Hz).
     pub bandwidth_hz: Option<f64>,
     /// Median step between samples (s).
@@ -121,6 +124,7 @@ impl Trajectory {
         });
         self.estimate = Some(DerivativeEstimate {
             method,
+            requested: opt.method,
             bandwidth_hz: (method == DerivativeMethod::Smooth).then_some(b),
             step_s: step,
             from_rates,

@@ -37,6 +37,16 @@ pub struct DerivativesReport {
     /// Per leg: the DOF floors through the legs' lengths at the neutral pose.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub legs: Vec<LegDerivatives>,
+    /// The legs whose three-point accelerations the samples' rounding swamps (their
+    /// three-point floor above their peak): why the smooth method is needed here. When the
+    /// request asked for three-point differences this is the `three_point_noise_dominated`
+    /// warning instead.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub three_point_noise_dominated: Vec<String>,
+    /// The request asked for three-point differences (`method` may be three-point for too
+    /// few samples too).
+    #[serde(skip)]
+    three_point_requested: bool,
 }
 
 /// One DOF's estimate. Units: `unit` for positions (m or the angle unit), per s and per s^2
@@ -83,6 +93,8 @@ impl DerivativesReport {
                 step_s: None,
                 dofs: Vec::new(),
                 legs: Vec::new(),
+                three_point_noise_dominated: Vec::new(),
+                three_point_requested: false,
             };
         };
         let jac = length_gradients(model);
@@ -105,11 +117,14 @@ impl DerivativesReport {
             step_s: Some(e.step_s),
             dofs: dof_rows(e, unit),
             legs,
+            three_point_noise_dominated: Vec::new(),
+            three_point_requested: e.requested == DerivativeMethod::ThreePoint,
         }
     }
 
-    /// A limit within reach of the noise, and an estimate noise would have swamped.
-    pub(super) fn warnings(&self, legs: &[LegSummary]) -> Vec<Warning> {
+    /// A limit within reach of the noise, and an estimate the noise swamped; the legs where
+    /// a method not used would have been swamped go in `three_point_noise_dominated`.
+    pub(super) fn warnings(&mut self, legs: &[LegSummary]) -> Vec<Warning> {
         let mut out = Vec::new();
         for (l, s) in self.legs.iter().zip(legs) {
             let a = &s.acceleration_m_s2;
@@ -129,8 +144,20 @@ impl DerivativesReport {
                 ));
             }
         }
-        if let Some(w) = self.noise_dominated(legs) {
+        self.three_point_noise_dominated = self
+            .legs
+            .iter()
+            .zip(legs)
+            .filter(|(l, s)| {
+                l.three_point_acceleration_noise_floor_m_s2 > s.acceleration_m_s2.value
+            })
+            .map(|(_, s)| s.name.clone())
+            .collect();
+        if self.three_point_requested
+            && let Some(w) = self.noise_dominated(legs)
+        {
             out.push(w);
+            self.three_point_noise_dominated.clear();
         }
         out
     }
@@ -153,19 +180,11 @@ impl DerivativesReport {
             })?;
         let floor = l.three_point_acceleration_noise_floor_m_s2;
         let peak = s.acceleration_m_s2.value;
-        let message = match self.method {
-            Some(DerivativeMethod::ThreePoint) => format!(
-                "{}: the three-point accelerations are noise: their noise floor {floor:.3} m/s^2 \
-                 exceeds the peak {peak:.3} m/s^2; use derivatives.method smooth",
-                s.name
-            ),
-            _ => format!(
-                "{}: three-point differences of these samples would carry {floor:.3} m/s^2 of \
-                 rounding noise, above the peak of {peak:.3} m/s^2; the smooth estimate leaves \
-                 {:.3} m/s^2",
-                s.name, l.acceleration_noise_floor_m_s2
-            ),
-        };
+        let message = format!(
+            "{}: the three-point accelerations are noise: their noise floor {floor:.3} m/s^2 \
+             exceeds the peak {peak:.3} m/s^2; use derivatives.method smooth",
+            s.name
+        );
         Some(Warning::new(WarningKind::ThreePointNoiseDominated, message))
     }
 }

@@ -107,6 +107,12 @@ pub fn accepts(headers: &HeaderMap, media_type: &str) -> bool {
 
 /// The caller prefers the text report: `text/plain` comes before any JSON type in `Accept`.
 pub fn wants_text(headers: &HeaderMap) -> bool {
+    prefers(headers, "text/plain")
+}
+
+/// `Accept` names `media_type` before any JSON type (or `*/*`): the caller asks for it
+/// rather than the JSON answer.
+pub fn prefers(headers: &HeaderMap, media_type: &str) -> bool {
     let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
         return false;
     };
@@ -117,7 +123,7 @@ pub fn wants_text(headers: &HeaderMap) -> bool {
             .unwrap_or("")
             .trim()
             .to_ascii_lowercase();
-        if t == "text/plain" {
+        if t == media_type {
             return true;
         }
         if t == "application/json" || t.ends_with("+json") || t == "*/*" {

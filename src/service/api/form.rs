@@ -7,7 +7,7 @@ use axum::http::{HeaderMap, header};
 
 use crate::service::problem::Problem;
 use crate::service::requests::{
-    self, CallContext, CheckRequest, FileCheckOptions, PayloadRef, PlatformRef,
+    CallContext, CheckRequest, FileCheckOptions, FileSource, PayloadRef, PlatformRef,
 };
 
 /// The parts of a check form.
@@ -17,6 +17,8 @@ pub struct Form {
     trajectory: Option<Bytes>,
     payload: Option<Bytes>,
     options: Option<Bytes>,
+    /// The trajectory part's file name (`filename=` of its Content-Disposition).
+    file_name: Option<String>,
 }
 
 const PARTS: &str = "platform, trajectory, payload, options";
@@ -40,6 +42,9 @@ pub async fn read(headers: &HeaderMap, bytes: Bytes) -> Result<Form, Problem> {
         .map_err(|e| Problem::bad_request("", format!("the form cannot be read: {e}")))?
     {
         let name = field.name().unwrap_or("").to_string();
+        if name == "trajectory" {
+            form.file_name = field.file_name().map(base_name);
+        }
         let data = field
             .bytes()
             .await
@@ -69,6 +74,12 @@ pub async fn read(headers: &HeaderMap, bytes: Bytes) -> Result<Form, Problem> {
 impl Form {
     /// The check request the parts describe.
     pub fn request(self, limits: &CallContext) -> Result<CheckRequest, Problem> {
+        let (source, trajectory) = self.source()?;
+        Ok(source.check(&trajectory, limits)?)
+    }
+
+    /// What the trajectory part is checked on, and the part.
+    pub fn source(self) -> Result<(FileSource, Bytes), Problem> {
         let options = match &self.options {
             Some(o) => FileCheckOptions::from_json(o)?,
             None => FileCheckOptions::default(),
@@ -93,12 +104,17 @@ impl Form {
                 format!("the form has no trajectory part; the parts are {PARTS}"),
             )
         })?;
-        Ok(requests::file_check(
+        let source = FileSource {
             platform,
             payload,
-            &trajectory,
-            &options,
-            limits,
-        )?)
+            options,
+            file_name: self.file_name,
+        };
+        Ok((source, trajectory))
     }
+}
+
+/// The last component of a file name as a browser or curl may send it (some send a path).
+fn base_name(name: &str) -> String {
+    name.rsplit(['/', '\\']).next().unwrap_or(name).to_string()
 }

@@ -15,10 +15,11 @@ use crate::service::problem::Problem;
 use crate::service::problem::responses::*;
 use crate::service::requests::{
     self, CallContext, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest,
-    EnvelopeResponse, FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse,
-    FrequenciesRequest, FrequenciesResponse, InverseRequest, InverseResponse, PayloadRef,
-    PlatformRef, Report, ScanRequest, ScanResponse, TipoverRequest, TipoverResponse,
+    EnvelopeResponse, FeasibilityResponse, FileCheckOptions, FileSource, ForwardRequest,
+    ForwardResponse, FrequenciesRequest, FrequenciesResponse, InverseRequest, InverseResponse,
+    PayloadRef, PlatformRef, Report, ScanRequest, ScanResponse, TipoverRequest, TipoverResponse,
 };
+use crate::service::text;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
@@ -279,10 +280,14 @@ fn check_request(
     headers: &HeaderMap,
     bytes: &Bytes,
 ) -> Result<CheckRequest, Problem> {
-    let mt = media_type(headers);
-    if !body::is_file_type(&mt) {
+    if !body::is_file_type(&media_type(headers)) {
         return body::json::<CheckRequest>(headers, bytes, &limits.trajectory);
     }
+    Ok(file_source(uri)?.check(bytes, limits)?)
+}
+
+/// What a trajectory file body is checked on: its query.
+pub(crate) fn file_source(uri: &Uri) -> Result<FileSource, Problem> {
     let q = Query::<FileCheckOptions>::try_from_uri(uri)
         .map_err(|e| Problem::bad_request("query", e.body_text()))?
         .0;
@@ -294,14 +299,12 @@ fn check_request(
                 .into(),
         )
     })?;
-    let payload = q.payload.clone().map(PayloadRef::Preset);
-    Ok(requests::file_check(
-        PlatformRef::Preset(platform),
-        payload,
-        bytes,
-        &q,
-        limits,
-    )?)
+    Ok(FileSource {
+        platform: PlatformRef::Preset(platform),
+        payload: q.payload.clone().map(PayloadRef::Preset),
+        options: q,
+        file_name: None,
+    })
 }
 
 /// The report as JSON, or as text (`Some(rows)`: with every violation row or the events
@@ -442,8 +445,8 @@ pub async fn tipover(
     params(EnvelopeQuery),
     request_body(content = EnvelopeRequest, content_type = "application/json"),
     responses(
-        (status = 200, description = "The datasheet of the platform (with the payload, if given), or one of its charts",
-            content((EnvelopeResponse = "application/json"), (String = "image/svg+xml"))),
+        (status = 200, description = "The datasheet of the platform (with the payload, if given; `Accept: text/plain`: the CLI's table), or one of its charts",
+            content((EnvelopeResponse = "application/json"), (String = "text/plain"), (String = "image/svg+xml"))),
         Malformed,
         NotFound,
         TooLarge,
@@ -464,7 +467,16 @@ pub async fn envelope(
     };
     let Some(kind) = q.chart else {
         return state
-            .run_json(arrival.0, headers, body, requests::envelope)
+            .run_table(
+                arrival.0,
+                headers,
+                body,
+                requests::envelope,
+                &[
+                    ("text/plain", text::envelope),
+                    ("text/csv", text::console_limits),
+                ],
+            )
             .await;
     };
     let (bytes, room) = match state.read_body(arrival.0, &headers, body).await {
@@ -496,7 +508,8 @@ pub struct EnvelopeQuery {
 #[utoipa::path(post, path = "/v1/frequencies", tag = "datasheet",
     request_body(content = FrequenciesRequest, content_type = "application/json"),
     responses(
-        (status = 200, description = "Per pose the frequencies, lowest first, and the modes with their dominant DOF", body = FrequenciesResponse),
+        (status = 200, description = "Per pose the frequencies, lowest first, and the modes with their dominant DOF (`Accept: text/plain`: the CLI's table)",
+            content((FrequenciesResponse = "application/json"), (String = "text/plain"))),
         Malformed,
         NotFound,
         TooLarge,
@@ -511,7 +524,13 @@ pub async fn frequencies(
     body: Body,
 ) -> Response {
     state
-        .run_json(arrival.0, headers, body, requests::frequencies)
+        .run_table(
+            arrival.0,
+            headers,
+            body,
+            requests::frequencies,
+            &[("text/plain", text::frequencies)],
+        )
         .await
 }
 
@@ -520,7 +539,8 @@ pub async fn frequencies(
 #[utoipa::path(post, path = "/v1/workspace/scan", tag = "datasheet",
     request_body(content = ScanRequest, content_type = "application/json"),
     responses(
-        (status = 200, description = "Each worst value with its pose and its verdict", body = ScanResponse),
+        (status = 200, description = "Each worst value with its pose and its verdict (`Accept: text/plain`: the CLI's table)",
+            content((ScanResponse = "application/json"), (String = "text/plain"))),
         Malformed,
         NotFound,
         TooLarge,
@@ -535,6 +555,12 @@ pub async fn workspace_scan(
     body: Body,
 ) -> Response {
     state
-        .run_json(arrival.0, headers, body, requests::workspace_scan)
+        .run_table(
+            arrival.0,
+            headers,
+            body,
+            requests::workspace_scan,
+            &[("text/plain", text::scan)],
+        )
         .await
 }

@@ -10,7 +10,7 @@ use std::time::{Duration, SystemTime};
 use axum::Json;
 use axum::body::Body;
 use axum::extract::{Extension, Path, Query, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
@@ -21,7 +21,7 @@ use crate::ground::error::{Error, FieldError};
 use crate::service::job_runner::{self, JobConfig};
 use crate::service::problem::Problem;
 use crate::service::problem::responses::*;
-use crate::service::requests::{self, CheckRequest};
+use crate::service::requests::{self, CheckRequest, FileCheckOptions};
 use crate::service::store::{Job, JobState, NewJob, Record, RecordFilter, RecordSummary};
 
 /// The jobs' configuration from the service's.
@@ -136,9 +136,14 @@ fn location(id: &str) -> HeaderValue {
         .unwrap_or(HeaderValue::from_static("/v1/checks"))
 }
 
-/// Accept a check as a job: the same body as `POST /v1/check` (JSON).
+/// Accept a check as a job: the same body as `POST /v1/check` (JSON, a trajectory file with
+/// its query, or a multipart form).
 #[utoipa::path(post, path = "/v1/checks", tag = "jobs",
-    request_body(content = CheckRequest, content_type = "application/json"),
+    params(FileCheckOptions),
+    request_body(content(
+        (CheckRequest = "application/json"),
+        (String = "text/csv"),
+        (String = "multipart/form-data"))),
     responses(
         (status = 202, description = "Accepted: watch it at the Location", body = JobStatus,
             headers(("location" = String, description = "/v1/checks/{id}"))),
@@ -154,6 +159,7 @@ fn location(id: &str) -> HeaderValue {
 pub async fn submit(
     State(state): State<AppState>,
     Extension(arrival): Extension<Arrival>,
+    uri: Uri,
     headers: HeaderMap,
     body: Body,
 ) -> Response {
@@ -163,15 +169,17 @@ pub async fn submit(
     };
     let run = async {
         let services = services(&state)?;
+        let form = match super::body::media_type(&headers).as_str() {
+            "multipart/form-data" => Some(super::form::read(&headers, bytes.clone()).await?),
+            _ => None,
+        };
         // Read and validated as a synchronous check would be (platform resolved, sizes,
-        // options), on a CPU worker, before anything is stored.
+        // options, the file parsed), on a CPU worker, before anything is stored.
         let (text, record) = state
             .compute(arrival.0, move |limits| {
                 let _room = room;
-                let req = super::body::json::<CheckRequest>(&headers, &bytes, &limits.trajectory)?;
+                let (req, text) = job_request(&limits, &uri, &headers, bytes, form)?;
                 requests::validate(&req, &limits)?;
-                let text = String::from_utf8(bytes.to_vec())
-                    .map_err(|_| Problem::bad_request("", "the body is not UTF-8 text".into()))?;
                 Ok((text, req.record))
             })
             .await?;
@@ -190,6 +198,33 @@ pub async fn submit(
         Ok::<_, Problem>(r)
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// A job's check request and the text the job stores: a JSON check's body as it came, or
+/// the file with what it is checked on (`FileJob`).
+fn job_request(
+    limits: &requests::CallContext,
+    uri: &Uri,
+    headers: &HeaderMap,
+    bytes: axum::body::Bytes,
+    form: Option<super::form::Form>,
+) -> Result<(CheckRequest, String), Problem> {
+    let (source, file) = match form {
+        Some(f) => f.source()?,
+        None if super::body::is_file_type(&super::body::media_type(headers)) => {
+            (super::handlers::file_source(uri)?, bytes)
+        }
+        None => {
+            let req = super::body::json::<CheckRequest>(headers, &bytes, &limits.trajectory)?;
+            let text = String::from_utf8(bytes.to_vec())
+                .map_err(|_| Problem::bad_request("", "the body is not UTF-8 text".into()))?;
+            return Ok((req, text));
+        }
+    };
+    let job = requests::FileJob::new(source, &file)?;
+    drop(file);
+    let req = job.source.check(job.content.as_bytes(), limits)?;
+    Ok((req, job.stored()))
 }
 
 fn too_many_jobs(max_open: usize) -> Response {
@@ -320,7 +355,7 @@ async fn chart(
     };
     state
         .run_response(arrival.0, move |limits| {
-            let req: CheckRequest = requests::from_json(job.request.as_bytes(), "")?;
+            let req = requests::stored_request(&job.request, &limits)?;
             let mut req = req.pinned(&sources);
             req.record = false;
             let wanted = crate::service::chart::Wanted::One(kind);

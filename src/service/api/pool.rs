@@ -171,7 +171,26 @@ impl AppState {
         R: DeserializeOwned + 'static,
         T: Serialize + Send + 'static,
     {
-        self.run_json_on(Lane::Cpu, arrival, headers, body, call)
+        self.run_json_on(Lane::Cpu, arrival, headers, body, call, &[])
+            .await
+    }
+
+    /// `run_json` for a call the CLI prints as a table: a caller whose `Accept` prefers one
+    /// of `tables`' media types (`text/plain`, `text/csv`) gets that text, anyone else the
+    /// JSON.
+    pub async fn run_table<R, T>(
+        &self,
+        arrival: Instant,
+        headers: HeaderMap,
+        body: Body,
+        call: fn(&R, &CallContext) -> Result<T>,
+        tables: Tables<T>,
+    ) -> Response
+    where
+        R: DeserializeOwned + 'static,
+        T: Serialize + Send + 'static,
+    {
+        self.run_json_on(Lane::Cpu, arrival, headers, body, call, tables)
             .await
     }
 
@@ -192,7 +211,8 @@ impl AppState {
             Some(n) if n <= EXPRESS_BODY_BYTES => Lane::Express,
             _ => Lane::Cpu,
         };
-        self.run_json_on(lane, arrival, headers, body, call).await
+        self.run_json_on(lane, arrival, headers, body, call, &[])
+            .await
     }
 
     async fn run_json_on<R, T>(
@@ -202,6 +222,7 @@ impl AppState {
         headers: HeaderMap,
         body: Body,
         call: fn(&R, &CallContext) -> Result<T>,
+        tables: Tables<T>,
     ) -> Response
     where
         R: DeserializeOwned + 'static,
@@ -215,7 +236,11 @@ impl AppState {
             let _room = room;
             let req = body::json::<R>(&headers, &bytes, &limits.trajectory)?;
             drop(bytes);
-            json_response(&call(&req, &limits)?)
+            let answer = call(&req, &limits)?;
+            match tables.iter().find(|(mt, _)| body::prefers(&headers, mt)) {
+                Some(&(mt, render)) => text_response(&answer, mt, render),
+                None => json_response(&answer),
+            }
         };
         self.run_on(lane, arrival, work).await
     }
@@ -339,6 +364,25 @@ pub(crate) fn json_response<T: Serialize>(value: &T) -> std::result::Result<Resp
         header::CONTENT_TYPE,
         axum::http::HeaderValue::from_static("application/json"),
     );
+    Ok(res)
+}
+
+/// Text answers a call has beside its JSON: (media type, what writes it).
+pub type Tables<T> = &'static [(&'static str, fn(&T) -> String)];
+
+/// `value` as the text `render` writes, of `media_type` in UTF-8, checked finite like any
+/// answer.
+pub(crate) fn text_response<T: Serialize>(
+    value: &T,
+    media_type: &str,
+    render: fn(&T) -> String,
+) -> std::result::Result<Response, Problem> {
+    finite_or_problem(value)?;
+    let mut res = render(value).into_response();
+    let ct = format!("{media_type}; charset=utf-8");
+    if let Ok(v) = axum::http::HeaderValue::from_str(&ct) {
+        res.headers_mut().insert(header::CONTENT_TYPE, v);
+    }
     Ok(res)
 }
 

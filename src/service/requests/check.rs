@@ -39,6 +39,14 @@ pub struct CheckRequest {
     /// every check anyway.
     #[serde(default)]
     pub record: bool,
+    /// A name for this check in its record (at most 128 characters; a form's and the CLI's
+    /// default is the trajectory's file name).
+    #[serde(default)]
+    pub label: Option<String>,
+    /// The file the trajectory was read from, for the record (set by a form's trajectory
+    /// part and the CLI's `--trajectory`; at most 255 characters).
+    #[serde(default)]
+    pub file_name: Option<String>,
     /// What reading the request's files noticed (CSV columns ignored or missing).
     #[serde(skip)]
     pub notes: Vec<Warning>,
@@ -58,9 +66,21 @@ impl CheckRequest {
             options: CheckOptions::default(),
             dynamics: DynamicsInput::default(),
             record: false,
+            label: None,
+            file_name: None,
             notes: Vec::new(),
             unitless_translations: false,
         }
+    }
+
+    /// The same request read from the file `name`: its record keeps the name, and the name
+    /// is the label unless the caller gave one.
+    pub fn from_file(mut self, name: Option<String>) -> Self {
+        if self.label.is_none() {
+            self.label.clone_from(&name);
+        }
+        self.file_name = name;
+        self
     }
 
     /// The same request with a payload and a gravity (m/s^2; `None` for the standard one).
@@ -101,6 +121,12 @@ pub struct Report {
     /// The trajectory as sent, canonical, hashed (SHA-256, hex; its options as JSON, its rows
     /// as IEEE 754 bytes): the same motion sent again, as JSON or CSV, gives the same hash.
     pub trajectory_sha256: String,
+    /// The request's `label` (a form's and the CLI's default: the file name).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// The file the trajectory was read from (a form's part, the CLI's path).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file_name: Option<String>,
     /// The screening record written for this check, when one was.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub record_id: Option<String>,
@@ -124,6 +150,8 @@ impl Report {
             natural_frequency: None,
             sources,
             trajectory_sha256: String::new(),
+            label: None,
+            file_name: None,
             record_id: None,
             derated: None,
         }
@@ -249,6 +277,8 @@ pub fn check_with(req: &CheckRequest, limits: &CallContext, charts: bool) -> Res
         out.check.warnings.extend(warning);
     }
     out.trajectory_sha256 = super::trajectory_sha256(&req.trajectory);
+    out.label.clone_from(&req.label);
+    out.file_name.clone_from(&req.file_name);
     observe(&out);
     Ok(Checked {
         report: out,
@@ -312,6 +342,12 @@ fn prepare(
     if let Some(te) = &req.options.tracking_error {
         te.validate("options.tracking_error")?;
     }
+    check_text(
+        "label",
+        req.label.as_deref(),
+        crate::ground::ceilings::NAME_CHARS,
+    )?;
+    check_text("file_name", req.file_name.as_deref(), FILE_NAME_CHARS)?;
     machine_with_sources(
         &req.platform,
         &req.dynamics,
@@ -319,6 +355,26 @@ fn prepare(
         Forces::IfMoving,
         req.options.derate.as_ref(),
     )
+}
+
+/// Most characters of a file name kept in a record (a common file system's limit).
+const FILE_NAME_CHARS: usize = 255;
+
+/// A caller's text kept in a record: at most `max` characters, no control characters (a
+/// record's listing is read on terminals and in CSV).
+fn check_text(field: &str, text: Option<&str>, max: usize) -> Result<()> {
+    let Some(t) = text else { return Ok(()) };
+    let n = t.chars().count();
+    if n == 0 || n > max {
+        return Err(Error::invalid(
+            field,
+            format!("must be 1 to {max} characters, got {n}"),
+        ));
+    }
+    if t.chars().any(char::is_control) {
+        return Err(Error::invalid(field, "must not hold control characters"));
+    }
+    Ok(())
 }
 
 /// A finished check in the log (one line, the verdict as the API spells it) and in the
@@ -436,6 +492,8 @@ pub fn record_of(
             payload_revision: s.payload.as_ref().and_then(|p| p.revision),
             payload_sha256: s.payload.as_ref().map(|p| p.sha256.clone()),
             trajectory_sha256: report.trajectory_sha256.clone(),
+            label: req.label.clone(),
+            file_name: req.file_name.clone(),
             duration_s: report.check.duration_s,
             verdict: <&str>::from(report.check.verdict).to_string(),
             summary: report.check.summary.clone(),

@@ -10,6 +10,7 @@ use crate::analysis::envelope::{self, EnvelopeOptions, EnvelopeReport};
 use crate::analysis::scan::{self, ScanOptions, ScanReport};
 use crate::description::{AngleUnit, Axes, Dof6, PoseInput};
 use crate::ground::error::{Error, Result};
+use crate::ground::pose::Dof;
 use crate::physics::frequencies::{Modal, Mode};
 
 /// POST /v1/envelope.
@@ -27,6 +28,13 @@ pub struct EnvelopeRequest {
     pub dynamics: DynamicsInput,
     #[serde(default)]
     pub envelope: EnvelopeOptions,
+    /// The axes the answer is written in: z_up (default) or aerospace (x forward, y right,
+    /// z down), where positive heave is down and positive pitch nose up.
+    #[serde(default)]
+    pub axes: Axes,
+    /// The unit of the answer's rotations: deg (default) or rad.
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
 }
 
 /// The datasheet of a platform.
@@ -35,6 +43,10 @@ pub struct EnvelopeResponse {
     pub platform: String,
     /// Whether forces (a payload or platform body) entered the limits.
     pub with_forces: bool,
+    /// The axes the excursions and polygons are written in.
+    pub axes: Axes,
+    /// The unit of rotations (and their rates) in the answer.
+    pub angle_unit: AngleUnit,
     #[serde(flatten)]
     pub envelope: EnvelopeReport,
 }
@@ -42,10 +54,65 @@ pub struct EnvelopeResponse {
 /// Answer an envelope request.
 pub fn envelope(req: &EnvelopeRequest, limits: &CallContext) -> Result<EnvelopeResponse> {
     let machine = machine(&req.platform, &req.dynamics, limits, Forces::IfMoving)?;
+    let e = envelope::envelope(&machine, &req.envelope, &limits.workers, &limits.budget)?;
     Ok(EnvelopeResponse {
         platform: machine.platform.name.clone(),
         with_forces: machine.dynamics.is_some(),
-        envelope: envelope::envelope(&machine, &req.envelope, &limits.workers, &limits.budget)?,
+        axes: req.axes,
+        angle_unit: req.angle_unit,
+        envelope: envelope_written(e, Convention::new(req.angle_unit, req.axes)),
+    })
+}
+
+/// An envelope (z-up, m and deg) written in the caller's convention: a DOF whose sign flips
+/// swaps its positive and negative excursions (both are magnitudes) and flips its polygon
+/// coordinates; speeds, accelerations and amplitudes are magnitudes and keep their sign.
+/// Rotations go from deg to the angle unit.
+fn envelope_written(mut e: EnvelopeReport, c: Convention) -> EnvelopeReport {
+    let s = c.axes.signs();
+    let per_deg = 1f64.to_radians() / c.unit.to_rad();
+    let unit = |d: Dof| if (d as usize) < 3 { 1.0 } else { per_deg };
+    for d in &mut e.dofs {
+        if s[d.dof as usize] < 0.0 {
+            std::mem::swap(&mut d.positive, &mut d.negative);
+        }
+        let u = unit(d.dof);
+        for l in [
+            &mut d.positive,
+            &mut d.negative,
+            &mut d.max_velocity,
+            &mut d.max_acceleration,
+        ] {
+            l.value *= u;
+        }
+    }
+    for chart in &mut e.amplitude_frequency {
+        let u = unit(chart.dof);
+        for p in &mut chart.points {
+            p.amplitude *= u;
+            p.bound *= u;
+        }
+    }
+    for p in &mut e.combined {
+        let [a, b] = p.dofs.map(|d| s[d as usize] * unit(d));
+        for v in &mut p.vertices {
+            // `+ 0.0`: a flipped zero is written 0, not -0.
+            *v = [a * v[0] + 0.0, b * v[1] + 0.0];
+        }
+    }
+    e
+}
+
+/// A box of offsets per DOF ([low, high], m or deg) from one axes' signs to the other's (its
+/// own inverse): a flipped DOF's box is [-high, -low].
+fn box_in_axes(b: [[f64; 2]; 6], axes: Axes) -> [[f64; 2]; 6] {
+    let s = axes.signs();
+    std::array::from_fn(|k| {
+        if s[k] < 0.0 {
+            [-b[k][1] + 0.0, -b[k][0] + 0.0]
+        } else {
+            b[k]
+        }
     })
 }
 
@@ -89,7 +156,7 @@ pub struct FrequenciesResponse {
     /// The moving mass the modes carry (platform body and payload; the legs besides), kg.
     pub moving_mass_kg: f64,
     pub angle_unit: AngleUnit,
-    /// The axes the poses are given in (mode shapes and shares are in B, z up).
+    /// The axes the poses and mode shapes are written in (a share is the same in any).
     pub axes: Axes,
     pub results: Vec<PoseModes>,
 }
@@ -113,7 +180,7 @@ pub fn frequencies(req: &FrequenciesRequest, limits: &CallContext) -> Result<Fre
         results.push(PoseModes {
             offset: reached(model, &q, &m, convention).1,
             frequencies_hz: modes.map(|m| m.frequency_hz),
-            modes: modes.to_vec(),
+            modes: modes.iter().map(|m| mode_in_axes(m, req.axes)).collect(),
         });
     }
     Ok(FrequenciesResponse {
@@ -123,6 +190,15 @@ pub fn frequencies(req: &FrequenciesRequest, limits: &CallContext) -> Result<Fre
         axes: req.axes,
         results,
     })
+}
+
+/// A mode (its shape a twist in z-up axes, SI) written in `axes`.
+fn mode_in_axes(m: &Mode, axes: Axes) -> Mode {
+    let s = axes.signs();
+    Mode {
+        shape: std::array::from_fn(|k| s[k] * m.shape[k] + 0.0),
+        ..*m
+    }
 }
 
 /// POST /v1/workspace/scan.
@@ -139,11 +215,17 @@ pub struct ScanRequest {
     pub dynamics: DynamicsInput,
     #[serde(default)]
     pub scan: ScanOptions,
+    /// The axes `scan.bounds`, the answer's bounds and the worst poses are written in:
+    /// z_up (default) or aerospace.
+    #[serde(default)]
+    pub axes: Axes,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct ScanResponse {
     pub platform: String,
+    /// The axes the bounds and poses are written in.
+    pub axes: Axes,
     #[serde(flatten)]
     pub scan: ScanReport,
 }
@@ -157,8 +239,19 @@ pub fn workspace_scan(req: &ScanRequest, limits: &CallContext) -> Result<ScanRes
             "the platform has no free DOF to scan",
         ));
     }
+    let options = ScanOptions {
+        bounds: req.scan.bounds.map(|b| box_in_axes(b, req.axes)),
+        ..req.scan.clone()
+    };
+    let mut r = scan::scan(&machine, &options, &limits.workers, &limits.budget)?;
+    r.bounds = box_in_axes(r.bounds, req.axes);
+    let s = req.axes.signs();
+    for w in &mut r.worst {
+        w.pose = std::array::from_fn(|k| s[k] * w.pose[k] + 0.0);
+    }
     Ok(ScanResponse {
         platform: machine.platform.name.clone(),
-        scan: scan::scan(&machine, &req.scan, &limits.workers, &limits.budget)?,
+        axes: req.axes,
+        scan: r,
     })
 }

@@ -3,7 +3,7 @@
 //! and `hexguard check --trajectory FILE` (or `-`, standard input). One set of options for
 //! all three: the query string, the multipart `options` part and the CLI flags.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use crate::analysis::check::tube::TrackingError;
@@ -16,7 +16,7 @@ use crate::trajectory::csv::{self, CsvOptions};
 
 /// Conventions and options of a check whose trajectory is a file. For a JSON trajectory,
 /// the conventions given here override the file's own.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, ToSchema, IntoParams)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema, IntoParams)]
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
 pub struct FileCheckOptions {
@@ -73,6 +73,10 @@ pub struct FileCheckOptions {
     /// Keep a screening record of this check (`record` of a JSON check).
     #[serde(default)]
     pub record: Option<bool>,
+    /// A name for the check in its record (`label` of a JSON check; a form's default is the
+    /// trajectory part's file name).
+    #[serde(default)]
+    pub label: Option<String>,
     /// The trajectory continues a motion in progress: its first sample's velocity is no
     /// step from rest (`continues_motion` of a JSON trajectory).
     #[serde(default)]
@@ -234,6 +238,7 @@ pub fn file_check(
     req.notes = notes;
     req.unitless_translations = unitless_translations;
     req.record = options.record.unwrap_or(false);
+    req.label = options.label.clone();
     if let Some(b) = options.between_samples {
         req.options.between_samples = b;
     }
@@ -246,4 +251,93 @@ pub fn file_check(
     req.options.tracking_error = options.tracking_error();
     req.options.derate = options.derate();
     Ok(req)
+}
+
+/// What a trajectory file is checked on and how, apart from the file: a CSV body's query, a
+/// form's other parts, the CLI's flags.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileSource {
+    pub platform: PlatformRef,
+    #[serde(default)]
+    pub payload: Option<PayloadRef>,
+    #[serde(default)]
+    pub options: FileCheckOptions,
+    /// The file's name (a form's trajectory part, the CLI's path), kept in the record.
+    #[serde(default)]
+    pub file_name: Option<String>,
+}
+
+impl FileSource {
+    /// The check of `bytes`, the file.
+    pub fn check(&self, bytes: &[u8], limits: &CallContext) -> Result<CheckRequest> {
+        Ok(file_check(
+            self.platform.clone(),
+            self.payload.clone(),
+            bytes,
+            &self.options,
+            limits,
+        )?
+        .from_file(self.file_name.clone()))
+    }
+}
+
+/// A trajectory file with what it is checked on, as a check job keeps it until it runs. The
+/// job runs `FileSource::check` on it, so a job's report is the synchronous check's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileJob {
+    pub source: FileSource,
+    /// The file as it came (CSV or JSON text).
+    pub content: String,
+}
+
+/// A stored job request is a JSON check's body as it came, or a file job under this key (a
+/// check body cannot start so: `CheckRequest` has no `file` field).
+const FILE_JOB_KEY: &str = "{\"file\":";
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredFileJob {
+    file: FileJob,
+}
+
+#[derive(Serialize)]
+struct StoringFileJob<'a> {
+    file: &'a FileJob,
+}
+
+impl FileJob {
+    /// The job of `bytes`; a file that is not UTF-8 cannot be read as CSV or JSON anyway.
+    pub fn new(source: FileSource, bytes: &[u8]) -> Result<FileJob> {
+        let content = std::str::from_utf8(bytes).map_err(|e| {
+            crate::ground::error::Error::malformed(
+                "trajectory",
+                format!("the file is not UTF-8 text: {e}"),
+            )
+        })?;
+        Ok(FileJob {
+            source,
+            content: content.to_string(),
+        })
+    }
+
+    /// The text a job stores.
+    pub fn stored(&self) -> String {
+        serde_json::to_string(&StoringFileJob { file: self }).unwrap_or_default()
+    }
+}
+
+/// The check request a stored job holds: a file job, or a JSON check's body.
+pub fn stored_request(text: &str, limits: &CallContext) -> Result<CheckRequest> {
+    if text.starts_with(FILE_JOB_KEY) {
+        let stored: StoredFileJob =
+            super::from_json_within(text.as_bytes(), "", &limits.trajectory)?;
+        stored
+            .file
+            .source
+            .check(stored.file.content.as_bytes(), limits)
+    } else {
+        super::from_json_within(text.as_bytes(), "", &limits.trajectory)
+    }
 }

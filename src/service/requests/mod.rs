@@ -46,7 +46,7 @@ pub use dynamics::{
     DynamicsRequest, DynamicsResponse, FeasibilityResponse, HingeReaction, HingeState, LegForce,
     PrechargePoint, StateFeasibility, StateForces, StateMargin, feasibility, inverse_dynamics,
 };
-pub use file::{FileCheckOptions, FileKind, file_check};
+pub use file::{FileCheckOptions, FileJob, FileKind, FileSource, file_check, stored_request};
 pub use kinematics::{
     ForwardRequest, ForwardResponse, ForwardResult, InverseRequest, InverseResponse, LegKinematics,
     PoseKinematics, forward, inverse,

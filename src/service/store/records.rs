@@ -29,6 +29,12 @@ pub struct RecordSummary {
     pub payload_sha256: Option<String>,
     /// SHA-256 of the canonical trajectory (hex).
     pub trajectory_sha256: String,
+    /// The caller's name for the check (a form's and the CLI's default: the file name).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// The file the trajectory was read from (a form's part, the CLI's path).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file_name: Option<String>,
     pub duration_s: f64,
     pub verdict: String,
     pub summary: String,
@@ -62,6 +68,8 @@ pub struct RecordFilter {
     /// Before this time (RFC 3339, or a date).
     pub until: Option<String>,
     pub trajectory_sha256: Option<String>,
+    /// The check's label, exactly.
+    pub label: Option<String>,
     /// Most records in one page (1 to 500; default 50), newest first.
     pub limit: Option<i64>,
     /// The `next` of the previous page.
@@ -69,8 +77,8 @@ pub struct RecordFilter {
 }
 
 const SUMMARY_COLUMNS: &str = "id, created_at, requester, platform, platform_revision, \
-    platform_sha256, payload, payload_revision, payload_sha256, trajectory_sha256, duration_s, \
-    verdict, summary, violation_count, job_id";
+    platform_sha256, payload, payload_revision, payload_sha256, trajectory_sha256, label, \
+    file_name, duration_s, verdict, summary, violation_count, job_id";
 
 fn summary_of(r: &sqlx::any::AnyRow) -> std::result::Result<RecordSummary, sqlx::Error> {
     Ok(RecordSummary {
@@ -84,6 +92,8 @@ fn summary_of(r: &sqlx::any::AnyRow) -> std::result::Result<RecordSummary, sqlx:
         payload_revision: r.try_get("payload_revision")?,
         payload_sha256: r.try_get("payload_sha256")?,
         trajectory_sha256: r.try_get("trajectory_sha256")?,
+        label: r.try_get("label")?,
+        file_name: r.try_get("file_name")?,
         duration_s: r.try_get("duration_s")?,
         verdict: r.try_get("verdict")?,
         summary: r.try_get("summary")?,
@@ -124,8 +134,9 @@ pub(crate) async fn insert(
     sqlx::query(
         "INSERT INTO records (id, created_at, requester, platform, platform_revision, \
          platform_sha256, payload, payload_revision, payload_sha256, trajectory_sha256, \
-         duration_s, options, verdict, summary, violation_count, report, job_id) VALUES \
-         ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)",
+         duration_s, options, verdict, summary, violation_count, report, job_id, label, \
+         file_name) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, \
+         $16, $17, $18, $19)",
     )
     .bind(&s.id)
     .bind(&s.created_at)
@@ -144,6 +155,8 @@ pub(crate) async fn insert(
     .bind(s.violation_count)
     .bind(&row.report)
     .bind(&s.job_id)
+    .bind(&s.label)
+    .bind(&s.file_name)
     .execute(&mut *c)
     .await?;
     Ok(())
@@ -246,6 +259,9 @@ fn filter_sql(f: &RecordFilter) -> Result<(String, Vec<String>)> {
     }
     if let Some(h) = &f.trajectory_sha256 {
         add("trajectory_sha256 = ?", h.to_ascii_lowercase(), &mut binds);
+    }
+    if let Some(l) = &f.label {
+        add("label = ?", l.clone(), &mut binds);
     }
     if let Some(c) = &f.cursor {
         let (t, id) = c

@@ -146,6 +146,8 @@ fn record(platform: &str, verdict: &str) -> Record {
             payload_revision: None,
             payload_sha256: None,
             trajectory_sha256: "t".into(),
+            label: Some(format!("{platform} {verdict}")),
+            file_name: None,
             duration_s: 60.0,
             verdict: verdict.into(),
             summary: format!("{verdict}!"),

@@ -11,9 +11,9 @@ fn name(d: Dof) -> &'static str {
     d.into()
 }
 
-/// "m" or "deg" for a DOF, with `suffix` ("", "/s", "/s^2").
-fn unit(d: Dof, suffix: &str) -> String {
-    let base = if (d as usize) < 3 { "m" } else { "deg" };
+/// "m" or the angle unit for a DOF, with `suffix` ("", "/s", "/s^2").
+fn unit(d: Dof, angle: AngleUnit, suffix: &str) -> String {
+    let base = if (d as usize) < 3 { "m" } else { angle.label() };
     format!("{base}{suffix}")
 }
 
@@ -33,7 +33,12 @@ pub fn envelope(r: &EnvelopeResponse) -> String {
     } else {
         "kinematic only"
     };
-    let _ = writeln!(s, "envelope of {} ({forces}), from neutral", r.platform);
+    let _ = writeln!(
+        s,
+        "envelope of {} ({forces}), from neutral{}",
+        r.platform,
+        axes_note(r.axes)
+    );
     let _ = writeln!(
         s,
         "{:<6} {:>9} {:>9} {:>10} {:>11}  unit",
@@ -48,9 +53,9 @@ pub fn envelope(r: &EnvelopeResponse) -> String {
             limit(&d.negative),
             limit(&d.max_velocity),
             limit(&d.max_acceleration),
-            unit(d.dof, ""),
-            unit(d.dof, "/s"),
-            unit(d.dof, "/s^2"),
+            unit(d.dof, r.angle_unit, ""),
+            unit(d.dof, r.angle_unit, "/s"),
+            unit(d.dof, r.angle_unit, "/s^2"),
         );
     }
     let _ = writeln!(s, "\nwhat binds:");
@@ -67,7 +72,7 @@ pub fn envelope(r: &EnvelopeResponse) -> String {
     }
     amplitude_chart(&mut s, r);
     for p in &r.envelope.combined {
-        polygon(&mut s, p);
+        polygon(&mut s, p, r.angle_unit);
     }
     let _ = writeln!(
         s,
@@ -82,7 +87,12 @@ fn amplitude_chart(s: &mut String, r: &EnvelopeResponse) {
     let Some(first) = r.envelope.amplitude_frequency.first() else {
         return;
     };
-    let _ = write!(s, "\nlargest sinusoid amplitude (m, deg) at\n{:<6}", "Hz");
+    let _ = write!(
+        s,
+        "\nlargest sinusoid amplitude (m, {}) at\n{:<6}",
+        r.angle_unit.label(),
+        "Hz"
+    );
     for p in &first.points {
         let _ = write!(s, " {:>8.3}", p.frequency_hz);
     }
@@ -97,7 +107,7 @@ fn amplitude_chart(s: &mut String, r: &EnvelopeResponse) {
 }
 
 /// A combined polygon's extent along each of its DOF.
-fn polygon(s: &mut String, p: &Polygon) {
+fn polygon(s: &mut String, p: &Polygon, angle: AngleUnit) {
     let ext = |i: usize| {
         p.vertices
             .iter()
@@ -115,10 +125,10 @@ fn polygon(s: &mut String, p: &Polygon) {
         p.vertices.len(),
         a.0,
         a.1,
-        unit(p.dofs[0], ""),
+        unit(p.dofs[0], angle, ""),
         b.0,
         b.1,
-        unit(p.dofs[1], ""),
+        unit(p.dofs[1], angle, ""),
     );
 }
 
@@ -146,8 +156,10 @@ pub fn frequencies(r: &FrequenciesResponse) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "natural frequencies of {} (moving mass {:.1} kg)",
-        r.platform, r.moving_mass_kg
+        "natural frequencies of {} (moving mass {:.1} kg){}",
+        r.platform,
+        r.moving_mass_kg,
+        axes_note(r.axes)
     );
     for (i, p) in r.results.iter().enumerate() {
         let _ = writeln!(s, "\npose {}: {}", i + 1, offset(&p.offset, r.angle_unit));
@@ -178,8 +190,12 @@ pub fn scan(r: &ScanResponse) -> String {
     let verdict = if sc.pass { "PASS" } else { "FAIL" };
     let _ = writeln!(
         s,
-        "{verdict}: workspace scan of {}: {} grid poses, {} within stroke, {} evaluated",
-        r.platform, sc.grid_poses, sc.reachable_poses, sc.poses_evaluated
+        "{verdict}: workspace scan of {}: {} grid poses, {} within stroke, {} evaluated{}",
+        r.platform,
+        sc.grid_poses,
+        sc.reachable_poses,
+        sc.poses_evaluated,
+        axes_note(r.axes)
     );
     let _ = writeln!(
         s,
@@ -203,4 +219,32 @@ pub fn scan(r: &ScanResponse) -> String {
         );
     }
     super::tidy(s)
+}
+
+/// The axes said after a heading, when they are not the default z-up ones.
+fn axes_note(axes: crate::description::Axes) -> &'static str {
+    match axes {
+        crate::description::Axes::ZUp => "",
+        crate::description::Axes::Aerospace => "; aerospace axes (x forward, y right, z down)",
+    }
+}
+
+/// The console-limits export (`Accept: text/csv` on `/v1/envelope`, `hexguard envelope
+/// --format csv`): per DOF the lowest and highest offset from neutral, the largest speed and
+/// acceleration, in the answer's axes and units, for a console's soft limits.
+pub fn console_limits(r: &EnvelopeResponse) -> String {
+    let mut s = String::from("dof,unit,min,max,max_velocity,max_acceleration\n");
+    for d in &r.envelope.dofs {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            name(d.dof),
+            unit(d.dof, r.angle_unit, ""),
+            -d.negative.value + 0.0,
+            d.positive.value,
+            d.max_velocity.value,
+            d.max_acceleration.value
+        );
+    }
+    s
 }

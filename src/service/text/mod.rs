@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 mod datasheet;
-pub use datasheet::{envelope, frequencies, scan};
+pub use datasheet::{console_limits, envelope, frequencies, scan};
 
 use crate::analysis::check::{
     DerivativesReport, DynamicsSummary, FeasibilitySummary, HingeSummary, LegDerivatives,
