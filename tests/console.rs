@@ -417,3 +417,54 @@ async fn headers_as_consoles_write_them() {
             .contains("translations_probably_millimetres")
     );
 }
+
+/// Ten minutes at 1 kHz (599 001 rows, 28 MB) of heave and pitch with one 0.2 s bump at
+/// 300 s, on the flight simulator with its cabin, as a console exports it.
+fn long_export_with_a_bump() -> String {
+    let mut out = String::with_capacity(30 << 20);
+    out.push_str("time_s,heave_m,pitch_deg\n");
+    for i in 0..=599_000 {
+        let t = i as f64 / 1000.0;
+        let e = (t / 5.0).min(1.0);
+        let ease = e * e * e * (10.0 - 15.0 * e + 6.0 * e * e);
+        let mut z = ease * 0.05 * (std::f64::consts::TAU * 0.1 * t).sin();
+        let p = ease * (std::f64::consts::TAU * 0.07 * t).sin();
+        let tb = t - 300.0;
+        if (0.0..=0.2).contains(&tb) {
+            z += 0.03 * (1.0 - (std::f64::consts::TAU * tb / 0.2).cos());
+        }
+        out.push_str(&format!("{t:.3},{z:.4},{p:.3}\n"));
+    }
+    out
+}
+
+/// The long failing export answers its FAIL within the default budget (30 s): the advice
+/// keeps to its share and says whether it finished, with what it found; `advice=false`
+/// answers the verdict alone.
+#[tokio::test]
+async fn a_long_failing_export_gets_its_verdict_within_the_budget() {
+    let s = Server::default().await;
+    let csv = long_export_with_a_bump();
+    let path = "/v1/check?platform=flight-simulator&payload=flight-simulator-cabin";
+    let (st, _, r) = send(&s, path, &csv, "text/csv").await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(r["verdict"], "fail");
+    assert_eq!(r["samples"], 599_001);
+    let events = r["events"].as_array().unwrap();
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert!((events[0]["start_s"].as_f64().unwrap() - 300.0).abs() < 0.011);
+    let advice = &r["advice"];
+    let status = advice["status"].as_str().unwrap();
+    assert!(["complete", "incomplete"].contains(&status), "{advice}");
+    // What the advice found before it stopped is kept: the local remedy comes first.
+    if let Some(remedy) = advice["events"][0].get("remedy") {
+        assert!(remedy["scale"].as_f64().unwrap() < 1.0, "{advice}");
+    }
+    let (st, _, quick) = send(&s, &format!("{path}&advice=false"), &csv, "text/csv").await;
+    assert_eq!(st, 200);
+    assert!(quick.get("advice").is_none(), "{}", quick["advice"]);
+    assert_eq!(
+        quick["violations"], r["violations"],
+        "the same verdict either way"
+    );
+}

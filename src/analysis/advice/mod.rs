@@ -10,7 +10,7 @@ use utoipa::ToSchema;
 
 use crate::analysis::check::{self, CheckOptions, CheckReport, RunLimits, Verdict};
 use crate::description::AngleUnit;
-use crate::ground::error::Result;
+use crate::ground::error::{Error, Result};
 use crate::physics::machine::Machine;
 use crate::trajectory::Trajectory;
 
@@ -171,8 +171,6 @@ pub(crate) fn advise(
         drop(share);
         return advice;
     }
-    let local = local::remedies(&mut pair, tr, failed)?;
-    let amplitude_scale = amplitude(&mut pair, tr)?;
     // A time stretch visits the same poses: it cannot cure a pose-only violation.
     let mut pose_kinds: Vec<&str> = failed
         .violations
@@ -182,27 +180,122 @@ pub(crate) fn advise(
         .collect();
     pose_kinds.sort_unstable();
     pose_kinds.dedup();
-    let time_stretch = if pose_kinds.is_empty() {
-        stretch(&mut pair, tr)?
+    let mut found = Found::default();
+    let stopped = match search(
+        &mut pair,
+        tr,
+        failed,
+        options.soft_start_s,
+        &pose_kinds,
+        &mut found,
+    ) {
+        Ok(()) => None,
+        Err(Error::DeadlineExceeded { budget_s }) => Some(budget_s),
+        Err(e) => return Err(e),
+    };
+    drop(share);
+    let checks_run = pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused;
+    Ok(found.advice(failed, &pose_kinds, stopped, checks_run))
+}
+
+/// What the searches found, each in its turn; those the budget stopped are absent.
+#[derive(Default)]
+struct Found {
+    local: Option<local::Local>,
+    amplitude_scale: Option<Option<f64>>,
+    time_stretch: Option<Option<f64>>,
+    soft_start: Option<SoftStartAdvice>,
+}
+
+/// The searches in order of use to an operator: per event, then the global scale, stretch
+/// and soft start. What each finds is kept in `found` as it finishes.
+fn search(
+    pair: &mut Pair,
+    tr: &Trajectory,
+    failed: &CheckReport,
+    soft_start_s: f64,
+    pose_kinds: &[&str],
+    found: &mut Found,
+) -> Result<()> {
+    found.local = Some(local::remedies(pair, tr, failed)?);
+    found.amplitude_scale = Some(amplitude(pair, tr)?);
+    found.time_stretch = Some(if pose_kinds.is_empty() {
+        stretch(pair, tr)?
     } else {
         None
-    };
-    let soft_start = soft(&mut pair, tr, failed, options.soft_start_s)?;
-    drop(share);
-    let summary = capitalised(
-        local_summary(failed, &local)
-            + &global_summary(amplitude_scale, time_stretch, &pose_kinds, &soft_start),
-    );
-    Ok(Advice {
-        status: AdviceStatus::Complete,
-        events: local.events,
-        local_remedies_pass: local.together_pass,
-        amplitude_scale,
-        time_stretch,
-        soft_start: Some(soft_start),
-        checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
-        summary,
-    })
+    });
+    found.soft_start = Some(soft(pair, tr, failed, soft_start_s)?);
+    Ok(())
+}
+
+impl Found {
+    /// The advice: complete, or `stopped` at its share of the budget (s) with what
+    /// finished before.
+    fn advice(
+        self,
+        failed: &CheckReport,
+        pose_kinds: &[&str],
+        stopped: Option<f64>,
+        checks_run: usize,
+    ) -> Advice {
+        let local = self
+            .local
+            .as_ref()
+            .map_or_else(String::new, |l| local_summary(failed, l));
+        let summary = match (stopped, &self.soft_start) {
+            (None, Some(soft)) => {
+                let global = global_summary(
+                    self.amplitude_scale.flatten(),
+                    self.time_stretch.flatten(),
+                    pose_kinds,
+                    soft,
+                );
+                match local.is_empty() {
+                    true => capitalised(global),
+                    false => capitalised(local + ". Globally: " + &global),
+                }
+            }
+            (stopped, _) => incomplete_summary(&local, self.amplitude_scale, stopped),
+        };
+        let (events, local_remedies_pass) = self
+            .local
+            .map_or((Vec::new(), None), |l| (l.events, l.together_pass));
+        Advice {
+            status: match stopped {
+                None => AdviceStatus::Complete,
+                Some(_) => AdviceStatus::Incomplete,
+            },
+            events,
+            local_remedies_pass,
+            amplitude_scale: self.amplitude_scale.flatten(),
+            time_stretch: self.time_stretch.flatten(),
+            soft_start: self.soft_start,
+            checks_run,
+            summary,
+        }
+    }
+}
+
+/// What an advice stopped at its share of the budget (`share_s`) says: what it found
+/// before, and that the verdict is whole.
+fn incomplete_summary(local: &str, scale: Option<Option<f64>>, share_s: Option<f64>) -> String {
+    let mut found = Vec::new();
+    if !local.is_empty() {
+        found.push(capitalised(local.to_string()) + ".");
+    }
+    if let Some(Some(a)) = scale {
+        found.push(format!(
+            "Globally: scale the motion to {:.1} % of its amplitude.",
+            100.0 * a
+        ));
+    }
+    found.push(format!(
+        "The advice did not finish within its share of the time budget ({:.1} s) and was \
+         stopped there; the verdict above is complete. Send `advice: false` to skip it, or \
+         submit the check as a job (POST /v1/checks) for a longer budget.",
+        share_s.unwrap_or(0.0)
+    ));
+    found.join(" ")
 }
 
 /// The motion passes at full scale and speed: only its start needs the remedy.
@@ -228,26 +321,6 @@ fn start_only(
         checks_run: pair.a.runs + pair.b.as_ref().map_or(0, |b| b.runs) - pair.unused,
         summary,
     })
-}
-
-impl Advice {
-    /// The advice that did not finish within its `share_s` of the time budget.
-    pub fn incomplete(share_s: f64) -> Self {
-        Advice {
-            status: AdviceStatus::Incomplete,
-            events: Vec::new(),
-            local_remedies_pass: None,
-            amplitude_scale: None,
-            time_stretch: None,
-            soft_start: None,
-            checks_run: 0,
-            summary: format!(
-                "The advice did not finish within its share of the time budget ({share_s:.1} s) \
-                 and was stopped; the verdict above is complete. Send `advice: false` to skip it, \
-                 or submit the check as a job (POST /v1/checks) for a longer budget."
-            ),
-        }
-    }
 }
 
 /// One runner, or two that check side by side.
@@ -480,7 +553,7 @@ fn soft_sentence(s: &SoftStartAdvice) -> String {
 }
 
 /// "at 400.00 to 400.20 s (speed, driven by heave 92 %): scale ...; with these local
-/// remedies the whole check passes. Globally: ", or nothing when there are no events.
+/// remedies the whole check passes", or nothing when there are no events.
 fn local_summary(failed: &CheckReport, local: &local::Local) -> String {
     const LISTED: usize = 3;
     // The events a local remedy was tried for; the others are the soft start's or the
@@ -507,7 +580,7 @@ fn local_summary(failed: &CheckReport, local: &local::Local) -> String {
         Some(false) => out += "; with these local remedies it still fails",
         None => {}
     }
-    out + ". Globally: "
+    out
 }
 
 fn capitalised(s: String) -> String {

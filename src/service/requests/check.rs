@@ -305,17 +305,17 @@ fn advise(
         budget: run.budget.share(ADVICE_SHARE),
         ..run.clone()
     };
-    match advice::advise(machine, tr, report, options, unit, &share) {
-        // The share's own deadline, not the request's: the answer still has time.
-        Err(Error::DeadlineExceeded { budget_s }) if run.budget.check().is_ok() => {
-            tracing::info!(
-                share_s = budget_s,
-                "advice stopped at its share of the budget"
-            );
-            Ok(Advice::incomplete(budget_s))
-        }
-        other => other,
+    let a = advice::advise(machine, tr, report, options, unit, &share)?;
+    if a.status == advice::AdviceStatus::Incomplete {
+        // The share's own deadline, not the request's: the answer still has time, or else
+        // the request's deadline is the error.
+        run.budget.check()?;
+        tracing::info!(
+            checks_run = a.checks_run,
+            "advice stopped at its share of the budget"
+        );
     }
+    Ok(a)
 }
 
 /// What can be known of a check without running it: its options, its machine (platform
