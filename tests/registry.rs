@@ -276,6 +276,56 @@ async fn console_exports_are_recorded_and_run_as_jobs() {
     assert_eq!(p["errors"][0]["field"], "label", "{p}");
 }
 
+/// A job's server-sent events: progress, then one final event with the state and a link to
+/// the report, not the report; the stream ends there.
+#[tokio::test]
+async fn job_events_end_with_the_state_and_a_link() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let (st, job, _) = h.post("/v1/checks", heave("flight-simulator", 0.1)).await;
+    assert_eq!(st, 202, "{job}");
+    let id = job["id"].as_str().unwrap();
+    let res = common::client()
+        .get(format!("{}/v1/checks/{id}/events", h.base))
+        .timeout(Duration::from_secs(60))
+        .send()
+        .await
+        .unwrap();
+    assert!(
+        res.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/event-stream")
+    );
+    let body = res.text().await.unwrap();
+    let events: Vec<(&str, Value)> = body
+        .split("\n\n")
+        .filter_map(|e| {
+            let name = e.lines().find_map(|l| l.strip_prefix("event: "))?;
+            let data = e.lines().find_map(|l| l.strip_prefix("data: "))?;
+            Some((name, serde_json::from_str(data).unwrap()))
+        })
+        .collect();
+    let (last, status) = events.last().expect("events");
+    assert_eq!(*last, "done", "{body}");
+    assert_eq!(status["state"], "done");
+    assert_eq!(status["link"], format!("/v1/checks/{id}"));
+    assert!(
+        events.iter().all(|(_, e)| e.get("report").is_none()),
+        "{body}"
+    );
+    assert!(
+        events[..events.len() - 1]
+            .iter()
+            .all(|(n, _)| *n == "progress")
+    );
+    let (_, full) = h.get(status["link"].as_str().unwrap()).await;
+    assert_eq!(full["report"]["verdict"], "pass", "the link has the report");
+}
+
 fn urlencode(s: &str) -> String {
     s.replace(':', "%3A")
         .replace('|', "%7C")

@@ -283,20 +283,8 @@ impl Trajectory {
     /// A jump of more than half a turn between samples is a wrapped angle, not a motion.
     fn check_angle_jumps(&self) -> Result<()> {
         for i in 1..self.len() {
-            for k in 3..6 {
-                let d = self.q[i][k] - self.q[i - 1][k];
-                if d.abs() > std::f64::consts::PI {
-                    return Err(Error::invalid(
-                        format!("rows[{i}][{}]", k + 1),
-                        format!(
-                            "{} jumps by {:.1} deg between samples: angles must be unwrapped \
-                             (continuous)",
-                            DOF_NAMES[k],
-                            d.to_degrees()
-                        ),
-                    ));
-                }
-            }
+            let angles = |q: &Coords| [q[3], q[4], q[5]];
+            check_angle_step(angles(&self.q[i - 1]), angles(&self.q[i]), i)?;
         }
         Ok(())
     }
@@ -433,6 +421,26 @@ fn row_ceilings(width: usize, scale: f64) -> Vec<(f64, f64, &'static str)> {
             (ceiling / per, ceiling, unit)
         })
         .collect()
+}
+
+/// Roll, pitch and yaw (rad) of row `i` against the row before: a jump of more than half a
+/// turn is a wrapped angle, not a motion (the error names `rows[i][4..=6]`).
+fn check_angle_step(before: [f64; 3], now: [f64; 3], i: usize) -> Result<()> {
+    for (k, (a, b)) in before.iter().zip(now).enumerate() {
+        let d = b - a;
+        if d.abs() > std::f64::consts::PI {
+            return Err(Error::invalid(
+                format!("rows[{i}][{}]", k + 4),
+                format!(
+                    "{} jumps by {:.1} deg between samples: angles must be unwrapped \
+                     (continuous)",
+                    DOF_NAMES[k + 3],
+                    d.to_degrees()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every number of row `i` finite and within its column's ceiling.

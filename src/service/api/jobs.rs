@@ -85,6 +85,10 @@ pub struct JobStatus {
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Object>)]
     pub problem: Option<serde_json::Value>,
+    /// Where the whole state is, report and problem included: in the server-sent events,
+    /// which leave those out.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
 }
 
 fn elapsed_since(rfc3339: &str) -> f64 {
@@ -96,6 +100,16 @@ fn elapsed_since(rfc3339: &str) -> f64 {
 
 impl JobStatus {
     fn of(j: &Job) -> Self {
+        let parse = |t: &Option<String>| t.as_deref().and_then(|t| serde_json::from_str(t).ok());
+        JobStatus {
+            report: parse(&j.result),
+            problem: parse(&j.problem),
+            ..JobStatus::without_results(j)
+        }
+    }
+
+    /// The state without the report and the problem.
+    fn without_results(j: &Job) -> Self {
         let progress = (j.state == JobState::Running).then(|| JobProgress {
             fraction: if j.total_units > 0 {
                 (j.done_units as f64 / j.total_units as f64).min(1.0)
@@ -106,7 +120,6 @@ impl JobStatus {
             total: j.total_units,
             elapsed_s: j.started_at.as_deref().map_or(0.0, elapsed_since),
         });
-        let parse = |t: &Option<String>| t.as_deref().and_then(|t| serde_json::from_str(t).ok());
         JobStatus {
             id: j.id.clone(),
             state: j.state,
@@ -116,8 +129,18 @@ impl JobStatus {
             attempts: j.attempts,
             replica: j.claimed_by.clone(),
             progress,
-            report: parse(&j.result),
-            problem: parse(&j.problem),
+            report: None,
+            problem: None,
+            link: None,
+        }
+    }
+
+    /// The state as a server-sent event carries it: the report and the problem (a report
+    /// may be hundreds of kB) left at the link.
+    fn event_of(j: &Job) -> Self {
+        JobStatus {
+            link: Some(format!("/v1/checks/{}", j.id)),
+            ..JobStatus::without_results(j)
         }
     }
 }
@@ -275,7 +298,7 @@ pub async fn get(
     }
     let run = async {
         let s = services(&state)?;
-        if let Some(j) = s.store.job(&id).await? {
+        if let Some(j) = s.store.job_state(&id).await? {
             return Ok(Json(CheckEntry::Job(JobStatus::of(&j))).into_response());
         }
         match s.store.get_record(&id).await? {
@@ -301,7 +324,7 @@ async fn finished_job(
     s: &crate::service::store_services::StoreServices,
     id: &str,
 ) -> Result<Job, Problem> {
-    let job_id = match s.store.job(id).await? {
+    let job_id = match s.store.job_state(id).await? {
         Some(j) => j.id,
         None => match s.store.get_record(id).await? {
             Some(r) => r.summary.job_id.ok_or_else(|| {
@@ -396,7 +419,11 @@ fn not_found(id: &str) -> Problem {
 pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Response {
     let run = async {
         let s = services(&state)?;
-        let before = s.store.job(&id).await?.ok_or_else(|| not_found(&id))?;
+        let before = s
+            .store
+            .job_state(&id)
+            .await?
+            .ok_or_else(|| not_found(&id))?;
         if before.state.is_final() && before.state != JobState::Cancelled {
             return Err(Error::Conflict(FieldError::new(
                 "id",
@@ -405,7 +432,11 @@ pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Re
             .into());
         }
         s.store.cancel(&id).await?;
-        let j = s.store.job(&id).await?.ok_or_else(|| not_found(&id))?;
+        let j = s
+            .store
+            .job_state(&id)
+            .await?
+            .ok_or_else(|| not_found(&id))?;
         Ok::<_, Problem>(Json(JobStatus::of(&j)).into_response())
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
@@ -416,7 +447,7 @@ pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Re
 #[utoipa::path(get, path = "/v1/checks/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "A job's id")),
     responses(
-        (status = 200, description = "Server-sent events, each a JobStatus as JSON", content_type = "text/event-stream", body = JobEvent),
+        (status = 200, description = "Server-sent events, each a JobStatus as JSON without the report or problem (at its `link`)", content_type = "text/event-stream", body = JobEvent),
         NotFound,
         Unavailable,
     ))]
@@ -425,7 +456,7 @@ pub async fn events(State(state): State<AppState>, Path(id): Path<String>) -> Re
         Ok(s) => s,
         Err(p) => return p.into_response(),
     };
-    match s.store.job(&id).await {
+    match s.store.job_state(&id).await {
         Ok(Some(_)) => {}
         Ok(None) => return not_found(&id).into_response(),
         Err(e) => return e.into_response(),
@@ -446,8 +477,8 @@ fn async_stream(
         if ended {
             return None;
         }
-        let job = s.store.job(&id).await.ok().flatten()?;
-        let status = JobStatus::of(&job);
+        let job = s.store.job_state(&id).await.ok().flatten()?;
+        let status = JobStatus::event_of(&job);
         let name: &str = match job.state {
             JobState::Queued | JobState::Running => "progress",
             other => other.into(),
@@ -469,7 +500,8 @@ fn async_stream(
 pub struct JobEvent {
     /// `progress`, then one of `done`, `failed`, `cancelled`.
     pub event: String,
-    /// The job's `JobStatus` as JSON text.
+    /// The job's `JobStatus` as JSON text, without the report or problem: `link` names
+    /// where they are.
     pub data: String,
 }
 

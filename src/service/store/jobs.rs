@@ -148,7 +148,18 @@ impl Store {
     }
 
     pub async fn job(&self, id: &str) -> Result<Option<Job>> {
-        let row = sqlx::query(&format!("SELECT {COLUMNS} FROM jobs WHERE id = $1"))
+        self.job_with(id, COLUMNS).await
+    }
+
+    /// One job without its request (left empty): what its state, progress and answer need,
+    /// without reading a file job's whole file at every poll.
+    pub async fn job_state(&self, id: &str) -> Result<Option<Job>> {
+        self.job_with(id, &COLUMNS.replace("request,", "'' AS request,"))
+            .await
+    }
+
+    async fn job_with(&self, id: &str, columns: &str) -> Result<Option<Job>> {
+        let row = sqlx::query(&format!("SELECT {columns} FROM jobs WHERE id = $1"))
             .bind(id)
             .fetch_optional(self.pool())
             .await

@@ -22,6 +22,11 @@ pub use records::{Record, RecordFilter, RecordSummary};
 pub use registry::{Kind, Revision, Stored};
 pub use write::{Fault, StorageStatus};
 
+/// A connection idle this long is closed (sqlx's default), on a database file or server.
+const IDLE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(600);
+/// A connection is replaced after this long (sqlx's default), on a database file or server.
+const MAX_LIFETIME: std::time::Duration = std::time::Duration::from_secs(1800);
+
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("./migrations");
 
 /// How long a writer waits for SQLite's lock before it gives up. Writes are short (one
@@ -61,8 +66,11 @@ impl Store {
         let health = std::sync::Arc::new(write::Health::default());
         let fresh = health.clone();
         let pool = AnyPoolOptions::new()
-            // One in-memory SQLite database lives in one connection.
+            // One in-memory SQLite database lives in one connection: that connection is
+            // never retired for age or idleness (its replacement would be an empty database).
             .max_connections(if memory { 1 } else { connections.max(1) })
+            .idle_timeout((!memory).then_some(IDLE_TIMEOUT))
+            .max_lifetime((!memory).then_some(MAX_LIFETIME))
             .acquire_timeout(ACQUIRE_TIMEOUT)
             // After a fault every connection opened before it is replaced (one opened
             // while the file was read-only stays read-only).

@@ -350,3 +350,22 @@ async fn bad_databases_are_clear_errors() {
         .unwrap_err();
     assert!(e.to_string().contains("cannot open the database"), "{e}");
 }
+
+/// An in-memory database lives in its one connection: the pool never retires it for age or
+/// idleness (a replacement would be an empty database, as a service idle for ten minutes
+/// once found); a file's connections are retired as usual.
+#[tokio::test]
+async fn the_memory_database_keeps_its_connection() {
+    let memory = Store::open("sqlite::memory:", 4).await.unwrap();
+    let o = memory.pool().options();
+    assert_eq!(
+        (
+            o.get_max_connections(),
+            o.get_idle_timeout(),
+            o.get_max_lifetime()
+        ),
+        (1, None, None)
+    );
+    let (file, _dir) = sqlite().await;
+    assert!(file.pool().options().get_idle_timeout().is_some());
+}

@@ -230,7 +230,8 @@ fn body<'t>(
         data: Vec::with_capacity(capacity),
     };
     let mut row = [0.0; 19];
-    let ceilings = super::row_ceilings(width, options.angle_unit.to_rad());
+    let to_rad = options.angle_unit.to_rad();
+    let ceilings = super::row_ceilings(width, to_rad);
     let mut last: Option<(f64, usize)> = None;
     let mut dropped = 0usize;
     while let Some((line, content)) = lines.next() {
@@ -262,6 +263,9 @@ fn body<'t>(
         }
         if let Some((t, _)) = last {
             super::check_step(t, r[0], 0).map_err(|e| at_line(e, line))?;
+            let before = &rows.data[rows.data.len() - width..];
+            let angles = |r: &[f64]| [4, 5, 6].map(|j| r[j] * to_rad);
+            super::check_angle_step(angles(before), angles(r), 0).map_err(|e| at_line(e, line))?;
         }
         last = Some((r[0], line));
         rows.data.extend_from_slice(r);

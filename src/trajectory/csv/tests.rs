@@ -231,6 +231,16 @@ fn row_errors_name_the_file_line_from_one() {
     assert!(e.to_string().contains("does not come after"), "{e}");
     let e = read("t,heave\n0,1\n0.01,1e12\n").unwrap_err();
     assert_eq!(fields_of(&e), ["csv.line[3].heave"]);
+    // A wrapped angle, in degrees or in radians: the line where it wraps.
+    let e = read("t,yaw\n# wraps\n0,178\n0.01,179.5\n0.02,-179\n").unwrap_err();
+    assert_eq!(fields_of(&e), ["csv.line[5].yaw"]);
+    assert!(e.to_string().contains("unwrapped"), "{e}");
+    let e = read("t,roll_rad\n0,3.1\n0.01,-3.1\n").unwrap_err();
+    assert_eq!(fields_of(&e), ["csv.line[3].roll"]);
+    assert!(
+        read("t,yaw\n0,170\n0.01,190\n").is_ok(),
+        "unwrapped beyond 180 is a motion"
+    );
 }
 
 #[test]
