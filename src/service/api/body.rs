@@ -2,13 +2,15 @@
 //! for trajectories; what the caller accepts; the verdict header and SVG answers.
 
 use axum::body::Bytes;
-use axum::http::{HeaderMap, HeaderValue, header};
+use axum::extract::Query;
+use axum::http::{HeaderMap, HeaderValue, Uri, header};
 use axum::response::{IntoResponse, Response};
 use serde::de::DeserializeOwned;
 
 use crate::description::within_bounds;
 use crate::ground::error::{Error, FieldError};
 use crate::service::problem::Problem;
+use crate::service::requests::{FileCheckOptions, FileSource, PayloadRef, PlatformRef};
 use crate::trajectory::TrajectoryLimits;
 
 /// The header that carries a check's verdict, for scripts.
@@ -131,6 +133,27 @@ pub fn prefers(headers: &HeaderMap, media_type: &str) -> bool {
         }
     }
     false
+}
+
+/// What a trajectory file body is checked on: its query.
+pub fn file_source(uri: &Uri) -> Result<FileSource, Problem> {
+    let q = Query::<FileCheckOptions>::try_from_uri(uri)
+        .map_err(|e| Problem::bad_request("query", e.body_text()))?
+        .0;
+    let platform = q.platform.clone().ok_or_else(|| {
+        Problem::bad_request(
+            "query.platform",
+            "a trajectory file needs ?platform=<preset name>; send your own platform as \
+             multipart/form-data (curl -F platform=@my.json -F trajectory=@console.csv)"
+                .into(),
+        )
+    })?;
+    Ok(FileSource {
+        platform: PlatformRef::Preset(platform),
+        payload: q.payload.clone().map(PayloadRef::Preset),
+        options: q,
+        file_name: None,
+    })
 }
 
 pub fn unsupported(got: &str, want: &str) -> Problem {

@@ -15,9 +15,9 @@ use crate::service::problem::Problem;
 use crate::service::problem::responses::*;
 use crate::service::requests::{
     self, CallContext, CheckRequest, DynamicsRequest, DynamicsResponse, EnvelopeRequest,
-    EnvelopeResponse, FeasibilityResponse, FileCheckOptions, FileSource, ForwardRequest,
-    ForwardResponse, FrequenciesRequest, FrequenciesResponse, InverseRequest, InverseResponse,
-    PayloadRef, PlatformRef, Report, ScanRequest, ScanResponse, TipoverRequest, TipoverResponse,
+    EnvelopeResponse, FeasibilityResponse, FileCheckOptions, ForwardRequest, ForwardResponse,
+    FrequenciesRequest, FrequenciesResponse, InverseRequest, InverseResponse, Report, ScanRequest,
+    ScanResponse, TipoverRequest, TipoverResponse,
 };
 use crate::service::text;
 
@@ -283,28 +283,7 @@ fn check_request(
     if !body::is_file_type(&media_type(headers)) {
         return body::json::<CheckRequest>(headers, bytes, &limits.trajectory);
     }
-    Ok(file_source(uri)?.check(bytes, limits)?)
-}
-
-/// What a trajectory file body is checked on: its query.
-pub(crate) fn file_source(uri: &Uri) -> Result<FileSource, Problem> {
-    let q = Query::<FileCheckOptions>::try_from_uri(uri)
-        .map_err(|e| Problem::bad_request("query", e.body_text()))?
-        .0;
-    let platform = q.platform.clone().ok_or_else(|| {
-        Problem::bad_request(
-            "query.platform",
-            "a trajectory file needs ?platform=<preset name>; send your own platform as \
-             multipart/form-data (curl -F platform=@my.json -F trajectory=@console.csv)"
-                .into(),
-        )
-    })?;
-    Ok(FileSource {
-        platform: PlatformRef::Preset(platform),
-        payload: q.payload.clone().map(PayloadRef::Preset),
-        options: q,
-        file_name: None,
-    })
+    Ok(body::file_source(uri)?.check(bytes, limits)?)
 }
 
 /// The report as JSON, or as text (`Some(rows)`: with every violation row or the events

@@ -235,7 +235,7 @@ fn job_request(
     let (source, file) = match form {
         Some(f) => f.source()?,
         None if super::body::is_file_type(&super::body::media_type(headers)) => {
-            (super::handlers::file_source(uri)?, bytes)
+            (super::body::file_source(uri)?, bytes)
         }
         None => {
             let req = super::body::json::<CheckRequest>(headers, &bytes, &limits.trajectory)?;
