@@ -11,18 +11,11 @@ use axum::http::HeaderValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hexguard::Error;
-use hexguard::analysis::check::{CheckOptions, Require, Verdict};
-use hexguard::description::{AngleUnit, Axes, DerivativeMethod};
 use hexguard::ground::workers::Workers;
-use hexguard::model::presets::{self, payloads};
+use hexguard::model::presets;
 use hexguard::service::api::{self, ServiceConfig};
-use hexguard::service::requests::{
-    self, CallContext, CheckRequest, FileCheckOptions, FileSource, PayloadRef, PlatformRef,
-    PlatformSummary,
-};
-use hexguard::service::text;
+use hexguard::service::requests::{CallContext, PlatformSummary};
 use hexguard::trajectory::TrajectoryLimits;
-use hexguard::trajectory::csv::DuplicateTimes;
 
 mod cli;
 
@@ -42,7 +35,10 @@ enum Command {
     /// Serve the HTTP API (the default with no arguments: 127.0.0.1:8080).
     Serve(ServeArgs),
     /// Check a trajectory file against a platform; exit 0 pass, 1 violations, 2 bad input.
-    Check(CheckArgs),
+    Check(cli::check::CheckArgs),
+    /// Check every trajectory file of a library on every core: a table, JUnit XML, a
+    /// summary; exit 0 all pass, 1 any fails, 2 any could not be checked.
+    Screen(cli::screen::ScreenArgs),
     /// List the built-in platforms, or print one's description (which `--platform` reads).
     Platforms {
         /// A preset name.
@@ -248,158 +244,9 @@ enum Format {
     Csv,
 }
 
-#[derive(Args)]
-struct CheckArgs {
-    /// A preset name, or a platform description file (JSON, as `hexguard platforms NAME`
-    /// prints it).
-    #[arg(long)]
-    platform: String,
-    /// Trajectory file: CSV, a trajectory object or an array of rows (JSON), told apart by
-    /// content; `-` reads either from standard input.
-    #[arg(long)]
-    trajectory: PathBuf,
-    #[arg(long, value_enum, default_value = "text")]
-    format: Format,
-    /// The poses are absolute in B (overrides the file).
-    #[arg(long)]
-    absolute: bool,
-    /// Unit of attitude angles without a unit suffix (overrides the file).
-    #[arg(long, value_enum)]
-    angle_unit: Option<Unit>,
-    /// Axes the poses are written in (overrides the file): z_up (x forward, y left, z up) or
-    /// aerospace (x forward, y right, z down).
-    #[arg(long, value_enum)]
-    axes: Option<AxesArg>,
-    /// How rates and accelerations are estimated from poses (overrides the file).
-    #[arg(long, value_enum)]
-    derivative_method: Option<MethodArg>,
-    /// Cutoff of the smooth derivative (Hz, 0.001 to 10000; default 20).
-    #[arg(long, value_parser = number_in(0.001, 1e4))]
-    bandwidth_hz: Option<f64>,
-    /// CSV column names the aliases do not know: `name:target,...`, e.g.
-    /// `Zeit:t,HubMM:heave_mm,frame:ignore`.
-    #[arg(long)]
-    columns: Option<String>,
-    /// A CSV line that repeats the previous line's time: refused (`error`, the default) or
-    /// dropped and counted in a warning (`drop`).
-    #[arg(long, value_enum)]
-    duplicate_times: Option<DuplicatesArg>,
-    /// Per-sample series every N samples (JSON output).
-    #[arg(long, value_parser = count_in(1, usize::MAX))]
-    series_every: Option<usize>,
-    /// Most violation intervals listed.
-    #[arg(long, default_value_t = CheckOptions::default().max_violations)]
-    max_violations: usize,
-    /// Payload: a preset name or a body description file (JSON); adds forces to the report.
-    #[arg(long)]
-    payload: Option<String>,
-    /// Gravity (m/s^2), default 9.80665.
-    #[arg(long)]
-    gravity_m_s2: Option<f64>,
-    /// The trajectory continues a motion in progress: its first sample's velocity is no step
-    /// from rest (overrides the file).
-    #[arg(long)]
-    continues_motion: bool,
-    /// What a pass needs: `samples` (default) or `certified` (every quantity proven at every
-    /// instant).
-    #[arg(long, value_enum)]
-    require: Option<RequireArg>,
-    /// No advice for a failing check (how far to scale, slow or soften it).
-    #[arg(long)]
-    no_advice: bool,
-    /// The text answer lists every violation interval, not only the events.
-    #[arg(long)]
-    rows: bool,
-    #[command(flatten)]
-    what_if: WhatIfArgs,
-    /// Cores the advice's searches may use (1 to 1024; default: every core).
-    #[arg(long, value_parser = count_in(1, 1024))]
-    workers: Option<usize>,
-    /// Write a screening record into `--database` (and resolve registered names there).
-    #[arg(long)]
-    record: bool,
-    /// A name for the check in its record (default: the trajectory's file name).
-    #[arg(long)]
-    label: Option<String>,
-    /// Draw every chart this check has into DIR as SVG (strokes.svg, speeds.svg, ...;
-    /// DIR is created).
-    #[arg(long, value_name = "DIR")]
-    charts: Option<PathBuf>,
-    /// The service's database (sqlite://FILE or postgres://...): registered platforms and
-    /// payloads by name, and the records.
-    #[arg(long, env = "HEXGUARD_DATABASE")]
-    database: Option<String>,
-    #[command(flatten)]
-    limits: LimitArgs,
-}
-
-/// The tolerance tube and the derating of a check (`options.tracking_error`, `options.derate`).
-#[derive(Args)]
-struct WhatIfArgs {
-    /// Tolerance tube: the platform may be this far from its commanded position (m).
-    #[arg(long)]
-    tracking_error_position_m: Option<f64>,
-    /// Tolerance tube: and this far from its commanded orientation (deg).
-    #[arg(long)]
-    tracking_error_angle_deg: Option<f64>,
-    /// Tolerance tube: each platform joint this far from its commanded velocity (m/s).
-    #[arg(long)]
-    tracking_error_velocity_m_s: Option<f64>,
-    /// Tolerance tube: each platform joint this far from its commanded acceleration (m/s^2).
-    #[arg(long)]
-    tracking_error_acceleration_m_s2: Option<f64>,
-    /// Keep this much more stroke free at each end of every leg (m).
-    #[arg(long)]
-    derate_stroke_m: Option<f64>,
-    /// Factor on every speed limit, in (0, 1].
-    #[arg(long)]
-    derate_speed: Option<f64>,
-    /// Factor on every acceleration limit, in (0, 1].
-    #[arg(long)]
-    derate_acceleration: Option<f64>,
-    /// Factor on every actuator capacity, in (0, 1].
-    #[arg(long)]
-    derate_force: Option<f64>,
-    /// Taken off every monitored joint-angle limit (deg).
-    #[arg(long)]
-    derate_joint_angle_deg: Option<f64>,
-}
-
 /// `--workers N`, or every core.
 fn workers(n: Option<usize>) -> Workers {
     n.map_or_else(Workers::all_cores, Workers::fixed)
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum RequireArg {
-    Samples,
-    Certified,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Unit {
-    Deg,
-    Rad,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum AxesArg {
-    #[value(name = "z_up")]
-    ZUp,
-    Aerospace,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum DuplicatesArg {
-    Error,
-    Drop,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum MethodArg {
-    Smooth,
-    #[value(name = "three_point")]
-    ThreePoint,
 }
 
 fn main() -> ExitCode {
@@ -408,7 +255,8 @@ fn main() -> ExitCode {
         // No arguments: serve with the defaults (and HEXGUARD_* environment variables).
         None => serve(DefaultServe::parse_from(["hexguard"]).args),
         Some(Command::Serve(args)) => serve(args),
-        Some(Command::Check(args)) => check(&args),
+        Some(Command::Check(args)) => cli::check::check(&args),
+        Some(Command::Screen(args)) => cli::screen::screen(&args),
         Some(Command::Platforms { name }) => platforms(name.as_deref()),
         Some(Command::Envelope(args)) => cli::datasheet::envelope(&args),
         Some(Command::Frequencies(args)) => cli::datasheet::frequencies(&args),
@@ -500,90 +348,7 @@ fn bad_input(e: &Error) -> ExitCode {
     ExitCode::from(2)
 }
 
-fn check(args: &CheckArgs) -> ExitCode {
-    if let Err(e) = cli::datasheet::csv_refused(args.format) {
-        return bad_input(&e);
-    }
-    let rt = match tokio::runtime::Runtime::new() {
-        Ok(rt) => rt,
-        Err(e) => return bad_input(&Error::Storage(format!("cannot start the runtime: {e}"))),
-    };
-    let catalog = match &args.database {
-        None if args.record => {
-            return bad_input(&Error::invalid("--record", "needs --database URL"));
-        }
-        None => requests::Catalog::default(),
-        Some(url) => match rt.block_on(hexguard::service::store::Store::open(url, 2)) {
-            Ok(store) => requests::Catalog {
-                services: Some(hexguard::service::store_services::StoreServices::new(
-                    store,
-                    rt.handle().clone(),
-                )),
-                requester: std::env::var("USER").ok().map(|u| format!("cli:{u}")),
-            },
-            Err(e) => return bad_input(&e),
-        },
-    };
-    let (budget, _shown) = cli::progress::budget("check");
-    let limits = CallContext {
-        budget,
-        workers: workers(args.workers),
-        catalog,
-        ..args.limits.limits()
-    };
-    let req = match check_request(args, &limits) {
-        Ok(mut r) => {
-            r.record |= args.record;
-            r
-        }
-        Err(e) => return bad_input(&e),
-    };
-    let report = match &args.charts {
-        None => requests::check_and_record(&req, &limits, false),
-        Some(dir) => check_with_charts(&req, &limits, dir),
-    };
-    let report = match report {
-        Ok(r) => r,
-        Err(e) => return bad_input(&e),
-    };
-    match args.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&report).expect("report serializes")
-        ),
-        _ => print!("{}", text::render(&report, args.rows)),
-    }
-    if report.check.verdict == Verdict::Pass {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    }
-}
-
-/// The check with every chart it has written into `dir` (one SVG per chart, named by kind).
-fn check_with_charts(
-    req: &CheckRequest,
-    limits: &CallContext,
-    dir: &std::path::Path,
-) -> Result<requests::Report, Error> {
-    let (report, charts) = hexguard::service::charted::check(
-        req,
-        limits,
-        false,
-        hexguard::service::chart::Wanted::All,
-        "--charts",
-    )?;
-    let cannot = |e: std::io::Error| Error::invalid("--charts", format!("{}: {e}", dir.display()));
-    std::fs::create_dir_all(dir).map_err(cannot)?;
-    for c in &charts {
-        let path = dir.join(format!("{}.svg", c.kind.label()));
-        std::fs::write(&path, &c.chart.svg).map_err(cannot)?;
-        eprintln!("wrote {}", path.display());
-    }
-    Ok(report)
-}
-
-fn read(path: &PathBuf) -> Result<Vec<u8>, Error> {
+fn read(path: &std::path::Path) -> Result<Vec<u8>, Error> {
     let mut buf = Vec::new();
     let res = if path.as_os_str() == "-" {
         std::io::stdin().read_to_end(&mut buf).map(|_| ())
@@ -594,83 +359,6 @@ fn read(path: &PathBuf) -> Result<Vec<u8>, Error> {
     };
     res.map_err(|e| Error::invalid(path.display().to_string(), format!("cannot read: {e}")))?;
     Ok(buf)
-}
-
-/// A preset name, or else a file with a description (JSON).
-fn named_or_file(arg: &str) -> Result<Option<Vec<u8>>, Error> {
-    let path = PathBuf::from(arg);
-    if presets::NAMES.contains(&arg) || payloads::NAMES.contains(&arg) || !path.exists() {
-        return Ok(None);
-    }
-    read(&path).map(Some)
-}
-
-fn check_request(args: &CheckArgs, limits: &CallContext) -> Result<CheckRequest, Error> {
-    let platform = match named_or_file(&args.platform)? {
-        Some(bytes) => PlatformRef::from_text(&bytes)?,
-        None => PlatformRef::Preset(args.platform.clone()),
-    };
-    let payload = match &args.payload {
-        Some(p) => Some(match named_or_file(p)? {
-            Some(bytes) => PayloadRef::from_text(&bytes)?,
-            None => PayloadRef::Preset(p.clone()),
-        }),
-        None => None,
-    };
-    let options = FileCheckOptions {
-        absolute: args.absolute.then_some(true),
-        angle_unit: args.angle_unit.map(|u| match u {
-            Unit::Deg => AngleUnit::Deg,
-            Unit::Rad => AngleUnit::Rad,
-        }),
-        axes: args.axes.map(|a| match a {
-            AxesArg::ZUp => Axes::ZUp,
-            AxesArg::Aerospace => Axes::Aerospace,
-        }),
-        derivative_method: args.derivative_method.map(|m| match m {
-            MethodArg::Smooth => DerivativeMethod::Smooth,
-            MethodArg::ThreePoint => DerivativeMethod::ThreePoint,
-        }),
-        bandwidth_hz: args.bandwidth_hz,
-        columns: args.columns.clone(),
-        duplicate_times: args.duplicate_times.map(|d| match d {
-            DuplicatesArg::Error => DuplicateTimes::Error,
-            DuplicatesArg::Drop => DuplicateTimes::Drop,
-        }),
-        series_every: args.series_every,
-        max_violations: Some(args.max_violations),
-        gravity_m_s2: args.gravity_m_s2,
-        continues_motion: args.continues_motion.then_some(true),
-        require: args.require.map(|r| match r {
-            RequireArg::Samples => Require::Samples,
-            RequireArg::Certified => Require::Certified,
-        }),
-        advice: args.no_advice.then_some(false),
-        tracking_error_position_m: args.what_if.tracking_error_position_m,
-        tracking_error_angle_deg: args.what_if.tracking_error_angle_deg,
-        tracking_error_velocity_m_s: args.what_if.tracking_error_velocity_m_s,
-        tracking_error_acceleration_m_s2: args.what_if.tracking_error_acceleration_m_s2,
-        derate_stroke_m: args.what_if.derate_stroke_m,
-        derate_speed: args.what_if.derate_speed,
-        derate_acceleration: args.what_if.derate_acceleration,
-        derate_force: args.what_if.derate_force,
-        derate_joint_angle_deg: args.what_if.derate_joint_angle_deg,
-        label: args.label.clone(),
-        ..FileCheckOptions::default()
-    };
-    let bytes = read(&args.trajectory)?;
-    let source = FileSource {
-        platform,
-        payload,
-        options,
-        // Standard input has no name.
-        file_name: args
-            .trajectory
-            .file_name()
-            .filter(|n| *n != "-")
-            .map(|n| n.to_string_lossy().into_owned()),
-    };
-    source.check(&bytes, limits)
 }
 
 fn platforms(name: Option<&str>) -> ExitCode {

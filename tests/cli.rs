@@ -1,23 +1,10 @@
 //! The `hexguard` binary: exit codes 0 (pass), 1 (violations), 2 (bad input), and the same
 //! messages as the HTTP problems.
 
-use std::process::{Command, Output};
+mod common;
 
-fn hexguard(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexguard"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{hexguard, stderr, stdout};
+use std::process::Command;
 
 #[test]
 fn passing_check_exits_0_with_text() {

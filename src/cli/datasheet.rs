@@ -1,6 +1,7 @@
 //! `hexguard envelope`, `frequencies` and `scan`: the same requests as the HTTP endpoints,
 //! built from flags, on every core, with progress on a terminal.
 
+use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Args;
@@ -12,13 +13,13 @@ use hexguard::analysis::scan::ScanOptions;
 use hexguard::description::{AngleUnit, Axes, Dof6, PoseInput};
 use hexguard::ground::pose::Dof;
 use hexguard::service::requests::{
-    self, CallContext, DynamicsInput, EnvelopeRequest, FrequenciesRequest, PayloadRef, PlatformRef,
-    ScanRequest,
+    self, CallContext, DynamicsInput, EnvelopeRequest, FrequenciesRequest, PlatformRef, ScanRequest,
 };
 use hexguard::service::text;
 
+use super::check::{AxesArg, Unit, payload_ref, platform_ref};
 use super::progress;
-use crate::{AxesArg, Format, Unit, bad_input, named_or_file};
+use crate::{Format, bad_input};
 
 /// What every datasheet command takes.
 #[derive(Args)]
@@ -100,20 +101,15 @@ impl Common {
     }
 
     fn platform(&self) -> Result<PlatformRef, Error> {
-        Ok(match named_or_file(&self.platform)? {
-            Some(bytes) => PlatformRef::from_text(&bytes)?,
-            None => PlatformRef::Preset(self.platform.clone()),
-        })
+        platform_ref(&self.platform, Path::new(""))
     }
 
     fn dynamics(&self) -> Result<DynamicsInput, Error> {
-        let payload = match &self.payload {
-            Some(p) => Some(match named_or_file(p)? {
-                Some(bytes) => PayloadRef::from_text(&bytes)?,
-                None => PayloadRef::Preset(p.clone()),
-            }),
-            None => None,
-        };
+        let payload = self
+            .payload
+            .as_deref()
+            .map(|p| payload_ref(p, Path::new("")))
+            .transpose()?;
         Ok(DynamicsInput {
             payload,
             gravity_m_s2: self.gravity_m_s2,

@@ -88,6 +88,9 @@ pub enum Error {
     /// A chart could not be drawn (HTTP 500): a defect, never the caller's input.
     #[error("drawing failed: {0}")]
     Drawing(String),
+    /// A computation stopped on a defect (a panic caught at its boundary; HTTP 500).
+    #[error("internal error: {0}")]
+    Internal(String),
 }
 
 fn list(errors: &[FieldError]) -> String {
@@ -144,7 +147,8 @@ impl Error {
             | Error::Cancelled
             | Error::Unaffordable { .. }
             | Error::Storage(_)
-            | Error::Drawing(_) => Vec::new(),
+            | Error::Drawing(_)
+            | Error::Internal(_) => Vec::new(),
         }
     }
 }

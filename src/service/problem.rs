@@ -88,6 +88,7 @@ impl From<Error> for Problem {
             Error::Conflict(_) => (StatusCode::CONFLICT, "conflict"),
             Error::Storage(_) => (StatusCode::SERVICE_UNAVAILABLE, "storage-unavailable"),
             Error::Drawing(_) => (StatusCode::INTERNAL_SERVER_ERROR, "drawing-failed"),
+            Error::Internal(_) => (StatusCode::INTERNAL_SERVER_ERROR, "internal-error"),
         };
         Problem::new(status, slug, e.to_string(), e.field_errors())
     }

@@ -419,6 +419,41 @@ fn or_zero(x: f64) -> f64 {
     if x.is_finite() { x } else { 0.0 }
 }
 
+impl CheckReport {
+    /// The one finding a list of checks shows per row: the tightest margin of a pass, the
+    /// first violation of a fail (kind, leg, time and excess), or why a certification
+    /// that was required is missing.
+    pub fn headline(&self) -> String {
+        if self.verdict == Verdict::Pass {
+            return tightest_margin(self);
+        }
+        match self.violations.first() {
+            Some(v) => format!(
+                "{} on {} from t = {:.3} s: peak {} against {} {}",
+                v.kind.label(),
+                v.leg_name.as_deref().unwrap_or("pose"),
+                v.start_s,
+                significant(v.peak),
+                significant(v.limit),
+                v.unit
+            ),
+            None => format!(
+                "not certified: {}",
+                self.coverage.reason.as_deref().unwrap_or_default()
+            ),
+        }
+    }
+}
+
+/// Four significant digits, as the text answer writes an excess and its limit.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{x:.digits$}")
+}
+
 /// "PASS: ..." or "FAIL: ...", with the tightest margin or the worst violations.
 fn summary_line(r: &CheckReport) -> String {
     let head = format!(
