@@ -105,6 +105,16 @@ def map_body(ctx, body):
         body["trajectory"] = trajectory(body.get("trajectory"))
         body["dynamics"] = dynamics(body.get("dynamics"), platform, choice)
         body["options"] = {"advice": choice % 5 == 0, "tipover": False, "max_violations": 50}
+    elif path == "/v1/screenings":
+        # A few short checks, each on a preset: the 202 of a screening with its rows.
+        body.pop("platform", None)
+        checks = body.get("checks") if isinstance(body.get("checks"), list) else []
+        body["checks"] = [
+            {"platform": PLATFORMS[(choice + i) % len(PLATFORMS)],
+             "trajectory": trajectory(c.get("trajectory") if isinstance(c, dict) else None),
+             "options": {"advice": False, "tipover": False}}
+            for i, c in enumerate(checks[:3] or [{}])
+        ]
     elif path == "/v1/kinematics/inverse":
         body.pop("poses", None)
         body["pose"] = pose(body.get("pose"))

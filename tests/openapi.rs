@@ -22,7 +22,7 @@ fn every_response_has_a_description() {
     let spec: serde_json::Value =
         serde_json::from_str(&hexguard::service::api::openapi().to_json().unwrap()).unwrap();
     let paths = spec["paths"].as_object().unwrap();
-    assert_eq!(paths.len(), 21);
+    assert_eq!(paths.len(), 24);
     for (path, item) in paths {
         for (method, op) in item.as_object().unwrap() {
             for (code, res) in op["responses"].as_object().unwrap() {
@@ -73,7 +73,7 @@ async fn every_request_example_works() {
         );
         posted += 1;
     }
-    assert_eq!(posted, 10);
+    assert_eq!(posted, 11);
 }
 
 /// Descriptions speak to a client: no references to internal documents, every 3-vector says

@@ -301,13 +301,9 @@ async fn job_events_end_with_the_state_and_a_link() {
             .starts_with("text/event-stream")
     );
     let body = res.text().await.unwrap();
-    let events: Vec<(&str, Value)> = body
-        .split("\n\n")
-        .filter_map(|e| {
-            let name = e.lines().find_map(|l| l.strip_prefix("event: "))?;
-            let data = e.lines().find_map(|l| l.strip_prefix("data: "))?;
-            Some((name, serde_json::from_str(data).unwrap()))
-        })
+    let events: Vec<(&str, Value)> = common::sse_events(&body)
+        .into_iter()
+        .map(|(name, data)| (name, serde_json::from_str(data).unwrap()))
         .collect();
     let (last, status) = events.last().expect("events");
     assert_eq!(*last, "done", "{body}");
@@ -646,4 +642,142 @@ async fn round_trip(h: &Http, kind: &str, name: &str, member: &str) -> (Value, V
     assert_eq!(st, 201, "{name}: {put}");
     let (_, back) = h.get(&copy).await;
     (got, whole, back)
+}
+
+/// A long failing job (its advice re-runs the check about a dozen times): the fraction its
+/// events show never goes back, the last event is small, and its record's strokes chart
+/// answers within the default budget (the chart re-runs the check alone, not its advice).
+#[tokio::test]
+async fn a_long_jobs_progress_never_goes_back_and_its_record_charts_in_time() {
+    let s = common::Server::start(ServiceConfig {
+        cpu_workers: 2,
+        ..ServiceConfig::default()
+    })
+    .await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let req = json!({"platform": "flight-simulator", "record": true,
+        "dynamics": {"payload": "flight-simulator-cabin"},
+        "trajectory": {"continues_motion": true, "analytic": {"duration_s": 120, "sample_rate_hz": 1000,
+            "heave": {"sinusoids": [{"amplitude": 0.8, "frequency_hz": 0.2}]}}}});
+    let (st, job, _) = h.post("/v1/checks", req).await;
+    assert_eq!(st, 202, "{job}");
+    let id = job["id"].as_str().unwrap();
+    let body = common::client()
+        .get(format!("{}/v1/checks/{id}/events", h.base))
+        .timeout(Duration::from_secs(300))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let events = common::sse_events(&body);
+    let (last, data) = *events.last().expect("events");
+    assert_eq!(last, "done", "{body}");
+    assert!(data.len() < 2048, "the last event is {} bytes", data.len());
+    let fractions: Vec<f64> = events
+        .iter()
+        .filter_map(|(_, d)| {
+            serde_json::from_str::<Value>(d).unwrap()["progress"]["fraction"].as_f64()
+        })
+        .collect();
+    assert!(fractions.len() >= 3, "several progress events: {body}");
+    assert!(
+        fractions.windows(2).all(|w| w[0] <= w[1])
+            && fractions.iter().all(|f| (0.0..1.0).contains(f)),
+        "{fractions:?}"
+    );
+    let (_, done) = h.get(&format!("/v1/checks/{id}")).await;
+    assert_eq!(
+        done["report"]["verdict"], "fail",
+        "{}",
+        done["report"]["summary"]
+    );
+    let record = done["report"]["record_id"].as_str().unwrap();
+    let res = common::client()
+        .get(format!("{}/v1/checks/{record}?chart=strokes", h.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200, "within the default budget");
+    assert_eq!(res.headers()["content-type"], "image/svg+xml");
+}
+
+/// The records listing as CSV and as a text table, a page at a time: the next page in a
+/// `Link` header, every record once over the pages, each with its coverage.
+#[tokio::test]
+async fn records_export_as_csv_and_text_page_by_page() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    for (i, amplitude) in [0.05, 0.1, 2.0].into_iter().enumerate() {
+        let mut req = heave("flight-simulator", amplitude);
+        req["record"] = json!(true);
+        req["label"] = json!(format!("export {i}, \"quoted\""));
+        req["options"] = json!({"advice": false});
+        let (st, r, _) = h.post("/v1/check", req).await;
+        assert_eq!(st, 200, "{r}");
+    }
+    let mut seen = Vec::new();
+    let mut path = "/v1/checks?limit=2&platform=flight-simulator".to_string();
+    loop {
+        let res = common::client()
+            .get(format!("{}{path}", h.base))
+            .header("accept", "text/csv")
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 200);
+        assert_eq!(res.headers()["content-type"], "text/csv; charset=utf-8");
+        let link = res
+            .headers()
+            .get("link")
+            .map(|l| l.to_str().unwrap().to_string());
+        let text = res.text().await.unwrap();
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let head = r.headers().unwrap().clone();
+        let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+        for row in r.records().map(Result::unwrap) {
+            assert_eq!(&row[col("coverage")], "certified", "{text}");
+            seen.push((
+                row[col("label")].to_string(),
+                row[col("verdict")].to_string(),
+            ));
+        }
+        match link {
+            Some(l) => {
+                let next = l
+                    .strip_prefix('<')
+                    .and_then(|l| l.split_once(">; rel=\"next\""));
+                path = next.expect("a next link").0.to_string();
+            }
+            None => break,
+        }
+    }
+    seen.sort();
+    assert_eq!(
+        seen,
+        [
+            ("export 0, \"quoted\"".to_string(), "pass".to_string()),
+            ("export 1, \"quoted\"".to_string(), "pass".to_string()),
+            ("export 2, \"quoted\"".to_string(), "fail".to_string()),
+        ]
+    );
+    let res = common::client()
+        .get(format!("{}/v1/checks?limit=5", h.base))
+        .header("accept", "text/plain")
+        .send()
+        .await
+        .unwrap();
+    let text = res.text().await.unwrap();
+    assert_eq!(text.lines().count(), 4, "{text}");
+    assert!(
+        text.lines().nth(1).unwrap().contains("fail"),
+        "newest first: {text}"
+    );
 }

@@ -235,6 +235,7 @@ async fn two_replicas_behind_nginx() {
     }
     assert_eq!(ran_on.len(), 2, "both replicas ran jobs: {ran_on:?}");
     eprintln!("jobs per replica: {ran_on:?}");
+    ids.extend(screening_on_both(&front).await);
 
     // A long job (a failing 599 s check whose advice re-runs it a dozen times: seconds of
     // work); kill its replica while it runs; the other takes the lease over.
@@ -281,4 +282,86 @@ async fn two_replicas_behind_nginx() {
     want.sort();
     assert_eq!(jobs, want, "exactly one record per job");
     drop(nginx);
+}
+
+/// A screening of 50 console exports through nginx: both replicas run its jobs, every file
+/// has exactly one record, and its JUnit summary parses with the counts.
+async fn screening_on_both(front: &Http) -> Vec<String> {
+    let mut form = reqwest::multipart::Form::new()
+        .text("platform", "site-sim")
+        .text("options", r#"{"record": true}"#);
+    for i in 0..50 {
+        let amplitude = if i % 10 == 7 {
+            1.5
+        } else {
+            0.05 + 0.002 * i as f64
+        };
+        let csv = common::heave_export(amplitude, 30);
+        let part = reqwest::multipart::Part::text(csv).file_name(format!("export-{i:02}.csv"));
+        form = form.part("trajectory", part);
+    }
+    let res = common::client()
+        .post(format!("{}/v1/screenings", front.base))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 202);
+    let accepted: Value = res.json().await.unwrap();
+    let link = accepted["link"].as_str().unwrap().to_string();
+    let done = wait_until("the screening ends", Duration::from_secs(120), || async {
+        let (_, s) = front.get(&link).await;
+        (s["state"] != "running").then_some(s)
+    })
+    .await;
+    assert_eq!(done["state"], "done", "{done}");
+    assert_eq!(done["counts"]["pass"], 45, "{done}");
+    assert_eq!(done["counts"]["fail"], 5, "{done}");
+    let files = done["files"].as_array().unwrap();
+    let mut ran_on = std::collections::BTreeMap::<String, usize>::new();
+    for f in files {
+        let replica = f["replica"].as_str().unwrap();
+        *ran_on.entry(replica[..9].to_string()).or_default() += 1;
+        let job = f["job"].as_str().unwrap();
+        let (_, page) = front
+            .get(&format!("/v1/checks?label={}", f["name"].as_str().unwrap()))
+            .await;
+        let records: Vec<&Value> = page["records"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["job_id"] == job)
+            .collect();
+        assert_eq!(records.len(), 1, "exactly one record of {f}");
+    }
+    assert_eq!(
+        ran_on.len(),
+        2,
+        "both replicas ran the screening: {ran_on:?}"
+    );
+    eprintln!("screening files per replica: {ran_on:?}");
+    let res = common::client()
+        .get(format!("{}{link}", front.base))
+        .header("accept", "application/junit+xml")
+        .send()
+        .await
+        .unwrap();
+    let xml = res.text().await.unwrap();
+    let doc = roxmltree::Document::parse(&xml).expect("JUnit XML parses");
+    let suite = doc
+        .descendants()
+        .find(|n| n.has_tag_name("testsuite"))
+        .unwrap();
+    assert_eq!(
+        (
+            suite.attribute("tests"),
+            suite.attribute("failures"),
+            suite.attribute("errors")
+        ),
+        (Some("50"), Some("5"), Some("0"))
+    );
+    files
+        .iter()
+        .map(|f| f["job"].as_str().unwrap().to_string())
+        .collect()
 }

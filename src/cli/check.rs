@@ -271,8 +271,20 @@ pub fn payload_ref(arg: &str, dir: &Path) -> Result<PayloadRef, Error> {
     })
 }
 
+/// `--format csv` is the envelope's console limits; other commands refuse it.
+pub fn csv_refused(format: Format) -> Result<(), Error> {
+    if format == Format::Csv {
+        return Err(Error::invalid(
+            "--format",
+            "csv is the console-limits table of `hexguard envelope`; this command prints text \
+             or json",
+        ));
+    }
+    Ok(())
+}
+
 pub fn check(args: &CheckArgs) -> ExitCode {
-    if let Err(e) = super::datasheet::csv_refused(args.format) {
+    if let Err(e) = csv_refused(args.format) {
         return bad_input(&e);
     }
     let rt = match tokio::runtime::Runtime::new() {

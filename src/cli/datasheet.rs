@@ -17,7 +17,7 @@ use hexguard::service::requests::{
 };
 use hexguard::service::text;
 
-use super::check::{AxesArg, Unit, payload_ref, platform_ref};
+use super::check::{AxesArg, Unit, csv_refused, payload_ref, platform_ref};
 use super::progress;
 use crate::{Format, bad_input};
 
@@ -151,18 +151,6 @@ fn print<T: Serialize>(
     } else {
         ExitCode::from(1)
     }
-}
-
-/// `--format csv` is the envelope's console limits; other commands refuse it.
-pub fn csv_refused(format: Format) -> Result<(), Error> {
-    if format == Format::Csv {
-        return Err(Error::invalid(
-            "--format",
-            "csv is the console-limits table of `hexguard envelope`; this command prints text \
-             or json",
-        ));
-    }
-    Ok(())
 }
 
 /// A comma-separated list, each item parsed by `item`; errors name `flag`.

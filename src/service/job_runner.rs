@@ -18,6 +18,7 @@ use crate::ground::error::Error;
 use crate::service::cpu::{Cpu, Lane};
 use crate::service::problem::Problem;
 use crate::service::requests::{self, CallContext, Catalog, Services};
+use crate::service::screening::Outcome;
 use crate::service::store::{Job, Record};
 use crate::service::store_services::{StoreServices, log_record};
 
@@ -138,6 +139,7 @@ async fn run_job(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semaphore
 async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semaphore>) {
     let s = state.services.clone();
     let replica = state.config.replica.clone();
+    let started = Instant::now();
     let (guard, flag) = CancelOnDrop::new();
     let progress = Arc::new(Progress::default());
     let work = compute_job(&state, &job, flag.clone(), progress.clone(), quota);
@@ -155,21 +157,31 @@ async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semap
         }
     };
     guard.disarm();
-    let outcome = match outcome {
-        Ok(Ok(v)) => Ok(v),
+    let failed_row = |e: &Error| {
+        let spent = started.elapsed().as_secs_f64();
+        job.name
+            .as_ref()
+            .map(|n| row_json(&Outcome::failed(n.clone(), e, spent)))
+    };
+    let (outcome, row) = match outcome {
+        Ok(Ok((report, record, row))) => (Ok((report, record)), row),
         Ok(Err(Error::Cancelled)) => {
             metrics::counter!("hexguard_jobs_finished_total", "state" => "cancelled").increment(1);
             return;
         }
-        Ok(Err(e)) => Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()),
-        Err(_) => Err(r#"{"type":"https://hexguard.dev/problems/internal","title":"Internal Server Error","status":500,"detail":"the computation failed unexpectedly","errors":[]}"#.to_string()),
+        Ok(Err(e)) => {
+            let row = failed_row(&e);
+            (Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()), row)
+        }
+        Err(_) => (Err(r#"{"type":"https://hexguard.dev/problems/internal","title":"Internal Server Error","status":500,"detail":"the computation failed unexpectedly","errors":[]}"#.to_string()),
+            failed_row(&Error::Internal("the computation failed unexpectedly".into()))),
     };
     let recorded = match &outcome {
         Ok((_, Some(r))) => Some(r.summary.clone()),
         _ => None,
     };
     let state_label = if outcome.is_ok() { "done" } else { "failed" };
-    match s.store.finish(&job.id, &replica, outcome).await {
+    match s.store.finish(&job.id, &replica, outcome, row).await {
         Ok(true) => {
             metrics::counter!("hexguard_jobs_finished_total", "state" => state_label).increment(1);
             tracing::info!(state = state_label, "job finished");
@@ -182,16 +194,17 @@ async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semap
     }
 }
 
-/// What a job computes: its report as JSON and its record (when asked), once a CPU worker
-/// is free; `Err` of the outer result when the computation panicked. Cancelled (by
-/// `cancel`) while it waits as well as while it runs.
+/// What a job computes: its report as JSON, its record (when asked) and its row of a
+/// screening (JSON, for a file of one), once a CPU worker is free; `Err` of the outer
+/// result when the computation panicked. Cancelled (by `cancel`) while it waits as well as
+/// while it runs.
 async fn compute_job(
     state: &Runner,
     job: &Job,
     cancel: Arc<std::sync::atomic::AtomicBool>,
     progress: Arc<Progress>,
     quota: Arc<tokio::sync::Semaphore>,
-) -> Result<Result<(String, Option<Record>), Error>, ()> {
+) -> Result<Result<Computed, Error>, ()> {
     let permit = tokio::select! {
         p = state.cpu.worker(Lane::Cpu, None) => match p {
             Ok(p) => p,
@@ -212,6 +225,7 @@ async fn compute_job(
         ..state.limits.clone()
     };
     let (request, id, record) = (job.request.clone(), job.id.clone(), job.record);
+    let (name, started) = (job.name.clone(), Instant::now());
     let span = tracing::Span::current();
     let work = state.cpu.spawn(Lane::Cpu, move || {
         let _permit = permit;
@@ -226,9 +240,19 @@ async fn compute_job(
         });
         let mut report = report;
         report.record_id = rec.as_ref().map(|r| r.summary.id.clone());
-        Ok::<_, Error>((serde_json::to_string(&report).unwrap_or_default(), rec))
+        let spent = started.elapsed().as_secs_f64();
+        let row = name.map(|n| row_json(&Outcome::checked(n, &report, spent)));
+        let text = serde_json::to_string(&report).unwrap_or_default();
+        Ok::<_, Error>((text, rec, row))
     });
     work.await.map_err(drop)
+}
+
+/// A job's report (JSON), its record, and its screening row (JSON).
+type Computed = (String, Option<Record>, Option<String>);
+
+fn row_json(o: &Outcome) -> String {
+    serde_json::to_string(o).unwrap_or_default()
 }
 
 /// Resolves once `flag` is raised (polled: the flag is a plain atomic).

@@ -340,3 +340,28 @@ pub fn stdout(o: &std::process::Output) -> String {
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// The events of a server-sent event stream's whole body: (event name, data) each.
+pub fn sse_events(body: &str) -> Vec<(&str, &str)> {
+    body.split("\n\n")
+        .filter_map(|e| {
+            let name = e.lines().find_map(|l| l.strip_prefix("event: "))?;
+            let data = e.lines().find_map(|l| l.strip_prefix("data: "))?;
+            Some((name, data))
+        })
+        .collect()
+}
+
+/// A console export of heave alone: `seconds` at 100 Hz, a 0.3 Hz sine of `amplitude_m`
+/// eased in over 1 s, quantised to 0.1 mm.
+pub fn heave_export(amplitude_m: f64, seconds: usize) -> String {
+    let mut s = String::from("t,heave\n");
+    for i in 0..=seconds * 100 {
+        let t = i as f64 * 0.01;
+        let e = t.min(1.0);
+        let ease = e * e * e * (10.0 - 15.0 * e + 6.0 * e * e);
+        let z = amplitude_m * ease * (std::f64::consts::PI * 0.6 * t).sin();
+        s.push_str(&format!("{t:.2},{:.4}\n", (z * 1e4).round() / 1e4));
+    }
+    s
+}

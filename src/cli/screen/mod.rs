@@ -279,7 +279,9 @@ fn chart_one(plan: &Plan, f: &Found, row: &Outcome, dir: &Path) -> Result<(), Er
     let source = plan.manifest.source_for(&f.path, &f.shown)?;
     let limits = context(plan);
     let mut req = source.check(&read(&f.path)?, &limits)?;
+    // The chart is the check's alone: no record, no advice again.
     req.record = false;
+    req.options.advice = false;
     let (_, charts) =
         hexguard::service::charted::check(&req, &limits, false, Wanted::One(kind), "--charts")?;
     let name: String = f

@@ -10,16 +10,18 @@ use crate::service::requests::{
     CallContext, CheckRequest, FileCheckOptions, FileSource, PayloadRef, PlatformRef,
 };
 
-/// The parts of a check form.
+/// The parts of a check form (a screening's form repeats `trajectory`).
 #[derive(Debug, Default)]
 pub struct Form {
     platform: Option<Bytes>,
-    trajectory: Option<Bytes>,
     payload: Option<Bytes>,
     options: Option<Bytes>,
-    /// The trajectory part's file name (`filename=` of its Content-Disposition).
-    file_name: Option<String>,
+    /// Each trajectory part with its file name (`filename=` of its Content-Disposition).
+    trajectories: Vec<Part>,
 }
+
+/// A file part: its file name, if it has one, and its bytes.
+pub type Part = (Option<String>, Bytes);
 
 const PARTS: &str = "platform, trajectory, payload, options";
 
@@ -42,16 +44,17 @@ pub async fn read(headers: &HeaderMap, bytes: Bytes) -> Result<Form, Problem> {
         .map_err(|e| Problem::bad_request("", format!("the form cannot be read: {e}")))?
     {
         let name = field.name().unwrap_or("").to_string();
-        if name == "trajectory" {
-            form.file_name = field.file_name().map(base_name);
-        }
+        let file_name = field.file_name().map(base_name);
         let data = field
             .bytes()
             .await
             .map_err(|e| Problem::bad_request(&name, format!("the part cannot be read: {e}")))?;
         let slot = match name.as_str() {
+            "trajectory" => {
+                form.trajectories.push((file_name, data));
+                continue;
+            }
             "platform" => &mut form.platform,
-            "trajectory" => &mut form.trajectory,
             "payload" => &mut form.payload,
             "options" => &mut form.options,
             _ => {
@@ -79,7 +82,28 @@ impl Form {
     }
 
     /// What the trajectory part is checked on, and the part.
-    pub fn source(self) -> Result<(FileSource, Bytes), Problem> {
+    pub fn source(mut self) -> Result<(FileSource, Bytes), Problem> {
+        if self.trajectories.len() > 1 {
+            return Err(Problem::bad_request(
+                "trajectory",
+                "the part is given twice; a form of many trajectories is a screening \
+                 (POST /v1/screenings)"
+                    .into(),
+            ));
+        }
+        let Some((file_name, trajectory)) = self.trajectories.pop() else {
+            return Err(Problem::bad_request(
+                "trajectory",
+                format!("the form has no trajectory part; the parts are {PARTS}"),
+            ));
+        };
+        let (mut source, _) = self.sources()?;
+        source.file_name = file_name;
+        Ok((source, trajectory))
+    }
+
+    /// What every trajectory part is checked on, and the parts with their file names.
+    pub fn sources(self) -> Result<(FileSource, Vec<Part>), Problem> {
         let options = match &self.options {
             Some(o) => FileCheckOptions::from_json(o)?,
             None => FileCheckOptions::default(),
@@ -98,19 +122,13 @@ impl Form {
             (Some(p), _) => Some(PayloadRef::from_text(p)?),
             (None, name) => name.clone().map(PayloadRef::Preset),
         };
-        let trajectory = self.trajectory.ok_or_else(|| {
-            Problem::bad_request(
-                "trajectory",
-                format!("the form has no trajectory part; the parts are {PARTS}"),
-            )
-        })?;
         let source = FileSource {
             platform,
             payload,
             options,
-            file_name: self.file_name,
+            file_name: None,
         };
-        Ok((source, trajectory))
+        Ok((source, self.trajectories))
     }
 }
 

@@ -51,11 +51,15 @@ pub fn spawn_runner(state: AppState) -> tokio::task::JoinHandle<()> {
 /// Progress of a running job.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct JobProgress {
-    /// Work done of the work known so far, 0 to 1.
+    /// Work done, 0 to 1: it never goes back (when the advice adds checks it waits until
+    /// the work done passes it again) and reaches 1 when the job is done.
     pub fraction: f64,
-    /// Units done and known (samples checked, and the advice's and tip-over's work).
-    pub done: i64,
-    pub total: i64,
+    /// Units done and known so far (samples checked, and the advice's and tip-over's
+    /// work); absent until the job has a CPU worker and its work is known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub done: Option<i64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total: Option<i64>,
     /// Since it started running (s).
     pub elapsed_s: f64,
 }
@@ -91,7 +95,7 @@ pub struct JobStatus {
     pub link: Option<String>,
 }
 
-fn elapsed_since(rfc3339: &str) -> f64 {
+pub(super) fn elapsed_since(rfc3339: &str) -> f64 {
     humantime::parse_rfc3339_weak(rfc3339)
         .ok()
         .and_then(|t| SystemTime::now().duration_since(t).ok())
@@ -110,14 +114,11 @@ impl JobStatus {
 
     /// The state without the report and the problem.
     fn without_results(j: &Job) -> Self {
+        let known = j.total_units > 0;
         let progress = (j.state == JobState::Running).then(|| JobProgress {
-            fraction: if j.total_units > 0 {
-                (j.done_units as f64 / j.total_units as f64).min(1.0)
-            } else {
-                0.0
-            },
-            done: j.done_units,
-            total: j.total_units,
+            fraction: j.progress.clamp(0.0, 1.0),
+            done: known.then_some(j.done_units),
+            total: known.then_some(j.total_units),
             elapsed_s: j.started_at.as_deref().map_or(0.0, elapsed_since),
         });
         JobStatus {
@@ -145,7 +146,7 @@ impl JobStatus {
     }
 }
 
-fn services(
+pub(super) fn services(
     state: &AppState,
 ) -> Result<Arc<crate::service::store_services::StoreServices>, Problem> {
     state
@@ -250,7 +251,7 @@ fn job_request(
     Ok((req, job.stored()))
 }
 
-fn too_many_jobs(max_open: usize) -> Response {
+pub(super) fn too_many_jobs(max_open: usize) -> Response {
     let mut r = Problem::new(
         StatusCode::TOO_MANY_REQUESTS,
         "too-many-jobs",
@@ -381,6 +382,10 @@ async fn chart(
             let req = requests::stored_request(&job.request, &limits)?;
             let mut req = req.pinned(&sources);
             req.record = false;
+            // No chart shows the advice, and only one the tip-over: a long failing job's
+            // chart is its check alone, within the budget.
+            req.options.advice = false;
+            req.options.tipover &= kind == crate::service::chart::ChartKind::Tipover;
             let wanted = crate::service::chart::Wanted::One(kind);
             let (again, mut charts) = crate::service::charted::check(&req, &limits, false, wanted, "query.chart")?;
             if serde_json::to_value(&again.sources).ok().as_ref() != Some(&report["sources"])
@@ -472,26 +477,43 @@ fn async_stream(
     s: Arc<crate::service::store_services::StoreServices>,
     id: String,
 ) -> impl futures_util::Stream<Item = Result<Event, Infallible>> {
-    let state = (s, id, false);
-    futures_util::stream::unfold(state, |(s, id, ended)| async move {
-        if ended {
-            return None;
-        }
+    polled((s, id), |(s, id)| async move {
         let job = s.store.job_state(&id).await.ok().flatten()?;
-        let status = JobStatus::event_of(&job);
-        let name: &str = match job.state {
+        let name: &'static str = match job.state {
             JobState::Queued | JobState::Running => "progress",
             other => other.into(),
         };
-        let event = Event::default()
-            .event(name)
-            .json_data(&status)
-            .unwrap_or_else(|_| Event::default().event(name));
-        if !job.state.is_final() {
+        let event = named_event(name, &JobStatus::event_of(&job));
+        Some((event, job.state.is_final(), (s, id)))
+    })
+}
+
+/// Server-sent events polled every half second: `step` reads the state (and carries what
+/// it needs to the next poll) and says whether the event is the last; the stream ends
+/// after it, or when the state cannot be read.
+pub(super) fn polled<S, F, Fut>(
+    start: S,
+    step: F,
+) -> impl futures_util::Stream<Item = Result<Event, Infallible>>
+where
+    F: Fn(S) -> Fut + Copy,
+    Fut: std::future::Future<Output = Option<(Event, bool, S)>>,
+{
+    futures_util::stream::unfold(Some(start), move |state| async move {
+        let (event, last, next) = step(state?).await?;
+        if !last {
             tokio::time::sleep(Duration::from_millis(500)).await;
         }
-        Some((Ok(event), (s, id, job.state.is_final())))
+        Some((Ok(event), (!last).then_some(next)))
     })
+}
+
+/// An event named `name` carrying `data` as JSON.
+pub(super) fn named_event(name: &'static str, data: &impl Serialize) -> Event {
+    Event::default()
+        .event(name)
+        .json_data(data)
+        .unwrap_or_else(|_| Event::default().event(name))
 }
 
 /// One server-sent event of a job (the schema of each event of the stream).
@@ -514,21 +536,78 @@ pub struct RecordPage {
     pub next: Option<String>,
 }
 
-/// The screening records, newest first.
+/// The screening records, newest first; `Accept: text/csv` or `text/plain` gives the page
+/// as CSV or a text table, with the next page in a `Link: <...>; rel="next"` header.
 #[utoipa::path(get, path = "/v1/checks", tag = "jobs",
     params(RecordFilter),
     responses(
-        (status = 200, description = "A page of records", body = RecordPage),
+        (status = 200, description = "A page of records", content(
+            (RecordPage = "application/json"), (String = "text/csv"), (String = "text/plain")),
+            headers(("link" = String, description = "The next page, when there is one"))),
         Malformed,
         Unauthorized,
         Forbidden,
         Invalid,
         Unavailable,
     ))]
-pub async fn list(State(state): State<AppState>, Query(f): Query<RecordFilter>) -> Response {
+pub async fn list(
+    State(state): State<AppState>,
+    Query(f): Query<RecordFilter>,
+    uri: Uri,
+    headers: HeaderMap,
+) -> Response {
     let run = async {
         let (records, next) = services(&state)?.store.records(&f).await?;
-        Ok::<_, Problem>(Json(RecordPage { records, next }).into_response())
+        let text = if super::body::prefers(&headers, "text/csv") {
+            Some(("text/csv", crate::service::text::records::csv(&records)?))
+        } else if super::body::prefers(&headers, "text/plain") {
+            Some(("text/plain", crate::service::text::records::table(&records)))
+        } else {
+            None
+        };
+        let mut r = match text {
+            Some((media, body)) => {
+                let mut r = body.into_response();
+                let ct = HeaderValue::from_str(&format!("{media}; charset=utf-8"))
+                    .expect("a valid media type");
+                r.headers_mut().insert(header::CONTENT_TYPE, ct);
+                r
+            }
+            None => Json(RecordPage {
+                records,
+                next: next.clone(),
+            })
+            .into_response(),
+        };
+        if let Some(link) = next.as_deref().and_then(|n| next_link(&uri, n)) {
+            r.headers_mut().insert(header::LINK, link);
+        }
+        Ok::<_, Problem>(r)
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// `<path?query&cursor=NEXT>; rel="next"`: this listing's query with the next cursor.
+fn next_link(uri: &Uri, next: &str) -> Option<HeaderValue> {
+    let kept: Vec<&str> = uri
+        .query()
+        .unwrap_or("")
+        .split('&')
+        .filter(|p| !p.is_empty() && !p.starts_with("cursor="))
+        .collect();
+    let cursor: String = next
+        .bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
+                (b as char).to_string()
+            }
+            _ => format!("%{b:02X}"),
+        })
+        .collect();
+    let query = kept
+        .into_iter()
+        .chain(std::iter::once(format!("cursor={cursor}").as_str()))
+        .collect::<Vec<_>>()
+        .join("&");
+    HeaderValue::from_str(&format!("<{}?{query}>; rel=\"next\"", uri.path())).ok()
 }

@@ -12,6 +12,7 @@ mod jobs;
 mod metrics;
 mod pool;
 mod registry;
+mod screenings;
 mod server;
 
 use std::sync::Arc;
@@ -142,6 +143,7 @@ pub struct Arrival(pub Instant);
         (name = "datasheet", description = "Motion envelope, natural frequencies and workspace scan"),
         (name = "platforms", description = "Built-in reference platforms"),
         (name = "service", description = "Service health"),
+        (name = "screenings", description = "Many trajectory files checked as one request, one job per file"),
     ),
     servers((url = "/", description = "This service (paths are relative to where the document is served)")),
     components(schemas(Problem))
@@ -168,6 +170,9 @@ fn routes(state: AppState) -> (Router, Router, utoipa::openapi::OpenApi) {
         .routes(routes!(jobs::list, jobs::submit))
         .routes(routes!(jobs::get, jobs::cancel))
         .routes(routes!(jobs::events))
+        .routes(routes!(screenings::submit))
+        .routes(routes!(screenings::get, screenings::cancel))
+        .routes(routes!(screenings::events))
         .routes(routes!(handlers::check))
         .routes(routes!(handlers::inverse))
         .routes(routes!(handlers::forward))

@@ -496,6 +496,7 @@ pub fn record_of(
             file_name: req.file_name.clone(),
             duration_s: report.check.duration_s,
             verdict: <&str>::from(report.check.verdict).to_string(),
+            coverage: Some(<&str>::from(report.check.coverage.level).to_string()),
             summary: report.check.summary.clone(),
             violation_count: report.check.violation_count as i64,
             job_id,

@@ -43,10 +43,16 @@ fn testcase(out: &mut String, o: &Outcome) {
         Status::Fail => ("failure", "limit_violation"),
         Status::Error => ("error", "not_checked"),
     };
+    // The whole text answer when it is at hand (the CLI), else where it is (a job).
+    let body = match (&o.text, &o.link) {
+        (Some(text), _) => text.clone(),
+        (None, Some(link)) => format!("{}\nthe whole check: {link}", o.detail),
+        (None, None) => o.detail.clone(),
+    };
     out.push_str(&format!(
         ">\n      <{tag} message=\"{}\" type=\"{kind}\">{}</{tag}>\n    </testcase>\n",
         escape(&o.detail),
-        escape(o.text.as_deref().unwrap_or(&o.detail))
+        escape(&body)
     ));
 }
 

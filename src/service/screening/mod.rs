@@ -6,7 +6,8 @@ pub mod export;
 pub mod junit;
 pub mod table;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 use crate::analysis::check::between::CoverageLevel;
 use crate::analysis::check::{Verdict, ViolationKind};
@@ -15,9 +16,12 @@ use crate::ground::error::Error;
 use crate::service::requests::Report;
 
 /// What became of one file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, strum::IntoStaticStr)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema, strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
+#[schema(as = FileStatus)]
 pub enum Status {
     /// Checked, and every limit holds.
     Pass,
@@ -35,13 +39,13 @@ impl Status {
 }
 
 /// One file's row of a screening.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct Outcome {
     /// The file as it was named (a path as given or found under a folder).
     pub file: String,
     pub status: Status,
     /// What a verdict covers (absent for an error).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coverage: Option<CoverageLevel>,
     /// Violation intervals found (0 for a pass or an error).
     pub violations: usize,
@@ -50,12 +54,12 @@ pub struct Outcome {
     /// Wall time of this file's read and check (s).
     pub duration_s: f64,
     /// The platform it was checked on (absent when the error came first).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub platform: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trajectory_sha256: Option<String>,
     /// The record written for it (`--record`).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub record_id: Option<String>,
     /// The check's text answer, for a failure's details in JUnit.
     #[serde(skip)]
@@ -63,6 +67,9 @@ pub struct Outcome {
     /// The chart the first violation shows on, for a failing file.
     #[serde(skip)]
     pub chart: Option<ChartKind>,
+    /// Where the whole check is (a screening's job), when it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
 }
 
 impl Outcome {
@@ -84,23 +91,30 @@ impl Outcome {
             record_id: r.record_id.clone(),
             text: (c.verdict == Verdict::Fail).then(|| crate::service::text::render(r, false)),
             chart: c.violations.first().map(|v| chart_of(v.kind)),
+            link: None,
         }
     }
 
     /// The row of a file that could not be checked.
     pub fn failed(file: String, e: &Error, duration_s: f64) -> Self {
+        Self::not_checked(file, e.to_string(), duration_s)
+    }
+
+    /// The row of a file not checked, for the reason `detail` says.
+    pub fn not_checked(file: String, detail: String, duration_s: f64) -> Self {
         Outcome {
             file,
             status: Status::Error,
             coverage: None,
             violations: 0,
-            detail: e.to_string(),
+            detail,
             duration_s,
             platform: None,
             trajectory_sha256: None,
             record_id: None,
             text: None,
             chart: None,
+            link: None,
         }
     }
 }
@@ -119,7 +133,7 @@ pub fn chart_of(kind: ViolationKind) -> ChartKind {
 }
 
 /// Files per status.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, ToSchema)]
 pub struct Counts {
     pub files: usize,
     pub pass: usize,
@@ -128,7 +142,7 @@ pub struct Counts {
 }
 
 /// Every file's row, in the order the files were named.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Summary {
     pub counts: Counts,
     /// Wall time of the whole screening (s).

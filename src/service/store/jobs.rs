@@ -33,7 +33,7 @@ impl JobState {
         JobState::Cancelled,
     ];
 
-    fn parse(s: &str) -> JobState {
+    pub(super) fn parse(s: &str) -> JobState {
         match s {
             "queued" => JobState::Queued,
             "running" => JobState::Running,
@@ -68,11 +68,16 @@ pub struct Job {
     pub finished_at: Option<String>,
     pub done_units: i64,
     pub total_units: i64,
+    /// The fraction done as shown so far (0 to 1, never lower than before).
+    pub progress: f64,
     pub attempts: i64,
     /// The report (JSON text) when done.
     pub result: Option<String>,
     /// The problem (JSON text) when failed.
     pub problem: Option<String>,
+    /// The screening it is a file of, and that file's name there.
+    pub screening_id: Option<String>,
+    pub name: Option<String>,
 }
 
 /// A job to accept.
@@ -84,7 +89,8 @@ pub struct NewJob {
 }
 
 const COLUMNS: &str = "id, created_at, requester, state, request, record, claimed_by, \
-    started_at, finished_at, done_units, total_units, attempts, result, problem";
+    started_at, finished_at, done_units, total_units, attempts, result, problem, \
+    screening_id, name, progress";
 
 fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
     let state: String = r.try_get("state")?;
@@ -104,6 +110,9 @@ fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
         attempts: r.try_get("attempts")?,
         result: r.try_get("result")?,
         problem: r.try_get("problem")?,
+        screening_id: r.try_get("screening_id")?,
+        name: r.try_get("name")?,
+        progress: r.try_get::<Option<f64>, _>("progress")?.unwrap_or(0.0),
     })
 }
 
@@ -182,7 +191,8 @@ impl Store {
         let sql = format!(
             "UPDATE jobs SET state = 'running', claimed_by = $1, heartbeat_at = $2, \
              started_at = $2, attempts = attempts + 1 WHERE state = 'queued' AND id = \
-             (SELECT id FROM jobs WHERE state = 'queued' ORDER BY created_at, id LIMIT 1{lock}) \
+             (SELECT id FROM jobs WHERE state = 'queued' ORDER BY created_at, \
+             COALESCE(position, 0), id LIMIT 1{lock}) \
              RETURNING id"
         );
         let id: Option<String> = self
@@ -200,12 +210,19 @@ impl Store {
         }
     }
 
-    /// Progress of a running job; false when it is no longer ours to run (cancelled).
+    /// Progress of a running job; false when it is no longer ours to run (cancelled). The
+    /// fraction shown (`progress`) only rises, and stays below 1 until the job is done.
     pub async fn heartbeat(&self, id: &str, replica: &str, done: u64, total: u64) -> Result<bool> {
+        let fraction = if total > 0 {
+            (done as f64 / total as f64).clamp(0.0, 0.99)
+        } else {
+            0.0
+        };
         let n = self
             .write(0, async |c| {
                 sqlx::query(
-                    "UPDATE jobs SET heartbeat_at = $1, done_units = $2, total_units = $3 \
+                    "UPDATE jobs SET heartbeat_at = $1, done_units = $2, total_units = $3, \
+                     progress = CASE WHEN COALESCE(progress, 0) < $6 THEN $6 ELSE progress END \
                      WHERE id = $4 AND claimed_by = $5 AND state = 'running'",
                 )
                 .bind(now())
@@ -213,6 +230,7 @@ impl Store {
                 .bind(total as i64)
                 .bind(id)
                 .bind(replica)
+                .bind(fraction)
                 .execute(&mut *c)
                 .await
                 .map(|r| r.rows_affected())
@@ -222,12 +240,14 @@ impl Store {
     }
 
     /// Finish a running job as done (with its report and, when asked, its record: both in
-    /// one transaction) or failed (with its problem). False when it was cancelled meanwhile.
+    /// one transaction) or failed (with its problem), with its screening row (`screening_row`, for a
+    /// file of a screening). False when it was cancelled meanwhile.
     pub async fn finish(
         &self,
         id: &str,
         replica: &str,
         outcome: std::result::Result<(String, Option<Record>), String>,
+        screening_row: Option<String>,
     ) -> Result<bool> {
         let (state, result, problem, record) = match outcome {
             Ok((report, record)) => ("done", Some(report), None, record),
@@ -240,8 +260,8 @@ impl Store {
         self.write(bytes, async |c| {
             let n = sqlx::query(
                 "UPDATE jobs SET state = $1, result = $2, problem = $3, finished_at = $4, \
-                 done_units = total_units WHERE id = $5 AND claimed_by = $6 AND \
-                 state = 'running'",
+                 done_units = total_units, progress = 1, outcome = $7 WHERE id = $5 AND \
+                 claimed_by = $6 AND state = 'running'",
             )
             .bind(state)
             .bind(&result)
@@ -249,6 +269,7 @@ impl Store {
             .bind(now())
             .bind(id)
             .bind(replica)
+            .bind(&screening_row)
             .execute(&mut *c)
             .await?
             .rows_affected();
@@ -344,7 +365,7 @@ impl Store {
 }
 
 /// The advisory lock key that serialises job submissions on PostgreSQL ("hexg").
-const ENQUEUE_LOCK: i64 = 0x6865_7867;
+pub(super) const ENQUEUE_LOCK: i64 = 0x6865_7867;
 
 /// The problem of a job whose replica stopped under it every time it ran.
 const STOPPED_TOO_OFTEN: &str = r#"{"type":"https://hexguard.dev/problems/job-lost","title":"Job lost","status":500,"detail":"the service stopped while running this job on each of its attempts","errors":[]}"#;

@@ -15,11 +15,13 @@ use crate::ground::error::{Error, Result};
 mod jobs;
 mod records;
 mod registry;
+mod screenings;
 mod write;
 
 pub use jobs::{Job, JobState, NewJob};
 pub use records::{Record, RecordFilter, RecordSummary};
 pub use registry::{Kind, Revision, Stored};
+pub use screenings::{NewScreeningFile, Screening, ScreeningFile};
 pub use write::{Fault, StorageStatus};
 
 /// A connection idle this long is closed (sqlx's default), on a database file or server.

@@ -37,6 +37,10 @@ pub struct RecordSummary {
     pub file_name: Option<String>,
     pub duration_s: f64,
     pub verdict: String,
+    /// What the verdict covers: `certified` (every instant) or `samples` (absent for the
+    /// records written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage: Option<String>,
     pub summary: String,
     pub violation_count: i64,
     /// The job that ran it, for a check job.
@@ -78,7 +82,7 @@ pub struct RecordFilter {
 
 const SUMMARY_COLUMNS: &str = "id, created_at, requester, platform, platform_revision, \
     platform_sha256, payload, payload_revision, payload_sha256, trajectory_sha256, label, \
-    file_name, duration_s, verdict, summary, violation_count, job_id";
+    file_name, duration_s, verdict, coverage, summary, violation_count, job_id";
 
 fn summary_of(r: &sqlx::any::AnyRow) -> std::result::Result<RecordSummary, sqlx::Error> {
     Ok(RecordSummary {
@@ -96,6 +100,7 @@ fn summary_of(r: &sqlx::any::AnyRow) -> std::result::Result<RecordSummary, sqlx:
         file_name: r.try_get("file_name")?,
         duration_s: r.try_get("duration_s")?,
         verdict: r.try_get("verdict")?,
+        coverage: r.try_get("coverage")?,
         summary: r.try_get("summary")?,
         violation_count: r.try_get("violation_count")?,
         job_id: r.try_get("job_id")?,
@@ -135,8 +140,8 @@ pub(crate) async fn insert(
         "INSERT INTO records (id, created_at, requester, platform, platform_revision, \
          platform_sha256, payload, payload_revision, payload_sha256, trajectory_sha256, \
          duration_s, options, verdict, summary, violation_count, report, job_id, label, \
-         file_name) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, \
-         $16, $17, $18, $19)",
+         file_name, coverage) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, \
+         $14, $15, $16, $17, $18, $19, $20)",
     )
     .bind(&s.id)
     .bind(&s.created_at)
@@ -157,6 +162,7 @@ pub(crate) async fn insert(
     .bind(&s.job_id)
     .bind(&s.label)
     .bind(&s.file_name)
+    .bind(&s.coverage)
     .execute(&mut *c)
     .await?;
     Ok(())

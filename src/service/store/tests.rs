@@ -150,6 +150,7 @@ fn record(platform: &str, verdict: &str) -> Record {
             file_name: None,
             duration_s: 60.0,
             verdict: verdict.into(),
+            coverage: Some("certified".into()),
             summary: format!("{verdict}!"),
             violation_count: 0,
             job_id: None,
@@ -243,7 +244,8 @@ async fn jobs_lifecycle(s: &Store) {
         s.finish(
             &a.id,
             "r1",
-            Ok(("{\"verdict\":\"pass\"}".into(), Some(rec.clone())))
+            Ok(("{\"verdict\":\"pass\"}".into(), Some(rec.clone()))),
+            None
         )
         .await
         .unwrap()
@@ -265,7 +267,7 @@ async fn jobs_lifecycle(s: &Store) {
     assert_eq!((again.id.as_str(), again.attempts), (b.id.as_str(), 2));
     assert_eq!(s.cancel(&b.id).await.unwrap(), Some(JobState::Cancelled));
     assert!(
-        !s.finish(&b.id, "r2", Err("{}".into())).await.unwrap(),
+        !s.finish(&b.id, "r2", Err("{}".into()), None).await.unwrap(),
         "cancelled stays so"
     );
     assert_eq!(s.cancel("none").await.unwrap(), None);
@@ -309,7 +311,62 @@ async fn the_job_limit_holds_under_concurrent_submissions(s: &Store) {
     assert_eq!(open(s).await, before + 10);
 }
 
+/// A screening's jobs committed with it, claimed in the order sent, a refused file final
+/// from the start, rows written at the finish, the rest cancelled together.
+async fn screenings_lifecycle(s: &Store) {
+    let file = |name: &str, ok: bool| NewScreeningFile {
+        name: name.into(),
+        request: if ok {
+            Ok("{}".into())
+        } else {
+            Err(("{\"status\":422}".into(), "{\"refused\":true}".into()))
+        },
+        record: false,
+    };
+    let files = vec![file("r0", true), file("bad", false), file("r1", true)];
+    let sc = s
+        .enqueue_screening(None, files.clone(), 100)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(s.screening(&sc.id).await.unwrap(), Some(sc.clone()));
+    assert_eq!(sc.files, 3);
+    let listed = s.screening_files(&sc.id).await.unwrap();
+    let names: Vec<&str> = listed.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["r0", "bad", "r1"]);
+    let states: Vec<JobState> = listed.iter().map(|f| f.state).collect();
+    assert_eq!(
+        states,
+        [JobState::Queued, JobState::Failed, JobState::Queued]
+    );
+    assert_eq!(listed[1].outcome.as_deref(), Some("{\"refused\":true}"));
+    assert!(
+        s.enqueue_screening(None, files, 2).await.unwrap().is_none(),
+        "two jobs are open: the queue is full"
+    );
+    let first = s.claim("r").await.unwrap().unwrap();
+    assert_eq!(
+        (first.name.as_deref(), first.screening_id.as_deref()),
+        (Some("r0"), Some(sc.id.as_str()))
+    );
+    let row = Some("{\"status\":\"pass\"}".to_string());
+    assert!(
+        s.finish(&first.id, "r", Ok(("{}".into(), None)), row.clone())
+            .await
+            .unwrap()
+    );
+    assert_eq!(s.cancel_screening(&sc.id).await.unwrap(), 1);
+    let listed = s.screening_files(&sc.id).await.unwrap();
+    assert_eq!(
+        (listed[0].state, &listed[0].outcome),
+        (JobState::Done, &row)
+    );
+    assert_eq!(listed[2].state, JobState::Cancelled);
+    assert!(s.screening("nope").await.unwrap().is_none());
+}
+
 async fn everything(s: &Store) {
+    screenings_lifecycle(s).await;
     registry_revisions(s).await;
     concurrent_puts(s).await;
     records_and_pages(s).await;

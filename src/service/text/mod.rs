@@ -3,6 +3,7 @@
 use std::fmt::Write;
 
 mod datasheet;
+pub mod records;
 pub use datasheet::{console_limits, envelope, frequencies, scan};
 
 use crate::analysis::check::{

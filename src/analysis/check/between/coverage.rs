@@ -10,7 +10,9 @@ use super::super::legs::LegMonitors;
 use crate::trajectory::interpolant::InterpolantKind;
 
 /// How much of the motion the verdict covers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema, strum::IntoStaticStr)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, ToSchema, strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum CoverageLevel {
