@@ -115,6 +115,11 @@ def map_body(ctx, body):
              "options": {"advice": False, "tipover": False}}
             for i, c in enumerate(checks[:3] or [{}])
         ]
+    elif path == "/v1/screenings/{id}/rerun":
+        # Every file on one preset, or each on its own (an empty change).
+        body.clear()
+        if choice % 3:
+            body["platform"] = platform
     elif path == "/v1/kinematics/inverse":
         body.pop("poses", None)
         body["pose"] = pose(body.get("pose"))
@@ -156,6 +161,28 @@ def map_body(ctx, body):
         body["dynamics"] = {"payload": "flight-simulator-cabin"}
         body["tipover"] = {"directions": 4, "max_tilt_deg": 30}
     return body
+
+
+SCREENING = []
+
+
+def a_screening():
+    """The id of one small screening, made once, for the calls that need one."""
+    if not SCREENING:
+        checks = [{"platform": p, "trajectory": trajectory(None),
+                   "options": {"advice": False, "tipover": False}} for p in PLATFORMS[:2]]
+        r = requests.post(f"{BASE}/v1/screenings", json={"checks": checks}, timeout=30)
+        r.raise_for_status()
+        SCREENING.append(r.json()["id"])
+    return SCREENING[0]
+
+
+@schemathesis.hook
+def map_path_parameters(ctx, path_parameters):
+    # Mostly a screening that exists, so a rerun reaches its 202; else the fuzzed id (404).
+    if path_parameters and ctx.operation.path.startswith("/v1/screenings/{id}") and pick(path_parameters, 4):
+        path_parameters["id"] = a_screening()
+    return path_parameters
 
 
 @schemathesis.hook

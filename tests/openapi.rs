@@ -22,7 +22,7 @@ fn every_response_has_a_description() {
     let spec: serde_json::Value =
         serde_json::from_str(&hexguard::service::api::openapi().to_json().unwrap()).unwrap();
     let paths = spec["paths"].as_object().unwrap();
-    assert_eq!(paths.len(), 24);
+    assert_eq!(paths.len(), 25);
     for (path, item) in paths {
         for (method, op) in item.as_object().unwrap() {
             for (code, res) in op["responses"].as_object().unwrap() {
@@ -60,20 +60,36 @@ async fn every_request_example_works() {
     for (path, item) in spec["paths"].as_object().unwrap() {
         let Some(op) = item.get("post") else { continue };
         let content = &op["requestBody"]["content"];
-        let reference = content["application/json"]["schema"]["$ref"]
+        // An optional body is one of the schema or null.
+        let schema = &content["application/json"]["schema"];
+        let reference = schema["$ref"]
             .as_str()
+            .or_else(|| schema["oneOf"][0]["$ref"].as_str())
             .unwrap();
         let name = reference.rsplit('/').next().unwrap();
         let example = &spec["components"]["schemas"][name]["example"];
         assert!(example.is_object(), "{name} has no example");
-        let (status, _, body) = common::post(&s, path, &example.to_string()).await;
+        // A path of one screening: the screening example's own.
+        let path = match path.split_once("{id}") {
+            Some((head, tail)) => format!("{head}{}{tail}", screening(&s, &spec).await),
+            None => path.clone(),
+        };
+        let (status, _, body) = common::post(&s, &path, &example.to_string()).await;
         assert!(
             (200..300).contains(&status),
             "{path} with {name}'s example: {status} {body}"
         );
         posted += 1;
     }
-    assert_eq!(posted, 11);
+    assert_eq!(posted, 12);
+}
+
+/// A screening made from the `ScreeningRequest` example; its id.
+async fn screening(s: &common::Server, spec: &serde_json::Value) -> String {
+    let example = &spec["components"]["schemas"]["ScreeningRequest"]["example"];
+    let (status, _, body) = common::post(s, "/v1/screenings", &example.to_string()).await;
+    assert_eq!(status, 202, "{body}");
+    body["id"].as_str().unwrap().to_string()
 }
 
 /// Descriptions speak to a client: no references to internal documents, every 3-vector says

@@ -59,6 +59,8 @@ async fn fresh_database(server: &str) -> String {
 struct Nginx {
     child: Child,
     base: String,
+    /// Its prefix folder, with nginx.conf and the pid file.
+    dir: std::path::PathBuf,
 }
 
 impl Nginx {
@@ -106,13 +108,27 @@ impl Nginx {
         Nginx {
             child,
             base: format!("http://127.0.0.1:{port}"),
+            dir,
         }
     }
 }
 
 impl Drop for Nginx {
+    /// A fast shutdown by the master (`-s stop`: SIGTERM), which ends its worker too; a
+    /// SIGKILL of the master alone would leave the worker running, holding the port and
+    /// the test's output pipe.
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        let stopped = Command::new("nginx")
+            .arg("-p")
+            .arg(&self.dir)
+            .arg("-c")
+            .arg(self.dir.join("nginx.conf"))
+            .args(["-s", "stop"])
+            .status()
+            .is_ok_and(|s| s.success());
+        if !stopped {
+            let _ = self.child.kill();
+        }
         let _ = self.child.wait();
     }
 }
@@ -359,6 +375,28 @@ async fn screening_on_both(front: &Http) -> Vec<String> {
             suite.attribute("errors")
         ),
         (Some("50"), Some("5"), Some("0"))
+    );
+    // Run again with nothing revised: every file on either replica's basis (one build) is
+    // taken as it was, done at once, and writes no second record.
+    let (st, again, _) = front
+        .send(reqwest::Method::POST, &format!("{link}/rerun"), None)
+        .await;
+    assert_eq!(st, 202, "{again}");
+    assert_eq!(again["state"], "done", "{again}");
+    let reused: Vec<&Value> = again["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| &f["reused_from"])
+        .collect();
+    let jobs: Vec<&Value> = files.iter().map(|f| &f["job"]).collect();
+    assert_eq!(reused, jobs, "every file reused from its own job");
+    assert_eq!(
+        (
+            again["counts"]["pass"].clone(),
+            again["counts"]["fail"].clone()
+        ),
+        (json!(45), json!(5))
     );
     files
         .iter()

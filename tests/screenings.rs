@@ -258,3 +258,168 @@ async fn a_running_screening_has_no_summary_yet_and_can_be_cancelled() {
     let (st, missing) = h.get("/v1/screenings/nope").await;
     assert_eq!(st, 404, "{missing}");
 }
+
+/// A check of a 0.1 m heave at 0.5 Hz on `platform`, named `label`.
+fn heave_check(platform: &str, label: &str) -> Value {
+    json!({"platform": platform, "label": label, "trajectory": {"continues_motion": true,
+        "analytic": {"duration_s": 5, "sample_rate_hz": 200, "soft_start": {"duration_s": 1},
+        "heave": {"sinusoids": [{"amplitude": 0.1, "frequency_hz": 0.5}]}}}})
+}
+
+fn statuses(s: &Value) -> Vec<String> {
+    s["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["row"]["status"].as_str().unwrap_or("-").to_string())
+        .collect()
+}
+
+/// After a platform revision one call runs the screening again: the files on the revised
+/// platform are checked again (and fail on its slower leg), the file on an untouched preset
+/// keeps its result, and a file refused for a platform not yet registered is checked now.
+/// A replacement platform in the body applies to every file; mistakes are the caller's.
+#[tokio::test]
+async fn a_rerun_after_a_revision_checks_again_only_what_it_touched() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let mut rig = serde_json::to_value(
+        &hexguard::model::presets::get("flight-simulator")
+            .unwrap()
+            .description,
+    )
+    .unwrap();
+    assert_eq!(h.put("/v1/platforms/rig", rig.clone()).await.0, 201);
+    let body = json!({"checks": [heave_check("rig", "on rig"),
+        heave_check("hexapod-6x3", "on preset"), heave_check("later", "not yet")]});
+    let (st, first, _) = h.post("/v1/screenings", body).await;
+    assert_eq!(st, 202, "{first}");
+    let link = first["link"].as_str().unwrap().to_string();
+    let first = until_final(&h, &link).await;
+    assert_eq!(statuses(&first), ["pass", "pass", "error"], "{first}");
+
+    rig["legs"][0]["max_speed_m_s"] = json!(0.2);
+    assert_eq!(h.put("/v1/platforms/rig", rig).await.0, 201, "revision 2");
+    let later = serde_json::to_value(
+        &hexguard::model::presets::get("hexapod-6x3")
+            .unwrap()
+            .description,
+    )
+    .unwrap();
+    assert_eq!(h.put("/v1/platforms/later", later).await.0, 201);
+    let (st, again, headers) = h
+        .send(reqwest::Method::POST, &format!("{link}/rerun"), None)
+        .await;
+    assert_eq!(st, 202, "{again}");
+    assert_eq!(again["rerun_of"], first["id"]);
+    assert_eq!(headers["location"].to_str().unwrap(), again["link"]);
+    let reused: Vec<&Value> = again["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| &f["reused_from"])
+        .collect();
+    assert_eq!(
+        reused,
+        [&Value::Null, &first["files"][1]["job"], &Value::Null],
+        "only the preset's file keeps its result: {again}"
+    );
+    assert_eq!(again["files"][1]["state"], "done");
+    let again = until_final(&h, again["link"].as_str().unwrap()).await;
+    assert_eq!(statuses(&again), ["fail", "pass", "pass"], "{again}");
+    let job = again["files"][0]["job"].as_str().unwrap();
+    let (_, report) = h.get(&format!("/v1/checks/{job}")).await;
+    assert_eq!(
+        report["report"]["sources"]["platform"]["revision"], 2,
+        "{report}"
+    );
+
+    // Every file on revision 1: the rig's file has that basis already, the others do not.
+    let (st, pinned, _) = h
+        .post(&format!("{link}/rerun"), json!({"platform": "rig@1"}))
+        .await;
+    assert_eq!(st, 202, "{pinned}");
+    assert_eq!(pinned["files"][0]["reused_from"], first["files"][0]["job"]);
+    assert!(pinned["files"][1].get("reused_from").is_none(), "{pinned}");
+    let pinned = until_final(&h, pinned["link"].as_str().unwrap()).await;
+    assert_eq!(statuses(&pinned), ["pass", "pass", "pass"], "{pinned}");
+
+    for (body, status, field) in [
+        (json!({"platfrom": "rig"}), 400, "platfrom"),
+        (json!({"platform": "nope"}), 404, "platform"),
+    ] {
+        let (st, p, _) = h.post(&format!("{link}/rerun"), body).await;
+        assert_eq!(st, status, "{p}");
+        assert!(p.to_string().contains(field), "{p}");
+    }
+    let (st, p, _) = h
+        .send(reqwest::Method::POST, "/v1/screenings/nope/rerun", None)
+        .await;
+    assert_eq!((st, p["errors"][0]["field"].as_str()), (404, Some("id")));
+}
+
+/// A JSON screening may name recorded checks: a job's record is checked again from the
+/// job's request (on another platform when the item says so); a synchronous check's record,
+/// which keeps no trajectory, and a record that does not exist are refused in their rows.
+#[tokio::test]
+async fn recorded_checks_are_screened_again_by_their_record() {
+    let s = common::Server::default().await;
+    let h = Http {
+        base: s.base.clone(),
+        token: None,
+    };
+    let mut job = heave_check("flight-simulator", "recorded job");
+    job["record"] = json!(true);
+    let (st, accepted, _) = h.post("/v1/checks", job).await;
+    assert_eq!(st, 202, "{accepted}");
+    let end = Instant::now() + Duration::from_secs(60);
+    let from_job = loop {
+        let (_, j) = h
+            .get(&format!("/v1/checks/{}", accepted["id"].as_str().unwrap()))
+            .await;
+        if let Some(id) = j["report"]["record_id"].as_str() {
+            break id.to_string();
+        }
+        assert!(Instant::now() < end, "{j}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let mut sync = heave_check("flight-simulator", "recorded check");
+    sync["record"] = json!(true);
+    let (st, checked, _) = h.post("/v1/check", sync).await;
+    assert_eq!(st, 200, "{checked}");
+    let from_sync = checked["record_id"].as_str().unwrap();
+    let body = json!({"checks": [
+        {"from_record": from_job},
+        {"from_record": from_job, "platform": "hexapod-6x3"},
+        {"from_record": from_sync},
+        {"from_record": "no-such-record"},
+        {"from_record": from_job, "plattform": "x"},
+    ]});
+    let (st, sc, _) = h.post("/v1/screenings", body).await;
+    assert_eq!(st, 202, "{sc}");
+    let done = until_final(&h, sc["link"].as_str().unwrap()).await;
+    assert_eq!(
+        statuses(&done),
+        ["pass", "pass", "error", "error", "error"],
+        "{done}"
+    );
+    let files = done["files"].as_array().unwrap();
+    assert_eq!(
+        files[0]["name"], "recorded job",
+        "named by the record's label"
+    );
+    let detail = |i: usize| files[i]["row"]["detail"].as_str().unwrap().to_string();
+    assert!(detail(2).contains("synchronous"), "{}", detail(2));
+    assert!(detail(3).contains("no record"), "{}", detail(3));
+    assert!(detail(4).contains("plattform"), "{}", detail(4));
+    let (_, on_preset) = h
+        .get(&format!("/v1/checks/{}", files[1]["job"].as_str().unwrap()))
+        .await;
+    assert_eq!(
+        on_preset["report"]["sources"]["platform"]["name"], "hexapod-6x3",
+        "{on_preset}"
+    );
+}

@@ -19,7 +19,7 @@ use crate::service::cpu::{Cpu, Lane};
 use crate::service::problem::Problem;
 use crate::service::requests::{self, CallContext, Catalog, Services};
 use crate::service::screening::Outcome;
-use crate::service::store::{Job, Record};
+use crate::service::store::{Finished, Job};
 use crate::service::store_services::{StoreServices, log_record};
 
 /// A running job's heartbeat is this old: its replica is gone (the default lease).
@@ -164,7 +164,7 @@ async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semap
             .map(|n| row_json(&Outcome::failed(n.clone(), e, spent)))
     };
     let (outcome, row) = match outcome {
-        Ok(Ok((report, record, row))) => (Ok((report, record)), row),
+        Ok(Ok((done, row))) => (Ok(done), row),
         Ok(Err(Error::Cancelled)) => {
             metrics::counter!("hexguard_jobs_finished_total", "state" => "cancelled").increment(1);
             return;
@@ -177,7 +177,9 @@ async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semap
             failed_row(&Error::Internal("the computation failed unexpectedly".into()))),
     };
     let recorded = match &outcome {
-        Ok((_, Some(r))) => Some(r.summary.clone()),
+        Ok(Finished {
+            record: Some(r), ..
+        }) => Some(r.summary.clone()),
         _ => None,
     };
     let state_label = if outcome.is_ok() { "done" } else { "failed" };
@@ -232,6 +234,7 @@ async fn compute_job(
         let _span = span.entered();
         let req = requests::stored_request(&request, &limits)?;
         let report = requests::check(&req, &limits)?;
+        let basis = requests::basis(&report.sources);
         let rec = record.then(|| {
             let mut r = requests::record_of(&req, &report, &limits, Some(id.clone()));
             r.summary.id = uuid::Uuid::new_v4().to_string();
@@ -242,14 +245,18 @@ async fn compute_job(
         report.record_id = rec.as_ref().map(|r| r.summary.id.clone());
         let spent = started.elapsed().as_secs_f64();
         let row = name.map(|n| row_json(&Outcome::checked(n, &report, spent)));
-        let text = serde_json::to_string(&report).unwrap_or_default();
-        Ok::<_, Error>((text, rec, row))
+        let done = Finished {
+            report: serde_json::to_string(&report).unwrap_or_default(),
+            record: rec,
+            basis: Some(basis),
+        };
+        Ok::<_, Error>((done, row))
     });
     work.await.map_err(drop)
 }
 
-/// A job's report (JSON), its record, and its screening row (JSON).
-type Computed = (String, Option<Record>, Option<String>);
+/// What a done job leaves, and its screening row (JSON).
+type Computed = (Finished, Option<String>);
 
 fn row_json(o: &Outcome) -> String {
     serde_json::to_string(o).unwrap_or_default()

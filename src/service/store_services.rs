@@ -10,7 +10,7 @@ use crate::description::{BodyDescription, PlatformDescription};
 use crate::ground::error::{Error, Result};
 use crate::model::Platform;
 use crate::service::requests::{Services, Source};
-use crate::service::store::{Kind, Record, RecordSummary, Store, Stored};
+use crate::service::store::{Kind, Record, RecordSummary, Recorded, Store, Stored};
 
 /// A validated revision, kept for the next call that names it.
 #[derive(Debug, Clone)]
@@ -132,6 +132,10 @@ impl Services for StoreServices {
         let written = self.runtime.block_on(self.store.record(record))?;
         log_record(&written);
         Ok(written)
+    }
+
+    fn recorded(&self, id: &str) -> Result<Option<Recorded>> {
+        self.runtime.block_on(self.store.recorded_request(id))
     }
 }
 

@@ -118,6 +118,14 @@ class Client:
         media = {"csv": "text/csv", "junit": "application/junit+xml"}[kind]
         return self._text("GET", f"/v1/screenings/{_quote(screening_id)}", accept=media)
 
+    def rerun_screening(self, screening_id: str, change: Optional[Mapping[str, Any]] = None) -> Json:
+        """`POST /v1/screenings/{id}/rerun`: the same files in a new screening, each on what
+        its request names now (a name: its latest revision), or on `change`'s `platform` and
+        `payload` (`None`: no payload). A file whose basis (build and revisions) did not
+        change keeps its result (`reused_from` names the job it came from)."""
+        body = dict(change) if change is not None else None
+        return self._json("POST", f"/v1/screenings/{_quote(screening_id)}/rerun", body=body)
+
     def cancel_screening(self, screening_id: str) -> Json:
         return self._json("DELETE", f"/v1/screenings/{_quote(screening_id)}")
 

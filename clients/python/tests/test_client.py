@@ -117,6 +117,24 @@ class Service(unittest.TestCase):
         names = [p["name"] for p in self.hg.platforms()]
         self.assertIn("py-bay", names)
 
+    def test_a_screening_runs_again_after_a_revision(self):
+        described = self.hg.platform("flight-simulator")["description"]
+        self.hg.put_platform("py-rerun", described)
+        takeoff = os.path.join(CONSOLE, "1-takeoff-roll.csv")
+        s = self.hg.screen([takeoff], platform="py-rerun", options={"axes": "aerospace"})
+        first = self.hg.wait_screening(s["id"], timeout_s=120)
+        self.assertEqual(first["counts"]["pass"], 1)
+        same = self.hg.wait_screening(self.hg.rerun_screening(s["id"])["id"], timeout_s=120)
+        self.assertEqual(same["files"][0]["reused_from"], first["files"][0]["job"])
+        described["legs"][0]["max_speed_m_s"] = 0.01
+        self.hg.put_platform("py-rerun", described)
+        again = self.hg.wait_screening(self.hg.rerun_screening(s["id"])["id"], timeout_s=120)
+        self.assertEqual(again["rerun_of"], s["id"])
+        self.assertNotIn("reused_from", again["files"][0])
+        self.assertEqual(again["files"][0]["row"]["status"], "fail")
+        on_preset = self.hg.rerun_screening(s["id"], {"platform": "flight-simulator"})
+        self.assertEqual(self.hg.wait_screening(on_preset["id"], timeout_s=120)["counts"]["pass"], 1)
+
 
 if __name__ == "__main__":
     unittest.main()

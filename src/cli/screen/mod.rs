@@ -20,7 +20,7 @@ use hexguard::Error;
 use hexguard::ground::budget::Budget;
 use hexguard::ground::workers::Workers;
 use hexguard::service::chart::Wanted;
-use hexguard::service::requests::{self, CallContext};
+use hexguard::service::requests::{self, CallContext, CheckRequest};
 use hexguard::service::screening::{self, Outcome, Status, Summary};
 
 use super::check::{CheckFlags, StoreArgs, payload_ref, platform_ref};
@@ -83,6 +83,8 @@ struct Plan {
     record: bool,
     file_timeout: Option<Duration>,
     charts: Option<PathBuf>,
+    /// The rows carry a failure's text answer (for `--junit`).
+    texts: bool,
     /// Permits of the workers that ran out of files: a file still running borrows one.
     idle: Arc<Semaphore>,
     /// A chart could not be written (exit 2, every verdict kept).
@@ -173,6 +175,7 @@ fn plan(args: &ScreenArgs, rt: &tokio::runtime::Runtime) -> Result<Plan, Error> 
         record: args.store.record,
         file_timeout: args.file_timeout_s.map(Duration::from_secs_f64),
         charts: args.charts.clone(),
+        texts: args.junit.is_some(),
         idle: Arc::new(Semaphore::new(0)),
         unwritten: AtomicBool::new(false),
     })
@@ -237,10 +240,13 @@ fn screen_one(plan: &Plan, f: &Found) -> Outcome {
         });
     let spent = start.elapsed().as_secs_f64();
     match checked {
-        Ok(report) => {
-            let row = Outcome::checked(f.shown.clone(), &report, spent);
+        Ok((req, report)) => {
+            let mut row = Outcome::checked(f.shown.clone(), &report, spent);
+            if plan.texts {
+                row = row.with_text(&report);
+            }
             if let (Some(dir), Status::Fail) = (&plan.charts, row.status)
-                && let Err(e) = chart_one(plan, f, &row, dir)
+                && let Err(e) = chart_one(plan, f, req, &row, dir)
             {
                 // The verdict stands; the missing chart makes the run exit 2.
                 eprintln!("error: {}: {e}", f.shown);
@@ -262,23 +268,30 @@ fn context(plan: &Plan) -> CallContext {
     }
 }
 
-fn check_one(plan: &Plan, f: &Found) -> Result<requests::Report, Error> {
+fn check_one(plan: &Plan, f: &Found) -> Result<(CheckRequest, requests::Report), Error> {
     let source = plan.manifest.source_for(&f.path, &f.shown)?;
     let limits = context(plan);
     let mut req = source.check(&read(&f.path)?, &limits)?;
     req.record |= plan.record;
-    requests::check_and_record(&req, &limits, false)
+    let report = requests::check_and_record(&req, &limits, false)?;
+    Ok((req, report))
 }
 
 /// The chart of a failing file's first violation, `DIR/<file>.<chart>.svg` (its path under
 /// its folder with `/` as `_`, so two folders' `run.csv` do not overwrite each other).
-fn chart_one(plan: &Plan, f: &Found, row: &Outcome, dir: &Path) -> Result<(), Error> {
+/// The file's request is the one its check ran (not read again); the check runs again
+/// with the chart's series, which a check alone does not keep.
+fn chart_one(
+    plan: &Plan,
+    f: &Found,
+    mut req: CheckRequest,
+    row: &Outcome,
+    dir: &Path,
+) -> Result<(), Error> {
     let kind = row
         .chart
         .unwrap_or(hexguard::description::ChartKind::Strokes);
-    let source = plan.manifest.source_for(&f.path, &f.shown)?;
     let limits = context(plan);
-    let mut req = source.check(&read(&f.path)?, &limits)?;
     // The chart is the check's alone: no record, no advice again.
     req.record = false;
     req.options.advice = false;

@@ -12,6 +12,7 @@ mod jobs;
 mod metrics;
 mod pool;
 mod registry;
+mod rerun;
 mod screenings;
 mod server;
 
@@ -173,6 +174,7 @@ fn routes(state: AppState) -> (Router, Router, utoipa::openapi::OpenApi) {
         .routes(routes!(screenings::submit))
         .routes(routes!(screenings::get, screenings::cancel))
         .routes(routes!(screenings::events))
+        .routes(routes!(rerun::rerun))
         .routes(routes!(handlers::check))
         .routes(routes!(handlers::inverse))
         .routes(routes!(handlers::forward))

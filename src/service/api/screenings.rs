@@ -22,9 +22,11 @@ use super::{AppState, Arrival};
 use crate::ground::error::{Error, FieldError};
 use crate::service::problem::Problem;
 use crate::service::problem::responses::*;
-use crate::service::requests::{self, CallContext, CheckRequest, FileJob, FileSource};
+use crate::service::requests::{
+    self, CallContext, CheckRequest, FileJob, FileSource, RecordedCheck,
+};
 use crate::service::screening::{self, Outcome, Summary};
-use crate::service::store::{JobState, NewScreeningFile, Screening, ScreeningFile};
+use crate::service::store::{FileWork, JobState, NewScreeningFile, Screening, ScreeningFile};
 use crate::service::store_services::StoreServices;
 
 /// Most files in one screening.
@@ -70,6 +72,10 @@ pub struct FileState {
     /// Its summary row, once final.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub row: Option<Outcome>,
+    /// In a rerun, the job whose result it took: its request and basis (the build and the
+    /// revisions it resolves to) were that job's, so it was not checked again.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reused_from: Option<String>,
 }
 
 /// A screening's state, as `GET /v1/screenings/{id}` gives it.
@@ -77,6 +83,9 @@ pub struct FileState {
 pub struct ScreeningStatus {
     pub id: String,
     pub created_at: String,
+    /// The screening this one runs again (`POST /v1/screenings/{id}/rerun`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rerun_of: Option<String>,
     pub state: ScreeningState,
     pub counts: FileCounts,
     /// Files final, and the running ones' share done, of all the files: 0 to 1, never
@@ -118,6 +127,7 @@ impl ScreeningStatus {
         ScreeningStatus {
             id: s.id.clone(),
             created_at: s.created_at.clone(),
+            rerun_of: s.rerun_of.clone(),
             state: match (open, counts.cancelled) {
                 (0, 0) => ScreeningState::Done,
                 (0, _) => ScreeningState::Cancelled,
@@ -150,6 +160,7 @@ fn file_state(f: &ScreeningFile) -> FileState {
         state: f.state,
         replica: f.claimed_by.clone(),
         row: f.state.is_final().then(|| row_of(f)),
+        reused_from: f.reused_from.clone(),
     }
 }
 
@@ -185,8 +196,17 @@ fn row_of(f: &ScreeningFile) -> Outcome {
         "pitch": {"sinusoids": [{"amplitude": 5.0, "frequency_hz": 0.3}]}}}}
 ]}))]
 pub struct ScreeningRequest {
-    #[schema(value_type = Vec<CheckRequest>)]
+    #[schema(value_type = Vec<ScreeningItem>)]
     pub checks: Vec<serde_json::Value>,
+}
+
+/// One item of a JSON screening: a check, or a recorded check again.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[allow(dead_code)]
+pub enum ScreeningItem {
+    Check(Box<CheckRequest>),
+    Recorded(RecordedCheck),
 }
 
 /// The files a screening was sent as.
@@ -225,7 +245,7 @@ pub async fn submit(
         Err(r) => return r,
     };
     let run = async {
-        let services = services(&state)?;
+        services(&state)?;
         let sent = match super::body::media_type(&headers).as_str() {
             "multipart/form-data" => Sent::Form(super::form::read(&headers, bytes).await?),
             "application/json" => Sent::Json(bytes),
@@ -236,34 +256,60 @@ pub async fn submit(
                 ));
             }
         };
-        let record_all = state.record_all;
-        // Every file read and validated as its check would be, on a CPU worker.
-        let files = state
-            .compute(arrival.0, move |limits| {
-                let _room = room;
-                prepare(sent, &limits, record_all)
-            })
-            .await?;
-        let caller = super::auth::caller();
-        let max_open = state.jobs.max_open;
-        let Some(sc) = services
-            .store
-            .enqueue_screening(caller, files, max_open)
-            .await?
-        else {
-            return Ok(too_many_jobs(max_open));
-        };
-        metrics::counter!("hexguard_screenings_submitted_total").increment(1);
-        tracing::info!(screening = %sc.id, files = sc.files, "screening accepted");
-        let listed = services.store.screening_files(&sc.id).await?;
-        let body = Json(ScreeningStatus::of(&sc, &listed, true));
-        let mut r = (StatusCode::ACCEPTED, body).into_response();
-        if let Ok(v) = HeaderValue::from_str(&link(&sc.id)) {
-            r.headers_mut().insert(header::LOCATION, v);
-        }
-        Ok::<_, Problem>(r)
+        let make = move |limits: &CallContext, record_all| prepare(sent, limits, record_all);
+        accept_made(&state, arrival.0, room, None, make).await
     };
     run.await.unwrap_or_else(IntoResponse::into_response)
+}
+
+/// The files of a screening made on a CPU worker by `make` (with the server's `record_all`;
+/// each read and validated as its check would be), committed (a rerun of `rerun_of`), and
+/// answered 202 with its state.
+pub(super) async fn accept_made<F>(
+    state: &AppState,
+    arrival: std::time::Instant,
+    room: tokio::sync::OwnedSemaphorePermit,
+    rerun_of: Option<String>,
+    make: F,
+) -> Result<Response, Problem>
+where
+    F: FnOnce(&CallContext, bool) -> Result<Vec<NewScreeningFile>, Problem> + Send + 'static,
+{
+    let services = services(state)?;
+    let record_all = state.record_all;
+    let files = state
+        .compute(arrival, move |limits| {
+            let _room = room;
+            make(&limits, record_all)
+        })
+        .await?;
+    accept_files(&services, state.jobs.max_open, files, rerun_of).await
+}
+
+/// Commit a screening of `files` (a rerun of `rerun_of`) and answer 202 with its state.
+async fn accept_files(
+    services: &StoreServices,
+    max_open: usize,
+    files: Vec<NewScreeningFile>,
+    rerun_of: Option<String>,
+) -> Result<Response, Problem> {
+    let caller = super::auth::caller();
+    let Some(sc) = services
+        .store
+        .enqueue_screening(caller, files, max_open, rerun_of)
+        .await?
+    else {
+        return Ok(too_many_jobs(max_open));
+    };
+    metrics::counter!("hexguard_screenings_submitted_total").increment(1);
+    tracing::info!(screening = %sc.id, files = sc.files, rerun_of = sc.rerun_of.as_deref().unwrap_or("-"), "screening accepted");
+    let listed = services.store.screening_files(&sc.id).await?;
+    let body = Json(ScreeningStatus::of(&sc, &listed, true));
+    let mut r = (StatusCode::ACCEPTED, body).into_response();
+    if let Ok(v) = HeaderValue::from_str(&link(&sc.id)) {
+        r.headers_mut().insert(header::LOCATION, v);
+    }
+    Ok(r)
 }
 
 /// Each file's job, or its refusal; the shared platform and payload must resolve (a
@@ -315,12 +361,14 @@ fn form_files(
                 ..shared.clone()
             };
             source.options.label = source.options.label.or_else(|| Some(name.clone()));
-            let job = FileJob::new(source, &bytes).and_then(|job| {
+            let job = FileJob::new(source, &bytes);
+            let stored = job.as_ref().ok().map(FileJob::stored);
+            let checked = job.and_then(|job| {
                 let req = job.source.check(job.content.as_bytes(), limits)?;
                 requests::validate(&req, limits)?;
-                Ok((job.stored(), req.record))
+                Ok(req.record)
             });
-            file(name, job, record_all)
+            file(name, stored, checked, record_all)
         });
     Ok(files.collect())
 }
@@ -332,39 +380,83 @@ fn json_files(
 ) -> Result<Vec<NewScreeningFile>, Problem> {
     let sent: ScreeningRequest = serde_json::from_slice(bytes)
         .map_err(|e| Problem::bad_request("", format!("not a screening: {e}")))?;
-    let files = sent.checks.into_iter().enumerate().map(|(i, v)| {
-        let at = format!("checks[{i}]");
-        let label = v.get("label").and_then(|l| l.as_str()).map(str::to_string);
-        let name = label.unwrap_or_else(|| at.clone());
-        let job = serde_path_to_error::deserialize::<_, CheckRequest>(&v)
-            .map_err(|e| Error::invalid(format!("{at}.{}", e.path()), e.inner().to_string()))
-            .and_then(|req| {
-                requests::validate(&req, limits).map_err(|e| e.within(&at))?;
-                Ok((v.to_string(), req.record))
-            });
-        file(name, job, record_all)
-    });
-    Ok(files.collect())
+    let files = sent.checks.into_iter().enumerate();
+    Ok(files
+        .map(|(i, v)| json_file(i, v, limits, record_all))
+        .collect())
 }
 
-/// A file's job (its stored request), or its refusal with the row that says why.
-fn file(name: String, job: Result<(String, bool), Error>, record_all: bool) -> NewScreeningFile {
-    match job {
-        Ok((request, record)) => NewScreeningFile {
+/// The `i`th item: a check body (named by its label), or a record's check again (named by
+/// the record's label or file name).
+fn json_file(
+    i: usize,
+    v: serde_json::Value,
+    limits: &CallContext,
+    record_all: bool,
+) -> NewScreeningFile {
+    let at = format!("checks[{i}]");
+    let path_error = |e: serde_path_to_error::Error<serde_json::Error>| {
+        Error::invalid(format!("{at}.{}", e.path()), e.inner().to_string())
+    };
+    if v.get("from_record").is_some() {
+        let found = serde_path_to_error::deserialize::<_, RecordedCheck>(&v)
+            .map_err(path_error)
+            .and_then(|r| r.request(&limits.catalog).map_err(|e| e.within(&at)));
+        let (name, request) = match found {
+            Ok((name, request)) => (name.unwrap_or_else(|| at.clone()), request),
+            Err(e) => return refused(at, String::new(), e),
+        };
+        let checked = requests::stored_request(&request, limits)
+            .and_then(|req| requests::validate(&req, limits).map(|_| req.record))
+            .map_err(|e| e.within(&at));
+        return file(name, Some(request), checked, record_all);
+    }
+    let label = v.get("label").and_then(|l| l.as_str()).map(str::to_string);
+    let name = label.unwrap_or_else(|| at.clone());
+    let checked = serde_path_to_error::deserialize::<_, CheckRequest>(&v)
+        .map_err(path_error)
+        .and_then(|req| {
+            requests::validate(&req, limits).map_err(|e| e.within(&at))?;
+            Ok(req.record)
+        });
+    file(name, Some(v.to_string()), checked, record_all)
+}
+
+/// A file's job (its stored request), or its refusal with the row that says why (and its
+/// request, when it could be read: a rerun tries it again).
+fn file(
+    name: String,
+    stored: Option<String>,
+    checked: Result<bool, Error>,
+    record_all: bool,
+) -> NewScreeningFile {
+    match (checked, stored) {
+        (Ok(record), Some(request)) => NewScreeningFile {
             name,
-            request: Ok(request),
+            work: FileWork::Check(request),
             record: record || record_all,
         },
-        Err(e) => {
-            let row =
-                serde_json::to_string(&Outcome::failed(name.clone(), &e, 0.0)).unwrap_or_default();
-            let problem = serde_json::to_string(&Problem::from(e)).unwrap_or_default();
-            NewScreeningFile {
-                name,
-                request: Err((problem, row)),
-                record: false,
-            }
-        }
+        (Ok(_), None) => refused(
+            name,
+            String::new(),
+            Error::Internal("a file without its request".into()),
+        ),
+        (Err(e), stored) => refused(name, stored.unwrap_or_default(), e),
+    }
+}
+
+/// A file that cannot be checked: its job failed from the start, with its row.
+pub(super) fn refused(name: String, request: String, e: Error) -> NewScreeningFile {
+    let row = serde_json::to_string(&Outcome::failed(name.clone(), &e, 0.0)).unwrap_or_default();
+    let problem = serde_json::to_string(&Problem::from(e)).unwrap_or_default();
+    NewScreeningFile {
+        name,
+        work: FileWork::Refused {
+            request,
+            problem,
+            row,
+        },
+        record: false,
     }
 }
 
@@ -430,15 +522,23 @@ pub async fn get(
     run.await.unwrap_or_else(IntoResponse::into_response)
 }
 
-async fn find(s: &StoreServices, id: &str) -> Result<(Screening, Vec<ScreeningFile>), Problem> {
-    let sc = s.store.screening(id).await?.ok_or_else(|| {
+pub(super) async fn find(
+    s: &StoreServices,
+    id: &str,
+) -> Result<(Screening, Vec<ScreeningFile>), Problem> {
+    let sc = screening_of(s, id).await?;
+    let files = s.store.screening_files(id).await?;
+    Ok((sc, files))
+}
+
+/// Screening `id`, or a 404 that names it.
+pub(super) async fn screening_of(s: &StoreServices, id: &str) -> Result<Screening, Problem> {
+    s.store.screening(id).await?.ok_or_else(|| {
         Problem::from(Error::NotFound(FieldError::new(
             "id",
             format!("no screening '{}'", crate::ground::error::truncate(id, 64)),
         )))
-    })?;
-    let files = s.store.screening_files(id).await?;
-    Ok((sc, files))
+    })
 }
 
 /// The rows of a final screening; its time from acceptance to now, the replicas that ran it
@@ -468,7 +568,7 @@ fn summary(sc: &Screening, files: &[ScreeningFile]) -> Summary {
 pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Response {
     let run = async {
         let s = services(&state)?;
-        find(&s, &id).await?;
+        screening_of(&s, &id).await?;
         let n = s.store.cancel_screening(&id).await?;
         tracing::info!(screening = %id, cancelled = n, "screening cancelled");
         let (sc, files) = find(&s, &id).await?;
@@ -501,7 +601,7 @@ pub struct ScreeningEvent {
 pub async fn events(State(state): State<AppState>, Path(id): Path<String>) -> Response {
     let found = async {
         let s = services(&state)?;
-        find(&s, &id).await?;
+        screening_of(&s, &id).await?;
         Ok::<_, Problem>(s)
     };
     let s = match found.await {

@@ -11,7 +11,7 @@ use utoipa::ToSchema;
 use crate::description::{BodyDescription, TrajectoryInput};
 use crate::ground::error::Result;
 use crate::model::Platform;
-use crate::service::store::{Record, RecordSummary};
+use crate::service::store::{Record, RecordSummary, Recorded};
 
 /// What a report ran against: a name, its revision (0 for a preset, absent for a
 /// description sent inline) and the SHA-256 of its canonical description.
@@ -40,6 +40,8 @@ pub trait Services: Send + Sync + std::fmt::Debug {
     ) -> Result<Option<(BodyDescription, Source)>>;
     /// Write a screening record.
     fn record(&self, record: Record) -> Result<RecordSummary>;
+    /// What record `id` was checked from (None: no such record).
+    fn recorded(&self, id: &str) -> Result<Option<Recorded>>;
 }
 
 /// The services of one call, and who makes it.

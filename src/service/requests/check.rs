@@ -320,11 +320,13 @@ fn advise(
 
 /// What can be known of a check without running it: its options, its machine (platform
 /// and payload resolved and validated) and its trajectory's form, sizes and rows. A job is
-/// refused on this before it is accepted, as a synchronous check would be.
-pub fn validate(req: &CheckRequest, limits: &CallContext) -> Result<()> {
-    prepare(req, limits)?;
+/// refused on this before it is accepted, as a synchronous check would be. The sources are
+/// those the check will report.
+pub fn validate(req: &CheckRequest, limits: &CallContext) -> Result<Sources> {
+    let (_, sources) = prepare(req, limits)?;
     crate::trajectory::check_input(&req.trajectory, &limits.trajectory)
-        .map_err(|e| e.within("trajectory"))
+        .map_err(|e| e.within("trajectory"))?;
+    Ok(sources)
 }
 
 /// The options checked and the machine resolved.

@@ -10,6 +10,7 @@ mod dynamics;
 mod file;
 mod kinematics;
 mod platforms;
+mod rerun;
 mod tipover;
 
 use std::borrow::Cow;
@@ -52,6 +53,7 @@ pub use kinematics::{
     PoseKinematics, forward, inverse,
 };
 pub use platforms::{PlatformDetail, PlatformSummary};
+pub use rerun::{RecordedCheck, Revise, basis, revised};
 pub use tipover::{TipoverRequest, TipoverResponse, tipover_limits};
 
 /// What one call runs with: its size limits, its time budget, the CPU workers it may

@@ -89,10 +89,19 @@ impl Outcome {
             platform: Some(c.platform.clone()),
             trajectory_sha256: Some(r.trajectory_sha256.clone()),
             record_id: r.record_id.clone(),
-            text: (c.verdict == Verdict::Fail).then(|| crate::service::text::render(r, false)),
+            text: None,
             chart: c.violations.first().map(|v| chart_of(v.kind)),
             link: None,
         }
+    }
+
+    /// The same row with a failure's whole text answer (`r` its report), for JUnit: only
+    /// the caller that writes it pays for the rendering.
+    pub fn with_text(mut self, r: &Report) -> Self {
+        if self.status == Status::Fail {
+            self.text = Some(crate::service::text::render(r, false));
+        }
+        self
     }
 
     /// The row of a file that could not be checked.

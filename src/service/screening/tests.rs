@@ -29,7 +29,7 @@ fn outcome(name: &str, csv: &str) -> Outcome {
         .check(csv.as_bytes(), &limits)
         .and_then(|r| crate::service::requests::check_and_record(&r, &limits, false))
     {
-        Ok(report) => Outcome::checked(name.into(), &report, 0.25),
+        Ok(report) => Outcome::checked(name.into(), &report, 0.25).with_text(&report),
         Err(e) => Outcome::failed(name.into(), &e, 0.01),
     }
 }

@@ -80,6 +80,18 @@ pub struct Job {
     pub name: Option<String>,
 }
 
+/// What a done job leaves.
+#[derive(Debug, Clone, Default)]
+pub struct Finished {
+    /// The report (JSON text).
+    pub report: String,
+    /// Its record, written in the same transaction.
+    pub record: Option<Record>,
+    /// What the report rests on besides the request (`requests::basis`): a rerun of its
+    /// screening on the same basis takes this result.
+    pub basis: Option<String>,
+}
+
 /// A job to accept.
 #[derive(Debug, Clone)]
 pub struct NewJob {
@@ -118,36 +130,29 @@ fn job_of(r: &sqlx::any::AnyRow) -> std::result::Result<Job, sqlx::Error> {
 
 impl Store {
     /// Accept a job unless `max_open` are already queued or running (None then). The count
-    /// and the insert are one statement, serialised: on SQLite by the write lock that
-    /// `BEGIN IMMEDIATE` takes, on PostgreSQL by a transaction-scoped advisory lock, so that
-    /// submissions at once never pass the limit together.
+    /// and the insert are one transaction serialised with every other submission
+    /// (`room_for_jobs`), so that submissions at once never pass the limit together.
     pub async fn enqueue(&self, job: NewJob, max_open: usize) -> Result<Option<Job>> {
         let id = uuid::Uuid::new_v4().to_string();
         let postgres = self.backend == "PostgreSQL";
         let inserted = self
             .write(job.request.len(), async |c| {
-                if postgres {
-                    sqlx::query("SELECT pg_advisory_xact_lock($1)")
-                        .bind(ENQUEUE_LOCK)
-                        .execute(&mut *c)
-                        .await?;
+                if !room_for_jobs(c, postgres, 1, max_open).await? {
+                    return Ok(false);
                 }
-                let n = sqlx::query(
+                sqlx::query(
                     "INSERT INTO jobs (id, created_at, requester, state, request, record, \
-                     done_units, total_units, attempts) SELECT $1, $2, $3, 'queued', $4, $5, 0, \
-                     0, 0 WHERE (SELECT COUNT(*) FROM jobs WHERE state = 'queued' OR \
-                     state = 'running') < $6",
+                     done_units, total_units, attempts) VALUES ($1, $2, $3, 'queued', $4, $5, \
+                     0, 0, 0)",
                 )
                 .bind(&id)
                 .bind(now())
                 .bind(&job.requester)
                 .bind(&job.request)
                 .bind(i64::from(job.record))
-                .bind(i64::try_from(max_open).unwrap_or(i64::MAX))
                 .execute(&mut *c)
-                .await?
-                .rows_affected();
-                Ok(n == 1)
+                .await?;
+                Ok(true)
             })
             .await?;
         if !inserted {
@@ -246,12 +251,12 @@ impl Store {
         &self,
         id: &str,
         replica: &str,
-        outcome: std::result::Result<(String, Option<Record>), String>,
+        outcome: std::result::Result<Finished, String>,
         screening_row: Option<String>,
     ) -> Result<bool> {
-        let (state, result, problem, record) = match outcome {
-            Ok((report, record)) => ("done", Some(report), None, record),
-            Err(problem) => ("failed", None, Some(problem), None),
+        let (state, result, problem, record, basis) = match outcome {
+            Ok(f) => ("done", Some(f.report), None, f.record, f.basis),
+            Err(problem) => ("failed", None, Some(problem), None, None),
         };
         let row = record.as_ref().map(RecordRow::of);
         let bytes = result.as_ref().map_or(0, String::len)
@@ -260,8 +265,8 @@ impl Store {
         self.write(bytes, async |c| {
             let n = sqlx::query(
                 "UPDATE jobs SET state = $1, result = $2, problem = $3, finished_at = $4, \
-                 done_units = total_units, progress = 1, outcome = $7 WHERE id = $5 AND \
-                 claimed_by = $6 AND state = 'running'",
+                 done_units = total_units, progress = 1, outcome = $7, basis = $8 WHERE id = $5 \
+                 AND claimed_by = $6 AND state = 'running'",
             )
             .bind(state)
             .bind(&result)
@@ -270,6 +275,7 @@ impl Store {
             .bind(id)
             .bind(replica)
             .bind(&screening_row)
+            .bind(&basis)
             .execute(&mut *c)
             .await?
             .rows_affected();
@@ -365,7 +371,30 @@ impl Store {
 }
 
 /// The advisory lock key that serialises job submissions on PostgreSQL ("hexg").
-pub(super) const ENQUEUE_LOCK: i64 = 0x6865_7867;
+const ENQUEUE_LOCK: i64 = 0x6865_7867;
+
+/// Whether `adding` more open jobs stay within `max_open` (counting a screening's jobs as
+/// one submission: `adding` is 1 for it too), in transaction `c` and serialised with every
+/// other submission: on SQLite by the write lock that `BEGIN IMMEDIATE` took, on PostgreSQL
+/// by a transaction-scoped advisory lock taken here.
+pub(super) async fn room_for_jobs(
+    c: &mut sqlx::AnyConnection,
+    postgres: bool,
+    adding: i64,
+    max_open: usize,
+) -> sqlx::Result<bool> {
+    if postgres {
+        sqlx::query("SELECT pg_advisory_xact_lock($1)")
+            .bind(ENQUEUE_LOCK)
+            .execute(&mut *c)
+            .await?;
+    }
+    let open: i64 =
+        sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE state = 'queued' OR state = 'running'")
+            .fetch_one(&mut *c)
+            .await?;
+    Ok(open + adding <= i64::try_from(max_open).unwrap_or(i64::MAX))
+}
 
 /// The problem of a job whose replica stopped under it every time it ran.
 const STOPPED_TOO_OFTEN: &str = r#"{"type":"https://hexguard.dev/problems/job-lost","title":"Job lost","status":500,"detail":"the service stopped while running this job on each of its attempts","errors":[]}"#;

@@ -18,10 +18,10 @@ mod registry;
 mod screenings;
 mod write;
 
-pub use jobs::{Job, JobState, NewJob};
-pub use records::{Record, RecordFilter, RecordSummary};
+pub use jobs::{Finished, Job, JobState, NewJob};
+pub use records::{Record, RecordFilter, RecordSummary, Recorded};
 pub use registry::{Kind, Revision, Stored};
-pub use screenings::{NewScreeningFile, Screening, ScreeningFile};
+pub use screenings::{FileWork, NewScreeningFile, RerunSource, Screening, ScreeningFile};
 pub use write::{Fault, StorageStatus};
 
 /// A connection idle this long is closed (sqlx's default), on a database file or server.

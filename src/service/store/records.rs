@@ -48,6 +48,16 @@ pub struct RecordSummary {
     pub job_id: Option<String>,
 }
 
+/// What a record was checked from, for a screening that names it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recorded {
+    /// Its label, or else its file name.
+    pub name: Option<String>,
+    /// The stored request of the job that made it (a job's or a screening's file); None for
+    /// a synchronous check's record.
+    pub request: Option<String>,
+}
+
 /// A whole record: the row, the options (JSON) and the full report (JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct Record {
@@ -202,6 +212,30 @@ impl Store {
             options: text("options")?,
             report: text("report")?,
         }))
+    }
+
+    /// What record `id` was checked from: its label (else its file name) and its job's
+    /// stored request (None for a synchronous check's record, which keeps no request).
+    /// None when there is no such record.
+    pub async fn recorded_request(&self, id: &str) -> Result<Option<Recorded>> {
+        let row = sqlx::query(
+            "SELECT r.label, r.file_name, j.request FROM records r LEFT JOIN jobs j \
+             ON j.id = r.job_id WHERE r.id = $1",
+        )
+        .bind(id)
+        .fetch_optional(self.pool())
+        .await
+        .map_err(storage)?;
+        let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<Recorded> {
+            let label: Option<String> = r.try_get("label")?;
+            let file_name: Option<String> = r.try_get("file_name")?;
+            let request: Option<String> = r.try_get("request")?;
+            Ok(Recorded {
+                name: label.or(file_name),
+                request: request.filter(|q| !q.is_empty()),
+            })
+        };
+        row.as_ref().map(of).transpose().map_err(storage)
     }
 
     /// A page of records, newest first, and the cursor of the next page.

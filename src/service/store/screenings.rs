@@ -4,20 +4,49 @@
 
 use sqlx::Row;
 
-use super::jobs::{ENQUEUE_LOCK, JobState};
+use super::jobs::{JobState, room_for_jobs};
 use super::{Store, now, storage};
 use crate::ground::error::Result;
 
-/// A file of a screening to accept: its job's request, or why it cannot be checked (then
-/// its job is failed from the start, so the file still has its row).
+/// A file of a screening to accept.
 #[derive(Debug, Clone)]
 pub struct NewScreeningFile {
     /// The file's name in the screening (its part's file name).
     pub name: String,
-    /// The check request (JSON text, as a job stores it), or the problem (JSON) and the
-    /// summary row (JSON) of a file that was refused.
-    pub request: std::result::Result<String, (String, String)>,
+    pub work: FileWork,
     pub record: bool,
+}
+
+/// What a screening's file needs: a check, nothing (a refusal), or a result already there.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FileWork {
+    /// A check job of this request (JSON text, as a job stores it).
+    Check(String),
+    /// Refused: its job is failed from the start with this problem and summary row (both
+    /// JSON), so the file still has its row; with its request when it could be read (a
+    /// rerun tries it again: the platform it names may be registered by then).
+    Refused {
+        request: String,
+        problem: String,
+        row: String,
+    },
+    /// A rerun's file whose request and basis are those of the done job `from`: its job is
+    /// done from the start with that job's report and row (a check again if `from` is not
+    /// done any more).
+    Reused { from: String, request: String },
+}
+
+impl FileWork {
+    fn bytes(&self) -> usize {
+        match self {
+            FileWork::Check(r) | FileWork::Reused { request: r, .. } => r.len(),
+            FileWork::Refused {
+                request,
+                problem,
+                row,
+            } => request.len() + problem.len() + row.len(),
+        }
+    }
 }
 
 /// A screening as stored.
@@ -27,6 +56,8 @@ pub struct Screening {
     pub created_at: String,
     pub requester: Option<String>,
     pub files: i64,
+    /// The screening this one re-runs.
+    pub rerun_of: Option<String>,
 }
 
 /// One file of a screening: its job's state and, once final, its summary row.
@@ -41,82 +72,85 @@ pub struct ScreeningFile {
     pub progress: f64,
     /// `service::screening::Outcome` as JSON, written when the job finished.
     pub outcome: Option<String>,
+    /// The job whose result it took (a rerun's file on an unchanged basis).
+    pub reused_from: Option<String>,
+}
+
+/// A screening's file as a rerun reads it: its job's request and how that job ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RerunSource {
+    pub job_id: String,
+    pub name: String,
+    pub state: JobState,
+    /// The stored request; empty for a file refused unread when it was sent.
+    pub request: String,
+    pub record: bool,
+    /// What its report rests on (`requests::basis`), once done.
+    pub basis: Option<String>,
+    pub problem: Option<String>,
+    pub outcome: Option<String>,
 }
 
 impl Store {
-    /// Accept a screening and a job per file, in one transaction, unless `max_open` jobs
-    /// are queued or running already (None then: the same rule as one job, serialised the
-    /// same way).
+    /// Accept a screening (a rerun of `rerun_of` when given) and a job per file, in one
+    /// transaction, unless `max_open` jobs are queued or running already (None then: the
+    /// same rule as one job, serialised the same way).
     pub async fn enqueue_screening(
         &self,
         requester: Option<String>,
         files: Vec<NewScreeningFile>,
         max_open: usize,
+        rerun_of: Option<String>,
     ) -> Result<Option<Screening>> {
-        let id = uuid::Uuid::new_v4().to_string();
-        let created_at = now();
+        let sc = Screening {
+            id: uuid::Uuid::new_v4().to_string(),
+            created_at: now(),
+            requester,
+            files: files.len() as i64,
+            rerun_of,
+        };
         let postgres = self.backend == "PostgreSQL";
-        let bytes = files
-            .iter()
-            .map(|f| match &f.request {
-                Ok(r) => r.len(),
-                Err((p, o)) => p.len() + o.len(),
-            })
-            .sum();
-        let count = files.len() as i64;
+        let bytes = files.iter().map(|f| f.work.bytes()).sum();
         let accepted = self
             .write(bytes, async |c| {
-                if postgres {
-                    sqlx::query("SELECT pg_advisory_xact_lock($1)")
-                        .bind(ENQUEUE_LOCK)
-                        .execute(&mut *c)
-                        .await?;
-                }
-                let open: i64 = sqlx::query_scalar(
-                    "SELECT COUNT(*) FROM jobs WHERE state = 'queued' OR state = 'running'",
-                )
-                .fetch_one(&mut *c)
-                .await?;
-                if open >= i64::try_from(max_open).unwrap_or(i64::MAX) {
+                if !room_for_jobs(c, postgres, 1, max_open).await? {
                     return Ok(false);
                 }
                 sqlx::query(
-                    "INSERT INTO screenings (id, created_at, requester, files) \
-                     VALUES ($1, $2, $3, $4)",
+                    "INSERT INTO screenings (id, created_at, requester, files, rerun_of) \
+                     VALUES ($1, $2, $3, $4, $5)",
                 )
-                .bind(&id)
-                .bind(&created_at)
-                .bind(&requester)
-                .bind(count)
+                .bind(&sc.id)
+                .bind(&sc.created_at)
+                .bind(&sc.requester)
+                .bind(sc.files)
+                .bind(&sc.rerun_of)
                 .execute(&mut *c)
                 .await?;
                 for (i, f) in files.iter().enumerate() {
-                    insert_file(c, &id, &created_at, &requester, i as i64, f).await?;
+                    insert_file(c, &sc, i as i64, f).await?;
                 }
                 Ok(true)
             })
             .await?;
-        Ok(accepted.then_some(Screening {
-            id,
-            created_at,
-            requester,
-            files: count,
-        }))
+        Ok(accepted.then_some(sc))
     }
 
     pub async fn screening(&self, id: &str) -> Result<Option<Screening>> {
-        let row =
-            sqlx::query("SELECT id, created_at, requester, files FROM screenings WHERE id = $1")
-                .bind(id)
-                .fetch_optional(self.pool())
-                .await
-                .map_err(storage)?;
+        let row = sqlx::query(
+            "SELECT id, created_at, requester, files, rerun_of FROM screenings WHERE id = $1",
+        )
+        .bind(id)
+        .fetch_optional(self.pool())
+        .await
+        .map_err(storage)?;
         let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<Screening> {
             Ok(Screening {
                 id: r.try_get("id")?,
                 created_at: r.try_get("created_at")?,
                 requester: r.try_get("requester")?,
                 files: r.try_get("files")?,
+                rerun_of: r.try_get("rerun_of")?,
             })
         };
         row.as_ref().map(of).transpose().map_err(storage)
@@ -125,8 +159,8 @@ impl Store {
     /// Every file of screening `id` in the order it was sent, without requests or reports.
     pub async fn screening_files(&self, id: &str) -> Result<Vec<ScreeningFile>> {
         let rows = sqlx::query(
-            "SELECT id, name, position, state, claimed_by, progress, outcome FROM jobs \
-             WHERE screening_id = $1 ORDER BY position",
+            "SELECT id, name, position, state, claimed_by, progress, outcome, reused_from \
+             FROM jobs WHERE screening_id = $1 ORDER BY position",
         )
         .bind(id)
         .fetch_all(self.pool())
@@ -141,6 +175,37 @@ impl Store {
                 state: JobState::parse(&state),
                 claimed_by: r.try_get("claimed_by")?,
                 progress: r.try_get::<Option<f64>, _>("progress")?.unwrap_or(0.0),
+                outcome: r.try_get("outcome")?,
+                reused_from: r.try_get("reused_from")?,
+            })
+        };
+        rows.iter()
+            .map(of)
+            .collect::<sqlx::Result<_>>()
+            .map_err(storage)
+    }
+
+    /// Every file of screening `id` in the order sent, with its request and how its job
+    /// ended, for a rerun.
+    pub async fn rerun_sources(&self, id: &str) -> Result<Vec<RerunSource>> {
+        let rows = sqlx::query(
+            "SELECT id, name, state, request, record, basis, problem, outcome FROM jobs \
+             WHERE screening_id = $1 ORDER BY position",
+        )
+        .bind(id)
+        .fetch_all(self.pool())
+        .await
+        .map_err(storage)?;
+        let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<RerunSource> {
+            let state: String = r.try_get("state")?;
+            Ok(RerunSource {
+                job_id: r.try_get("id")?,
+                name: r.try_get("name")?,
+                state: JobState::parse(&state),
+                request: r.try_get("request")?,
+                record: r.try_get::<i64, _>("record")? != 0,
+                basis: r.try_get("basis")?,
+                problem: r.try_get("problem")?,
                 outcome: r.try_get("outcome")?,
             })
         };
@@ -167,33 +232,69 @@ impl Store {
     }
 }
 
-/// One file's job: queued with its request, or failed with its problem and row.
+/// One file's job: queued with its request, failed with its problem and row, or done with
+/// the result of the job it reuses (queued when that one is not done).
 async fn insert_file(
     c: &mut sqlx::AnyConnection,
-    screening: &str,
-    created_at: &str,
-    requester: &Option<String>,
+    sc: &Screening,
     position: i64,
     f: &NewScreeningFile,
 ) -> sqlx::Result<()> {
-    let (state, request, problem, outcome, finished) = match &f.request {
-        Ok(r) => ("queued", r.as_str(), None, None, None),
-        Err((p, o)) => ("failed", "", Some(p), Some(o), Some(created_at)),
+    let id = uuid::Uuid::new_v4().to_string();
+    if let FileWork::Reused { from, request } = &f.work {
+        let copied = sqlx::query(
+            "INSERT INTO jobs (id, created_at, requester, state, request, record, claimed_by, \
+             started_at, finished_at, done_units, total_units, attempts, result, \
+             screening_id, name, position, outcome, progress, basis, reused_from) \
+             SELECT $1, $2, $3, 'done', $4, 0, claimed_by, started_at, finished_at, \
+             done_units, total_units, attempts, result, $5, $6, $7, outcome, 1, basis, id \
+             FROM jobs WHERE id = $8 AND state = 'done'",
+        )
+        .bind(&id)
+        .bind(&sc.created_at)
+        .bind(&sc.requester)
+        .bind(request)
+        .bind(&sc.id)
+        .bind(&f.name)
+        .bind(position)
+        .bind(from)
+        .execute(&mut *c)
+        .await?
+        .rows_affected();
+        if copied == 1 {
+            return Ok(());
+        }
+    }
+    let (state, request, problem, outcome, finished) = match &f.work {
+        FileWork::Check(r) | FileWork::Reused { request: r, .. } => {
+            ("queued", r.as_str(), None, None, None)
+        }
+        FileWork::Refused {
+            request,
+            problem,
+            row,
+        } => (
+            "failed",
+            request.as_str(),
+            Some(problem),
+            Some(row),
+            Some(&sc.created_at),
+        ),
     };
     sqlx::query(
         "INSERT INTO jobs (id, created_at, requester, state, request, record, done_units, \
          total_units, attempts, problem, finished_at, screening_id, name, position, outcome) \
          VALUES ($1, $2, $3, $4, $5, $6, 0, 0, 0, $7, $8, $9, $10, $11, $12)",
     )
-    .bind(uuid::Uuid::new_v4().to_string())
-    .bind(created_at)
-    .bind(requester)
+    .bind(id)
+    .bind(&sc.created_at)
+    .bind(&sc.requester)
     .bind(state)
     .bind(request)
     .bind(i64::from(f.record))
     .bind(problem)
     .bind(finished)
-    .bind(screening)
+    .bind(&sc.id)
     .bind(&f.name)
     .bind(position)
     .bind(outcome)

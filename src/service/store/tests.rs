@@ -244,7 +244,11 @@ async fn jobs_lifecycle(s: &Store) {
         s.finish(
             &a.id,
             "r1",
-            Ok(("{\"verdict\":\"pass\"}".into(), Some(rec.clone()))),
+            Ok(Finished {
+                report: "{\"verdict\":\"pass\"}".into(),
+                record: Some(rec.clone()),
+                basis: None,
+            }),
             None
         )
         .await
@@ -316,16 +320,20 @@ async fn the_job_limit_holds_under_concurrent_submissions(s: &Store) {
 async fn screenings_lifecycle(s: &Store) {
     let file = |name: &str, ok: bool| NewScreeningFile {
         name: name.into(),
-        request: if ok {
-            Ok("{}".into())
+        work: if ok {
+            FileWork::Check("{}".into())
         } else {
-            Err(("{\"status\":422}".into(), "{\"refused\":true}".into()))
+            FileWork::Refused {
+                request: String::new(),
+                problem: "{\"status\":422}".into(),
+                row: "{\"refused\":true}".into(),
+            }
         },
         record: false,
     };
     let files = vec![file("r0", true), file("bad", false), file("r1", true)];
     let sc = s
-        .enqueue_screening(None, files.clone(), 100)
+        .enqueue_screening(None, files.clone(), 100, None)
         .await
         .unwrap()
         .unwrap();
@@ -341,7 +349,10 @@ async fn screenings_lifecycle(s: &Store) {
     );
     assert_eq!(listed[1].outcome.as_deref(), Some("{\"refused\":true}"));
     assert!(
-        s.enqueue_screening(None, files, 2).await.unwrap().is_none(),
+        s.enqueue_screening(None, files, 2, None)
+            .await
+            .unwrap()
+            .is_none(),
         "two jobs are open: the queue is full"
     );
     let first = s.claim("r").await.unwrap().unwrap();
@@ -351,7 +362,7 @@ async fn screenings_lifecycle(s: &Store) {
     );
     let row = Some("{\"status\":\"pass\"}".to_string());
     assert!(
-        s.finish(&first.id, "r", Ok(("{}".into(), None)), row.clone())
+        s.finish(&first.id, "r", Ok(done("b1")), row.clone())
             .await
             .unwrap()
     );
@@ -363,6 +374,63 @@ async fn screenings_lifecycle(s: &Store) {
     );
     assert_eq!(listed[2].state, JobState::Cancelled);
     assert!(s.screening("nope").await.unwrap().is_none());
+    screening_rerun(s, &sc, &row).await;
+}
+
+fn done(basis: &str) -> Finished {
+    Finished {
+        report: "{\"verdict\":\"pass\"}".into(),
+        record: None,
+        basis: Some(basis.into()),
+    }
+}
+
+/// A rerun of `old` (r0 done with basis b1, bad refused, r1 cancelled): a reused file is
+/// done from the start with its result and basis; one whose job is not done is queued.
+async fn screening_rerun(s: &Store, old: &Screening, row: &Option<String>) {
+    let sources = s.rerun_sources(&old.id).await.unwrap();
+    assert_eq!(
+        (sources[0].basis.as_deref(), sources[0].state),
+        (Some("b1"), JobState::Done)
+    );
+    assert_eq!(sources[1].request, "", "refused unread");
+    let reuse = |f: &RerunSource| NewScreeningFile {
+        name: f.name.clone(),
+        work: FileWork::Reused {
+            from: f.job_id.clone(),
+            request: f.request.clone(),
+        },
+        record: false,
+    };
+    let files = vec![reuse(&sources[0]), reuse(&sources[2])];
+    let again = s
+        .enqueue_screening(None, files, 100, Some(old.id.clone()))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        s.screening(&again.id).await.unwrap().unwrap().rerun_of,
+        Some(old.id.clone())
+    );
+    let listed = s.screening_files(&again.id).await.unwrap();
+    assert_eq!(
+        (
+            listed[0].state,
+            &listed[0].outcome,
+            listed[0].reused_from.as_deref()
+        ),
+        (JobState::Done, row, Some(sources[0].job_id.as_str()))
+    );
+    let job = s.job(&listed[0].job_id).await.unwrap().unwrap();
+    assert_eq!(job.result.as_deref(), Some("{\"verdict\":\"pass\"}"));
+    assert_eq!(
+        (listed[1].state, listed[1].reused_from.as_deref()),
+        (JobState::Queued, None),
+        "its old job was cancelled: checked again"
+    );
+    let next = s.rerun_sources(&again.id).await.unwrap();
+    assert_eq!(next[0].basis.as_deref(), Some("b1"), "reusable again");
+    s.cancel_screening(&again.id).await.unwrap();
 }
 
 async fn everything(s: &Store) {
