@@ -149,11 +149,26 @@ pub fn basis(sources: &Sources) -> String {
 fn build_id() -> &'static str {
     static ID: OnceLock<String> = OnceLock::new();
     ID.get_or_init(|| {
-        std::env::current_exe()
-            .and_then(std::fs::read)
-            .map(|bytes| crate::service::store::sha256_hex(&bytes))
-            .unwrap_or_else(|_| format!("process {}", uuid::Uuid::new_v4()))
+        executable_sha256().unwrap_or_else(|_| format!("process {}", uuid::Uuid::new_v4()))
     })
+}
+
+/// Streamed through the hash: a release build with its debug information is some 150 MB,
+/// which a whole read would hold in memory at once.
+fn executable_sha256() -> std::io::Result<String> {
+    use sha2::Digest;
+    use std::io::Read;
+    let mut file = std::fs::File::open(std::env::current_exe()?)?;
+    let mut hash = sha2::Sha256::new();
+    let mut buffer = vec![0u8; 1 << 16];
+    loop {
+        match file.read(&mut buffer) {
+            Ok(0) => return Ok(crate::service::store::hex(&hash.finalize())),
+            Ok(n) => hash.update(&buffer[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -213,5 +228,11 @@ mod tests {
         assert_eq!(basis(&s("a")), basis(&s("a")));
         assert_ne!(basis(&s("a")), basis(&s("b")));
         assert!(basis(&s("a")).contains(build_id()));
+    }
+
+    #[test]
+    fn the_build_id_is_the_executables_sha256() {
+        let bytes = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+        assert_eq!(build_id(), crate::service::store::sha256_hex(&bytes));
     }
 }
