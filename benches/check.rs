@@ -3,7 +3,8 @@
 //! outside the timed loop; a second benchmark times sampling plus check, as a request does.
 //! `check` includes the search between samples (the default); `samples_only` is the same
 //! check without it, the baseline of the certification's cost; `check_in_tube` adds a
-//! 3 mm / 0.05 deg tolerance tube to `check`.
+//! 3 mm / 0.05 deg tolerance tube to `check`; `check_with_forces_2_workers` runs the search
+//! on a second worker beside the samples' forces.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::borrow::Cow;
@@ -135,13 +136,21 @@ fn bench(c: &mut Criterion) {
             r
         })
     });
+    // The same with the search between samples on a second worker beside the forces.
+    let two = RunLimits {
+        workers: hexguard::ground::workers::Workers::fixed(2),
+        ..RunLimits::default()
+    };
+    g.bench_function("check_with_forces_2_workers", |b| {
+        b.iter(|| check::run(&loaded, &tr, &forces_only, input.angle_unit, &two).unwrap())
+    });
     g.finish();
 }
 
 criterion_group!(benches, bench);
 
-/// The request path before the check: parsing the 60 001 TC1 rows as JSON and as CSV, and
-/// turning them into a trajectory (offsets to absolute, three-point derivatives).
+/// The request path: parsing the 60 001 TC1 rows as JSON and as CSV, turning them into a
+/// trajectory (offsets to absolute, smooth or three-point derivatives), and checking it.
 fn bench_parse(c: &mut Criterion) {
     use hexguard::service::requests::CheckRequest;
     let model = presets::get("hexapod-6x3").unwrap();
@@ -174,6 +183,23 @@ fn bench_parse(c: &mut Criterion) {
     three.derivatives.method = hexguard::description::DerivativeMethod::ThreePoint;
     g.bench_function("build_trajectory_three_point", |b| {
         b.iter(|| Trajectory::from_input(&three, model, &TrajectoryLimits::default()).unwrap())
+    });
+    // The check of the built rows: smooth derivatives, the search between samples over the
+    // rate Hermite interpolant.
+    let tr = Trajectory::from_input(&req.trajectory, model, &TrajectoryLimits::default()).unwrap();
+    let kinematic = Machine::kinematic(Cow::Borrowed(model));
+    g.bench_function("check_rows", |b| {
+        b.iter(|| {
+            let options = CheckOptions::default();
+            check::run(
+                &kinematic,
+                &tr,
+                &options,
+                req.trajectory.angle_unit,
+                &RunLimits::default(),
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }

@@ -94,7 +94,7 @@ async fn main() {
     );
     let (m, p, b) = measure(
         &client,
-        &format!("{base}?platform=hexapod-6x3"),
+        &format!("{base}?platform=hexapod-6x3&continues_motion=true"),
         &csv,
         "text/csv",
         n,

@@ -28,10 +28,15 @@ pub fn rows() -> Vec<[f64; 7]> {
         .collect()
 }
 
-/// The rows as a JSON check request and as CSV text.
+/// The rows as a JSON check request and as CSV text. TC1 continues a motion in progress
+/// (the paper's test case starts at speed): the JSON says so, a CSV's query must
+/// (`continues_motion=true`), or the start is a velocity step from rest.
 pub fn bodies(rows: &[[f64; 7]]) -> (String, String) {
-    let json =
-        serde_json::json!({"platform": "hexapod-6x3", "trajectory": {"rows": rows}}).to_string();
+    let json = serde_json::json!({
+        "platform": "hexapod-6x3",
+        "trajectory": {"continues_motion": true, "rows": rows}
+    })
+    .to_string();
     let mut csv = String::from("t,surge,sway,heave,roll,pitch,yaw\n");
     for r in rows {
         csv.push_str(

@@ -48,6 +48,14 @@ impl KinematicsData {
             rows: vec![Vector6::zeros(); model.actuated.len()],
         }
     }
+
+    /// No legs: a placeholder that allocates nothing.
+    pub fn empty() -> Self {
+        Self {
+            legs: Vec::new(),
+            rows: Vec::new(),
+        }
+    }
 }
 
 /// Solve the inverse kinematics of every leg for one motion state.

@@ -135,6 +135,15 @@ pub(crate) fn advise(
     unit: AngleUnit,
     limits: &RunLimits,
 ) -> Result<Advice> {
+    // A second worker, when one is free, checks ahead in each search: the same points are
+    // decided as one after the other, so the answer does not change. With it, each check
+    // runs on its one worker; without, a check may still take a free worker of its own.
+    let share = limits.workers.take(2);
+    let inner = if share.count >= 2 {
+        crate::ground::workers::Workers::default()
+    } else {
+        limits.workers.clone()
+    };
     let r = Runner {
         machine,
         options: CheckOptions {
@@ -147,6 +156,7 @@ pub(crate) fn advise(
         unit,
         limits: RunLimits {
             max_series_rows: 0,
+            workers: inner,
             ..limits.clone()
         },
         runs: 0,
@@ -158,9 +168,6 @@ pub(crate) fn advise(
         buf: Trajectory::default(),
         ..r
     };
-    // A second worker, when one is free, checks ahead in each search: the same points are
-    // decided as one after the other, so the answer does not change.
-    let share = limits.workers.take(2);
     let mut pair = Pair {
         a: r,
         b: (share.count >= 2).then_some(other),

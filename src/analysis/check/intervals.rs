@@ -206,6 +206,14 @@ impl Sink {
             cap,
         }
     }
+
+    /// `later`'s intervals after these, as if they had been closed into this sink: kept
+    /// while there is room, every one counted.
+    pub fn take_in(&mut self, later: Sink) {
+        self.total += later.total;
+        let room = self.cap.saturating_sub(self.kept.len());
+        self.kept.extend(later.kept.into_iter().take(room));
+    }
 }
 
 /// The static description of a monitor's violations.

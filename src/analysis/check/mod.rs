@@ -254,6 +254,7 @@ const BUDGET_STRIDE: usize = 64;
 /// Check `tr` against every limit of `machine`: the kinematic monitors always, and with its
 /// dynamics the inverse dynamics at every sample (force peaks, capacities, gas pressures,
 /// the force distribution, hinges and feet).
+/// The samples and the search between them: `passes`.
 pub fn run(
     machine: &Machine,
     tr: &Trajectory,
@@ -268,14 +269,124 @@ pub fn run(
         .dynamics
         .as_ref()
         .map(|dm| forces::ForceMonitors::new(model, machine, dm, options.feasibility));
+    // The search between samples counts as a second pass over the samples.
+    let pass_count = 1 + u64::from(options.between_samples);
+    limits.budget.announce(pass_count * tr.len() as u64);
+    let inputs = Inputs {
+        machine,
+        tr,
+        options,
+        limits,
+    };
+    let findings = passes(inputs, unit, &mut ws, forces.as_mut(), &mut series)?;
+    let dynamics = forces.as_mut().map(|f| {
+        f.close(&mut ws.sink);
+        f.summary(model)
+    });
+    let coverage = coverage(machine, options, &ws, findings);
+    let tube = tube_report(machine, options, &mut ws);
+    Ok(report::build(
+        model,
+        tr,
+        unit,
+        ws,
+        series,
+        dynamics,
+        (coverage, options.require, tube),
+    ))
+}
+
+/// Both passes over the samples, the check at each and the search between them, into `ws`
+/// (the search's findings returned). The search is fed each sample's kinematics by the
+/// samples' pass, so one worker evaluates every sample once. With forces, when a second CPU
+/// worker is free, the search runs on it instead, beside the samples, evaluating the
+/// kinematics itself. Either way it writes its own sink, taken in after the samples'
+/// intervals closed: the report is the same, bit for bit, on one worker or two.
+fn passes(
+    inputs: Inputs,
+    unit: AngleUnit,
+    ws: &mut CheckWorkspace,
+    mut forces: Option<&mut forces::ForceMonitors>,
+    series: &mut Option<Series>,
+) -> Result<between::Findings> {
+    let Inputs {
+        machine,
+        tr,
+        options,
+        limits,
+    } = inputs;
+    let tube = ws.tube.as_ref().map(|t| t.tube.clone());
+    let mut found = Sink::new(options.max_violations);
+    let mut samples = |ws: &mut CheckWorkspace, series: &mut Option<Series>, beside| {
+        sample_pass(inputs, ws, forces.as_deref_mut(), series, beside)
+    };
+    let search = searcher(machine, tr, options, unit, limits, tube.as_ref());
+    // With forces the samples' pass is the longer (119 ms against the search's 35 on TC1),
+    // and a second worker takes 0.76x the time; without, the fed search on one worker is
+    // within 5 % of two, not worth a core another request could use. Held until both end.
+    let share = limits
+        .workers
+        .take(if search.is_ok() && machine.dynamics.is_some() {
+            2
+        } else {
+            1
+        });
+    let findings = match search {
+        Err(not_searched) => {
+            samples(ws, series, None)?;
+            not_searched
+        }
+        // On a second worker the search evaluates the samples again, beside their pass.
+        Ok(b) if share.count >= 2 => std::thread::scope(|s| {
+            let beside = s.spawn(|| b.run(tr, &limits.budget, &mut found));
+            let sampled = samples(ws, series, None);
+            let searched = beside
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p));
+            sampled.and(searched.map(between::Between::finish))
+        })?,
+        // On one worker the samples' pass feeds the search its states.
+        Ok(mut b) => {
+            b.begin(tr);
+            samples(ws, series, Some((&mut b, &mut found)))?;
+            b.end(&mut found);
+            b.finish()
+        }
+    };
+    drop(share);
+    ws.sink.take_in(found);
+    Ok(findings)
+}
+
+/// What one check reads.
+#[derive(Clone, Copy)]
+struct Inputs<'a> {
+    machine: &'a Machine,
+    tr: &'a Trajectory,
+    options: &'a CheckOptions,
+    limits: &'a RunLimits,
+}
+
+/// The check at every sample: the state, the leg monitors, the start, the condition number
+/// and the forces, into `ws` (its intervals closed at the end, the forces' left open).
+fn sample_pass(
+    Inputs {
+        machine,
+        tr,
+        options,
+        limits,
+    }: Inputs,
+    ws: &mut CheckWorkspace,
+    mut forces: Option<&mut forces::ForceMonitors>,
+    series: &mut Option<Series>,
+    mut search: Option<(&mut between::Between, &mut Sink)>,
+) -> Result<()> {
+    let model: &Platform = &machine.platform;
     let ask = Ask::all(if options.feasibility {
         Distribution::Optimum
     } else {
         Distribution::LeastSquares
     });
-    // The search between samples counts as a second pass over the samples.
-    let passes = 1 + u64::from(options.between_samples);
-    limits.budget.announce(passes * tr.len() as u64);
     for i in 0..tr.len() {
         if i % BUDGET_STRIDE == 0 {
             limits.budget.check()?;
@@ -303,36 +414,24 @@ pub fn run(
         kinematics::scaled_rows(model, &m, &mut ws.state.kin);
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
         let kappa = ws.condition(model, t, wants_series && options.series_exact_condition);
-        let solved = match forces.as_mut() {
+        let solved = match forces.as_deref_mut() {
             Some(f) => f.step(model, &ws.state, solved, t, &mut ws.sink, &mut ws.finite),
             None => false,
         };
         ws.finite.end_sample(t, &mut ws.sink);
         if let Some(s) = series.as_mut().filter(|_| wants_series) {
-            push_series(s, t, &ws, forces.as_ref(), solved, kappa);
+            push_series(s, t, ws, forces.as_deref(), solved, kappa);
+        }
+        // Last: the search keeps this sample's kinematics and leaves an earlier one's.
+        if let Some((b, found)) = search.as_mut() {
+            b.visit(tr, i, &mut ws.state.kin, &limits.budget, found)?;
         }
     }
     // The samples since the last stride, so that done reaches what was announced.
     let counted = tr.len().saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
     limits.budget.advance((tr.len() - counted) as u64);
     ws.close();
-    let tube = ws.tube.as_ref().map(|t| &t.tube);
-    let findings = search_between(machine, tr, options, unit, limits, tube, &mut ws.sink)?;
-    let dynamics = forces.as_mut().map(|f| {
-        f.close(&mut ws.sink);
-        f.summary(model)
-    });
-    let coverage = coverage(machine, options, &ws, findings);
-    let tube = tube_report(machine, options, &mut ws);
-    Ok(report::build(
-        model,
-        tr,
-        unit,
-        ws,
-        series,
-        dynamics,
-        (coverage, options.require, tube),
-    ))
+    Ok(())
 }
 
 /// The series the options ask for, with the columns this machine has.
@@ -374,36 +473,31 @@ fn push_series(
     s.push(t, &ws.state.kin, kappa, f, supports);
 }
 
-/// The search between samples, when asked and possible.
-fn search_between(
-    machine: &Machine,
-    tr: &Trajectory,
+/// The search between samples, when asked and possible; else why there is none.
+fn searcher<'a>(
+    machine: &'a Machine,
+    tr: &'a Trajectory,
     options: &CheckOptions,
     unit: AngleUnit,
     limits: &RunLimits,
-    tube: Option<&tube::Tube>,
-    sink: &mut intervals::Sink,
-) -> Result<between::Findings> {
+    tube: Option<&'a tube::Tube>,
+) -> std::result::Result<between::Between<'a>, between::Findings> {
     if !options.between_samples {
-        return Ok(between::Findings::NotSearched(
+        return Err(between::Findings::NotSearched(
             "not looked between samples (options.between_samples is false)".into(),
         ));
     }
-    let ip = match tr.interpolant() {
-        Ok(ip) => ip,
-        Err(why) => {
-            limits.budget.advance(tr.len() as u64);
-            return Ok(between::Findings::NotSearched(why.into()));
-        }
-    };
-    let b = between::Between::new(
+    let ip = tr.interpolant().map_err(|why| {
+        limits.budget.advance(tr.len() as u64);
+        between::Findings::NotSearched(why.into())
+    })?;
+    Ok(between::Between::new(
         &machine.platform,
         ip,
         tube,
         unit.label(),
         1.0 / unit.to_rad(),
-    );
-    Ok(b.run(tr, &limits.budget, sink)?.finish())
+    ))
 }
 
 /// What the verdict covers: the leg limits from the search, the rest at samples only.

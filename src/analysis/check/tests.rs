@@ -826,3 +826,54 @@ fn a_tube_that_uses_4_of_5_mm_passes_and_one_of_6_mm_fails() {
     let worst = fail.violations.iter().map(|v| v.excess).fold(0.0, f64::max);
     assert!((worst - 0.001).abs() < 1e-6, "{worst}");
 }
+
+/// The search between samples on a second worker, beside the samples, gives the one-worker
+/// report to the bit: heave crests that drift against 1 Hz samples (some caught at samples,
+/// some only between them), with forces (their intervals close after the search's) and a
+/// cap that lists fewer intervals than there are.
+#[test]
+fn the_search_beside_the_samples_gives_the_same_report() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let mut input = heave(0.80, 2.0 * std::f64::consts::PI * 0.0937, 60.0);
+    if let Some(a) = input.analytic.as_mut() {
+        a.sample_rate_hz = 1.0;
+    }
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let body = crate::model::Body {
+        mass_kg: 1000.0,
+        com: Default::default(),
+        inertia: nalgebra::Matrix3::identity() * 100.0,
+    };
+    let dm = crate::physics::dynamics::DynamicsModel::new(
+        model,
+        Some(&body),
+        9.80665,
+        Default::default(),
+    )
+    .unwrap();
+    let machine = Machine::of(model, dm).unwrap();
+    let on = |n: usize, max_violations: usize| {
+        let options = CheckOptions {
+            max_violations,
+            ..CheckOptions::default()
+        };
+        let limits = RunLimits {
+            workers: crate::ground::workers::Workers::fixed(n),
+            ..Default::default()
+        };
+        super::run(&machine, &tr, &options, AngleUnit::Deg, &limits).unwrap()
+    };
+    let all = on(1, 1000);
+    assert!(
+        all.violations
+            .iter()
+            .any(|v| v.between_samples && v.samples == 0)
+            && all.violations.iter().any(|v| v.samples > 0),
+        "{:#?}",
+        all.violations
+    );
+    assert_eq!(format!("{all:?}"), format!("{:?}", on(2, 1000)));
+    let capped = on(1, 3);
+    assert!(capped.violations_truncated, "{}", capped.violation_count);
+    assert_eq!(format!("{capped:?}"), format!("{:?}", on(2, 3)));
+}

@@ -87,6 +87,8 @@ pub(super) struct Between<'a> {
     singularity: Option<singularity::SingularitySearch>,
     /// Evaluations left to the whole search.
     evals_left: usize,
+    /// The last sample's kinematics.
+    prev: KinematicsData,
 }
 
 impl<'a> Between<'a> {
@@ -122,34 +124,63 @@ impl<'a> Between<'a> {
                 .is_none()
                 .then(|| singularity::SingularitySearch::new(model)),
             evals_left: 0,
+            prev: KinematicsData::new(model),
         }
     }
 
     /// Search every step of `tr`; violations found go to `sink`.
     pub fn run(mut self, tr: &Trajectory, budget: &Budget, sink: &mut Sink) -> Result<Self> {
+        self.begin(tr);
+        let mut cur = KinematicsData::new(self.model);
+        for i in 0..tr.len() {
+            self.states(tr, i, &mut cur);
+            self.visit(tr, i, &mut cur, budget, sink)?;
+        }
+        self.end(sink);
+        Ok(self)
+    }
+
+    /// Before the first `visit`: the evaluations the search may spend.
+    pub fn begin(&mut self, tr: &Trajectory) {
         self.evals_left = EVALS_PER_STEP_AND_LEG * tr.len() * self.model.legs.len();
         if let Some(s) = &mut self.singularity {
             s.evals_left = EVALS_PER_STEP_AND_LEG * tr.len();
         }
-        let mut prev = KinematicsData::new(self.model);
-        let mut cur = prev.clone();
-        self.states(tr, 0, &mut prev);
-        for k in 0..tr.len().saturating_sub(1) {
+    }
+
+    /// Sample `i`'s kinematics with the scaled Jacobian's rows (samples in order, from 0):
+    /// the step that ends there is searched. The samples' own pass feeds its states here,
+    /// so that one worker evaluates each sample once. `kin` is kept (swapped, not copied):
+    /// it comes back holding an earlier sample's, for the caller to overwrite.
+    pub fn visit(
+        &mut self,
+        tr: &Trajectory,
+        i: usize,
+        kin: &mut KinematicsData,
+        budget: &Budget,
+        sink: &mut Sink,
+    ) -> Result<()> {
+        if let Some(k) = i.checked_sub(1) {
             if k % BUDGET_STRIDE == 0 {
                 budget.check()?;
                 budget.advance(BUDGET_STRIDE.min(tr.len() - k) as u64);
             }
-            self.states(tr, k + 1, &mut cur);
-            self.step(tr, k, &prev, &cur, sink);
-            std::mem::swap(&mut prev, &mut cur);
+            let prev = std::mem::replace(&mut self.prev, KinematicsData::empty());
+            self.step(tr, k, &prev, kin, sink);
+            self.prev = prev;
         }
+        std::mem::swap(&mut self.prev, kin);
+        Ok(())
+    }
+
+    /// After the last `visit`: the intervals still open are closed.
+    pub fn end(&mut self, sink: &mut Sink) {
         for m in &mut self.monitors {
             m.close(sink);
         }
         if let Some(s) = &mut self.singularity {
             s.tracker.close(sink);
         }
-        Ok(self)
     }
 
     /// The kinematics at sample i, with the scaled Jacobian's rows.
