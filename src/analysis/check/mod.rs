@@ -317,8 +317,8 @@ fn passes(
     } = inputs;
     let tube = ws.tube.as_ref().map(|t| t.tube.clone());
     let mut found = Sink::new(options.max_violations);
-    let mut samples = |ws: &mut CheckWorkspace, series: &mut Option<Series>, beside| {
-        sample_pass(inputs, ws, forces.as_deref_mut(), series, beside)
+    let mut samples = |ws: &mut CheckWorkspace, series: &mut Option<Series>, fed| {
+        sample_pass(inputs, ws, forces.as_deref_mut(), series, fed)
     };
     let search = searcher(machine, tr, options, unit, limits, tube.as_ref());
     // With forces the samples' pass is the longer (119 ms against the search's 35 on TC1),
