@@ -74,38 +74,52 @@ impl Poly {
         Poly { c }
     }
 
+    /// The index of the last non-zero coefficient (0 for a constant).
+    #[inline]
+    fn degree(&self) -> usize {
+        self.c.iter().rposition(|&c| c != 0.0).unwrap_or(0)
+    }
+
     /// Coefficients of q(s) = p(a + (b - a) s): the Taylor shift to a (repeated synthetic
-    /// division gives p^(j)(a) / j!), then the scaling by (b - a)^j.
-    fn restricted(&self, a: f64, b: f64) -> [f64; N] {
+    /// division gives p^(j)(a) / j!), then the scaling by (b - a)^j. Only the first
+    /// `degree + 1` coefficients change: the rest stay 0.
+    fn restricted(&self, a: f64, b: f64, degree: usize) -> [f64; N] {
         let mut c = self.c;
-        for i in 0..N {
-            for j in (i..N - 1).rev() {
+        for i in 0..degree {
+            for j in (i..degree).rev() {
                 c[j] += a * c[j + 1];
             }
         }
         let mut scale = 1.0;
-        for cj in &mut c {
+        for cj in &mut c[..=degree] {
             *cj *= scale;
             scale *= b - a;
         }
         c
     }
 
-    /// [lo, hi] containing p(x) for every x in [a, b] (a <= b).
+    /// [lo, hi] containing p(x) for every x in [a, b] (a <= b); the whole line when a
+    /// coefficient is not finite (fail closed: a NaN is never dropped by a min or max).
     pub fn range(&self, a: f64, b: f64) -> (f64, f64) {
+        let degree = self.degree();
         // The whole unit interval (a step's first bound) needs no shift.
         let e = if a == 0.0 && b == 1.0 {
             self.c
         } else {
-            self.restricted(a, b)
+            self.restricted(a, b, degree)
         };
-        let (mut lo, mut hi, mut size) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-        for w in &BERNSTEIN {
-            let beta: f64 = w.iter().zip(&e).map(|(w, e)| w * e).sum();
-            lo = lo.min(beta);
-            hi = hi.max(beta);
-            size = size.max(beta.abs());
+        if !e.iter().all(|x| x.is_finite()) {
+            return (f64::NEG_INFINITY, f64::INFINITY);
         }
+        // The products with the zero weights and zero coefficients are left out: the sums
+        // are those of the whole table, term for term (adding 0 changes no sum).
+        let (lo, hi, size) = match degree {
+            0 | 1 => hull::<1>(&e),
+            2 => hull::<2>(&e),
+            3 => hull::<3>(&e),
+            4 => hull::<4>(&e),
+            _ => hull::<5>(&e),
+        };
         let pad = PAD * size + f64::MIN_POSITIVE;
         (lo - pad, hi + pad)
     }
@@ -115,6 +129,23 @@ impl Poly {
         let (lo, hi) = self.range(a, b);
         lo.abs().max(hi.abs())
     }
+}
+
+/// (least, largest, largest magnitude) of the Bernstein coefficients of a polynomial of
+/// degree at most `D` given by its power coefficients `e` on [0, 1].
+#[inline]
+fn hull<const D: usize>(e: &[f64; N]) -> (f64, f64, f64) {
+    let (mut lo, mut hi, mut size) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for (i, w) in BERNSTEIN.iter().enumerate() {
+        let mut beta = -0.0;
+        for j in 0..=i.min(D) {
+            beta += w[j] * e[j];
+        }
+        lo = lo.min(beta);
+        hi = hi.max(beta);
+        size = size.max(beta.abs());
+    }
+    (lo, hi, size)
 }
 
 #[cfg(test)]
@@ -135,7 +166,63 @@ mod tests {
         assert!((lo - 1.0).abs() < 1e-9 && (hi - 4.0).abs() < 1e-9);
     }
 
+    /// The enclosure as it was computed before the degree was used: the whole Taylor shift
+    /// and all 36 products of the table.
+    fn range_full_table(p: &Poly, a: f64, b: f64) -> (f64, f64) {
+        let mut e = p.c;
+        if !(a == 0.0 && b == 1.0) {
+            for i in 0..N {
+                for j in (i..N - 1).rev() {
+                    e[j] += a * e[j + 1];
+                }
+            }
+            let mut scale = 1.0;
+            for ej in &mut e {
+                *ej *= scale;
+                scale *= b - a;
+            }
+        }
+        let (mut lo, mut hi, mut size) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for w in &BERNSTEIN {
+            let beta: f64 = w.iter().zip(&e).map(|(w, e)| w * e).sum();
+            lo = lo.min(beta);
+            hi = hi.max(beta);
+            size = size.max(beta.abs());
+        }
+        let pad = PAD * size + f64::MIN_POSITIVE;
+        (lo - pad, hi + pad)
+    }
+
+    #[test]
+    fn a_coefficient_that_is_not_finite_bounds_nothing() {
+        for bad in [f64::NAN, f64::INFINITY] {
+            let p = Poly {
+                c: [1.0, 2.0, 0.0, bad, 0.0, 0.0],
+            };
+            assert_eq!(p.max_abs(0.0, 1.0), f64::INFINITY);
+            assert_eq!(p.max_abs(0.25, 0.5), f64::INFINITY);
+        }
+    }
+
     proptest! {
+        /// Leaving out the zero products changes no bit of the enclosure, for every degree
+        /// and on the unit interval as on a part of it.
+        #[test]
+        fn the_degree_leaves_the_enclosure_as_it_was(
+            c in prop::array::uniform6(-10.0f64..10.0),
+            degree in 0usize..6,
+            a in 0.0f64..1.0,
+            w in 0.0f64..1.0,
+            whole in any::<bool>(),
+        ) {
+            let mut p = Poly { c };
+            p.c[degree + 1..].iter_mut().for_each(|x| *x = 0.0);
+            let (a, b) = if whole { (0.0, 1.0) } else { (a, (a + w).min(1.0)) };
+            let (new, old) = (p.range(a, b), range_full_table(&p, a, b));
+            prop_assert_eq!(new.0.to_bits(), old.0.to_bits());
+            prop_assert_eq!(new.1.to_bits(), old.1.to_bits());
+        }
+
         /// The enclosure contains a dense sampling of the polynomial and its derivative.
         #[test]
         fn range_contains_every_value(

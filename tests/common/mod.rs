@@ -102,16 +102,21 @@ pub fn heave_request(preset: &str, amplitude_m: f64, duration_s: f64) -> String 
 
 /// The server binary at a path another user can reach: the build's own may lie under a
 /// folder only its owner may enter (a clone in `mktemp -d` is 0700), so a hard link (or a
-/// copy, across file systems) in the temp folder, made once per test process.
+/// copy, across file systems) in the temp folder, made once per test process. The folder is
+/// named after the build's path, not the process: each run replaces the link of the one
+/// before (a folder per process kept a 70 to 140 MB executable alive per test run).
 fn binary_for_others() -> std::path::PathBuf {
+    use std::hash::{Hash, Hasher};
     use std::os::unix::fs::PermissionsExt;
     static LINK: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     LINK.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("hexguard-bin-{}", std::process::id()));
+        let from = env!("CARGO_BIN_EXE_hexguard");
+        let mut h = std::hash::DefaultHasher::new();
+        from.hash(&mut h);
+        let dir = std::env::temp_dir().join(format!("hexguard-bin-{:016x}", h.finish()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
         let to = dir.join("hexguard");
-        let from = env!("CARGO_BIN_EXE_hexguard");
         let _ = std::fs::remove_file(&to);
         if std::fs::hard_link(from, &to).is_err() {
             std::fs::copy(from, &to).unwrap();

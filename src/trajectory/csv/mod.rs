@@ -112,21 +112,64 @@ fn dialect(line: &str) -> (Separator, bool) {
 }
 
 fn clean(f: &str) -> &str {
-    f.trim().trim_matches('"').trim()
+    // The common field starts and ends with a printable ASCII character that is not a
+    // quote: there is nothing to trim (the rows' fields, millions of them).
+    let plain = |b: u8| b > b' ' && b < 0x7f && b != b'"';
+    match f.as_bytes() {
+        [first, .., last] if plain(*first) && plain(*last) => f,
+        [only] if plain(*only) => f,
+        _ => f.trim().trim_matches('"').trim(),
+    }
 }
 
 /// The fields of a line; one trailing separator (`t,heave,`) ends the line, no empty field.
-fn fields(line: &str, sep: Separator) -> Vec<&str> {
+/// An iterator, not a list: a row's fields are read without an allocation.
+fn fields(line: &str, sep: Separator) -> Fields<'_> {
     match sep {
         Separator::Char(c) => {
             let line = line.trim_end();
-            line.strip_suffix(c)
-                .unwrap_or(line)
-                .split(c)
-                .map(clean)
-                .collect()
+            Fields::Byte {
+                rest: Some(line.strip_suffix(c).unwrap_or(line)),
+                // Every separator `dialect` picks is ASCII: one byte.
+                sep: c as u8,
+            }
         }
-        Separator::Spaces => line.split_whitespace().map(clean).collect(),
+        Separator::Spaces => Fields::Spaces(line.split_whitespace()),
+    }
+}
+
+/// The fields of one line, cleaned (see `fields`).
+enum Fields<'a> {
+    /// What is left after the fields read so far (None once the last one was read).
+    Byte {
+        rest: Option<&'a str>,
+        sep: u8,
+    },
+    Spaces(std::str::SplitWhitespace<'a>),
+}
+
+impl<'a> Iterator for Fields<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        match self {
+            Fields::Byte { rest, sep } => {
+                let s = (*rest)?;
+                // Splitting at an ASCII byte splits at a character boundary.
+                let field = match s.bytes().position(|b| b == *sep) {
+                    Some(i) => {
+                        *rest = Some(&s[i + 1..]);
+                        &s[..i]
+                    }
+                    None => {
+                        *rest = None;
+                        s
+                    }
+                };
+                Some(clean(field))
+            }
+            Fields::Spaces(words) => words.next().map(clean),
+        }
     }
 }
 
@@ -166,7 +209,7 @@ pub fn parse(text: &[u8], limits: &TrajectoryLimits, options: &CsvOptions) -> Re
         return Err(Error::invalid("csv", "the CSV has no rows"));
     };
     let (sep, decimal_comma) = dialect(first);
-    let first_fields = fields(first, sep);
+    let first_fields: Vec<&str> = fields(first, sep).collect();
     let headerless = first_fields
         .iter()
         .all(|f| number(f, decimal_comma).is_some());
@@ -307,7 +350,7 @@ fn read_line(
     row: &mut [f64; 19],
 ) -> Result<()> {
     let mut count = 0;
-    for (c, field) in fields(content, sep).into_iter().enumerate() {
+    for (c, field) in fields(content, sep).enumerate() {
         count += 1;
         let Some(Some(col)) = map.get(c) else {
             continue;

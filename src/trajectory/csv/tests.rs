@@ -265,3 +265,38 @@ fn repeated_times_are_refused_or_dropped() {
         .unwrap();
     assert!(w.message.starts_with("2 lines repeated"), "{}", w.message);
 }
+
+/// The fields as they were split before they were read without a list: `str::split` and
+/// the full trim of every field.
+fn fields_by_split(line: &str, sep: Separator) -> Vec<&str> {
+    fn clean(f: &str) -> &str {
+        f.trim().trim_matches('"').trim()
+    }
+    match sep {
+        Separator::Char(c) => {
+            let line = line.trim_end();
+            let line = line.strip_suffix(c).unwrap_or(line);
+            line.split(c).map(clean).collect()
+        }
+        Separator::Spaces => line.split_whitespace().map(clean).collect(),
+    }
+}
+
+proptest::proptest! {
+    /// Quotes, blanks (an ideographic space too), empty fields, a trailing separator and
+    /// non-ASCII text split and clean as `str::split` and `trim` do.
+    #[test]
+    fn fields_split_as_str_split_does(
+        line in "[0-9a-zé\\.,;\\t \"\u{3000}-]{0,40}",
+        which in 0usize..4,
+    ) {
+        let sep = [
+            Separator::Char(','),
+            Separator::Char(';'),
+            Separator::Char('\t'),
+            Separator::Spaces,
+        ][which];
+        let new: Vec<&str> = fields(&line, sep).collect();
+        proptest::prop_assert_eq!(new, fields_by_split(&line, sep));
+    }
+}

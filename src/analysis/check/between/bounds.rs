@@ -139,9 +139,11 @@ pub(super) fn enclose(
     if !(l_min > 0.0) {
         return None;
     }
-    let accel = p.a + p.v * p.v / l_min;
-    let jerk = p.j + 5.0 * p.v * p.a / l_min + 3.0 * p.v * p.v * p.v / (l_min * l_min);
+    // One division: v / l, and each term from it (the quotients' latency was a quarter
+    // of the search's time).
     let turn = p.v / l_min;
+    let accel = p.a + p.v * turn;
+    let jerk = p.j + 5.0 * p.a * turn + 3.0 * p.v * turn * turn;
     Some(LegEnclosure {
         length: between(sa.length, sb.length, h, p.v, Some(accel)),
         rate: between(sa.rate, sb.rate, h, accel, Some(jerk)),

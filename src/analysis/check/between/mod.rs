@@ -144,7 +144,7 @@ impl<'a> Between<'a> {
     pub fn begin(&mut self, tr: &Trajectory) {
         self.evals_left = EVALS_PER_STEP_AND_LEG * tr.len() * self.model.legs.len();
         if let Some(s) = &mut self.singularity {
-            s.evals_left = EVALS_PER_STEP_AND_LEG * tr.len();
+            s.begin(EVALS_PER_STEP_AND_LEG * tr.len());
         }
     }
 
@@ -208,7 +208,7 @@ impl<'a> Between<'a> {
         let (prev_legs, cur_legs) = (&prev.legs, &cur.legs);
         for (i, leg) in self.model.legs.iter().enumerate() {
             let (sa, sb) = (&prev_legs[i], &cur_legs[i]);
-            let plain = [sa, sb].map(|s| kinematics::leg_excess(leg, s));
+            let plain = both(sa, sb, |s| kinematics::leg_excess(leg, s));
             let arm = self.arms[i];
             let enc = enclose(self.tube, i, sa, sb, &coarse.point(arm), tb - ta);
             // The (widened) enclosure holds the ends' tube too: the plain ends suffice here.
@@ -220,7 +220,7 @@ impl<'a> Between<'a> {
                 continue;
             }
             let ex = match self.tube {
-                Some(_) => [sa, sb].map(|s| excesses(self.tube, i, leg, s)),
+                Some(_) => both(sa, sb, |s| excesses(self.tube, i, leg, s)),
                 None => plain,
             };
             let mut fine_enc = None;
@@ -379,6 +379,14 @@ pub(super) fn merge(violations: &mut Vec<super::Violation>, total: &mut usize, s
         }
     }
     *violations = kept;
+}
+
+/// `f` at both ends of a step. Not `array::map`: its closure stayed out of line, and wrote
+/// each excess to memory for a wider load to read back (a store-forwarding stall that was a
+/// tenth of the analytic check).
+#[inline(always)]
+fn both<T>(sa: &LegState, sb: &LegState, f: impl Fn(&LegState) -> T) -> [T; 2] {
+    [f(sa), f(sb)]
 }
 
 /// Leg `i`'s excesses at state `s`, of the worst motion in the tube when there is one.

@@ -32,7 +32,10 @@ pub(super) struct SingularitySearch {
     mid: KinematicsData,
     stack: Vec<Node>,
     /// Exact evaluations left to the whole search.
-    pub evals_left: usize,
+    evals_left: usize,
+    /// (k + 1, its bounds) after step k: the next step's first end. Computing them again
+    /// would give the same bounds and leave the tracker's reference as it is.
+    next_a: Option<(usize, Sigma)>,
 }
 
 impl SingularitySearch {
@@ -51,7 +54,14 @@ impl SingularitySearch {
             mid: KinematicsData::new(model),
             stack: Vec::with_capacity(2 * MAX_DEPTH as usize + 2),
             evals_left: 0,
+            next_a: None,
         }
+    }
+
+    /// Before the first step: the exact evaluations the search may spend.
+    pub fn begin(&mut self, evals: usize) {
+        self.evals_left = evals;
+        self.next_a = None;
     }
 
     /// One step between the states `a` and `b` (their `rows` filled), at times ta and tb.
@@ -69,10 +79,12 @@ impl SingularitySearch {
     ) {
         let limit = model.singularity_limit;
         let rate = jacobian_rate(model, mb, arms, a, b, tb - ta);
-        let (sa, sb) = (
-            self.cond.sigma_bounds(&a.rows),
-            self.cond.sigma_bounds(&b.rows),
-        );
+        let sa = match self.next_a {
+            Some((j, s)) if j == k => s,
+            _ => self.cond.sigma_bounds(&a.rows),
+        };
+        let sb = self.cond.sigma_bounds(&b.rows);
+        self.next_a = Some((k + 1, sb));
         let mut node = Node {
             ta,
             a: sa,
