@@ -1,7 +1,8 @@
 //! Storage faults, made for real, against the real server: a full disk (a small tmpfs), a
 //! read-only database file, a removed database folder, a PostgreSQL server stopped and
 //! started. In each, every acknowledged record (200 with a `record_id`), registration
-//! (201) and job (202) is in the database after a restart, nothing refused is, writes are
+//! (201), job (202) and screening or rerun of one (202, its files with it) is in the
+//! database after a restart, nothing refused is (records and revisions), writes are
 //! refused at once with 503 `storage-unavailable`, checks that record nothing go on, and
 //! `/readyz` says what is wrong; once the fault is gone, writes succeed again without a
 //! restart.
@@ -13,7 +14,7 @@
 
 mod common;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -140,6 +141,8 @@ struct Acknowledged {
     records: BTreeSet<String>,
     jobs: BTreeSet<String>,
     revisions: BTreeSet<i64>,
+    /// Screenings and reruns, with the number of files each was acknowledged with.
+    screenings: BTreeMap<String, usize>,
     refused: usize,
 }
 
@@ -188,6 +191,42 @@ impl Acknowledged {
         status
     }
 
+    /// A screening of one unrecorded check: 202 with its id, or 503.
+    async fn screening(&mut self, h: &Http) -> u16 {
+        let started = Instant::now();
+        let body = json!({"checks": [unrecorded_check()]});
+        let (status, body, _) = h.post("/v1/screenings", body).await;
+        self.screened(status, &body, started);
+        status
+    }
+
+    /// Screening `id` run again in one call (its new screening is committed as a whole):
+    /// 202 with the new id, or 503.
+    async fn rerun(&mut self, h: &Http, id: &str) -> u16 {
+        let started = Instant::now();
+        let path = format!("/v1/screenings/{id}/rerun");
+        let (status, body, _) = h.send(reqwest::Method::POST, &path, None).await;
+        self.screened(status, &body, started);
+        status
+    }
+
+    fn screened(&mut self, status: u16, body: &Value, started: Instant) {
+        match status {
+            202 => {
+                let id = body["id"].as_str().expect("a screening id").to_string();
+                let files = body["files"].as_array().expect("its files").len();
+                self.screenings.insert(id, files);
+            }
+            503 => self.refused(body, started),
+            s => panic!("a screening answered {s}: {body}"),
+        }
+    }
+
+    /// Any one acknowledged screening.
+    fn a_screening(&self) -> String {
+        self.screenings.keys().next().expect("a screening").clone()
+    }
+
     fn refused(&mut self, body: &Value, started: Instant) {
         assert_eq!(
             body["type"], "https://hexguard.dev/problems/storage-unavailable",
@@ -227,6 +266,12 @@ impl Acknowledged {
             let (status, job) = h.get(&format!("/v1/checks/{id}")).await;
             assert_eq!(status, 200, "acknowledged job {id} is stored: {job}");
         }
+        for (id, files) in &self.screenings {
+            let (status, sc) = h.get(&format!("/v1/screenings/{id}")).await;
+            assert_eq!(status, 200, "acknowledged screening {id} is stored: {sc}");
+            let stored = sc["files"].as_array().map_or(0, Vec::len);
+            assert_eq!(stored, *files, "screening {id} has all its files: {sc}");
+        }
         let (status, revs) = h.get("/v1/platforms/rig/revisions").await;
         let stored: BTreeSet<i64> = if status == 200 {
             revs["revisions"]
@@ -249,6 +294,20 @@ fn http(base: &str) -> Http {
     Http {
         base: base.to_string(),
         token: None,
+    }
+}
+
+/// Screening `id` once it is no longer running.
+async fn until_final(h: &Http, id: &str) {
+    let end = Instant::now() + Duration::from_secs(60);
+    loop {
+        let (status, s) = h.get(&format!("/v1/screenings/{id}")).await;
+        assert_eq!(status, 200, "{s}");
+        if s["state"] != "running" {
+            return;
+        }
+        assert!(Instant::now() < end, "the screening ends: {s}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
     }
 }
 
@@ -276,6 +335,8 @@ async fn a_full_disk_loses_no_acknowledged_write_and_recovers_by_itself() {
     let h = http(&server.base);
     let mut acked = Acknowledged::default();
     assert_eq!(acked.register(&h, 0.5).await, 201);
+    assert_eq!(acked.screening(&h).await, 202);
+    let first = acked.a_screening();
     fill(&fs.path, "filler", 256 << 10);
     // Records and jobs (which the runner claims, heartbeats and finishes meanwhile) until
     // the disk is full; then more of both on the full disk.
@@ -285,12 +346,16 @@ async fn a_full_disk_loses_no_acknowledged_write_and_recovers_by_itself() {
         assert!(i < 500, "the disk never filled");
         acked.check(&h, i).await;
         acked.job(&h).await;
+        acked.screening(&h).await;
+        acked.rerun(&h, &first).await;
     }
     fill(&fs.path, "filler-2", 0);
     for _ in 0..10 {
         i += 1;
         acked.check(&h, i).await;
         acked.job(&h).await;
+        acked.screening(&h).await;
+        acked.rerun(&h, &first).await;
     }
     acked.register(&h, 0.51).await;
     assert_eq!(readiness_fault(&server.base).await, "full");
@@ -310,6 +375,8 @@ async fn a_full_disk_loses_no_acknowledged_write_and_recovers_by_itself() {
     assert_eq!(acked.check(&h, i + 1).await, 200);
     assert_eq!(acked.job(&h).await, 202);
     assert_eq!(acked.register(&h, 0.52).await, 201);
+    assert_eq!(acked.screening(&h).await, 202);
+    assert_eq!(acked.rerun(&h, &first).await, 202);
     acked.assert_stored(&h).await;
 
     server.shutdown();
@@ -329,11 +396,15 @@ async fn a_removed_database_folder_refuses_writes_at_once() {
     let h = http(&server.base);
     let mut acked = Acknowledged::default();
     assert_eq!(acked.check(&h, 0).await, 200);
+    assert_eq!(acked.screening(&h).await, 202);
+    let first = acked.a_screening();
     std::fs::remove_dir_all(&dir).unwrap();
     // SQLite would write on into the unlinked file, to be lost at the next start.
     assert_eq!(acked.check(&h, 1).await, 503);
     assert_eq!(acked.job(&h).await, 503);
     assert_eq!(acked.register(&h, 0.5).await, 503);
+    assert_eq!(acked.screening(&h).await, 503);
+    assert_eq!(acked.rerun(&h, &first).await, 503);
     let (_, body, _) = h.post("/v1/check", recorded_check(2)).await;
     assert!(
         body["detail"]
@@ -372,7 +443,11 @@ async fn a_read_only_database_refuses_writes_and_recovers_when_writable() {
     let args = ["--database", url.as_str()];
     let mut acked = Acknowledged::default();
     let first = Process::start_as(&args, unprivileged());
-    assert_eq!(acked.check(&http(&first.base), 0).await, 200);
+    let h = http(&first.base);
+    assert_eq!(acked.check(&h, 0).await, 200);
+    assert_eq!(acked.screening(&h).await, 202);
+    let screened = acked.a_screening();
+    until_final(&h, &screened).await;
     first.stop();
 
     chmod_all(&dir, 0o444);
@@ -382,6 +457,8 @@ async fn a_read_only_database_refuses_writes_and_recovers_when_writable() {
     assert_eq!(acked.check(&h, 1).await, 503);
     assert_eq!(acked.job(&h).await, 503);
     assert_eq!(acked.register(&h, 0.5).await, 503);
+    assert_eq!(acked.screening(&h).await, 503);
+    assert_eq!(acked.rerun(&h, &screened).await, 503);
     assert_eq!(readiness_fault(&p.base).await, "read_only");
     let (status, _, _) = h.post("/v1/check", unrecorded_check()).await;
     assert_eq!(status, 200);
@@ -392,6 +469,7 @@ async fn a_read_only_database_refuses_writes_and_recovers_when_writable() {
         .unwrap_or_else(|(s, b)| panic!("not ready once writable: {s} {b}"));
     assert_eq!(acked.check(&h, 2).await, 200);
     assert_eq!(acked.register(&h, 0.5).await, 201);
+    assert_eq!(acked.rerun(&h, &screened).await, 202);
     p.stop();
     let last = Process::start_as(&args, unprivileged());
     acked.assert_stored(&http(&last.base)).await;
@@ -463,12 +541,16 @@ async fn a_stopped_postgresql_refuses_writes_and_recovers_when_started() {
     let mut acked = Acknowledged::default();
     assert_eq!(acked.check(&h, 0).await, 200);
     assert_eq!(acked.register(&h, 0.5).await, 201);
+    assert_eq!(acked.screening(&h).await, 202);
+    let first = acked.a_screening();
 
     cluster.script("halt").unwrap();
     for i in 1..4 {
         assert_eq!(acked.check(&h, i).await, 503);
     }
     assert_eq!(acked.job(&h).await, 503);
+    assert_eq!(acked.screening(&h).await, 503);
+    assert_eq!(acked.rerun(&h, &first).await, 503);
     assert_eq!(readiness_fault(&server.base).await, "unreachable");
     let (status, _, _) = h.post("/v1/check", unrecorded_check()).await;
     assert_eq!(status, 200, "a check that records nothing still runs");
@@ -479,5 +561,6 @@ async fn a_stopped_postgresql_refuses_writes_and_recovers_when_started() {
         .unwrap_or_else(|(s, b)| panic!("not ready after the server came back: {s} {b}"));
     assert_eq!(acked.check(&h, 4).await, 200);
     assert_eq!(acked.job(&h).await, 202);
+    assert_eq!(acked.rerun(&h, &first).await, 202);
     acked.assert_stored(&h).await;
 }

@@ -163,18 +163,24 @@ async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semap
             .as_ref()
             .map(|n| row_json(&Outcome::failed(n.clone(), e, spent)))
     };
+    let failed = |e: Error| {
+        let row = failed_row(&e);
+        (
+            Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()),
+            row,
+        )
+    };
     let (outcome, row) = match outcome {
         Ok(Ok((done, row))) => (Ok(done), row),
         Ok(Err(Error::Cancelled)) => {
             metrics::counter!("hexguard_jobs_finished_total", "state" => "cancelled").increment(1);
             return;
         }
-        Ok(Err(e)) => {
-            let row = failed_row(&e);
-            (Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()), row)
-        }
-        Err(_) => (Err(r#"{"type":"https://hexguard.dev/problems/internal","title":"Internal Server Error","status":500,"detail":"the computation failed unexpectedly","errors":[]}"#.to_string()),
-            failed_row(&Error::Internal("the computation failed unexpectedly".into()))),
+        Ok(Err(e)) => failed(e),
+        // A panic in the computation: the same problem as any other defect's.
+        Err(_) => failed(Error::Internal(
+            "the computation failed unexpectedly".into(),
+        )),
     };
     let recorded = match &outcome {
         Ok(Finished {

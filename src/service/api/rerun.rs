@@ -10,7 +10,7 @@ use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 
 use super::jobs::services;
-use super::screenings::{ScreeningStatus, accept_made, refused, screening_of};
+use super::screenings::{ScreeningStatus, accept_made, no_screening, refused};
 use super::{AppState, Arrival};
 use crate::ground::error::Error;
 use crate::service::problem::Problem;
@@ -54,8 +54,11 @@ pub async fn rerun(
     let run = async {
         let services = services(&state)?;
         let revise = revise_of(&headers, &bytes)?;
-        let old = screening_of(&services, &id).await?;
-        let sources = services.store.rerun_sources(&old.id).await?;
+        let (old, sources) = services
+            .store
+            .rerun_basis(&id)
+            .await?
+            .ok_or_else(|| no_screening(&id))?;
         let make =
             move |limits: &CallContext, record_all| files(sources, &revise, limits, record_all);
         accept_made(&state, arrival.0, room, Some(old.id), make).await

@@ -361,14 +361,15 @@ fn form_files(
                 ..shared.clone()
             };
             source.options.label = source.options.label.or_else(|| Some(name.clone()));
-            let job = FileJob::new(source, &bytes);
-            let stored = job.as_ref().ok().map(FileJob::stored);
-            let checked = job.and_then(|job| {
-                let req = job.source.check(job.content.as_bytes(), limits)?;
-                requests::validate(&req, limits)?;
-                Ok(req.record)
-            });
-            file(name, stored, checked, record_all)
+            let job = match FileJob::new(source, &bytes) {
+                Ok(job) => job,
+                Err(e) => return refused(name, String::new(), e),
+            };
+            let checked = job
+                .source
+                .check(job.content.as_bytes(), limits)
+                .and_then(|req| requests::validate(&req, limits).map(|_| req.record));
+            file(name, job.stored(), checked, record_all)
         });
     Ok(files.collect())
 }
@@ -409,7 +410,7 @@ fn json_file(
         let checked = requests::stored_request(&request, limits)
             .and_then(|req| requests::validate(&req, limits).map(|_| req.record))
             .map_err(|e| e.within(&at));
-        return file(name, Some(request), checked, record_all);
+        return file(name, request, checked, record_all);
     }
     let label = v.get("label").and_then(|l| l.as_str()).map(str::to_string);
     let name = label.unwrap_or_else(|| at.clone());
@@ -419,29 +420,24 @@ fn json_file(
             requests::validate(&req, limits).map_err(|e| e.within(&at))?;
             Ok(req.record)
         });
-    file(name, Some(v.to_string()), checked, record_all)
+    file(name, v.to_string(), checked, record_all)
 }
 
 /// A file's job (its stored request), or its refusal with the row that says why (and its
 /// request, when it could be read: a rerun tries it again).
 fn file(
     name: String,
-    stored: Option<String>,
+    request: String,
     checked: Result<bool, Error>,
     record_all: bool,
 ) -> NewScreeningFile {
-    match (checked, stored) {
-        (Ok(record), Some(request)) => NewScreeningFile {
+    match checked {
+        Ok(record) => NewScreeningFile {
             name,
             work: FileWork::Check(request),
             record: record || record_all,
         },
-        (Ok(_), None) => refused(
-            name,
-            String::new(),
-            Error::Internal("a file without its request".into()),
-        ),
-        (Err(e), stored) => refused(name, stored.unwrap_or_default(), e),
+        Err(e) => refused(name, request, e),
     }
 }
 
@@ -533,12 +529,15 @@ pub(super) async fn find(
 
 /// Screening `id`, or a 404 that names it.
 pub(super) async fn screening_of(s: &StoreServices, id: &str) -> Result<Screening, Problem> {
-    s.store.screening(id).await?.ok_or_else(|| {
-        Problem::from(Error::NotFound(FieldError::new(
-            "id",
-            format!("no screening '{}'", crate::ground::error::truncate(id, 64)),
-        )))
-    })
+    s.store.screening(id).await?.ok_or_else(|| no_screening(id))
+}
+
+/// The 404 for a screening id that names none.
+pub(super) fn no_screening(id: &str) -> Problem {
+    Problem::from(Error::NotFound(FieldError::new(
+        "id",
+        format!("no screening '{}'", crate::ground::error::truncate(id, 64)),
+    )))
 }
 
 /// The rows of a final screening; its time from acceptance to now, the replicas that ran it

@@ -2,7 +2,7 @@
 //! queue (so every replica takes its share), accepted in one transaction with all their
 //! jobs, and read back as per-file states and summary rows.
 
-use sqlx::Row;
+use sqlx::{AnyConnection, Row};
 
 use super::jobs::{JobState, room_for_jobs};
 use super::{Store, now, storage};
@@ -137,23 +137,8 @@ impl Store {
     }
 
     pub async fn screening(&self, id: &str) -> Result<Option<Screening>> {
-        let row = sqlx::query(
-            "SELECT id, created_at, requester, files, rerun_of FROM screenings WHERE id = $1",
-        )
-        .bind(id)
-        .fetch_optional(self.pool())
-        .await
-        .map_err(storage)?;
-        let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<Screening> {
-            Ok(Screening {
-                id: r.try_get("id")?,
-                created_at: r.try_get("created_at")?,
-                requester: r.try_get("requester")?,
-                files: r.try_get("files")?,
-                rerun_of: r.try_get("rerun_of")?,
-            })
-        };
-        row.as_ref().map(of).transpose().map_err(storage)
+        let mut c = self.pool().acquire().await.map_err(storage)?;
+        screening_row(&mut c, id).await.map_err(storage)
     }
 
     /// Every file of screening `id` in the order it was sent, without requests or reports.
@@ -185,34 +170,18 @@ impl Store {
             .map_err(storage)
     }
 
-    /// Every file of screening `id` in the order sent, with its request and how its job
-    /// ended, for a rerun.
-    pub async fn rerun_sources(&self, id: &str) -> Result<Vec<RerunSource>> {
-        let rows = sqlx::query(
-            "SELECT id, name, state, request, record, basis, problem, outcome FROM jobs \
-             WHERE screening_id = $1 ORDER BY position",
-        )
-        .bind(id)
-        .fetch_all(self.pool())
+    /// Screening `id` and every one of its files in the order sent, with its request and
+    /// how its job ended: what a rerun starts from. Read as the write it leads to would
+    /// fail (at once while the server is known unreachable, "nothing was stored").
+    pub async fn rerun_basis(&self, id: &str) -> Result<Option<(Screening, Vec<RerunSource>)>> {
+        self.read_for_write(async |c| {
+            let Some(sc) = screening_row(c, id).await? else {
+                return Ok(None);
+            };
+            let sources = rerun_sources(c, &sc.id).await?;
+            Ok(Some((sc, sources)))
+        })
         .await
-        .map_err(storage)?;
-        let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<RerunSource> {
-            let state: String = r.try_get("state")?;
-            Ok(RerunSource {
-                job_id: r.try_get("id")?,
-                name: r.try_get("name")?,
-                state: JobState::parse(&state),
-                request: r.try_get("request")?,
-                record: r.try_get::<i64, _>("record")? != 0,
-                basis: r.try_get("basis")?,
-                problem: r.try_get("problem")?,
-                outcome: r.try_get("outcome")?,
-            })
-        };
-        rows.iter()
-            .map(of)
-            .collect::<sqlx::Result<_>>()
-            .map_err(storage)
     }
 
     /// Cancel every queued or running job of screening `id`; how many were.
@@ -230,6 +199,51 @@ impl Store {
         })
         .await
     }
+}
+
+/// Screening `id`'s own row.
+async fn screening_row(c: &mut AnyConnection, id: &str) -> sqlx::Result<Option<Screening>> {
+    let row = sqlx::query(
+        "SELECT id, created_at, requester, files, rerun_of FROM screenings WHERE id = $1",
+    )
+    .bind(id)
+    .fetch_optional(&mut *c)
+    .await?;
+    let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<Screening> {
+        Ok(Screening {
+            id: r.try_get("id")?,
+            created_at: r.try_get("created_at")?,
+            requester: r.try_get("requester")?,
+            files: r.try_get("files")?,
+            rerun_of: r.try_get("rerun_of")?,
+        })
+    };
+    row.as_ref().map(of).transpose()
+}
+
+/// Every file of screening `id` in the order sent, with its request and how its job ended.
+async fn rerun_sources(c: &mut AnyConnection, id: &str) -> sqlx::Result<Vec<RerunSource>> {
+    let rows = sqlx::query(
+        "SELECT id, name, state, request, record, basis, problem, outcome FROM jobs \
+         WHERE screening_id = $1 ORDER BY position",
+    )
+    .bind(id)
+    .fetch_all(&mut *c)
+    .await?;
+    let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<RerunSource> {
+        let state: String = r.try_get("state")?;
+        Ok(RerunSource {
+            job_id: r.try_get("id")?,
+            name: r.try_get("name")?,
+            state: JobState::parse(&state),
+            request: r.try_get("request")?,
+            record: r.try_get::<i64, _>("record")? != 0,
+            basis: r.try_get("basis")?,
+            problem: r.try_get("problem")?,
+            outcome: r.try_get("outcome")?,
+        })
+    };
+    rows.iter().map(of).collect()
 }
 
 /// One file's job: queued with its request, failed with its problem and row, or done with

@@ -388,7 +388,7 @@ fn done(basis: &str) -> Finished {
 /// A rerun of `old` (r0 done with basis b1, bad refused, r1 cancelled): a reused file is
 /// done from the start with its result and basis; one whose job is not done is queued.
 async fn screening_rerun(s: &Store, old: &Screening, row: &Option<String>) {
-    let sources = s.rerun_sources(&old.id).await.unwrap();
+    let (_, sources) = s.rerun_basis(&old.id).await.unwrap().unwrap();
     assert_eq!(
         (sources[0].basis.as_deref(), sources[0].state),
         (Some("b1"), JobState::Done)
@@ -428,7 +428,7 @@ async fn screening_rerun(s: &Store, old: &Screening, row: &Option<String>) {
         (JobState::Queued, None),
         "its old job was cancelled: checked again"
     );
-    let next = s.rerun_sources(&again.id).await.unwrap();
+    let (_, next) = s.rerun_basis(&again.id).await.unwrap().unwrap();
     assert_eq!(next[0].basis.as_deref(), Some("b1"), "reusable again");
     s.cancel_screening(&again.id).await.unwrap();
 }

@@ -287,6 +287,25 @@ impl Store {
         }
     }
 
+    /// Run the reads `f` that a write depends on (a rerun reads its screening first) as
+    /// the write would: refused at once while the server is known unreachable or the file
+    /// is gone, and a failure kept for `/readyz` and said as a write's ("nothing was
+    /// stored"), so the caller of a write-intent call learns the same either way.
+    pub(crate) async fn read_for_write<T>(
+        &self,
+        f: impl AsyncFnOnce(&mut AnyConnection) -> sqlx::Result<T>,
+    ) -> Result<T> {
+        if let Some(e) = self.health.fail_fast() {
+            return Err(e);
+        }
+        self.file_in_place(0)?;
+        let mut conn = self.pool.acquire().await.map_err(|e| self.failed(&e, 0))?;
+        f(&mut conn).await.map_err(|e| {
+            conn.close_on_drop();
+            self.failed(&e, 0)
+        })
+    }
+
     fn failed(&self, e: &sqlx::Error, bytes: usize) -> Error {
         let fault = Fault::of(e);
         let detail = e.to_string();
