@@ -193,11 +193,35 @@ impl Acknowledged {
 
     /// A screening of one unrecorded check: 202 with its id, or 503.
     async fn screening(&mut self, h: &Http) -> u16 {
+        self.screening_of(h, json!([unrecorded_check()])).await
+    }
+
+    /// A screening of `checks` (a JSON list): 202 with its id, or 503.
+    async fn screening_of(&mut self, h: &Http, checks: Value) -> u16 {
         let started = Instant::now();
-        let body = json!({"checks": [unrecorded_check()]});
+        let body = json!({ "checks": checks });
         let (status, body, _) = h.post("/v1/screenings", body).await;
         self.screened(status, &body, started);
         status
+    }
+
+    /// A recorded job (202), run to its end: its record's id.
+    async fn recorded_job(&mut self, h: &Http, i: usize) -> String {
+        let (status, body, _) = h.post("/v1/checks", recorded_check(i)).await;
+        assert_eq!(status, 202, "{body}");
+        let job = body["id"].as_str().unwrap().to_string();
+        self.jobs.insert(job.clone());
+        let end = Instant::now() + Duration::from_secs(60);
+        let record = loop {
+            let (_, j) = h.get(&format!("/v1/checks/{job}")).await;
+            if let Some(id) = j["report"]["record_id"].as_str() {
+                break id.to_string();
+            }
+            assert!(Instant::now() < end, "the recorded job ends: {j}");
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        };
+        self.records.insert(record.clone());
+        record
     }
 
     /// Screening `id` run again in one call (its new screening is committed as a whole):
@@ -543,6 +567,8 @@ async fn a_stopped_postgresql_refuses_writes_and_recovers_when_started() {
     assert_eq!(acked.register(&h, 0.5).await, 201);
     assert_eq!(acked.screening(&h).await, 202);
     let first = acked.a_screening();
+    let record = acked.recorded_job(&h, 5).await;
+    let again = json!([{ "from_record": record }]);
 
     cluster.script("halt").unwrap();
     for i in 1..4 {
@@ -551,6 +577,8 @@ async fn a_stopped_postgresql_refuses_writes_and_recovers_when_started() {
     assert_eq!(acked.job(&h).await, 503);
     assert_eq!(acked.screening(&h).await, 503);
     assert_eq!(acked.rerun(&h, &first).await, 503);
+    // It reads the record first: refused at once too, not after the pool's wait.
+    assert_eq!(acked.screening_of(&h, again).await, 503);
     assert_eq!(readiness_fault(&server.base).await, "unreachable");
     let (status, _, _) = h.post("/v1/check", unrecorded_check()).await;
     assert_eq!(status, 200, "a check that records nothing still runs");

@@ -110,6 +110,20 @@ impl Error {
         Error::Malformed(FieldError::new(field, reason))
     }
 
+    /// The caller's to fix (a 4xx): what may be kept as one item's refusal inside a larger
+    /// request (a screening's file). Anything else is the service's (storage, time budget,
+    /// a defect) and fails the whole call: nothing is stored that a retry would not redo.
+    pub fn is_callers(&self) -> bool {
+        matches!(
+            self,
+            Error::Invalid(_)
+                | Error::Malformed(_)
+                | Error::TooLarge(_)
+                | Error::NotFound(_)
+                | Error::Conflict(_)
+        )
+    }
+
     /// The same error with every field path put under `prefix`.
     pub fn within(self, prefix: &str) -> Self {
         match self {

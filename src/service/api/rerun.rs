@@ -98,7 +98,7 @@ fn files(
     Ok(old
         .into_iter()
         .map(|f| again(f, revise, limits, record_all))
-        .collect())
+        .collect::<Result<_, Error>>()?)
 }
 
 /// One file again: refused as it was when it was sent unread, its old result when its
@@ -108,18 +108,18 @@ fn again(
     revise: &Revise,
     limits: &CallContext,
     record_all: bool,
-) -> NewScreeningFile {
+) -> Result<NewScreeningFile, Error> {
     if f.request.is_empty() {
         let work = FileWork::Refused {
             request: String::new(),
             problem: f.problem.unwrap_or_default(),
             row: f.outcome.unwrap_or_default(),
         };
-        return NewScreeningFile {
+        return Ok(NewScreeningFile {
             name: f.name,
             work,
             record: false,
-        };
+        });
     }
     let request = match requests::revised(&f.request, revise) {
         Ok(r) => r,
@@ -138,9 +138,39 @@ fn again(
     } else {
         (FileWork::Check(request), f.record || record_all)
     };
-    NewScreeningFile {
+    Ok(NewScreeningFile {
         name: f.name,
         work,
         record,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::screenings::tests::{check, limits_down};
+    use super::*;
+
+    fn source(request: serde_json::Value) -> RerunSource {
+        RerunSource {
+            job_id: "j".into(),
+            name: "f".into(),
+            state: JobState::Done,
+            request: request.to_string(),
+            record: false,
+            basis: None,
+            problem: None,
+            outcome: None,
+        }
+    }
+
+    /// A rerun whose files name a registered platform that cannot be read now is refused as
+    /// a whole (503), not accepted with every file refused for the service's fault.
+    #[test]
+    fn a_storage_fault_refuses_the_rerun_not_its_files() {
+        let (revise, limits) = (Revise::default(), limits_down());
+        let preset = files(vec![source(check("hexapod-6x3"))], &revise, &limits, false);
+        assert!(matches!(preset.unwrap()[0].work, FileWork::Check(_)));
+        let named = files(vec![source(check("rig"))], &revise, &limits, false).unwrap_err();
+        assert_eq!(named.status, 503, "{named:?}");
     }
 }

@@ -371,7 +371,7 @@ fn form_files(
                 .and_then(|req| requests::validate(&req, limits).map(|_| req.record));
             file(name, job.stored(), checked, record_all)
         });
-    Ok(files.collect())
+    Ok(files.collect::<Result<_, Error>>()?)
 }
 
 fn json_files(
@@ -384,7 +384,7 @@ fn json_files(
     let files = sent.checks.into_iter().enumerate();
     Ok(files
         .map(|(i, v)| json_file(i, v, limits, record_all))
-        .collect())
+        .collect::<Result<_, Error>>()?)
 }
 
 /// The `i`th item: a check body (named by its label), or a record's check again (named by
@@ -394,7 +394,7 @@ fn json_file(
     v: serde_json::Value,
     limits: &CallContext,
     record_all: bool,
-) -> NewScreeningFile {
+) -> Result<NewScreeningFile, Error> {
     let at = format!("checks[{i}]");
     let path_error = |e: serde_path_to_error::Error<serde_json::Error>| {
         Error::invalid(format!("{at}.{}", e.path()), e.inner().to_string())
@@ -430,22 +430,28 @@ fn file(
     request: String,
     checked: Result<bool, Error>,
     record_all: bool,
-) -> NewScreeningFile {
+) -> Result<NewScreeningFile, Error> {
     match checked {
-        Ok(record) => NewScreeningFile {
+        Ok(record) => Ok(NewScreeningFile {
             name,
             work: FileWork::Check(request),
             record: record || record_all,
-        },
+        }),
         Err(e) => refused(name, request, e),
     }
 }
 
-/// A file that cannot be checked: its job failed from the start, with its row.
-pub(super) fn refused(name: String, request: String, e: Error) -> NewScreeningFile {
+/// A file that cannot be checked for a reason of the caller's: its job failed from the
+/// start, with its row. Any other error is the call's.
+pub(super) fn refused(name: String, request: String, e: Error) -> Result<NewScreeningFile, Error> {
+    // A fault of the service's (the registry or a record could not be read) is not the
+    // file's: the whole screening is refused, not acknowledged with a file it never tried.
+    if !e.is_callers() {
+        return Err(e);
+    }
     let row = serde_json::to_string(&Outcome::failed(name.clone(), &e, 0.0)).unwrap_or_default();
     let problem = serde_json::to_string(&Problem::from(e)).unwrap_or_default();
-    NewScreeningFile {
+    Ok(NewScreeningFile {
         name,
         work: FileWork::Refused {
             request,
@@ -453,7 +459,7 @@ pub(super) fn refused(name: String, request: String, e: Error) -> NewScreeningFi
             row,
         },
         record: false,
-    }
+    })
 }
 
 /// The media types of a finished screening's summary beside its JSON state.
@@ -632,4 +638,78 @@ fn stream(
         let event = super::jobs::named_event(name, &status);
         Some((event, last, (s, id, status.progress)))
     })
+}
+
+#[cfg(test)]
+pub(super) mod tests {
+    use super::*;
+    use crate::description::BodyDescription;
+    use crate::model::Platform;
+    use crate::service::requests::{Catalog, Services, Source};
+    use crate::service::store::{Record, RecordSummary, Recorded};
+    use serde_json::json;
+
+    /// A registry and record store whose database cannot be reached.
+    #[derive(Debug)]
+    struct Down;
+
+    fn down() -> Error {
+        Error::Storage("the database server cannot be reached; nothing was stored".into())
+    }
+
+    type Found<T> = crate::ground::error::Result<Option<(T, Source)>>;
+
+    impl Services for Down {
+        fn platform(&self, _: &str, _: Option<i64>) -> Found<Arc<Platform>> {
+            Err(down())
+        }
+        fn payload(&self, _: &str, _: Option<i64>) -> Found<BodyDescription> {
+            Err(down())
+        }
+        fn record(&self, _: Record) -> crate::ground::error::Result<RecordSummary> {
+            Err(down())
+        }
+        fn recorded(&self, _: &str) -> crate::ground::error::Result<Option<Recorded>> {
+            Err(down())
+        }
+    }
+
+    /// A call whose registry and records are `Down`.
+    pub(in crate::service::api) fn limits_down() -> CallContext {
+        CallContext {
+            catalog: Catalog {
+                services: Some(Arc::new(Down)),
+                requester: None,
+            },
+            ..CallContext::default()
+        }
+    }
+
+    fn screen(items: &[serde_json::Value]) -> Result<Vec<NewScreeningFile>, Problem> {
+        let body = serde_json::to_vec(&json!({ "checks": items })).unwrap();
+        json_files(&body, &limits_down(), false)
+    }
+
+    /// A one-second heave check on `platform`.
+    pub(in crate::service::api) fn check(platform: &str) -> serde_json::Value {
+        json!({"platform": platform, "trajectory": {"continues_motion": true, "analytic": {
+            "duration_s": 1, "sample_rate_hz": 100,
+            "heave": {"sinusoids": [{"amplitude": 0.01, "omega_rad_s": 1.0}]}}}})
+    }
+
+    /// A file the caller got wrong is that file's refusal; a file whose registered platform
+    /// or record cannot be read refuses the whole screening (503, nothing stored), never a
+    /// file acknowledged as refused for a fault of the service's.
+    #[test]
+    fn a_storage_fault_refuses_the_screening_not_one_file() {
+        let mistaken = json!({"platform": "hexapod-6x3", "trajectory": 5});
+        let files = screen(&[check("hexapod-6x3"), mistaken]).expect("the caller's mistake");
+        assert!(matches!(files[0].work, FileWork::Check(_)));
+        assert!(matches!(files[1].work, FileWork::Refused { .. }));
+        for unreadable in [check("rig"), json!({"from_record": "r1"})] {
+            let p = screen(&[check("hexapod-6x3"), unreadable.clone()]).unwrap_err();
+            assert_eq!(p.status, 503, "{unreadable}: {p:?}");
+            assert!(p.type_uri.ends_with("storage-unavailable"), "{p:?}");
+        }
+    }
 }

@@ -592,14 +592,21 @@ mod tests {
 
     /// The advice may use half of what the check left of the budget: with a budget of six
     /// checks, the check's verdict comes back whole, and its advice (a dozen checks) says it
-    /// is incomplete, well before the budget ends.
+    /// is incomplete, well before the budget ends; what it found before it stopped is what
+    /// the whole advice finds (how far it got depends on the machine's speed of the moment).
     #[test]
     fn the_verdict_is_not_lost_to_the_advice() {
         let mut req = failing();
         req.options.advice = false;
-        let started = Instant::now();
-        let alone = check(&req, &CallContext::default()).unwrap();
-        let one = started.elapsed().max(Duration::from_millis(20));
+        // The fastest of three: a first run's warm-up would make the budget generous.
+        let mut one = Duration::MAX;
+        let mut alone = None;
+        for _ in 0..3 {
+            let started = Instant::now();
+            alone = Some(check(&req, &CallContext::default()).unwrap());
+            one = one.min(started.elapsed());
+        }
+        let (alone, one) = (alone.unwrap(), one.max(Duration::from_millis(20)));
         assert_eq!(alone.check.verdict, Verdict::Fail);
 
         req.options.advice = true;
@@ -618,19 +625,29 @@ mod tests {
         assert_eq!(r.check.violations, alone.check.violations);
         let a = r.advice.unwrap();
         assert_eq!(a.status, advice::AdviceStatus::Incomplete, "{a:?}");
-        assert!(a.amplitude_scale.is_none() && a.soft_start.is_none());
+        assert!(
+            a.soft_start.is_none(),
+            "the last search did not finish: {a:?}"
+        );
         assert!(
             a.summary.contains("share of the time budget"),
             "{}",
             a.summary
         );
 
-        // Unlimited, the same advice completes.
+        // Unlimited, the same advice completes; a search that finished before the stop
+        // found what it finds here (the searches are deterministic).
         let full = check(&req, &CallContext::default())
             .unwrap()
             .advice
             .unwrap();
         assert_eq!(full.status, advice::AdviceStatus::Complete);
         assert!(full.amplitude_scale.is_some());
+        for (stopped, whole) in [
+            (a.amplitude_scale, full.amplitude_scale),
+            (a.time_stretch, full.time_stretch),
+        ] {
+            assert!(stopped.is_none() || stopped == whole, "{a:?}");
+        }
     }
 }

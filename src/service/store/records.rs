@@ -216,16 +216,9 @@ impl Store {
 
     /// What record `id` was checked from: its label (else its file name) and its job's
     /// stored request (None for a synchronous check's record, which keeps no request).
-    /// None when there is no such record.
+    /// None when there is no such record. Read as the screening it goes into would be
+    /// written (`read_for_write`): a fault fails at once and says nothing was stored.
     pub async fn recorded_request(&self, id: &str) -> Result<Option<Recorded>> {
-        let row = sqlx::query(
-            "SELECT r.label, r.file_name, j.request FROM records r LEFT JOIN jobs j \
-             ON j.id = r.job_id WHERE r.id = $1",
-        )
-        .bind(id)
-        .fetch_optional(self.pool())
-        .await
-        .map_err(storage)?;
         let of = |r: &sqlx::any::AnyRow| -> sqlx::Result<Recorded> {
             let label: Option<String> = r.try_get("label")?;
             let file_name: Option<String> = r.try_get("file_name")?;
@@ -235,7 +228,17 @@ impl Store {
                 request: request.filter(|q| !q.is_empty()),
             })
         };
-        row.as_ref().map(of).transpose().map_err(storage)
+        self.read_for_write(async |c| {
+            let row = sqlx::query(
+                "SELECT r.label, r.file_name, j.request FROM records r LEFT JOIN jobs j \
+                 ON j.id = r.job_id WHERE r.id = $1",
+            )
+            .bind(id)
+            .fetch_optional(&mut *c)
+            .await?;
+            row.as_ref().map(of).transpose()
+        })
+        .await
     }
 
     /// A page of records, newest first, and the cursor of the next page.
