@@ -196,3 +196,22 @@ def write_stats():
     if out:
         with open(out, "w") as f:
             json.dump(STATS, f, indent=1, sort_keys=True)
+
+
+
+@schemathesis.check
+def readiness_says_why(ctx, response, case):
+    """A 503 from /readyz is a readiness probe's answer, not a server error, only when saturated.
+
+    The run allows /readyz a 503 (schemathesis.toml beside this file): a replica whose CPU
+    workers are all busy with a request waiting is taken out of the balancer by design, and
+    the fuzzing's own checks keep the two workers busy. This check holds each such 503 to its
+    body: saturated, with every worker busy and someone waiting. The run has no other reason
+    to be unready (an in-memory database, no shutdown), so any other 503 fails it.
+    """
+    if case.path != "/readyz" or response.status_code != 503:
+        return None
+    body = response.json()
+    assert body.get("status") == "saturated", f"/readyz answered 503 and not for saturation: {body}"
+    assert body["cpu_busy"] >= body["cpu_workers"] and body["waiting"] > 0, f"saturated without the load: {body}"
+    return None
