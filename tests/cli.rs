@@ -429,10 +429,11 @@ fn a_tube_and_a_derating_from_the_command_line() {
         out.contains("tracking tube {\"position_m\":0.003,\"angle_deg\":0.05}"),
         "{out}"
     );
-    assert!(
-        out.contains("on the commanded motion only: singularity"),
-        "{out}"
-    );
+    // The condition number over the tube; nothing else is left to the commanded motion
+    // without a payload.
+    assert!(out.contains("condition number: "), "{out}");
+    assert!(out.contains(" in the tube (limit 100)"), "{out}");
+    assert!(!out.contains("on the commanded motion only"), "{out}");
     let o = with(&["--derate-speed", "0.25", "--format", "json", "--no-advice"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

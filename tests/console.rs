@@ -228,12 +228,14 @@ async fn a_console_export_asks_for_a_tube_and_a_derating_in_the_query() {
     let commanded = stroke["margin_commanded"].as_f64().unwrap();
     let left = stroke["margin_in_tube"].as_f64().unwrap();
     assert!((commanded - allowance - left).abs() < 1e-12, "{stroke}");
+    // The condition number over the tube, at least the commanded one; nothing is left to
+    // the commanded motion without a payload.
+    let c = &r["tube"]["condition"];
     assert!(
-        r["tube"]["commanded_only"]
-            .as_array()
-            .unwrap()
-            .contains(&"singularity".into())
+        c["in_tube"].as_f64().unwrap() >= c["commanded"].as_f64().unwrap(),
+        "{c}"
     );
+    assert_eq!(r["tube"]["commanded_only"], serde_json::json!([]), "{r}");
 
     // A twentieth of the speed limit (0.075 m/s): the same export now breaks it, against the derated limit.
     let speed = plain["legs"][0]["speed_m_s"].clone();

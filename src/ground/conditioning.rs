@@ -90,18 +90,31 @@ impl ConditionTracker {
 
     /// Exact kappa_2 of `rows`, which become the new reference.
     pub(crate) fn exact(&mut self, rows: &[Vector6<f64>]) -> f64 {
+        let (lo, hi) = self.exact_extremes(rows);
+        ratio(lo, hi)
+    }
+
+    /// Exact extreme singular values of `rows`, which become the new reference.
+    pub(crate) fn exact_extremes(&mut self, rows: &[Vector6<f64>]) -> (f64, f64) {
         let (lo, hi) = singular_extremes(rows, self.k);
         self.reference.copy_from_slice(rows);
         self.sigma_min = lo;
         self.sigma_max = hi;
         self.has_reference = true;
         self.exact_evaluations += 1;
-        ratio(lo, hi)
+        (lo, hi)
     }
 
     /// A rigorous upper bound on kappa_2 of `rows`, or `None` when the reference is too far
     /// away for a useful bound (the caller then takes `exact`).
     pub(crate) fn upper_bound(&self, rows: &[Vector6<f64>]) -> Option<f64> {
+        self.weyl_bounds(rows).map(|(lo, hi)| ratio(lo, hi))
+    }
+
+    /// Bounds [lo, hi] on the extreme singular values of `rows` from the reference (Weyl:
+    /// each moves by at most the Frobenius distance), or `None` without a reference or when
+    /// it is farther than a quarter of its sigma_min (beyond, the bound loosens quickly).
+    pub(crate) fn weyl_bounds(&self, rows: &[Vector6<f64>]) -> Option<(f64, f64)> {
         if !self.has_reference {
             return None;
         }
@@ -111,30 +124,15 @@ impl ConditionTracker {
             .map(|(a, b)| (a - b).norm_squared())
             .sum();
         let delta = delta2.sqrt();
-        // Beyond a quarter of sigma_min the bound loosens quickly: refresh instead.
-        if !(delta < 0.25 * self.sigma_min) {
-            return None;
-        }
-        Some(ratio(self.sigma_min - delta, self.sigma_max + delta))
+        (delta < 0.25 * self.sigma_min).then_some((self.sigma_min - delta, self.sigma_max + delta))
     }
 
-    /// Bounds [lo, hi] on the extreme singular values of `rows` from the reference (Weyl:
-    /// each moves by at most the Frobenius distance), refreshed with an exact evaluation
-    /// when the reference is too far away.
+    /// `weyl_bounds`, refreshed with an exact evaluation when the reference is too far away.
     pub(crate) fn sigma_bounds(&mut self, rows: &[Vector6<f64>]) -> (f64, f64) {
-        if self.has_reference {
-            let delta = rows
-                .iter()
-                .zip(&self.reference)
-                .map(|(a, b)| (a - b).norm_squared())
-                .sum::<f64>()
-                .sqrt();
-            if delta < 0.25 * self.sigma_min {
-                return (self.sigma_min - delta, self.sigma_max + delta);
-            }
+        match self.weyl_bounds(rows) {
+            Some(bounds) => bounds,
+            None => self.exact_extremes(rows),
         }
-        self.exact(rows);
-        (self.sigma_min, self.sigma_max)
     }
 
     /// kappa_2 where it may reach `threshold`, else a bound below it: returns

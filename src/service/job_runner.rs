@@ -157,30 +157,24 @@ async fn run_claimed(state: Arc<Runner>, job: Job, quota: Arc<tokio::sync::Semap
         }
     };
     guard.disarm();
-    let failed_row = |e: &Error| {
-        let spent = started.elapsed().as_secs_f64();
-        job.name
-            .as_ref()
-            .map(|n| row_json(&Outcome::failed(n.clone(), e, spent)))
-    };
-    let failed = |e: Error| {
-        let row = failed_row(&e);
-        (
-            Err(serde_json::to_string(&Problem::from(e)).unwrap_or_default()),
-            row,
-        )
-    };
+    // A panic in the computation: the same problem as any other defect's.
+    let outcome = outcome.unwrap_or_else(|_| {
+        Err(Error::Internal(
+            "the computation failed unexpectedly".into(),
+        ))
+    });
     let (outcome, row) = match outcome {
-        Ok(Ok((done, row))) => (Ok(done), row),
-        Ok(Err(Error::Cancelled)) => {
+        Ok((done, row)) => (Ok(done), row),
+        Err(Error::Cancelled) => {
             metrics::counter!("hexguard_jobs_finished_total", "state" => "cancelled").increment(1);
             return;
         }
-        Ok(Err(e)) => failed(e),
-        // A panic in the computation: the same problem as any other defect's.
-        Err(_) => failed(Error::Internal(
-            "the computation failed unexpectedly".into(),
-        )),
+        Err(e) => {
+            let spent = started.elapsed().as_secs_f64();
+            let row = (job.name.as_ref()).map(|n| row_json(&Outcome::failed(n.clone(), &e, spent)));
+            let problem = serde_json::to_string(&Problem::from(e)).unwrap_or_default();
+            (Err(problem), row)
+        }
     };
     let recorded = match &outcome {
         Ok(Finished {

@@ -223,6 +223,12 @@ impl CheckWorkspace {
     /// maximum (or a series wants it), a rigorous bound elsewhere.
     #[inline]
     fn condition(&mut self, model: &Platform, t: f64, exact: bool) -> f64 {
+        let legs = &self.state.kin.legs;
+        let tube = self.tube.as_ref();
+        let shift = tube.and_then(|tc| tc.tube.row_shift(&model.actuated, |i| legs[i].length));
+        if let Some(shift) = shift {
+            return self.condition_in_tube(model, t, exact, shift);
+        }
         let threshold = if exact {
             0.0
         } else {
@@ -235,6 +241,45 @@ impl CheckWorkspace {
         self.singularity
             .step(t, kappa, kappa - model.singularity_limit, &mut self.sink);
         kappa
+    }
+
+    /// `condition` in a tube whose poses' Jacobians lie within `shift` of this sample's: the
+    /// singularity limit watched on their bound, (sigma_max + D) / (sigma_min - D) (see
+    /// `Tube::row_shift`), the commanded value returned and its maximum kept as without a
+    /// tube. Exact where either may reach its threshold, a Weyl bound elsewhere.
+    fn condition_in_tube(&mut self, model: &Platform, t: f64, exact: bool, shift: f64) -> f64 {
+        let limit = model.singularity_limit;
+        let slack = 1.0 + conditioning::MAX_SLACK;
+        let wide = |s: (f64, f64)| conditioning::ratio(s.0 - shift, s.1 + shift);
+        let widest = self.tube.as_ref().map_or(0.0, |tc| tc.widest_condition());
+        let commanded_threshold = if exact {
+            0.0
+        } else {
+            (self.kappa_max.0 * slack).min(limit)
+        };
+        let rows = &self.state.kin.rows;
+        let bounds = self.cond.weyl_bounds(rows).filter(|&s| {
+            wide(s) < (widest * slack).min(limit)
+                && conditioning::ratio(s.0, s.1) < commanded_threshold
+        });
+        let sigma = match bounds {
+            Some(s) => s,
+            None => {
+                let s = self.cond.exact_extremes(rows);
+                let kappa = conditioning::ratio(s.0, s.1);
+                if kappa > self.kappa_max.0 {
+                    self.kappa_max = (kappa, t);
+                }
+                if let Some(tc) = self.tube.as_mut() {
+                    tc.note_condition(wide(s), kappa, t);
+                }
+                s
+            }
+        };
+        let in_tube = wide(sigma);
+        self.singularity
+            .step(t, in_tube, in_tube - limit, &mut self.sink);
+        conditioning::ratio(sigma.0, sigma.1)
     }
 
     /// Close every open interval.
@@ -523,7 +568,10 @@ fn tube_report(
     ws: &mut CheckWorkspace,
 ) -> Option<tube::TubeReport> {
     let t = ws.tube.take()?;
-    let mut commanded_only = vec![ViolationKind::Singularity];
+    let mut commanded_only = Vec::new();
+    if t.condition.is_none() {
+        commanded_only.push(ViolationKind::Singularity);
+    }
     commanded_only.extend(force_kinds(machine, options));
     Some(t.report(&ws.legs, commanded_only))
 }

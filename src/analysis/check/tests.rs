@@ -772,10 +772,44 @@ fn a_tube_of_no_width_is_the_plain_check_to_the_bit() {
         assert_eq!(tubed.violation_count, plain.violation_count);
         assert_eq!(tubed.coverage, plain.coverage);
         assert_eq!(tubed.legs, plain.legs);
+        assert_eq!(tubed.singularity, plain.singularity);
         assert!(plain.tube.is_none());
         let t = tubed.tube.unwrap();
         assert!(t.limits.iter().all(|u| u.allowance == 0.0), "{t:?}");
+        // The condition number goes through the tube's path too, and it adds nothing.
+        let c = t.condition.unwrap();
+        assert_eq!(c.in_tube, c.commanded);
+        assert_eq!(c.commanded, plain.singularity.max_condition_number);
+        assert!(
+            t.commanded_only
+                .iter()
+                .all(|k| *k != ViolationKind::Singularity)
+        );
     }
+}
+
+/// The condition number is watched over the tube: a narrow tube raises its bound a little
+/// and keeps it below the limit; a wide one takes the bound past the limit, a singularity
+/// violation that the plain check does not have.
+#[test]
+fn the_tube_watches_the_condition_number() {
+    let input = heave(0.05, 1.0, 6.0);
+    let plain = check("hexapod-6x3", &input, &CheckOptions::default());
+    let singular = |r: &CheckReport| {
+        (r.violations.iter())
+            .filter(|v| v.kind == ViolationKind::Singularity)
+            .count()
+    };
+    assert_eq!(singular(&plain), 0);
+    let narrow = check("hexapod-6x3", &input, &with_tube(0.001));
+    let c = narrow.tube.as_ref().unwrap().condition.unwrap();
+    assert!(c.commanded < c.in_tube && c.in_tube < c.limit, "{c:?}");
+    assert_eq!(singular(&narrow), 0);
+    // 1 m on 6.6 m legs: D passes sigma_min, so some pose in the tube may be singular.
+    let wide = check("hexapod-6x3", &input, &with_tube(1.0));
+    let c = wide.tube.as_ref().unwrap().condition.unwrap();
+    assert!(c.in_tube > c.limit, "{c:?}");
+    assert!(singular(&wide) > 0, "{:?}", wide.violations);
 }
 
 /// A slow heave whose tightest stroke margin is 5 mm: a 4 mm position tube passes with

@@ -346,8 +346,20 @@ fn tube(s: &mut String, t: &crate::analysis::check::tube::TubeReport) {
             u.unit
         );
     }
+    if let Some(c) = &t.condition {
+        let _ = writeln!(
+            s,
+            "  condition number: {} commanded, at most {} in the tube (limit {}) at {:.3} s",
+            conditioning::format(c.commanded),
+            conditioning::format(c.in_tube),
+            c.limit,
+            c.time_s
+        );
+    }
     let only: Vec<&str> = t.commanded_only.iter().map(|k| k.label()).collect();
-    let _ = writeln!(s, "  on the commanded motion only: {}", only.join(", "));
+    if !only.is_empty() {
+        let _ = writeln!(s, "  on the commanded motion only: {}", only.join(", "));
+    }
 }
 
 fn forces(s: &mut String, d: &DynamicsSummary) {

@@ -155,7 +155,8 @@ impl<'a> Iterator for Fields<'a> {
         match self {
             Fields::Byte { rest, sep } => {
                 let s = (*rest)?;
-                // Splitting at an ASCII byte splits at a character boundary.
+                // Splitting at an ASCII byte splits at a character boundary. Not
+                // `str::split(char)`: the parse took 1.2x as long with it (`parse_csv`, paired).
                 let field = match s.bytes().position(|b| b == *sep) {
                     Some(i) => {
                         *rest = Some(&s[i + 1..]);

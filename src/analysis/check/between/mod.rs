@@ -268,6 +268,7 @@ impl<'a> Between<'a> {
                 (tb, cur),
                 &coarse,
                 &self.arms,
+                self.tube,
                 sink,
             );
         }

@@ -8,6 +8,7 @@ use crate::model::kinematics::{self, KinematicsData};
 use crate::trajectory::interpolant::Interpolant;
 
 use super::super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
+use super::super::tube::Tube;
 use super::bounds::MotionBounds;
 use super::{LegKindStats, MAX_DEPTH, Outcome};
 
@@ -75,10 +76,13 @@ impl SingularitySearch {
         (tb, b): (f64, &KinematicsData),
         mb: &MotionBounds,
         arms: &[f64],
+        tube: Option<&Tube>,
         sink: &mut Sink,
     ) {
         let limit = model.singularity_limit;
-        let rate = jacobian_rate(model, mb, arms, a, b, tb - ta);
+        let h = tb - ta;
+        // The rows' rate and the tube's shift of them over the step.
+        let (rate, d) = jacobian_rate(model, mb, arms, (a, b, h), tube);
         let sa = match self.next_a {
             Some((j, s)) if j == k => s,
             _ => self.cond.sigma_bounds(&a.rows),
@@ -92,18 +96,22 @@ impl SingularitySearch {
             b: sb,
             depth: 0,
         };
-        let outcome = if bound(&node, rate) < limit {
+        let outcome = if bound(&node, rate, d) < limit {
             Outcome::Within
         } else {
             let exact = |rows: &[_]| conditioning::singular_extremes(rows, model.free_count());
             (node.a, node.b) = (exact(&a.rows), exact(&b.rows));
-            let ends = [node.a, node.b].map(|s| conditioning::ratio(s.0, s.1));
+            // Each end widened by its own shift, as the samples saw it.
+            let ends = [(node.a, a), (node.b, b)].map(|(s, at)| {
+                let e = row_shift(model, tube, &|i| at.legs[i].length);
+                conditioning::ratio(s.0 - e, s.1 + e)
+            });
             // An end beyond the limit is the sampled check's violation.
-            if ends.iter().any(|&e| e > limit) || bound(&node, rate) < limit {
+            if ends.iter().any(|&e| e > limit) || bound(&node, rate, d) < limit {
                 Outcome::Within
             } else {
                 self.stats.refined_steps += 1;
-                self.search(model, ip, k, node, rate)
+                self.search(model, ip, k, node, (rate, d), tube)
             }
         };
         match outcome {
@@ -116,14 +124,16 @@ impl SingularitySearch {
         }
     }
 
-    /// Branch and bound on kappa - limit over a part of step `k`.
+    /// Branch and bound on kappa - limit over a part of step `k` (the rows' rate and the
+    /// tube's shift over the step: `bound`), each midpoint's kappa over its own tube.
     fn search(
         &mut self,
         model: &Platform,
         ip: &Interpolant,
         k: usize,
         root: Node,
-        rate: f64,
+        (rate, d): (f64, f64),
+        tube: Option<&Tube>,
     ) -> Outcome {
         let limit = model.singularity_limit;
         let mid = &mut self.mid;
@@ -132,14 +142,15 @@ impl SingularitySearch {
             root,
             0.0,
             &mut self.evals_left,
-            |n| bound(n, rate) - limit,
+            |n| bound(n, rate, d) - limit,
             |n, tm| {
                 let [q, qd, qdd] = ip.state(k, tm);
                 let m = model.motion(&q, &qd, &qdd);
                 kinematics::inverse(model, &m, mid);
                 kinematics::scaled_rows(model, &m, mid);
                 let sm = conditioning::singular_extremes(&mid.rows, model.free_count());
-                let kappa = conditioning::ratio(sm.0, sm.1);
+                let e = row_shift(model, tube, &|i| mid.legs[i].length);
+                let kappa = conditioning::ratio(sm.0 - e, sm.1 + e);
                 let depth = n.depth + 1;
                 let left = Node {
                     tb: tm,
@@ -187,42 +198,53 @@ pub(super) fn step_bound(
         b: exact(b),
         depth: 0,
     };
-    bound(&node, jacobian_rate(model, mb, arms, a, b, h))
+    bound(
+        &node,
+        jacobian_rate(model, mb, arms, (a, b, h), None).0,
+        0.0,
+    )
 }
 
 /// The largest condition number the interval may reach: from the nearer end, the rows move
-/// by at most rate * (tb - ta) / 2.
-fn bound(n: &Node, rate: f64) -> f64 {
-    let d = 0.5 * rate * (n.tb - n.ta);
+/// by at most rate * (tb - ta) / 2, and a pose in the tube by `shift` more.
+fn bound(n: &Node, rate: f64, shift: f64) -> f64 {
+    let d = 0.5 * rate * (n.tb - n.ta) + shift;
     let at = |s: Sigma| conditioning::ratio(s.0 - d, s.1 + d);
     at(n.a).max(at(n.b))
 }
 
-/// An upper bound on |J'|_F over the step: row i = [u; (r x u) / L_c] with |u'| <= v_p / l
-/// and |(r x u)'| = |(w x r) x u + r x u'| <= (w + v_p / l) |r|.
+/// The tube's shift of the rows while leg i is at least `least(i)` long (0 without a tube).
+fn row_shift(model: &Platform, tube: Option<&Tube>, least: &dyn Fn(usize) -> f64) -> f64 {
+    tube.and_then(|t| t.row_shift(&model.actuated, least))
+        .unwrap_or(0.0)
+}
+
+/// An upper bound on |J'|_F over the step, and the tube's shift of the rows over it (0
+/// without a tube): row i = [u; (r x u) / L_c] with |u'| <= v_p / l and
+/// |(r x u)'| = |(w x r) x u + r x u'| <= (w + v_p / l) |r|, where |l'| <= v_p gives
+/// l(t) >= max(l_a - v_p (t - ta), l_b - v_p (tb - t)) >= (l_a + l_b - v_p h) / 2.
 fn jacobian_rate(
     model: &Platform,
     mb: &MotionBounds,
     arms: &[f64],
-    a: &KinematicsData,
-    b: &KinematicsData,
-    h: f64,
-) -> f64 {
+    (a, b, h): (&KinematicsData, &KinematicsData, f64),
+    tube: Option<&Tube>,
+) -> (f64, f64) {
     let inv_lc = 1.0 / model.characteristic_length_m;
-    let sum: f64 = model
-        .actuated
-        .iter()
-        .map(|&i| {
-            let p = mb.point(arms[i]);
-            let l_min = 0.5 * (a.legs[i].length + b.legs[i].length - p.v * h);
-            let turn = if l_min > 0.0 {
-                p.v / l_min
-            } else {
-                f64::INFINITY
-            };
-            let arm = (p.w + turn) * arms[i] * inv_lc;
-            turn * turn + arm * arm
-        })
-        .sum();
-    sum.sqrt()
+    let (mut rate2, mut shift2) = (0.0, 0.0);
+    for &i in &model.actuated {
+        let p = mb.point(arms[i]);
+        let l_min = 0.5 * (a.legs[i].length + b.legs[i].length - p.v * h);
+        let turn = if l_min > 0.0 {
+            p.v / l_min
+        } else {
+            f64::INFINITY
+        };
+        let arm = (p.w + turn) * arms[i] * inv_lc;
+        rate2 += turn * turn + arm * arm;
+        if let Some(t) = tube {
+            shift2 += t.row_term(i, l_min);
+        }
+    }
+    (rate2.sqrt(), shift2.sqrt())
 }

@@ -41,6 +41,10 @@ pub struct Tube {
     acceleration_m_s2: f64,
     /// Per leg, the platform joint's distance from the point the pose moves (m).
     arms_m: Vec<f64>,
+    /// Whether the scaled Jacobian is bounded in the tube (free platforms: `row_shift`).
+    rows_bounded: bool,
+    /// 1 / L_c, the scaled Jacobian's rotational scale (1/m).
+    inv_lc: f64,
 }
 
 /// What the tube adds to one leg's quantities at one state (or over an interval).
@@ -133,7 +137,45 @@ impl Tube {
             velocity_m_s: te.velocity_m_s.unwrap_or(0.0),
             acceleration_m_s2: te.acceleration_m_s2.unwrap_or(0.0),
             arms_m: arms(model),
+            rows_bounded: model.mobility.pivot().is_none(),
+            inv_lc: 1.0 / model.characteristic_length_m,
         })
+    }
+
+    /// How far the scaled Jacobian of any pose in the tube may be from the commanded one
+    /// (Frobenius norm) while each actuated leg `i` is at least `least_length(i)` long; None
+    /// on a pivot (its rows turn with the joint's free axes too: not bounded here). Free
+    /// platform, row i = [u_i; (r_i x u_i) / L_c]: the joint moves by at most
+    /// delta_i = e_p + e_theta |r_i|, so |du_i| <= 2 delta_i / l_i (at most 2); r_i keeps
+    /// its length and turns by at most e_theta, and (r + dr) x (u + du) - r x u =
+    /// dr x (u + du) + r x du, so |d(r_i x u_i)| <= (e_theta + |du_i|) |r_i|. By Weyl's
+    /// inequality no singular value moves farther than the result D, so every pose in the
+    /// tube has kappa <= (sigma_max + D) / (sigma_min - D). A leg whose base joint the tube
+    /// reaches bounds nothing (infinite); a tube of no width gives exactly 0.
+    pub(super) fn row_shift(
+        &self,
+        actuated: &[usize],
+        least_length: impl Fn(usize) -> f64,
+    ) -> Option<f64> {
+        let terms = actuated.iter().map(|&i| self.row_term(i, least_length(i)));
+        self.rows_bounded.then(|| terms.sum::<f64>().sqrt())
+    }
+
+    /// Leg `i`'s term of `row_shift`'s square at least length `l_m`: 0 for no width,
+    /// infinite where the tube reaches the base joint.
+    #[inline]
+    pub(super) fn row_term(&self, i: usize, l_m: f64) -> f64 {
+        let arm = self.arms_m[i];
+        let delta = self.position_m + self.angle_rad * arm;
+        if delta == 0.0 {
+            return 0.0;
+        }
+        if !(l_m > delta) {
+            return f64::INFINITY;
+        }
+        let du = (2.0 * delta / l_m).min(2.0);
+        let turned = (self.angle_rad + du) * arm * self.inv_lc;
+        du * du + turned * turned
     }
 
     /// The allowance of leg `i` with length at least `length_m`, joint speed and
@@ -145,6 +187,7 @@ impl Tube {
     /// |v_perp|^2 / l with |dv_perp| <= e_v + 2 du v and l within delta; the leg axis turns
     /// by at most asin(delta / l), the platform joint's axis by e_theta more. Every term
     /// grows with speed, accel and normal and falls with length: bounds in give a bound out.
+    #[inline]
     pub(super) fn allowance(
         &self,
         i: usize,
@@ -305,7 +348,7 @@ pub(super) fn widen_cos(cos: f64, turn: Turn) -> f64 {
 mod report;
 
 pub(in crate::analysis::check) use report::TubeCheck;
-pub use report::{TubeReport, TubeUse};
+pub use report::{TubeCondition, TubeReport, TubeUse};
 
 #[cfg(test)]
 mod tests;

@@ -30,6 +30,21 @@ pub struct TubeUse {
     pub unit: &'static str,
 }
 
+/// The condition number in the tube (free platforms), at the sample where its bound over
+/// the tube came nearest the limit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct TubeCondition {
+    /// That sample (s).
+    pub time_s: f64,
+    /// The commanded motion's condition number there (1).
+    pub commanded: f64,
+    /// Its bound over every pose in the tube there (1): above `limit`, some pose in the tube
+    /// may be too near a singularity.
+    pub in_tube: f64,
+    /// The platform's condition-number limit (1).
+    pub limit: f64,
+}
+
 /// What the tube did to a check.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct TubeReport {
@@ -37,6 +52,9 @@ pub struct TubeReport {
     pub tracking_error: TrackingError,
     /// Per leg limit: the leg and sample where the least margin was left in the tube.
     pub limits: Vec<TubeUse>,
+    /// The condition number in the tube (free platforms; on a pivot it is commanded only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub condition: Option<TubeCondition>,
     /// Quantities the tube does not widen: checked on the commanded motion only.
     pub commanded_only: Vec<ViolationKind>,
 }
@@ -52,6 +70,9 @@ pub(in crate::analysis::check) struct TubeCheck {
     pub input: TrackingError,
     /// Per leg, per `LEG_KINDS` entry.
     pub least: Vec<[Least; 6]>,
+    /// The largest bound on the condition number over the tube so far.
+    pub condition: Option<TubeCondition>,
+    limit: f64,
 }
 
 impl TubeCheck {
@@ -60,7 +81,26 @@ impl TubeCheck {
             tube: Tube::new(input, model)?,
             input: *input,
             least: vec![[(f64::INFINITY, 0.0, 0.0); 6]; model.legs.len()],
+            condition: None,
+            limit: model.singularity_limit,
         })
+    }
+
+    /// The largest bound over the tube so far (0 before the first).
+    pub fn widest_condition(&self) -> f64 {
+        self.condition.map_or(0.0, |c| c.in_tube)
+    }
+
+    /// Note the condition number `commanded` at `t` and its bound `in_tube` over the tube.
+    pub fn note_condition(&mut self, in_tube: f64, commanded: f64, t: f64) {
+        if in_tube > self.widest_condition() || self.condition.is_none() {
+            self.condition = Some(TubeCondition {
+                time_s: t,
+                commanded,
+                in_tube,
+                limit: self.limit,
+            });
+        }
     }
 
     /// Note leg `i`'s `score` of limit `j` at `t` (see `Least`).
@@ -117,6 +157,7 @@ impl TubeCheck {
         TubeReport {
             tracking_error: self.input,
             limits,
+            condition: self.condition,
             commanded_only,
         }
     }

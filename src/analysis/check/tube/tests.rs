@@ -135,3 +135,77 @@ proptest! {
         allowance_holds(preset, q, qd, [0.0; 6], [dq, dqd, [0.0; 6]]);
     }
 }
+
+/// The rows' shift bounds how far the scaled Jacobian of a pose off the commanded one moves
+/// (the tube set to just contain that pose), and the condition number there stays within
+/// the bound made of it; a pivot's rows are not bounded. Every preset.
+fn row_shift_holds(preset: &str, q: [f64; 6], dq: [f64; 6]) {
+    use crate::ground::conditioning;
+    use crate::model::kinematics::{self, KinematicsData};
+    let model = presets::get(preset).unwrap();
+    let rest = [0.0; 6];
+    let state = |q: &[f64; 6]| {
+        let m = model.motion(q, &rest, &rest);
+        let mut d = KinematicsData::new(model);
+        kinematics::inverse(model, &m, &mut d);
+        kinematics::scaled_rows(model, &m, &mut d);
+        (m, d)
+    };
+    let (m, a) = state(&q);
+    let (m2, b) = state(&std::array::from_fn(|k| q[k] + dq[k]));
+    let te = TrackingError {
+        position_m: Some((m2.position - m.position).norm() * (1.0 + 1e-9)),
+        angle_deg: Some(
+            angle_between(&m2.rotation, &m.rotation).to_degrees() * (1.0 + 1e-9) + 1e-12,
+        ),
+        ..Default::default()
+    };
+    let tube = Tube::new(&te, model).unwrap();
+    let Some(shift) = tube.row_shift(&model.actuated, |i| a.legs[i].length) else {
+        assert!(model.mobility.pivot().is_some(), "{preset}");
+        return;
+    };
+    let moved = (a.rows.iter().zip(&b.rows))
+        .map(|(x, y)| (x - y).norm_squared())
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        moved <= shift * (1.0 + 1e-9) + 1e-12,
+        "{preset}: {moved} > {shift}"
+    );
+    let k = model.free_count();
+    let (lo, hi) = conditioning::singular_extremes(&a.rows, k);
+    let kappa = conditioning::condition_number(&b.rows, k);
+    let bound = conditioning::ratio(lo - shift, hi + shift);
+    assert!(kappa <= bound * (1.0 + 1e-9), "{preset}: {kappa} > {bound}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn the_row_shift_bounds_every_jacobian_in_the_tube(
+        preset in prop::sample::select(presets::NAMES.to_vec()),
+        q in coords([0.05, 0.05, 0.05, 0.05, 0.05, 0.05]),
+        dq in coords([0.02, 0.02, 0.02, 0.02, 0.02, 0.02]),
+    ) {
+        let model = presets::get(preset).unwrap();
+        let neutral = model.neutral;
+        row_shift_holds(preset, std::array::from_fn(|k| neutral[k] + q[k]), dq);
+    }
+}
+
+#[test]
+fn a_tube_of_no_width_shifts_no_row() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tube = Tube::new(&TrackingError::default(), model).unwrap();
+    assert_eq!(tube.row_shift(&model.actuated, |_| 2.0), Some(0.0));
+    let wide = TrackingError {
+        position_m: Some(3.0),
+        ..Default::default()
+    };
+    let tube = Tube::new(&wide, model).unwrap();
+    assert_eq!(
+        tube.row_shift(&model.actuated, |_| 2.0),
+        Some(f64::INFINITY)
+    );
+}
