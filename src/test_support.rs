@@ -32,3 +32,15 @@ pub fn triangle(
         })
         .collect()
 }
+
+/// Uniform noise in [-amplitude, amplitude) from a linear congruential generator: the same
+/// sequence for the same seed, on every machine.
+pub fn noise(seed: u64, amplitude: f64) -> impl FnMut() -> f64 {
+    let mut x = seed;
+    move || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * amplitude
+    }
+}

@@ -394,7 +394,7 @@ fn passes(
         Ok(mut b) => {
             b.begin(tr);
             samples(ws, series, Some((&mut b, &mut found)))?;
-            b.end(&mut found);
+            b.end(tr, &mut found);
             b.finish()
         }
     };

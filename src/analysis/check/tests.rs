@@ -112,13 +112,7 @@ fn a_trajectory_that_starts_moving_fails_with_a_start_step() {
 #[test]
 fn an_eased_export_starts_at_rest_and_a_cut_one_does_not() {
     let export = |eased: bool| {
-        let mut seed = 7u64;
-        let mut noise = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-5
-        };
+        let mut noise = crate::test_support::noise(7, 1e-5);
         let data: Vec<f64> = (0..2001)
             .flat_map(|i| {
                 let t = i as f64 * 0.01;

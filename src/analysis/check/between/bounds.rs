@@ -3,7 +3,7 @@
 //! (docs/certification.md gives the derivation).
 
 use crate::model::Leg;
-use crate::model::kinematics::{LegExcess, LegState};
+use crate::model::kinematics::{KinematicsData, LegExcess, LegState};
 use crate::trajectory::interpolant::DofBounds;
 
 use super::super::ViolationKind;
@@ -100,6 +100,16 @@ impl LegEnclosure {
 
 #[cfg(test)]
 impl LegEnclosure {
+    /// `inner` lies inside, every quantity.
+    pub fn holds(&self, inner: &LegEnclosure) -> bool {
+        let inside = |(lo, hi): (f64, f64), (a, b): (f64, f64)| lo <= a && b <= hi;
+        inside(self.length, inner.length)
+            && inside(self.rate, inner.rate)
+            && inside(self.acceleration, inner.acceleration)
+            && self.cos_base_min <= inner.cos_base_min
+            && self.cos_platform_min <= inner.cos_platform_min
+    }
+
     /// The state's quantities lie inside (to rounding).
     pub fn contains(&self, s: &LegState) -> bool {
         let inside = |(lo, hi): (f64, f64), x: f64| lo - 1e-12 <= x && x <= hi + 1e-12;
@@ -154,6 +164,78 @@ pub(super) fn enclose(
     })
 }
 
+/// One leg's quantities over the samples of a block of steps: their least and largest
+/// values, and `poison` (0, or NaN when any is not finite: a min or max would drop it).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SampleRange {
+    length: (f64, f64),
+    rate: (f64, f64),
+    acceleration: (f64, f64),
+    cos_base_min: f64,
+    cos_platform_min: f64,
+    poison: f64,
+}
+
+impl SampleRange {
+    /// Over the states of leg `i` in `states`.
+    pub fn of(states: &[KinematicsData], i: usize) -> Self {
+        let s = &states[0].legs[i];
+        let mut r = Self {
+            length: (s.length, s.length),
+            rate: (s.rate, s.rate),
+            acceleration: (s.acceleration, s.acceleration),
+            cos_base_min: s.cos_base,
+            cos_platform_min: s.cos_platform,
+            poison: 0.0,
+        };
+        let widen = |r: &mut (f64, f64), x: f64| *r = (r.0.min(x), r.1.max(x));
+        for k in states {
+            let s = &k.legs[i];
+            widen(&mut r.length, s.length);
+            widen(&mut r.rate, s.rate);
+            widen(&mut r.acceleration, s.acceleration);
+            r.cos_base_min = r.cos_base_min.min(s.cos_base);
+            r.cos_platform_min = r.cos_platform_min.min(s.cos_platform);
+            r.poison += (s.length + s.rate + s.acceleration + s.cos_base + s.cos_platform) * 0.0;
+        }
+        r
+    }
+}
+
+/// [lo, hi] over a block whose samples' values lie in `r`, whose steps are at most `h`
+/// long, with |f'| <= d1 and, when known, |f''| <= d2 over every step: on each step
+/// `between` gives at most max + min(d1 h / 2, d2 h^2 / 8) (and the same below the least),
+/// so this contains every step's enclosure as well as the function.
+fn over_block((lo, hi): (f64, f64), h: f64, d1: f64, d2: Option<f64>) -> (f64, f64) {
+    let mut reach = 0.5 * d1 * h;
+    if let Some(d2) = d2 {
+        reach = reach.min(d2 * h * h / 8.0);
+    }
+    (lo - reach, hi + reach)
+}
+
+/// `enclose` over a block of steps at once: `p` bounds the joint over all of them, `h` is
+/// the longest step. Each term is `enclose`'s with every input as large (or, for the
+/// least length, as small) as any step's, so each step's enclosure lies inside this one:
+/// where this one keeps every limit, each step's would have. None when the samples are
+/// not all finite or the length may reach zero.
+pub(super) fn enclose_block(r: &SampleRange, p: &PointBounds, h: f64) -> Option<LegEnclosure> {
+    let l_min = r.length.0 - 0.5 * p.v * h;
+    if !(l_min > 0.0 && r.poison == 0.0) {
+        return None;
+    }
+    let turn = p.v / l_min;
+    let accel = p.a + p.v * turn;
+    let jerk = p.j + 5.0 * p.a * turn + 3.0 * p.v * turn * turn;
+    Some(LegEnclosure {
+        length: over_block(r.length, h, p.v, Some(accel)),
+        rate: over_block(r.rate, h, accel, Some(jerk)),
+        acceleration: over_block(r.acceleration, h, jerk, None),
+        cos_base_min: r.cos_base_min - 0.5 * turn * h,
+        cos_platform_min: r.cos_platform_min - 0.5 * (turn + p.w) * h,
+    })
+}
+
 /// (value, excess) of limit `kind` of `leg` at a state, as the sampled check measures it.
 pub(super) fn excess_at(kind: ViolationKind, leg: &Leg, s: &LegState) -> (f64, f64) {
     kind_excess(kind, &crate::model::kinematics::leg_excess(leg, s), s)
@@ -162,6 +244,17 @@ pub(super) fn excess_at(kind: ViolationKind, leg: &Leg, s: &LegState) -> (f64, f
 /// Every watched limit of `leg` holds over the enclosure (no bound above zero), and both
 /// ends are within: the step needs no more thought.
 pub(super) fn within_all(leg: &Leg, e: &LegEnclosure, ends: &[LegExcess; 2]) -> bool {
+    limits_hold(leg, e)
+        && ends.iter().all(|x| {
+            x.retracted_m <= 0.0
+                && x.extended_m <= 0.0
+                && x.speed_m_s <= 0.0
+                && x.acceleration_m_s2 <= 0.0
+        })
+}
+
+/// Every watched limit of `leg` holds over the enclosure.
+pub(super) fn limits_hold(leg: &Leg, e: &LegEnclosure) -> bool {
     let (usable_min, usable_max) = leg.usable_stroke_m();
     let stroke = (e.length.0 - leg.min_length_m, e.length.1 - leg.min_length_m);
     let abs_max = |(lo, hi): (f64, f64)| lo.abs().max(hi.abs());
@@ -174,12 +267,6 @@ pub(super) fn within_all(leg: &Leg, e: &LegEnclosure, ends: &[LegExcess; 2]) -> 
         && abs_max(e.acceleration) <= leg.max_acceleration_m_s2
         && angles(e.cos_base_min, &leg.base_joint)
         && angles(e.cos_platform_min, &leg.platform_joint)
-        && ends.iter().all(|x| {
-            x.retracted_m <= 0.0
-                && x.extended_m <= 0.0
-                && x.speed_m_s <= 0.0
-                && x.acceleration_m_s2 <= 0.0
-        })
 }
 
 /// An upper bound on the excess of limit `kind` of `leg` anywhere in an enclosure.

@@ -13,6 +13,8 @@ mod coverage;
 mod search;
 mod singularity;
 
+use std::borrow::Cow;
+
 use crate::ground::budget::Budget;
 use crate::ground::error::Result;
 use crate::model::kinematics::{self, KinematicsData, LegState};
@@ -39,6 +41,9 @@ const EVALS_PER_STEP_AND_LEG: usize = 4;
 const PEAK_TOLERANCE: f64 = 1e-3;
 /// Steps between two looks at the budget.
 const BUDGET_STRIDE: usize = 256;
+/// Steps one bound per leg is tried over before each step's own (`Between::block`): long
+/// enough to share the work, short enough that one leg near a limit costs little.
+const BLOCK_STEPS: usize = 32;
 
 /// A part of a step with the leg's states at both ends.
 #[derive(Debug, Clone, Copy)]
@@ -76,8 +81,8 @@ pub(super) struct Between<'a> {
     ip: Interpolant<'a>,
     pinned: bool,
     /// Per leg, the platform joint's distance from the point the pose moves (the platform
-    /// origin, or a pivot's centre).
-    arms: Vec<f64>,
+    /// origin, or a pivot's centre): the tube's own when there is one.
+    arms: Cow<'a, [f64]>,
     /// The tolerance tube every bound and evaluation is widened by, when asked.
     tube: Option<&'a Tube>,
     monitors: Vec<LegMonitors>,
@@ -87,8 +92,13 @@ pub(super) struct Between<'a> {
     singularity: Option<singularity::SingularitySearch>,
     /// Evaluations left to the whole search.
     evals_left: usize,
-    /// The last sample's kinematics.
-    prev: KinematicsData,
+    /// The states of the block being filled (`BLOCK_STEPS + 1`; the first `filled` held).
+    ring: Vec<KinematicsData>,
+    filled: usize,
+    /// Per leg, whether the block's bound decided every limit for all its steps.
+    decided: Vec<bool>,
+    /// Whether blocks are tried at all (off: every step on its own, as a test compares).
+    block_tier: bool,
 }
 
 impl<'a> Between<'a> {
@@ -100,7 +110,7 @@ impl<'a> Between<'a> {
         scale: f64,
     ) -> Self {
         let pivot = model.mobility.pivot();
-        let arms = tube::arms(model);
+        let arms = tube.map_or_else(|| Cow::Owned(tube::arms(model)), |t| t.arms_m().into());
         let monitors = model
             .legs
             .iter()
@@ -124,7 +134,12 @@ impl<'a> Between<'a> {
                 .is_none()
                 .then(|| singularity::SingularitySearch::new(model)),
             evals_left: 0,
-            prev: KinematicsData::new(model),
+            ring: (0..=BLOCK_STEPS)
+                .map(|_| KinematicsData::new(model))
+                .collect(),
+            filled: 0,
+            decided: vec![false; model.legs.len()],
+            block_tier: tier::on(),
         }
     }
 
@@ -136,7 +151,7 @@ impl<'a> Between<'a> {
             self.states(tr, i, &mut cur);
             self.visit(tr, i, &mut cur, budget, sink)?;
         }
-        self.end(sink);
+        self.end(tr, sink);
         Ok(self)
     }
 
@@ -149,9 +164,9 @@ impl<'a> Between<'a> {
     }
 
     /// Sample `i`'s kinematics with the scaled Jacobian's rows (samples in order, from 0):
-    /// the step that ends there is searched. The samples' own pass feeds its states here,
-    /// so that one worker evaluates each sample once. `kin` is kept (swapped, not copied):
-    /// it comes back holding an earlier sample's, for the caller to overwrite.
+    /// the steps up to it are searched a block at a time. The samples' own pass feeds its
+    /// states here, so that one worker evaluates each sample once. `kin` is kept (swapped,
+    /// not copied): it comes back holding an earlier sample's, for the caller to overwrite.
     pub fn visit(
         &mut self,
         tr: &Trajectory,
@@ -160,21 +175,26 @@ impl<'a> Between<'a> {
         budget: &Budget,
         sink: &mut Sink,
     ) -> Result<()> {
-        if let Some(k) = i.checked_sub(1) {
-            if k % BUDGET_STRIDE == 0 {
-                budget.check()?;
-                budget.advance(BUDGET_STRIDE.min(tr.len() - k) as u64);
-            }
-            let prev = std::mem::replace(&mut self.prev, KinematicsData::empty());
-            self.step(tr, k, &prev, kin, sink);
-            self.prev = prev;
+        if let Some(k) = i.checked_sub(1)
+            && k % BUDGET_STRIDE == 0
+        {
+            budget.check()?;
+            budget.advance(BUDGET_STRIDE.min(tr.len() - k) as u64);
         }
-        std::mem::swap(&mut self.prev, kin);
+        std::mem::swap(&mut self.ring[self.filled], kin);
+        self.filled += 1;
+        if self.filled == self.ring.len() {
+            self.flush(tr, i, sink);
+        }
         Ok(())
     }
 
-    /// After the last `visit`: the intervals still open are closed.
-    pub fn end(&mut self, sink: &mut Sink) {
+    /// After the last `visit`: the steps still held are searched, and the intervals still
+    /// open are closed.
+    pub fn end(&mut self, tr: &Trajectory, sink: &mut Sink) {
+        if let Some(last) = tr.len().checked_sub(1) {
+            self.flush(tr, last, sink);
+        }
         for m in &mut self.monitors {
             m.close(sink);
         }
@@ -192,85 +212,150 @@ impl<'a> Between<'a> {
         }
     }
 
-    /// One step: a cheap bound per leg and limit, a search where it straddles the limit.
+    /// Search the steps between the states held, the last of them sample `last`; the last
+    /// state stays, as the next block's first.
+    fn flush(&mut self, tr: &Trajectory, last: usize, sink: &mut Sink) {
+        let n = self.filled;
+        if n >= 2 {
+            let ring = std::mem::take(&mut self.ring);
+            self.block(tr, last + 1 - n, &ring[..n], sink);
+            self.ring = ring;
+            self.ring.swap(0, n - 1);
+        }
+        self.filled = n.min(1);
+    }
+
+    /// The steps from sample `k0` between `states`: first one bound per leg over all of
+    /// them (`bounds::enclose_block`), then step by step for the legs it leaves open.
+    fn block(&mut self, tr: &Trajectory, k0: usize, states: &[KinematicsData], sink: &mut Sink) {
+        let steps = states.len() - 1;
+        let times = &tr.time_s[k0..=k0 + steps];
+        let h = times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        let mb = MotionBounds::new(&self.ip.block_bounds(k0, k0 + steps), self.pinned);
+        for (i, leg) in self.model.legs.iter().enumerate() {
+            let p = mb.point(self.arms[i]);
+            let enc = bounds::enclose_block(&bounds::SampleRange::of(states, i), &p, h)
+                .map(|e| self.tube.map_or(e, |t| e.widened(t, i, &p)));
+            self.decided[i] = self.block_tier && enc.is_some_and(|e| bounds::limits_hold(leg, &e));
+        }
+        tier::count(&self.decided);
+        for (j, w) in states.windows(2).enumerate() {
+            self.step(tr, k0 + j, (&w[0], &w[1]), &mb, j == 0, sink);
+        }
+    }
+
+    /// One step: per leg its block's decision, or a cheap bound per limit and a search
+    /// where it straddles the limit; the condition number's the same way. `block` bounds
+    /// the motion over the step's whole block; `first`: the block's first step, where a
+    /// leg decided for the block records it (later records of "within" change nothing).
     fn step(
         &mut self,
         tr: &Trajectory,
         k: usize,
-        prev: &KinematicsData,
-        cur: &KinematicsData,
+        (prev, cur): (&KinematicsData, &KinematicsData),
+        block: &MotionBounds,
+        first: bool,
         sink: &mut Sink,
     ) {
         let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
-        // The coarse bounds decide most steps; the step's own only where they do not.
-        let coarse = MotionBounds::new(&self.ip.coarse_bounds(k, ta, tb), self.pinned);
-        let mut fine: Option<MotionBounds> = None;
-        let (prev_legs, cur_legs) = (&prev.legs, &cur.legs);
-        for (i, leg) in self.model.legs.iter().enumerate() {
-            let (sa, sb) = (&prev_legs[i], &cur_legs[i]);
-            let plain = both(sa, sb, |s| kinematics::leg_excess(leg, s));
-            let arm = self.arms[i];
-            let enc = enclose(self.tube, i, sa, sb, &coarse.point(arm), tb - ta);
-            // The (widened) enclosure holds the ends' tube too: the plain ends suffice here.
-            if enc.is_some_and(|e| bounds::within_all(leg, &e, &plain)) {
-                // The common case, far from every limit: nothing to record but the step.
-                self.monitors[i]
-                    .trackers()
-                    .for_each(|t| t.step(ta, 0.0, -1.0, sink));
+        let (ip, pinned) = (self.ip, self.pinned);
+        // The step's own coarse bounds, only where the block's did not decide.
+        let mut coarse: Option<MotionBounds> = None;
+        let mut coarse = || {
+            *coarse.get_or_insert_with(|| MotionBounds::new(&ip.coarse_bounds(k, ta, tb), pinned))
+        };
+        for i in 0..self.model.legs.len() {
+            if self.decided[i] {
+                if first {
+                    self.monitors[i]
+                        .trackers()
+                        .for_each(|t| t.step(ta, 0.0, -1.0, sink));
+                }
                 continue;
             }
-            let ex = match self.tube {
-                Some(_) => both(sa, sb, |s| excesses(self.tube, i, leg, s)),
-                None => plain,
-            };
-            let mut fine_enc = None;
-            for (j, &kind) in LEG_KINDS.iter().enumerate() {
-                if !monitored(leg, kind) {
-                    continue;
-                }
-                let ends = [0, 1].map(|e| kind_excess(kind, &ex[e], [sa, sb][e]).1);
-                // Only an excess beyond what the samples show is news.
-                let floor = ends[0].max(ends[1]).max(0.0);
-                let bound_of = |e: Option<bounds::LegEnclosure>| {
-                    e.map_or(f64::INFINITY, |e| bounds::excess_bound(kind, leg, &e))
-                };
-                let decided = bound_of(enc) <= floor || {
-                    let mb = *fine.get_or_insert_with(|| {
-                        MotionBounds::new(&self.ip.bounds(k, ta, tb), self.pinned)
-                    });
-                    let e = *fine_enc.get_or_insert_with(|| {
-                        enclose(self.tube, i, sa, sb, &mb.point(arm), tb - ta)
-                    });
-                    bound_of(e) <= floor
-                };
-                let outcome = if decided {
-                    Outcome::Within
-                } else {
-                    self.stats[j].refined_steps += 1;
-                    let node = Node {
-                        ta,
-                        sa: *sa,
-                        tb,
-                        sb: *sb,
-                        depth: 0,
-                    };
-                    self.search(k, i, kind, node, floor)
-                };
-                self.record(i, j, kind, outcome, ta, sink);
-            }
+            self.leg_step(
+                k,
+                i,
+                (ta, &prev.legs[i]),
+                (tb, &cur.legs[i]),
+                &coarse(),
+                sink,
+            );
         }
         if let Some(s) = &mut self.singularity {
+            let ends = ((ta, prev), (tb, cur));
             s.step(
                 self.model,
-                &self.ip,
+                &ip,
                 k,
-                (ta, prev),
-                (tb, cur),
-                &coarse,
+                ends,
+                block,
+                &mut coarse,
                 &self.arms,
                 self.tube,
                 sink,
             );
+        }
+    }
+
+    /// Leg `i` over step `k` from its states at both ends, `coarse` bounding the motion.
+    fn leg_step(
+        &mut self,
+        k: usize,
+        i: usize,
+        (ta, sa): (f64, &LegState),
+        (tb, sb): (f64, &LegState),
+        coarse: &MotionBounds,
+        sink: &mut Sink,
+    ) {
+        let leg = &self.model.legs[i];
+        let plain = both(sa, sb, |s| kinematics::leg_excess(leg, s));
+        let arm = self.arms[i];
+        let enc = enclose(self.tube, i, sa, sb, &coarse.point(arm), tb - ta);
+        // The (widened) enclosure holds the ends' tube too: the plain ends suffice here.
+        if enc.is_some_and(|e| bounds::within_all(leg, &e, &plain)) {
+            // The common case, far from every limit: nothing to record but the step.
+            self.monitors[i]
+                .trackers()
+                .for_each(|t| t.step(ta, 0.0, -1.0, sink));
+            return;
+        }
+        let ex = match self.tube {
+            Some(_) => both(sa, sb, |s| excesses(self.tube, i, leg, s)),
+            None => plain,
+        };
+        let mut fine: Option<Option<LegEnclosure>> = None;
+        for (j, &kind) in LEG_KINDS.iter().enumerate() {
+            if !monitored(leg, kind) {
+                continue;
+            }
+            let ends = [0, 1].map(|e| kind_excess(kind, &ex[e], [sa, sb][e]).1);
+            // Only an excess beyond what the samples show is news.
+            let floor = ends[0].max(ends[1]).max(0.0);
+            let bound_of = |e: Option<bounds::LegEnclosure>| {
+                e.map_or(f64::INFINITY, |e| bounds::excess_bound(kind, leg, &e))
+            };
+            let decided = bound_of(enc) <= floor || {
+                let e = *fine.get_or_insert_with(|| {
+                    let mb = MotionBounds::new(&self.ip.bounds(k, ta, tb), self.pinned);
+                    enclose(self.tube, i, sa, sb, &mb.point(arm), tb - ta)
+                });
+                bound_of(e) <= floor
+            };
+            let outcome = if decided {
+                Outcome::Within
+            } else {
+                self.stats[j].refined_steps += 1;
+                let node = Node {
+                    ta,
+                    sa: *sa,
+                    tb,
+                    sb: *sb,
+                    depth: 0,
+                };
+                self.search(k, i, kind, node, floor)
+            };
+            self.record(i, j, kind, outcome, ta, sink);
         }
     }
 
@@ -419,6 +504,41 @@ fn reading(
             );
             (tube::worst_value(kind, value, &a), excess)
         }
+    }
+}
+
+/// The block tier is always on; tests turn it off (on their thread) to compare, and count
+/// the leg blocks it decided.
+#[cfg(not(test))]
+mod tier {
+    pub fn on() -> bool {
+        true
+    }
+    #[inline]
+    pub fn count(_: &[bool]) {}
+}
+
+#[cfg(test)]
+pub(super) mod tier {
+    use std::cell::Cell;
+
+    thread_local! {
+        static TIER: Cell<(bool, usize)> = const { Cell::new((true, 0)) };
+    }
+
+    pub fn on() -> bool {
+        TIER.with(|t| t.get().0)
+    }
+
+    pub fn count(decided: &[bool]) {
+        let n = decided.iter().filter(|&&d| d).count();
+        TIER.with(|t| t.set((t.get().0, t.get().1 + n)));
+    }
+
+    /// Turn the tier on or off for checks started on this thread; the leg blocks decided
+    /// since the last call.
+    pub fn set(on: bool) -> usize {
+        TIER.with(|t| t.replace((on, 0)).1)
     }
 }
 

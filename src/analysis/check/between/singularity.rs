@@ -66,15 +66,18 @@ impl SingularitySearch {
     }
 
     /// One step between the states `a` and `b` (their `rows` filled), at times ta and tb.
+    /// `block` bounds the motion over the step's whole block, `coarse` gives the step's
+    /// own bounds: the block's decide most steps, and where they do not the step's own
+    /// decide as they would alone (both bounds grow with the motion's bounds).
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         model: &Platform,
         ip: &Interpolant,
         k: usize,
-        (ta, a): (f64, &KinematicsData),
-        (tb, b): (f64, &KinematicsData),
-        mb: &MotionBounds,
+        ((ta, a), (tb, b)): ((f64, &KinematicsData), (f64, &KinematicsData)),
+        block: &MotionBounds,
+        coarse: &mut impl FnMut() -> MotionBounds,
         arms: &[f64],
         tube: Option<&Tube>,
         sink: &mut Sink,
@@ -82,7 +85,7 @@ impl SingularitySearch {
         let limit = model.singularity_limit;
         let h = tb - ta;
         // The rows' rate and the tube's shift of them over the step.
-        let (rate, d) = jacobian_rate(model, mb, arms, (a, b, h), tube);
+        let (rate, d) = jacobian_rate(model, block, arms, (a, b, h), tube);
         let sa = match self.next_a {
             Some((j, s)) if j == k => s,
             _ => self.cond.sigma_bounds(&a.rows),
@@ -95,6 +98,11 @@ impl SingularitySearch {
             tb,
             b: sb,
             depth: 0,
+        };
+        let (rate, d) = if bound(&node, rate, d) < limit {
+            (rate, d)
+        } else {
+            jacobian_rate(model, &coarse(), arms, (a, b, h), tube)
         };
         let outcome = if bound(&node, rate, d) < limit {
             Outcome::Within

@@ -184,6 +184,17 @@ fn a_linear_ramp_is_checked_at_samples_only() {
     );
 }
 
+/// A tube of 3 mm, 0.05 deg, 0.01 m/s and 0.1 m/s^2 on `model`.
+fn test_tube(model: &crate::model::Platform) -> Tube {
+    let te = crate::analysis::check::tube::TrackingError {
+        position_m: Some(0.003),
+        angle_deg: Some(0.05),
+        velocity_m_s: Some(0.01),
+        acceleration_m_s2: Some(0.1),
+    };
+    Tube::new(&te, model).unwrap()
+}
+
 /// Every enclosure over a step contains a dense sampling of the interpolant's leg lengths,
 /// rates, accelerations, joint-angle cosines and condition number.
 fn enclosures_hold(
@@ -196,15 +207,8 @@ fn enclosures_hold(
     let ip = tr.interpolant().unwrap();
     let pivot = model.mobility.pivot();
     let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
-    // A tube of 3 mm, 0.05 deg, 0.01 m/s and 0.1 m/s^2: the widened enclosure holds every
-    // widened excess.
-    let te = crate::analysis::check::tube::TrackingError {
-        position_m: Some(0.003),
-        angle_deg: Some(0.05),
-        velocity_m_s: Some(0.01),
-        acceleration_m_s2: Some(0.1),
-    };
-    let tube = Tube::new(&te, model).unwrap();
+    // The widened enclosure holds every widened excess.
+    let tube = test_tube(model);
     for mb in [ip.bounds(k, ta, tb), ip.coarse_bounds(k, ta, tb)] {
         for t in [None, Some(&tube)] {
             let mb = MotionBounds::new(&mb, pivot.is_some());
@@ -341,4 +345,158 @@ fn the_condition_bound_contains_the_exact_value() {
             assert!(kappa <= bound, "step {k}: {kappa} > {bound}");
         }
     }
+}
+
+/// The enclosure over a block of steps contains each step's own enclosure (from the step's
+/// coarse bounds, with and without a tube) and a dense sampling of the motion.
+fn block_holds(model: &crate::model::Platform, tr: &Trajectory, k0: usize, k1: usize) {
+    let ip = tr.interpolant().unwrap();
+    let pinned = model.mobility.pivot().is_some();
+    let state = |q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6]| {
+        let mut d = KinematicsData::new(model);
+        kinematics::inverse(model, &model.motion(q, qd, qdd), &mut d);
+        d
+    };
+    let states: Vec<_> = (k0..=k1)
+        .map(|k| state(&tr.q[k], &tr.qd[k], &tr.qdd[k]))
+        .collect();
+    let h = (k0..k1)
+        .map(|k| tr.time_s[k + 1] - tr.time_s[k])
+        .fold(0.0, f64::max);
+    let mb = MotionBounds::new(&ip.block_bounds(k0, k1), pinned);
+    let tube = test_tube(model);
+    let arms = tube::arms(model);
+    for i in 0..model.legs.len() {
+        let p = mb.point(arms[i]);
+        let range = bounds::SampleRange::of(&states, i);
+        let Some(plain) = bounds::enclose_block(&range, &p, h) else {
+            continue;
+        };
+        for t in [None, Some(&tube)] {
+            let block = t.map_or(plain, |t| plain.widened(t, i, &p));
+            for k in k0..k1 {
+                let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+                let own = MotionBounds::new(&ip.coarse_bounds(k, ta, tb), pinned);
+                let (sa, sb) = (&states[k - k0].legs[i], &states[k + 1 - k0].legs[i]);
+                let step = enclose(t, i, sa, sb, &own.point(arms[i]), tb - ta).unwrap();
+                assert!(
+                    block.holds(&step),
+                    "leg {i} step {k}: {step:?} outside {block:?}"
+                );
+                for j in 0..=8 {
+                    let [q, qd, qdd] = ip.state(k, ta + (tb - ta) * j as f64 / 8.0);
+                    let s = state(&q, &qd, &qdd).legs[i];
+                    assert!(
+                        block.contains(&s),
+                        "leg {i} step {k}: {s:?} outside {block:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// On every preset with six free DOF, over analytic motion, its quintic Hermite and its
+/// rate Hermite (estimated derivatives).
+#[test]
+fn a_blocks_enclosure_holds_its_steps() {
+    let input = sines(
+        [0.03, 0.02, 0.04, 0.02, 0.03, 0.02],
+        [0.7, 1.1, 2.3, 0.9, 1.7, 0.4],
+        30.0,
+        50.0,
+    );
+    for model in presets::all() {
+        if model.mobility.pivot().is_some() {
+            continue;
+        }
+        let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+        block_holds(model, &tr, 5, 37);
+        let mut rows = tr.clone();
+        rows.analytic = None;
+        block_holds(model, &rows, 5, 37);
+        rows.derivatives = Some(crate::trajectory::DerivativeSource::Differenced);
+        block_holds(model, &rows, 5, 37);
+    }
+}
+
+/// A console export of heave crests `amplitude_m` at 0.3 Hz with roll, 100 Hz rows for
+/// 12 s, noise of 20 um, quantised to 0.1 mm and 0.001 deg.
+fn export(amplitude_m: f64, method: crate::description::DerivativeMethod) -> TrajectoryInput {
+    let mut noise = crate::test_support::noise(11, 2e-5);
+    let q = |v: f64, step: f64| (v / step).round() * step;
+    let data: Vec<f64> = (0..1201)
+        .flat_map(|i| {
+            let t = i as f64 * 0.01;
+            let w = std::f64::consts::TAU * 0.3;
+            let heave = amplitude_m * (w * t).sin() + noise();
+            let roll = 2.0 * (0.5 * w * t).sin();
+            [t, 0.0, 0.0, q(heave, 1e-4), q(roll, 1e-3), 0.0, 0.0]
+        })
+        .collect();
+    let mut input = TrajectoryInput::from_rows(crate::description::FlatRows { width: 7, data });
+    input.derivatives.method = method;
+    input
+}
+
+/// The block tier only saves work: with it and without, the check's report is the same to
+/// the bit, on console exports passing and failing (smooth and three-point derivatives),
+/// on analytic motion and on its quintic Hermite, with and without a tube, one limit
+/// violated between samples; and in each the tier decided some leg blocks and left others.
+#[test]
+fn the_block_tier_changes_no_report() {
+    use crate::description::DerivativeMethod;
+    let model = presets::get("hexapod-6x3").unwrap();
+    let mut cases = Vec::new();
+    for (amp, method) in [
+        (0.3, DerivativeMethod::Smooth),
+        (0.83, DerivativeMethod::Smooth),
+        (0.83, DerivativeMethod::ThreePoint),
+    ] {
+        let input = TrajectoryInput {
+            continues_motion: true,
+            ..export(amp, method)
+        };
+        cases.push(Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap());
+    }
+    let mut sparse = analytic(20.0, 1.0);
+    sparse.heave = Some(wave(0.83, 0.1, 0.0));
+    let input = TrajectoryInput {
+        continues_motion: true,
+        ..TrajectoryInput::from_analytic(sparse)
+    };
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let mut quintic = tr.clone();
+    quintic.analytic = None;
+    cases.extend([tr, quintic]);
+    let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+    let tubed = CheckOptions {
+        tracking_error: Some(crate::analysis::check::tube::TrackingError {
+            position_m: Some(0.003),
+            angle_deg: Some(0.05),
+            ..Default::default()
+        }),
+        ..CheckOptions::default()
+    };
+    let (mut between, mut left, mut taken) = (0, 0, 0);
+    for (n, tr) in cases.iter().enumerate() {
+        for options in [&CheckOptions::default(), &tubed] {
+            let report = |on: bool| {
+                tier::set(on);
+                let r = check::run(&machine, tr, options, AngleUnit::Deg, &RunLimits::default());
+                (r.unwrap(), tier::set(true))
+            };
+            let ((with, decided), (without, none)) = (report(true), report(false));
+            assert_eq!(format!("{with:?}"), format!("{without:?}"), "case {n}");
+            assert_eq!(none, 0);
+            let blocks = (tr.len() - 1).div_ceil(BLOCK_STEPS) * model.legs.len();
+            assert!(decided <= blocks, "case {n}: {decided} of {blocks}");
+            (left, taken) = (left + blocks - decided, taken + decided);
+            between += with.violations.iter().filter(|v| v.between_samples).count();
+        }
+    }
+    assert!(
+        left > 0 && taken > 0 && between > 0,
+        "{left} {taken} {between}"
+    );
 }

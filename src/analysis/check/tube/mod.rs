@@ -142,6 +142,11 @@ impl Tube {
         })
     }
 
+    /// Per leg, the platform joint's distance from the point the pose moves (m): `arms`.
+    pub(super) fn arms_m(&self) -> &[f64] {
+        &self.arms_m
+    }
+
     /// How far the scaled Jacobian of any pose in the tube may be from the commanded one
     /// (Frobenius norm) while each actuated leg `i` is at least `least_length(i)` long; None
     /// on a pivot (its rows turn with the joint's free axes too: not bounded here). Free
@@ -162,7 +167,8 @@ impl Tube {
     }
 
     /// Leg `i`'s term of `row_shift`'s square at least length `l_m`: 0 for no width,
-    /// infinite where the tube reaches the base joint.
+    /// infinite where the tube reaches the base joint or where the rows are not bounded
+    /// (a pivot: a caller that forgot to ask `row_shift` still gets no false bound).
     #[inline]
     pub(super) fn row_term(&self, i: usize, l_m: f64) -> f64 {
         let arm = self.arms_m[i];
@@ -170,7 +176,7 @@ impl Tube {
         if delta == 0.0 {
             return 0.0;
         }
-        if !(l_m > delta) {
+        if !(self.rows_bounded && l_m > delta) {
             return f64::INFINITY;
         }
         let du = (2.0 * delta / l_m).min(2.0);

@@ -98,6 +98,12 @@ fn allowance_holds(preset: &str, q: [f64; 6], qd: [f64; 6], qdd: [f64; 6], d: [[
     }
 }
 
+/// The preset's neutral pose moved by `q`.
+fn around_neutral(preset: &str, q: [f64; 6]) -> [f64; 6] {
+    let neutral = presets::get(preset).unwrap().neutral;
+    std::array::from_fn(|k| neutral[k] + q[k])
+}
+
 fn coords(scale: [f64; 6]) -> impl Strategy<Value = [f64; 6]> {
     prop::array::uniform6(-1.0..1.0f64).prop_map(move |u| std::array::from_fn(|k| u[k] * scale[k]))
 }
@@ -114,10 +120,7 @@ proptest! {
         dqd in coords([0.02, 0.02, 0.02, 0.01, 0.01, 0.01]),
         dqdd in coords([0.2, 0.2, 0.2, 0.1, 0.1, 0.1]),
     ) {
-        let model = presets::get(preset).unwrap();
-        let neutral = model.neutral;
-        let q = std::array::from_fn(|k| neutral[k] + q[k]);
-        allowance_holds(preset, q, qd, qdd, [dq, dqd, dqdd]);
+        allowance_holds(preset, around_neutral(preset, q), qd, qdd, [dq, dqd, dqdd]);
     }
 
     /// Fast and smooth: the leg's turning (|v_perp|^2 / l) dominates its acceleration.
@@ -129,9 +132,7 @@ proptest! {
         dq in coords([0.004, 0.004, 0.004, 0.002, 0.002, 0.002]),
         dqd in coords([0.1, 0.1, 0.1, 0.05, 0.05, 0.05]),
     ) {
-        let model = presets::get(preset).unwrap();
-        let neutral = model.neutral;
-        let q = std::array::from_fn(|k| neutral[k] + q[k]);
+        let q = around_neutral(preset, q);
         allowance_holds(preset, q, qd, [0.0; 6], [dq, dqd, [0.0; 6]]);
     }
 }
@@ -188,9 +189,7 @@ proptest! {
         q in coords([0.05, 0.05, 0.05, 0.05, 0.05, 0.05]),
         dq in coords([0.02, 0.02, 0.02, 0.02, 0.02, 0.02]),
     ) {
-        let model = presets::get(preset).unwrap();
-        let neutral = model.neutral;
-        row_shift_holds(preset, std::array::from_fn(|k| neutral[k] + q[k]), dq);
+        row_shift_holds(preset, around_neutral(preset, q), dq);
     }
 }
 
@@ -208,4 +207,26 @@ fn a_tube_of_no_width_shifts_no_row() {
         tube.row_shift(&model.actuated, |_| 2.0),
         Some(f64::INFINITY)
     );
+}
+
+/// A pivot's rows turn with its free axes: no shift is given for them, and a leg's term
+/// asked for directly is infinite (no false bound), unless the tube has no width.
+#[test]
+fn a_pivots_rows_are_not_bounded() {
+    let model = presets::get("two-dof-universal").unwrap();
+    assert!(model.mobility.pivot().is_some());
+    let te = TrackingError {
+        position_m: Some(1e-3),
+        ..Default::default()
+    };
+    let tube = Tube::new(&te, model).unwrap();
+    assert_eq!(tube.row_shift(&model.actuated, |_| 1.0), None);
+    assert!(
+        model
+            .actuated
+            .iter()
+            .all(|&i| tube.row_term(i, 1.0).is_infinite())
+    );
+    let none = Tube::new(&TrackingError::default(), model).unwrap();
+    assert!(model.actuated.iter().all(|&i| none.row_term(i, 1.0) == 0.0));
 }
