@@ -239,6 +239,10 @@ impl<'a> Between<'a> {
             self.decided[i] = self.block_tier && enc.is_some_and(|e| bounds::limits_hold(leg, &e));
         }
         tier::count(&self.decided);
+        if let Some(s) = &mut self.singularity {
+            let on = self.block_tier;
+            s.block(self.model, k0, states, (h, &mb), &self.arms, self.tube, on);
+        }
         for (j, w) in states.windows(2).enumerate() {
             self.step(tr, k0 + j, (&w[0], &w[1]), &mb, j == 0, sink);
         }

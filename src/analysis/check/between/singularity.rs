@@ -34,9 +34,14 @@ pub(super) struct SingularitySearch {
     stack: Vec<Node>,
     /// Exact evaluations left to the whole search.
     evals_left: usize,
-    /// (k + 1, its bounds) after step k: the next step's first end. Computing them again
-    /// would give the same bounds and leave the tracker's reference as it is.
+    /// (k, its bounds) of a block's last sample k: the next block's first. Computing them
+    /// again would give the same bounds and leave the tracker's reference as it is.
     next_a: Option<(usize, Sigma)>,
+    /// The block's first sample, each of its samples' bounds (taken once each, in sample
+    /// order, as the tracker's reference moves), and whether one bound decided it.
+    k0: usize,
+    sigmas: Vec<Sigma>,
+    decided: bool,
 }
 
 impl SingularitySearch {
@@ -56,6 +61,9 @@ impl SingularitySearch {
             stack: Vec::with_capacity(2 * MAX_DEPTH as usize + 2),
             evals_left: 0,
             next_a: None,
+            k0: 0,
+            sigmas: Vec::with_capacity(super::BLOCK_STEPS + 1),
+            decided: false,
         }
     }
 
@@ -63,6 +71,56 @@ impl SingularitySearch {
     pub fn begin(&mut self, evals: usize) {
         self.evals_left = evals;
         self.next_a = None;
+    }
+
+    /// Before the steps of a block from sample `k0` between `states` (the longest step `h`,
+    /// `mb` bounding the motion over all of them): each sample's singular-value bounds, and
+    /// whether one bound decides the whole block (`on`: whether blocks decide at all). Each
+    /// leg is at least (2 m - v_p h) / 2 long over the block (m its least sampled length),
+    /// so the rows' rate and the tube's shift are at least each step's, and the largest
+    /// bound from any sample is at least each step's `bound`: below the limit, so is theirs.
+    /// Returns that bound.
+    #[allow(clippy::too_many_arguments)]
+    pub fn block(
+        &mut self,
+        model: &Platform,
+        k0: usize,
+        states: &[KinematicsData],
+        (h, mb): (f64, &MotionBounds),
+        arms: &[f64],
+        tube: Option<&Tube>,
+        on: bool,
+    ) -> f64 {
+        self.k0 = k0;
+        self.sigmas.clear();
+        for (j, s) in states.iter().enumerate() {
+            let sigma = match self.next_a {
+                Some((n, sigma)) if j == 0 && n == k0 => sigma,
+                _ => self.cond.sigma_bounds(&s.rows),
+            };
+            self.sigmas.push(sigma);
+        }
+        let last = states.len() - 1;
+        self.next_a = Some((k0 + last, self.sigmas[last]));
+        let least = |i: usize, v: f64| {
+            let m = states
+                .iter()
+                .map(|s| s.legs[i].length)
+                .fold(
+                    f64::INFINITY,
+                    |m, l| {
+                        if l < m || l.is_nan() { l } else { m }
+                    },
+                );
+            0.5 * (m + m - v * h)
+        };
+        let (rate, shift) = rows_rate(model, mb, arms, least, tube);
+        let reach = 0.5 * rate * h + shift;
+        let worst = (self.sigmas.iter())
+            .map(|s| conditioning::ratio(s.0 - reach, s.1 + reach))
+            .fold(0.0, f64::max);
+        self.decided = on && worst < model.singularity_limit;
+        worst
     }
 
     /// One step between the states `a` and `b` (their `rows` filled), at times ta and tb.
@@ -84,14 +142,16 @@ impl SingularitySearch {
     ) {
         let limit = model.singularity_limit;
         let h = tb - ta;
+        let j = k - self.k0;
+        if self.decided {
+            if j == 0 {
+                self.tracker.step(ta, 0.0, -1.0, sink);
+            }
+            return;
+        }
         // The rows' rate and the tube's shift of them over the step.
         let (rate, d) = jacobian_rate(model, block, arms, (a, b, h), tube);
-        let sa = match self.next_a {
-            Some((j, s)) if j == k => s,
-            _ => self.cond.sigma_bounds(&a.rows),
-        };
-        let sb = self.cond.sigma_bounds(&b.rows);
-        self.next_a = Some((k + 1, sb));
+        let (sa, sb) = (self.sigmas[j], self.sigmas[j + 1]);
         let mut node = Node {
             ta,
             a: sa,
@@ -238,11 +298,24 @@ fn jacobian_rate(
     (a, b, h): (&KinematicsData, &KinematicsData, f64),
     tube: Option<&Tube>,
 ) -> (f64, f64) {
+    let least = |i: usize, v: f64| 0.5 * (a.legs[i].length + b.legs[i].length - v * h);
+    rows_rate(model, mb, arms, least, tube)
+}
+
+/// `jacobian_rate` with leg i at least `least(i, v_p)` long over the interval.
+#[inline]
+fn rows_rate(
+    model: &Platform,
+    mb: &MotionBounds,
+    arms: &[f64],
+    least: impl Fn(usize, f64) -> f64,
+    tube: Option<&Tube>,
+) -> (f64, f64) {
     let inv_lc = 1.0 / model.characteristic_length_m;
     let (mut rate2, mut shift2) = (0.0, 0.0);
     for &i in &model.actuated {
         let p = mb.point(arms[i]);
-        let l_min = 0.5 * (a.legs[i].length + b.legs[i].length - p.v * h);
+        let l_min = least(i, p.v);
         let turn = if l_min > 0.0 {
             p.v / l_min
         } else {

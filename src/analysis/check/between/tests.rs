@@ -313,16 +313,25 @@ proptest! {
     }
 }
 
-/// The condition-number bound over a step contains the exact value inside it.
-#[test]
-fn the_condition_bound_contains_the_exact_value() {
-    let model = presets::get("hexapod-6x3").unwrap();
-    let input = sines(
+/// A fast six-DOF motion sampled at 5 Hz for `duration_s`.
+fn fast_six_dof(duration_s: f64) -> TrajectoryInput {
+    let mut input = sines(
         [0.05, 0.04, 0.08, 0.1, 0.08, 0.2],
         [0.7, 0.9, 0.5, 1.1, 0.8, 0.6],
         30.0,
         5.0,
     );
+    if let Some(a) = input.analytic.as_mut() {
+        a.duration_s = duration_s;
+    }
+    input
+}
+
+/// The condition-number bound over a step contains the exact value inside it.
+#[test]
+fn the_condition_bound_contains_the_exact_value() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let input = fast_six_dof(2.0);
     let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
     let ip = tr.interpolant().unwrap();
     let arms: Vec<f64> = model.legs.iter().map(|l| l.platform.norm()).collect();
@@ -343,6 +352,50 @@ fn the_condition_bound_contains_the_exact_value() {
             let s = state(ta + (tb - ta) * j as f64 / 32.0);
             let kappa = conditioning::condition_number(&s.rows, model.free_count());
             assert!(kappa <= bound, "step {k}: {kappa} > {bound}");
+        }
+    }
+}
+
+/// The condition-number bound over a block of steps is at least each step's own (from the
+/// step's coarse bounds and exact singular values at its ends) and the exact value at 17
+/// points of every step, on a fast six-DOF motion sampled at 5 Hz (blocks of 32 steps).
+#[test]
+fn the_condition_bound_over_a_block_holds_its_steps() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let input = fast_six_dof(20.0);
+    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
+    let ip = tr.interpolant().unwrap();
+    let arms = tube::arms(model);
+    let state = |k: usize, t: f64| {
+        let [q, qd, qdd] = ip.state(k, t);
+        let m = model.motion(&q, &qd, &qdd);
+        let mut d = KinematicsData::new(model);
+        kinematics::inverse(model, &m, &mut d);
+        kinematics::scaled_rows(model, &m, &mut d);
+        d
+    };
+    let mut search = singularity::SingularitySearch::new(model);
+    search.begin(1000);
+    for k0 in [0, 32, 64] {
+        let states: Vec<_> = (k0..=k0 + 32)
+            .map(|k| state(k.min(k0 + 31), tr.time_s[k]))
+            .collect();
+        let h = (k0..k0 + 32)
+            .map(|k| tr.time_s[k + 1] - tr.time_s[k])
+            .fold(0.0, f64::max);
+        let mb = MotionBounds::new(&ip.block_bounds(k0, k0 + 32), false);
+        let block = search.block(model, k0, &states, (h, &mb), &arms, None, true);
+        for k in k0..k0 + 32 {
+            let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+            let own = MotionBounds::new(&ip.coarse_bounds(k, ta, tb), false);
+            let (a, b) = (&states[k - k0], &states[k + 1 - k0]);
+            let step = singularity::step_bound(model, &own, &arms, a, b, tb - ta);
+            assert!(step <= block, "step {k}: {step} > {block}");
+            for j in 0..=16 {
+                let s = state(k, ta + (tb - ta) * j as f64 / 16.0);
+                let kappa = conditioning::condition_number(&s.rows, model.free_count());
+                assert!(kappa <= block, "step {k}: {kappa} > {block}");
+            }
         }
     }
 }
@@ -441,8 +494,9 @@ fn export(amplitude_m: f64, method: crate::description::DerivativeMethod) -> Tra
 
 /// The block tier only saves work: with it and without, the check's report is the same to
 /// the bit, on console exports passing and failing (smooth and three-point derivatives),
-/// on analytic motion and on its quintic Hermite, with and without a tube, one limit
-/// violated between samples; and in each the tier decided some leg blocks and left others.
+/// on analytic motion and on its quintic Hermite, with and without a tube (one so wide that
+/// the condition number reaches its limit), limits violated between samples; and the tier
+/// decided some leg blocks and left others.
 #[test]
 fn the_block_tier_changes_no_report() {
     use crate::description::DerivativeMethod;
@@ -478,9 +532,17 @@ fn the_block_tier_changes_no_report() {
         }),
         ..CheckOptions::default()
     };
-    let (mut between, mut left, mut taken) = (0, 0, 0);
+    // A tube so wide that the condition number's bound reaches its limit in places.
+    let wide = CheckOptions {
+        tracking_error: Some(crate::analysis::check::tube::TrackingError {
+            position_m: Some(1.0),
+            ..Default::default()
+        }),
+        ..CheckOptions::default()
+    };
+    let (mut between, mut left, mut taken, mut singular_cases) = (0, 0, 0, 0);
     for (n, tr) in cases.iter().enumerate() {
-        for options in [&CheckOptions::default(), &tubed] {
+        for options in [&CheckOptions::default(), &tubed, &wide] {
             let report = |on: bool| {
                 tier::set(on);
                 let r = check::run(&machine, tr, options, AngleUnit::Deg, &RunLimits::default());
@@ -493,10 +555,15 @@ fn the_block_tier_changes_no_report() {
             assert!(decided <= blocks, "case {n}: {decided} of {blocks}");
             (left, taken) = (left + blocks - decided, taken + decided);
             between += with.violations.iter().filter(|v| v.between_samples).count();
+            let singular = with
+                .violations
+                .iter()
+                .any(|v| v.kind == ViolationKind::Singularity);
+            singular_cases += singular as usize;
         }
     }
     assert!(
-        left > 0 && taken > 0 && between > 0,
-        "{left} {taken} {between}"
+        left > 0 && taken > 0 && between > 0 && singular_cases > 0,
+        "{left} {taken} {between} {singular_cases}"
     );
 }
