@@ -44,3 +44,22 @@ pub fn noise(seed: u64, amplitude: f64) -> impl FnMut() -> f64 {
         ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * amplitude
     }
 }
+
+/// A spherical pivot: the two-DOF universal-joint preset with its pivot made a ball joint
+/// and a third leg beside the two (a copy of the first, moved round), so that roll, pitch
+/// and yaw are free and driven.
+pub fn spherical_pivot() -> crate::model::Platform {
+    use crate::description::PivotKind;
+    let mut d = crate::model::presets::description("two-dof-universal").expect("a preset");
+    d.name = "spherical-pivot".into();
+    if let Some(p) = d.pivot.as_mut() {
+        p.kind = PivotKind::Spherical;
+    }
+    let mut third = d.legs[0].clone();
+    third.name = Some("A3".into());
+    // Leaning across its radius, so that it turns the platform about z.
+    third.base_joint_m = Some([0.135, 0.0, 0.0]);
+    third.platform_joint_m = Some([0.0325, 0.0563, 0.0]);
+    d.legs.push(third);
+    crate::model::Platform::from_description(&d).expect("a spherical pivot validates")
+}

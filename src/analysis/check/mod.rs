@@ -225,7 +225,7 @@ impl CheckWorkspace {
     fn condition(&mut self, model: &Platform, t: f64, exact: bool) -> f64 {
         let legs = &self.state.kin.legs;
         let tube = self.tube.as_ref();
-        let shift = tube.and_then(|tc| tc.tube.row_shift(&model.actuated, |i| legs[i].length));
+        let shift = tube.map(|tc| tc.tube.row_shift(&model.actuated, |i| legs[i].length));
         if let Some(shift) = shift {
             return self.condition_in_tube(model, t, exact, shift);
         }

@@ -806,6 +806,45 @@ fn the_tube_watches_the_condition_number() {
     assert!(singular(&wide) > 0, "{:?}", wide.violations);
 }
 
+/// On a pivot (the two-DOF universal joint, pitching) the condition number is certified
+/// between samples and watched over the tube as on a free platform: a tube of no width
+/// adds nothing to it, a 0.5 deg one raises its bound and leaves it below the limit, and
+/// it is not among the quantities the tube leaves on the commanded motion.
+#[test]
+fn a_pivots_condition_number_is_certified_and_watched_in_the_tube() {
+    let mut input = heave(0.0, 1.0, 6.0);
+    if let Some(a) = input.analytic.as_mut() {
+        a.pitch = a.heave.take().map(|mut d| {
+            d.sinusoids[0].amplitude = 5.0;
+            d
+        });
+    }
+    let singular = |r: &CheckReport| {
+        let mut q = r.coverage.quantities.iter();
+        q.find(|q| q.kind == ViolationKind::Singularity)
+            .map(|q| q.status)
+    };
+    let plain = check("two-dof-universal", &input, &CheckOptions::default());
+    assert_eq!(singular(&plain), Some(between::CoverageStatus::Certified));
+    let angle = |deg: f64| CheckOptions {
+        tracking_error: Some(tube::TrackingError {
+            angle_deg: Some(deg),
+            ..Default::default()
+        }),
+        ..CheckOptions::default()
+    };
+    let none = check("two-dof-universal", &input, &angle(0.0));
+    let c = none.tube.as_ref().unwrap().condition.unwrap();
+    assert_eq!(c.in_tube, c.commanded);
+    assert_eq!(c.commanded, plain.singularity.max_condition_number);
+    let tubed = check("two-dof-universal", &input, &angle(0.5));
+    let t = tubed.tube.as_ref().unwrap();
+    let c = t.condition.unwrap();
+    assert!(c.commanded < c.in_tube && c.in_tube < c.limit, "{c:?}");
+    assert!(!t.commanded_only.contains(&ViolationKind::Singularity));
+    assert_eq!(singular(&tubed), Some(between::CoverageStatus::Certified));
+}
+
 /// A slow heave whose tightest stroke margin is 5 mm: a 4 mm position tube passes with
 /// 1 mm left (80 % of the margin used), a 6 mm one fails by 1 mm, found between samples
 /// or at them, on the stroke alone.

@@ -111,8 +111,8 @@ pub(in crate::analysis::check) enum Findings {
         interpolant: InterpolantKind,
         stats: Box<[LegKindStats; 6]>,
         monitors: Vec<LegMonitors>,
-        /// The condition number's findings and violations between samples (free platforms).
-        singularity: Option<(LegKindStats, usize)>,
+        /// The condition number's findings and violations between samples.
+        singularity: (LegKindStats, usize),
     },
     NotSearched(String),
 }
@@ -120,13 +120,7 @@ pub(in crate::analysis::check) enum Findings {
 impl Findings {
     /// The condition number was searched between samples.
     pub fn searched_singularity(&self) -> bool {
-        matches!(
-            self,
-            Findings::Searched {
-                singularity: Some(_),
-                ..
-            }
-        )
+        matches!(self, Findings::Searched { .. })
     }
 }
 
@@ -145,7 +139,7 @@ impl Coverage {
         };
         let mut quantities = leg_quantities(sampled, &findings);
         if let Findings::Searched {
-            singularity: Some((st, found)),
+            singularity: (st, found),
             ..
         } = &findings
         {

@@ -88,8 +88,8 @@ pub(super) struct Between<'a> {
     monitors: Vec<LegMonitors>,
     stats: [LegKindStats; 6],
     stack: Vec<Node>,
-    /// The condition number's search (free platforms; a pivot's is checked at samples).
-    singularity: Option<singularity::SingularitySearch>,
+    /// The condition number's search.
+    singularity: singularity::SingularitySearch,
     /// Evaluations left to the whole search.
     evals_left: usize,
     /// The states of the block being filled (`BLOCK_STEPS + 1`; the first `filled` held).
@@ -130,9 +130,7 @@ impl<'a> Between<'a> {
             monitors,
             stats: Default::default(),
             stack: Vec::with_capacity(2 * MAX_DEPTH as usize + 2),
-            singularity: pivot
-                .is_none()
-                .then(|| singularity::SingularitySearch::new(model)),
+            singularity: singularity::SingularitySearch::new(model),
             evals_left: 0,
             ring: (0..=BLOCK_STEPS)
                 .map(|_| KinematicsData::new(model))
@@ -158,9 +156,7 @@ impl<'a> Between<'a> {
     /// Before the first `visit`: the evaluations the search may spend.
     pub fn begin(&mut self, tr: &Trajectory) {
         self.evals_left = EVALS_PER_STEP_AND_LEG * tr.len() * self.model.legs.len();
-        if let Some(s) = &mut self.singularity {
-            s.begin(EVALS_PER_STEP_AND_LEG * tr.len());
-        }
+        self.singularity.begin(EVALS_PER_STEP_AND_LEG * tr.len());
     }
 
     /// Sample `i`'s kinematics with the scaled Jacobian's rows (samples in order, from 0):
@@ -198,18 +194,14 @@ impl<'a> Between<'a> {
         for m in &mut self.monitors {
             m.close(sink);
         }
-        if let Some(s) = &mut self.singularity {
-            s.tracker.close(sink);
-        }
+        self.singularity.tracker.close(sink);
     }
 
     /// The kinematics at sample i, with the scaled Jacobian's rows.
     fn states(&self, tr: &Trajectory, i: usize, out: &mut KinematicsData) {
         let m = self.model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
         kinematics::inverse(self.model, &m, out);
-        if self.singularity.is_some() {
-            kinematics::scaled_rows(self.model, &m, out);
-        }
+        kinematics::scaled_rows(self.model, &m, out);
     }
 
     /// Search the steps between the states held, the last of them sample `last`; the last
@@ -239,10 +231,8 @@ impl<'a> Between<'a> {
             self.decided[i] = self.block_tier && enc.is_some_and(|e| bounds::limits_hold(leg, &e));
         }
         tier::count(&self.decided);
-        if let Some(s) = &mut self.singularity {
-            let on = self.block_tier;
-            s.block(self.model, k0, states, (h, &mb), &self.arms, self.tube, on);
-        }
+        let on = self.block_tier;
+        (self.singularity).block(self.model, k0, states, (h, &mb), &self.arms, self.tube, on);
         for (j, w) in states.windows(2).enumerate() {
             self.step(tr, k0 + j, (&w[0], &w[1]), &mb, j == 0, sink);
         }
@@ -286,20 +276,18 @@ impl<'a> Between<'a> {
                 sink,
             );
         }
-        if let Some(s) = &mut self.singularity {
-            let ends = ((ta, prev), (tb, cur));
-            s.step(
-                self.model,
-                &ip,
-                k,
-                ends,
-                block,
-                &mut coarse,
-                &self.arms,
-                self.tube,
-                sink,
-            );
-        }
+        let ends = ((ta, prev), (tb, cur));
+        self.singularity.step(
+            self.model,
+            &ip,
+            k,
+            ends,
+            block,
+            &mut coarse,
+            &self.arms,
+            self.tube,
+            sink,
+        );
     }
 
     /// Leg `i` over step `k` from its states at both ends, `coarse` bounding the motion.
@@ -435,7 +423,7 @@ impl<'a> Between<'a> {
             interpolant: self.ip.kind(),
             stats: Box::new(self.stats),
             monitors: self.monitors,
-            singularity: self.singularity.map(|s| (s.stats, s.tracker.count())),
+            singularity: (self.singularity.stats, self.singularity.tracker.count()),
         }
     }
 }

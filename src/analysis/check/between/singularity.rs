@@ -1,4 +1,4 @@
-//! The condition number between samples (free platforms): over a step the scaled Jacobian
+//! The condition number between samples: over a step the scaled Jacobian
 //! moves by at most |J'|_F h / 2 from its nearer end, and by Weyl's inequality so does each
 //! singular value, so kappa(t) <= (sigma_max + D) / (sigma_min - D) from either end.
 
@@ -283,15 +283,16 @@ fn bound(n: &Node, rate: f64, shift: f64) -> f64 {
 
 /// The tube's shift of the rows while leg i is at least `least(i)` long (0 without a tube).
 fn row_shift(model: &Platform, tube: Option<&Tube>, least: &dyn Fn(usize) -> f64) -> f64 {
-    tube.and_then(|t| t.row_shift(&model.actuated, least))
-        .unwrap_or(0.0)
+    tube.map_or(0.0, |t| t.row_shift(&model.actuated, least))
 }
 
 /// An upper bound on |J'|_F over the step, and the tube's shift of the rows over it (0
-/// without a tube): row i = [u; (r x u) / L_c] with |u'| <= v_p / l and
+/// without a tube). Free row i = [u; (r x u) / L_c] with |u'| <= v_p / l and
 /// |(r x u)'| = |(w x r) x u + r x u'| <= (w + v_p / l) |r|, where |l'| <= v_p gives
-/// l(t) >= max(l_a - v_p (t - ta), l_b - v_p (tb - t)) >= (l_a + l_b - v_p h) / 2.
-fn jacobian_rate(
+/// l(t) >= max(l_a - v_p (t - ta), l_b - v_p (tb - t)) >= (l_a + l_b - v_p h) / 2. A
+/// pivot's row E^T c, c = (r x u) / L_c with r from its centre: |(E^T c)'| <=
+/// |c'| + |E'| |c|, each turning axis at most w fast and |c| <= |r| / L_c.
+pub(super) fn jacobian_rate(
     model: &Platform,
     mb: &MotionBounds,
     arms: &[f64],
@@ -312,6 +313,9 @@ fn rows_rate(
     tube: Option<&Tube>,
 ) -> (f64, f64) {
     let inv_lc = 1.0 / model.characteristic_length_m;
+    // A free row's unit-vector part; how many axes turn with a pivot's platform.
+    let free = model.mobility.pivot().is_none();
+    let turning = model.mobility.turning_axes() as f64;
     let (mut rate2, mut shift2) = (0.0, 0.0);
     for &i in &model.actuated {
         let p = mb.point(arms[i]);
@@ -321,8 +325,8 @@ fn rows_rate(
         } else {
             f64::INFINITY
         };
-        let arm = (p.w + turn) * arms[i] * inv_lc;
-        rate2 += turn * turn + arm * arm;
+        let arm = ((1.0 + turning) * p.w + turn) * arms[i] * inv_lc;
+        rate2 += arm * arm + if free { turn * turn } else { 0.0 };
         if let Some(t) = tube {
             shift2 += t.row_term(i, l_min);
         }

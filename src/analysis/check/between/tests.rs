@@ -313,88 +313,141 @@ proptest! {
     }
 }
 
-/// A fast six-DOF motion sampled at 5 Hz for `duration_s`.
-fn fast_six_dof(duration_s: f64) -> TrajectoryInput {
-    let mut input = sines(
-        [0.05, 0.04, 0.08, 0.1, 0.08, 0.2],
-        [0.7, 0.9, 0.5, 1.1, 0.8, 0.6],
-        30.0,
-        5.0,
-    );
+/// A fast motion sampled at 5 Hz for `duration_s`, in the DOF `model` leaves free: all six
+/// on a free platform, roll and pitch on a universal joint, the three angles on a spherical
+/// one.
+fn fast_motion(model: &crate::model::Platform, duration_s: f64) -> Trajectory {
+    let mut amp = [0.05, 0.04, 0.08, 0.1, 0.08, 0.2];
+    if model.mobility.pivot().is_some() {
+        amp[..3].fill(0.0);
+        if model.free_count() < 3 {
+            amp[5] = 0.0;
+        }
+    }
+    let mut input = sines(amp, [0.7, 0.9, 0.5, 1.1, 0.8, 0.6], 30.0, 5.0);
     if let Some(a) = input.analytic.as_mut() {
         a.duration_s = duration_s;
     }
-    input
+    Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap()
 }
 
-/// The condition-number bound over a step contains the exact value inside it.
+/// The 6x3, the two-DOF universal joint and a spherical pivot: the three row forms.
+fn row_forms() -> [crate::model::Platform; 3] {
+    [
+        presets::platform("hexapod-6x3").unwrap(),
+        presets::platform("two-dof-universal").unwrap(),
+        crate::test_support::spherical_pivot(),
+    ]
+}
+
+/// The kinematics with the scaled Jacobian's rows at time `t` of step `k`.
+fn rows_at(model: &crate::model::Platform, ip: &Interpolant, k: usize, t: f64) -> KinematicsData {
+    let [q, qd, qdd] = ip.state(k, t);
+    let m = model.motion(&q, &qd, &qdd);
+    let mut d = KinematicsData::new(model);
+    kinematics::inverse(model, &m, &mut d);
+    kinematics::scaled_rows(model, &m, &mut d);
+    d
+}
+
+/// The condition-number bound over a step contains the exact value inside it, for each
+/// form of the rows.
 #[test]
 fn the_condition_bound_contains_the_exact_value() {
-    let model = presets::get("hexapod-6x3").unwrap();
-    let input = fast_six_dof(2.0);
-    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-    let ip = tr.interpolant().unwrap();
-    let arms: Vec<f64> = model.legs.iter().map(|l| l.platform.norm()).collect();
-    for k in 0..tr.len() - 1 {
-        let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
-        let mb = MotionBounds::new(&ip.bounds(k, ta, tb), false);
-        let state = |t: f64| {
-            let [q, qd, qdd] = ip.state(k, t);
-            let m = model.motion(&q, &qd, &qdd);
-            let mut d = crate::model::kinematics::KinematicsData::new(model);
-            kinematics::inverse(model, &m, &mut d);
-            kinematics::scaled_rows(model, &m, &mut d);
-            d
-        };
-        let (a, b) = (state(ta), state(tb));
-        let bound = singularity::step_bound(model, &mb, &arms, &a, &b, tb - ta);
-        for j in 0..=32 {
-            let s = state(ta + (tb - ta) * j as f64 / 32.0);
-            let kappa = conditioning::condition_number(&s.rows, model.free_count());
-            assert!(kappa <= bound, "step {k}: {kappa} > {bound}");
+    for model in &row_forms() {
+        let tr = fast_motion(model, 2.0);
+        let ip = tr.interpolant().unwrap();
+        let pinned = model.mobility.pivot().is_some();
+        let arms = tube::arms(model);
+        for k in 0..tr.len() - 1 {
+            let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+            let mb = MotionBounds::new(&ip.bounds(k, ta, tb), pinned);
+            let (a, b) = (rows_at(model, &ip, k, ta), rows_at(model, &ip, k, tb));
+            let bound = singularity::step_bound(model, &mb, &arms, &a, &b, tb - ta);
+            for j in 0..=32 {
+                let s = rows_at(model, &ip, k, ta + (tb - ta) * j as f64 / 32.0);
+                let kappa = conditioning::condition_number(&s.rows, model.free_count());
+                assert!(kappa <= bound, "{} step {k}: {kappa} > {bound}", model.name);
+            }
         }
+    }
+}
+
+/// The rows move no faster than `jacobian_rate` says: |J(t) - J(ta)|_F <= rate (t - ta) at
+/// 32 points of every step, for each form of the rows (the sharper test of the rate: the
+/// condition number's bound above has Weyl's slack on top).
+#[test]
+fn the_rows_move_within_their_rate() {
+    for model in &row_forms() {
+        let tr = fast_motion(model, 4.0);
+        let ip = tr.interpolant().unwrap();
+        let pinned = model.mobility.pivot().is_some();
+        let arms = tube::arms(model);
+        let mut tightest = f64::INFINITY;
+        for k in 0..tr.len() - 1 {
+            let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+            let mb = MotionBounds::new(&ip.bounds(k, ta, tb), pinned);
+            let (a, b) = (rows_at(model, &ip, k, ta), rows_at(model, &ip, k, tb));
+            let (rate, _) = singularity::jacobian_rate(model, &mb, &arms, (&a, &b, tb - ta), None);
+            for j in 1..=32 {
+                let t = ta + (tb - ta) * j as f64 / 32.0;
+                let s = rows_at(model, &ip, k, t);
+                let moved = (a.rows.iter().zip(&s.rows))
+                    .map(|(x, y)| (x - y).norm_squared())
+                    .sum::<f64>()
+                    .sqrt();
+                assert!(
+                    moved <= rate * (t - ta),
+                    "{} step {k}: {moved} > rate",
+                    model.name
+                );
+                tightest = tightest.min(rate * (t - ta) / moved);
+            }
+        }
+        // A bound, not infinity: at best 3.3x the move on the 6x3, 7.8x on the spherical
+        // pivot, 20.6x on the universal joint (its legs lie nearly along r: r x u is small,
+        // its bound |r| is not).
+        assert!(
+            tightest < 30.0,
+            "{}: the rate is {tightest}x the rows' move at best",
+            model.name
+        );
     }
 }
 
 /// The condition-number bound over a block of steps is at least each step's own (from the
 /// step's coarse bounds and exact singular values at its ends) and the exact value at 17
-/// points of every step, on a fast six-DOF motion sampled at 5 Hz (blocks of 32 steps).
+/// points of every step, on a fast motion sampled at 5 Hz (blocks of 32 steps), for each
+/// form of the rows.
 #[test]
 fn the_condition_bound_over_a_block_holds_its_steps() {
-    let model = presets::get("hexapod-6x3").unwrap();
-    let input = fast_six_dof(20.0);
-    let tr = Trajectory::from_input(&input, model, &TrajectoryLimits::default()).unwrap();
-    let ip = tr.interpolant().unwrap();
-    let arms = tube::arms(model);
-    let state = |k: usize, t: f64| {
-        let [q, qd, qdd] = ip.state(k, t);
-        let m = model.motion(&q, &qd, &qdd);
-        let mut d = KinematicsData::new(model);
-        kinematics::inverse(model, &m, &mut d);
-        kinematics::scaled_rows(model, &m, &mut d);
-        d
-    };
-    let mut search = singularity::SingularitySearch::new(model);
-    search.begin(1000);
-    for k0 in [0, 32, 64] {
-        let states: Vec<_> = (k0..=k0 + 32)
-            .map(|k| state(k.min(k0 + 31), tr.time_s[k]))
-            .collect();
-        let h = (k0..k0 + 32)
-            .map(|k| tr.time_s[k + 1] - tr.time_s[k])
-            .fold(0.0, f64::max);
-        let mb = MotionBounds::new(&ip.block_bounds(k0, k0 + 32), false);
-        let block = search.block(model, k0, &states, (h, &mb), &arms, None, true);
-        for k in k0..k0 + 32 {
-            let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
-            let own = MotionBounds::new(&ip.coarse_bounds(k, ta, tb), false);
-            let (a, b) = (&states[k - k0], &states[k + 1 - k0]);
-            let step = singularity::step_bound(model, &own, &arms, a, b, tb - ta);
-            assert!(step <= block, "step {k}: {step} > {block}");
-            for j in 0..=16 {
-                let s = state(k, ta + (tb - ta) * j as f64 / 16.0);
-                let kappa = conditioning::condition_number(&s.rows, model.free_count());
-                assert!(kappa <= block, "step {k}: {kappa} > {block}");
+    for model in &row_forms() {
+        let tr = fast_motion(model, 20.0);
+        let ip = tr.interpolant().unwrap();
+        let pinned = model.mobility.pivot().is_some();
+        let arms = tube::arms(model);
+        let mut search = singularity::SingularitySearch::new(model);
+        search.begin(1000);
+        for k0 in [0, 32, 64] {
+            let states: Vec<_> = (k0..=k0 + 32)
+                .map(|k| rows_at(model, &ip, k.min(k0 + 31), tr.time_s[k]))
+                .collect();
+            let h = (k0..k0 + 32)
+                .map(|k| tr.time_s[k + 1] - tr.time_s[k])
+                .fold(0.0, f64::max);
+            let mb = MotionBounds::new(&ip.block_bounds(k0, k0 + 32), pinned);
+            let block = search.block(model, k0, &states, (h, &mb), &arms, None, true);
+            for k in k0..k0 + 32 {
+                let (ta, tb) = (tr.time_s[k], tr.time_s[k + 1]);
+                let own = MotionBounds::new(&ip.coarse_bounds(k, ta, tb), pinned);
+                let (a, b) = (&states[k - k0], &states[k + 1 - k0]);
+                let step = singularity::step_bound(model, &own, &arms, a, b, tb - ta);
+                assert!(step <= block, "{} step {k}: {step} > {block}", model.name);
+                for j in 0..=16 {
+                    let s = rows_at(model, &ip, k, ta + (tb - ta) * j as f64 / 16.0);
+                    let kappa = conditioning::condition_number(&s.rows, model.free_count());
+                    assert!(kappa <= block, "{} step {k}: {kappa} > {block}", model.name);
+                }
             }
         }
     }

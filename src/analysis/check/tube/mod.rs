@@ -41,10 +41,20 @@ pub struct Tube {
     acceleration_m_s2: f64,
     /// Per leg, the platform joint's distance from the point the pose moves (m).
     arms_m: Vec<f64>,
-    /// Whether the scaled Jacobian is bounded in the tube (free platforms: `row_shift`).
-    rows_bounded: bool,
+    /// The form of the scaled Jacobian's rows, for `row_term`.
+    rows: RowForm,
     /// 1 / L_c, the scaled Jacobian's rotational scale (1/m).
     inv_lc: f64,
+}
+
+/// The form of the scaled Jacobian's rows (`kinematics::scaled_rows`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RowForm {
+    /// A free platform's [u; (r x u) / L_c].
+    Free,
+    /// A pivot's E^T (w x u) / L_c over its free axes E (orthonormal), w = R (p - c_p);
+    /// `turning_axes` of them turn with the platform.
+    Pivot { turning_axes: usize },
 }
 
 /// What the tube adds to one leg's quantities at one state (or over an interval).
@@ -137,7 +147,12 @@ impl Tube {
             velocity_m_s: te.velocity_m_s.unwrap_or(0.0),
             acceleration_m_s2: te.acceleration_m_s2.unwrap_or(0.0),
             arms_m: arms(model),
-            rows_bounded: model.mobility.pivot().is_none(),
+            rows: match model.mobility.pivot() {
+                None => RowForm::Free,
+                Some(_) => RowForm::Pivot {
+                    turning_axes: model.mobility.turning_axes(),
+                },
+            },
             inv_lc: 1.0 / model.characteristic_length_m,
         })
     }
@@ -148,27 +163,24 @@ impl Tube {
     }
 
     /// How far the scaled Jacobian of any pose in the tube may be from the commanded one
-    /// (Frobenius norm) while each actuated leg `i` is at least `least_length(i)` long; None
-    /// on a pivot (its rows turn with the joint's free axes too: not bounded here). Free
-    /// platform, row i = [u_i; (r_i x u_i) / L_c]: the joint moves by at most
-    /// delta_i = e_p + e_theta |r_i|, so |du_i| <= 2 delta_i / l_i (at most 2); r_i keeps
-    /// its length and turns by at most e_theta, and (r + dr) x (u + du) - r x u =
-    /// dr x (u + du) + r x du, so |d(r_i x u_i)| <= (e_theta + |du_i|) |r_i|. By Weyl's
-    /// inequality no singular value moves farther than the result D, so every pose in the
-    /// tube has kappa <= (sigma_max + D) / (sigma_min - D). A leg whose base joint the tube
-    /// reaches bounds nothing (infinite); a tube of no width gives exactly 0.
-    pub(super) fn row_shift(
-        &self,
-        actuated: &[usize],
-        least_length: impl Fn(usize) -> f64,
-    ) -> Option<f64> {
+    /// (Frobenius norm) while each actuated leg `i` is at least `least_length(i)` long: the
+    /// square root of the sum of `row_term`s. By Weyl's inequality no singular value moves
+    /// farther than the result D, so every pose in the tube has
+    /// kappa <= (sigma_max + D) / (sigma_min - D). A tube of no width gives exactly 0.
+    pub(super) fn row_shift(&self, actuated: &[usize], least_length: impl Fn(usize) -> f64) -> f64 {
         let terms = actuated.iter().map(|&i| self.row_term(i, least_length(i)));
-        self.rows_bounded.then(|| terms.sum::<f64>().sqrt())
+        terms.sum::<f64>().sqrt()
     }
 
     /// Leg `i`'s term of `row_shift`'s square at least length `l_m`: 0 for no width,
-    /// infinite where the tube reaches the base joint or where the rows are not bounded
-    /// (a pivot: a caller that forgot to ask `row_shift` still gets no false bound).
+    /// infinite where the tube reaches the base joint. The joint moves by at most
+    /// delta = e_p + e_theta |r| (r its arm, from the pivot's centre on a pivot), so the
+    /// unit vector by |du| <= 2 delta / l (at most 2); r (or w) keeps its length and turns
+    /// by at most e_theta, and (r + dr) x (u + du) - r x u = dr x (u + du) + r x du, so
+    /// |d(r x u)| <= (e_theta + |du|) |r|. Free row [u; (r x u) / L_c]: du^2 plus that over
+    /// L_c squared. Pivot row E^T c, c = (w x u) / L_c: E'^T c' - E^T c =
+    /// E'^T (c' - c) + (E' - E)^T c, with |E'^T x| <= |x| and each turning axis moved by at
+    /// most e_theta, |c| <= |w| / L_c: ((e_theta (1 + turning) + |du|) |w| / L_c)^2.
     #[inline]
     pub(super) fn row_term(&self, i: usize, l_m: f64) -> f64 {
         let arm = self.arms_m[i];
@@ -176,12 +188,21 @@ impl Tube {
         if delta == 0.0 {
             return 0.0;
         }
-        if !(self.rows_bounded && l_m > delta) {
+        if !(l_m > delta) {
             return f64::INFINITY;
         }
         let du = (2.0 * delta / l_m).min(2.0);
-        let turned = (self.angle_rad + du) * arm * self.inv_lc;
-        du * du + turned * turned
+        match self.rows {
+            RowForm::Free => {
+                let turned = (self.angle_rad + du) * arm * self.inv_lc;
+                du * du + turned * turned
+            }
+            RowForm::Pivot { turning_axes } => {
+                let turns = self.angle_rad * (1 + turning_axes) as f64;
+                let moved = (turns + du) * arm * self.inv_lc;
+                moved * moved
+            }
+        }
     }
 
     /// The allowance of leg `i` with length at least `length_m`, joint speed and

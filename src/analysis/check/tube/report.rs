@@ -30,7 +30,7 @@ pub struct TubeUse {
     pub unit: &'static str,
 }
 
-/// The condition number in the tube (free platforms), at the sample where its bound over
+/// The condition number in the tube, at the sample where its bound over
 /// the tube came nearest the limit.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
 pub struct TubeCondition {
@@ -52,7 +52,7 @@ pub struct TubeReport {
     pub tracking_error: TrackingError,
     /// Per leg limit: the leg and sample where the least margin was left in the tube.
     pub limits: Vec<TubeUse>,
-    /// The condition number in the tube (free platforms; on a pivot it is commanded only).
+    /// The condition number in the tube.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub condition: Option<TubeCondition>,
     /// Quantities the tube does not widen: checked on the commanded motion only.

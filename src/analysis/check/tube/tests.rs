@@ -139,11 +139,11 @@ proptest! {
 
 /// The rows' shift bounds how far the scaled Jacobian of a pose off the commanded one moves
 /// (the tube set to just contain that pose), and the condition number there stays within
-/// the bound made of it; a pivot's rows are not bounded. Every preset.
-fn row_shift_holds(preset: &str, q: [f64; 6], dq: [f64; 6]) {
+/// the bound made of it. Every preset, and a spherical pivot.
+fn row_shift_holds(model: &crate::model::Platform, q: [f64; 6], dq: [f64; 6]) {
     use crate::ground::conditioning;
     use crate::model::kinematics::{self, KinematicsData};
-    let model = presets::get(preset).unwrap();
+    let preset = &model.name;
     let rest = [0.0; 6];
     let state = |q: &[f64; 6]| {
         let m = model.motion(q, &rest, &rest);
@@ -162,10 +162,7 @@ fn row_shift_holds(preset: &str, q: [f64; 6], dq: [f64; 6]) {
         ..Default::default()
     };
     let tube = Tube::new(&te, model).unwrap();
-    let Some(shift) = tube.row_shift(&model.actuated, |i| a.legs[i].length) else {
-        assert!(model.mobility.pivot().is_some(), "{preset}");
-        return;
-    };
+    let shift = tube.row_shift(&model.actuated, |i| a.legs[i].length);
     let moved = (a.rows.iter().zip(&b.rows))
         .map(|(x, y)| (x - y).norm_squared())
         .sum::<f64>()
@@ -189,7 +186,15 @@ proptest! {
         q in coords([0.05, 0.05, 0.05, 0.05, 0.05, 0.05]),
         dq in coords([0.02, 0.02, 0.02, 0.02, 0.02, 0.02]),
     ) {
-        row_shift_holds(preset, around_neutral(preset, q), dq);
+        row_shift_holds(presets::get(preset).unwrap(), around_neutral(preset, q), dq);
+    }
+
+    #[test]
+    fn the_row_shift_bounds_a_spherical_pivots_jacobians(
+        q in coords([0.0, 0.0, 0.0, 0.1, 0.1, 0.1]),
+        dq in coords([0.0, 0.0, 0.0, 0.03, 0.03, 0.03]),
+    ) {
+        row_shift_holds(&crate::test_support::spherical_pivot(), q, dq);
     }
 }
 
@@ -197,36 +202,31 @@ proptest! {
 fn a_tube_of_no_width_shifts_no_row() {
     let model = presets::get("hexapod-6x3").unwrap();
     let tube = Tube::new(&TrackingError::default(), model).unwrap();
-    assert_eq!(tube.row_shift(&model.actuated, |_| 2.0), Some(0.0));
+    assert_eq!(tube.row_shift(&model.actuated, |_| 2.0), 0.0);
     let wide = TrackingError {
         position_m: Some(3.0),
         ..Default::default()
     };
     let tube = Tube::new(&wide, model).unwrap();
-    assert_eq!(
-        tube.row_shift(&model.actuated, |_| 2.0),
-        Some(f64::INFINITY)
-    );
+    assert_eq!(tube.row_shift(&model.actuated, |_| 2.0), f64::INFINITY);
 }
 
-/// A pivot's rows turn with its free axes: no shift is given for them, and a leg's term
-/// asked for directly is infinite (no false bound), unless the tube has no width.
+/// A pivot's rows are bounded in the tube as a free platform's are: a tube of no width
+/// shifts none, and one that reaches a base joint bounds nothing.
 #[test]
-fn a_pivots_rows_are_not_bounded() {
+fn a_pivots_rows_shift_by_the_tube() {
     let model = presets::get("two-dof-universal").unwrap();
     assert!(model.mobility.pivot().is_some());
-    let te = TrackingError {
-        position_m: Some(1e-3),
+    let none = Tube::new(&TrackingError::default(), model).unwrap();
+    assert_eq!(none.row_shift(&model.actuated, |_| 1.0), 0.0);
+    let te = |angle_deg: f64| TrackingError {
+        angle_deg: Some(angle_deg),
         ..Default::default()
     };
-    let tube = Tube::new(&te, model).unwrap();
-    assert_eq!(tube.row_shift(&model.actuated, |_| 1.0), None);
-    assert!(
-        model
-            .actuated
-            .iter()
-            .all(|&i| tube.row_term(i, 1.0).is_infinite())
-    );
-    let none = Tube::new(&TrackingError::default(), model).unwrap();
-    assert!(model.actuated.iter().all(|&i| none.row_term(i, 1.0) == 0.0));
+    let small = Tube::new(&te(0.05), model)
+        .unwrap()
+        .row_shift(&model.actuated, |_| 0.25);
+    assert!(small > 0.0 && small.is_finite(), "{small}");
+    let wide = Tube::new(&te(80.0), model).unwrap();
+    assert!(wide.row_shift(&model.actuated, |_| 0.05).is_infinite());
 }
