@@ -7,7 +7,7 @@ use nalgebra::{Vector3, Vector6};
 
 use crate::ground::conditioning;
 use crate::ground::pose::{Coords, Motion};
-use crate::model::{AngleExcess, Leg, Platform};
+use crate::model::{AngleExcess, Leg, Mobility, Platform};
 
 /// The kinematic state of one leg.
 #[derive(Debug, Clone, Copy, Default)]
@@ -163,6 +163,28 @@ pub(crate) fn leg_excess(leg: &Leg, s: &LegState) -> LegExcess {
 pub(crate) fn jacobian_row(s: &LegState) -> [f64; 6] {
     let c = s.r.cross(&s.unit);
     [s.unit.x, s.unit.y, s.unit.z, c.x, c.y, c.z]
+}
+
+/// The form of `scaled_rows`' rows, which bounds on how they move depend on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RowForm {
+    /// A free platform's [u; (r x u) / L_c].
+    Free,
+    /// A pivot's E^T (w x u) / L_c over its free axes E (orthonormal), w = R (p - c_p);
+    /// `turning_axes` of them turn with the platform (the universal joint's R x; none of the
+    /// spherical joint's, B's). A pose error of angle e turns each by at most
+    /// 2 sin(e / 2) <= e.
+    Pivot { turning_axes: usize },
+}
+
+impl RowForm {
+    pub(crate) fn of(mobility: &Mobility) -> Self {
+        match mobility {
+            Mobility::Free => RowForm::Free,
+            Mobility::Universal { .. } => RowForm::Pivot { turning_axes: 1 },
+            Mobility::Spherical { .. } => RowForm::Pivot { turning_axes: 0 },
+        }
+    }
 }
 
 /// The actuated legs' rows of the Jacobian over the platform's free coordinates, made

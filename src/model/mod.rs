@@ -331,16 +331,6 @@ impl Mobility {
         }
     }
 
-    /// How many of the pivot's free axes (`axes`) turn with the platform: the universal
-    /// joint's R x, none of the spherical joint's (B's) nor on a free platform. A pose error
-    /// of angle e turns each by at most 2 sin(e / 2) <= e.
-    pub(crate) fn turning_axes(&self) -> usize {
-        match self {
-            Mobility::Universal { .. } => 1,
-            Mobility::Free | Mobility::Spherical { .. } => 0,
-        }
-    }
-
     /// Number of reaction unknowns the pivot adds to the force program.
     pub(crate) fn reaction_count(&self) -> usize {
         match self {

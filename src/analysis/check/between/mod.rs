@@ -232,7 +232,8 @@ impl<'a> Between<'a> {
         }
         tier::count(&self.decided);
         let on = self.block_tier;
-        (self.singularity).block(self.model, k0, states, (h, &mb), &self.arms, self.tube, on);
+        let s = &mut self.singularity;
+        s.block(self.model, k0, states, (h, &mb), &self.arms, self.tube, on);
         for (j, w) in states.windows(2).enumerate() {
             self.step(tr, k0 + j, (&w[0], &w[1]), &mb, j == 0, sink);
         }

@@ -4,7 +4,7 @@
 
 use crate::ground::conditioning::{self, ConditionTracker};
 use crate::model::Platform;
-use crate::model::kinematics::{self, KinematicsData};
+use crate::model::kinematics::{self, KinematicsData, RowForm};
 use crate::trajectory::interpolant::Interpolant;
 
 use super::super::intervals::{MonitorInfo, Sink, Tracker, ViolationKind};
@@ -314,8 +314,10 @@ fn rows_rate(
 ) -> (f64, f64) {
     let inv_lc = 1.0 / model.characteristic_length_m;
     // A free row's unit-vector part; how many axes turn with a pivot's platform.
-    let free = model.mobility.pivot().is_none();
-    let turning = model.mobility.turning_axes() as f64;
+    let (free, turning) = match RowForm::of(&model.mobility) {
+        RowForm::Free => (true, 0.0),
+        RowForm::Pivot { turning_axes } => (false, turning_axes as f64),
+    };
     let (mut rate2, mut shift2) = (0.0, 0.0);
     for &i in &model.actuated {
         let p = mb.point(arms[i]);

@@ -8,7 +8,7 @@ use utoipa::ToSchema;
 
 use super::intervals::ViolationKind;
 use crate::ground::error::{Errors, Result};
-use crate::model::kinematics::{LegExcess, LegState};
+use crate::model::kinematics::{LegExcess, LegState, RowForm};
 use crate::model::{Leg, Platform};
 
 /// How far the platform may be from the commanded motion (`options.tracking_error`). Every
@@ -45,16 +45,6 @@ pub struct Tube {
     rows: RowForm,
     /// 1 / L_c, the scaled Jacobian's rotational scale (1/m).
     inv_lc: f64,
-}
-
-/// The form of the scaled Jacobian's rows (`kinematics::scaled_rows`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum RowForm {
-    /// A free platform's [u; (r x u) / L_c].
-    Free,
-    /// A pivot's E^T (w x u) / L_c over its free axes E (orthonormal), w = R (p - c_p);
-    /// `turning_axes` of them turn with the platform.
-    Pivot { turning_axes: usize },
 }
 
 /// What the tube adds to one leg's quantities at one state (or over an interval).
@@ -147,12 +137,7 @@ impl Tube {
             velocity_m_s: te.velocity_m_s.unwrap_or(0.0),
             acceleration_m_s2: te.acceleration_m_s2.unwrap_or(0.0),
             arms_m: arms(model),
-            rows: match model.mobility.pivot() {
-                None => RowForm::Free,
-                Some(_) => RowForm::Pivot {
-                    turning_axes: model.mobility.turning_axes(),
-                },
-            },
+            rows: RowForm::of(&model.mobility),
             inv_lc: 1.0 / model.characteristic_length_m,
         })
     }
