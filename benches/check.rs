@@ -4,7 +4,8 @@
 //! `check` includes the search between samples (the default); `samples_only` is the same
 //! check without it, the baseline of the certification's cost; `check_in_tube` adds a
 //! 3 mm / 0.05 deg tolerance tube to `check`; `check_with_forces_2_workers` runs the search
-//! on a second worker beside the samples' forces.
+//! on a second worker beside the samples' forces, `check_2_workers` the second part of a
+//! kinematic check's search beside the samples.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::borrow::Cow;
@@ -39,6 +40,14 @@ fn bench(c: &mut Criterion) {
             assert_eq!(r.samples, 60_001);
             r
         })
+    });
+    // The same on two workers: the search's second part beside the samples.
+    let two = RunLimits {
+        workers: hexguard::ground::workers::Workers::fixed(2),
+        ..RunLimits::default()
+    };
+    g.bench_function("check_2_workers", |b| {
+        b.iter(|| check::run(&kinematic, &tr, &options, input.angle_unit, &two).unwrap())
     });
     let samples_only = CheckOptions {
         between_samples: false,
@@ -199,6 +208,16 @@ fn bench_parse(c: &mut Criterion) {
                 &RunLimits::default(),
             )
             .unwrap()
+        })
+    });
+    let two = RunLimits {
+        workers: hexguard::ground::workers::Workers::fixed(2),
+        ..RunLimits::default()
+    };
+    g.bench_function("check_rows_2_workers", |b| {
+        b.iter(|| {
+            let options = CheckOptions::default();
+            check::run(&kinematic, &tr, &options, req.trajectory.angle_unit, &two).unwrap()
         })
     });
     g.finish();

@@ -188,6 +188,31 @@ struct Open {
     peak_excess: f64,
     peak_time: f64,
     peak_code: usize,
+    /// Opened at the first step of a part of the steps that follows another
+    /// (`Tracker::mark_head`): it may continue the earlier part's open interval.
+    head: bool,
+}
+
+impl Open {
+    /// This interval continued by `later` (opened where this one was left open): what one
+    /// tracker fed both parts' steps would hold, its peak the earlier on a tie.
+    fn then(self, later: Open) -> Open {
+        let peak = if later.peak_excess > self.peak_excess {
+            later
+        } else {
+            self
+        };
+        Open {
+            start: self.start,
+            last: later.last,
+            samples: self.samples + later.samples,
+            peak_value: peak.peak_value,
+            peak_excess: peak.peak_excess,
+            peak_time: peak.peak_time,
+            peak_code: peak.peak_code,
+            head: self.head,
+        }
+    }
 }
 
 /// Collects closed intervals, up to a cap, and counts all of them.
@@ -268,6 +293,9 @@ pub struct Tracker {
     open: Option<Open>,
     /// Intervals closed so far.
     closed: usize,
+    /// The closed interval that was open at this part's first step, with its place in the
+    /// sink (none when the sink was full): `join` completes it with the earlier part's.
+    head: Option<(Open, Option<usize>)>,
 }
 
 impl Tracker {
@@ -276,6 +304,7 @@ impl Tracker {
             info,
             open: None,
             closed: 0,
+            head: None,
         }
     }
 
@@ -323,6 +352,7 @@ impl Tracker {
                         peak_excess: excess,
                         peak_time: t,
                         peak_code: code,
+                        head: false,
                     })
                 }
             }
@@ -336,11 +366,68 @@ impl Tracker {
         let Some(o) = self.open.take() else { return };
         sink.total += 1;
         self.closed += 1;
-        if sink.kept.len() >= sink.cap {
-            return;
+        let room = sink.kept.len() < sink.cap;
+        if o.head {
+            self.head = Some((o, room.then_some(sink.kept.len())));
         }
+        if room {
+            sink.kept.push(self.violation(&o));
+        }
+    }
+
+    /// After the first step of a part of the steps that follows another part: the interval
+    /// open now began at that step, and may continue one the earlier part left open.
+    pub fn mark_head(&mut self) {
+        if let Some(o) = self.open.as_mut() {
+            o.head = true;
+        }
+    }
+
+    /// Join `later`, the same monitor fed the steps right after this one's (from its own
+    /// first step, `mark_head` called after it), whose intervals went to `later_sink`: this
+    /// interval left open is closed into `sink` (where one tracker fed every step would
+    /// have closed it, at `later`'s first step, before anything `later` closed), or
+    /// completes `later`'s head where that continued it. Then `sink.take_in(later_sink)`
+    /// gives what one tracker and one sink would hold, the cap included.
+    pub fn join(&mut self, later: Tracker, sink: &mut Sink, later_sink: &mut Sink) {
+        let earlier = self.open.take();
+        let continued = later
+            .head
+            .or(later.open.filter(|o| o.head).map(|o| (o, None)));
+        self.closed += later.closed;
+        self.open = later.open;
+        match (earlier, continued) {
+            (Some(a), Some((b, slot))) => {
+                let joined = a.then(b);
+                match self.open.as_mut() {
+                    // Still open after `later`'s last step: it goes on as the joined one.
+                    Some(o) if o.head => *o = joined,
+                    _ => {
+                        if let Some(v) = slot.and_then(|s| later_sink.kept.get_mut(s)) {
+                            *v = self.violation(&joined);
+                        }
+                    }
+                }
+                // One interval: `later` counted it when it closed, `self` never did.
+            }
+            (Some(a), None) => {
+                let open = self.open.replace(a);
+                self.close(sink);
+                self.open = open;
+            }
+            // Nothing open before: what `later` left open began after this tracker's start.
+            (None, _) => {
+                if let Some(o) = self.open.as_mut() {
+                    o.head = false;
+                }
+            }
+        }
+    }
+
+    /// The violation an interval reports.
+    fn violation(&self, o: &Open) -> Violation {
         let i = &self.info;
-        sink.kept.push(Violation {
+        Violation {
             kind: i.kind,
             leg: i.leg,
             leg_name: i.leg_name.clone(),
@@ -370,7 +457,7 @@ impl Tracker {
                 })
                 .flatten(),
             between_samples: i.between_samples,
-        });
+        }
     }
 }
 
@@ -424,6 +511,57 @@ mod tests {
         }
         for &s in crate::physics::feasibility::Status::VARIANTS {
             assert_eq!(serde_json::to_value(s).unwrap(), s.label());
+        }
+    }
+
+    /// Steps of `excess[step][tracker]` fed to fresh trackers from `first`, every tracker
+    /// each step in order (as the check does); the first step marks heads when `first > 0`;
+    /// closed at the end only when `close`.
+    fn feed(excess: &[Vec<f64>], first: usize, close: bool, sink: &mut Sink) -> Vec<Tracker> {
+        let mut ts: Vec<Tracker> = (0..excess[0].len()).map(|_| tracker()).collect();
+        for (k, row) in excess.iter().enumerate() {
+            for (t, &e) in ts.iter_mut().zip(row) {
+                t.step_with((first + k) as f64, 1.0 + e, e, first + k, sink);
+            }
+            if k == 0 && first > 0 {
+                ts.iter_mut().for_each(Tracker::mark_head);
+            }
+        }
+        if close {
+            ts.iter_mut().for_each(|t| t.close(sink));
+        }
+        ts
+    }
+
+    proptest::proptest! {
+        /// Trackers fed the steps in two parts, each into its own sink, and joined, hold
+        /// what one pass over every step holds: the same intervals (an interval across the
+        /// split is one, with the earlier peak on a tie), in the same order under the same
+        /// cap, the same counts.
+        #[test]
+        fn parts_joined_are_one_pass(
+            excess in proptest::collection::vec(
+                proptest::collection::vec(proptest::sample::select(vec![-1.0, 0.5, 1.0, 2.0, f64::NAN]), 3),
+                2..40,
+            ),
+            split in 1usize..39,
+            cap in 0usize..12,
+        ) {
+            let split = split.min(excess.len() - 1);
+            let mut whole = Sink::new(cap);
+            let one = feed(&excess, 0, true, &mut whole);
+            let mut sink = Sink::new(cap);
+            let mut later_sink = Sink::new(cap);
+            let mut earlier = feed(&excess[..split], 0, false, &mut sink);
+            let later = feed(&excess[split..], split, true, &mut later_sink);
+            for (a, b) in earlier.iter_mut().zip(later) {
+                a.join(b, &mut sink, &mut later_sink);
+            }
+            sink.take_in(later_sink);
+            proptest::prop_assert_eq!(format!("{:?}", sink.kept), format!("{:?}", whole.kept));
+            proptest::prop_assert_eq!(sink.total, whole.total);
+            let counts = |ts: &[Tracker]| ts.iter().map(Tracker::count).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(counts(&earlier), counts(&one));
         }
     }
 

@@ -152,6 +152,20 @@ impl LegMonitors {
         .flatten()
     }
 
+    /// Its trackers, in the order of `trackers`.
+    pub(super) fn into_trackers(self) -> impl Iterator<Item = Tracker> {
+        [
+            Some(self.stroke_min),
+            Some(self.stroke_max),
+            Some(self.speed),
+            Some(self.accel),
+            self.base_angle,
+            self.platform_angle,
+        ]
+        .into_iter()
+        .flatten()
+    }
+
     /// This leg's monitor of `kind`, if it watches that limit.
     pub(super) fn tracker(&mut self, kind: ViolationKind) -> Option<&mut Tracker> {
         match kind {

@@ -343,15 +343,17 @@ pub fn run(
 
 /// Both passes over the samples, the check at each and the search between them, into `ws`
 /// (the search's findings returned). The search is fed each sample's kinematics by the
-/// samples' pass, so one worker evaluates every sample once. With forces, when a second CPU
-/// worker is free, the search runs on it instead, beside the samples, evaluating the
-/// kinematics itself. Either way it writes its own sink, taken in after the samples'
-/// intervals closed: the report is the same, bit for bit, on one worker or two.
+/// samples' pass, so one worker evaluates every sample once. A kinematic check of many
+/// samples searches in two parts of its steps (`search_parts`), and with forces in one; when
+/// a second CPU worker is free, the last part runs on it, beside the samples, evaluating
+/// its kinematics itself. Each part writes its own sink, and they are joined in time order
+/// (`Between::join`: what one search would hold) and taken in after the samples' intervals
+/// closed: the report is the same, bit for bit, on one worker or two.
 fn passes(
     inputs: Inputs,
     unit: AngleUnit,
     ws: &mut CheckWorkspace,
-    mut forces: Option<&mut forces::ForceMonitors>,
+    forces: Option<&mut forces::ForceMonitors>,
     series: &mut Option<Series>,
 ) -> Result<between::Findings> {
     let Inputs {
@@ -361,46 +363,108 @@ fn passes(
         limits,
     } = inputs;
     let tube = ws.tube.as_ref().map(|t| t.tube.clone());
-    let mut found = Sink::new(options.max_violations);
-    let mut samples = |ws: &mut CheckWorkspace, series: &mut Option<Series>, fed| {
-        sample_pass(inputs, ws, forces.as_deref_mut(), series, fed)
-    };
-    let search = searcher(machine, tr, options, unit, limits, tube.as_ref());
-    // With forces the samples' pass is the longer (119 ms against the search's 35 on TC1),
-    // and a second worker takes 0.76x the time; without, the fed search on one worker is
-    // within 5 % of two, not worth a core another request could use. Held until both end.
-    let share = limits
-        .workers
-        .take(if search.is_ok() && machine.dynamics.is_some() {
-            2
-        } else {
-            1
-        });
-    let findings = match search {
+    let mut parts = match search_parts(machine, tr, options, unit, limits, tube.as_ref()) {
         Err(not_searched) => {
-            samples(ws, series, None)?;
-            not_searched
+            sample_pass(inputs, ws, forces, series, &mut [])?;
+            return Ok(not_searched);
         }
-        // On a second worker the search evaluates the samples again, beside their pass.
-        Ok(b) if share.count >= 2 => std::thread::scope(|s| {
-            let beside = s.spawn(|| b.run(tr, &limits.budget, &mut found));
-            let sampled = samples(ws, series, None);
-            let searched = beside
-                .join()
-                .unwrap_or_else(|p| std::panic::resume_unwind(p));
-            sampled.and(searched.map(between::Between::finish))
-        })?,
-        // On one worker the samples' pass feeds the search its states.
-        Ok(mut b) => {
-            b.begin(tr);
-            samples(ws, series, Some((&mut b, &mut found)))?;
-            b.end(tr, &mut found);
-            b.finish()
-        }
+        Ok(parts) => parts,
     };
+    // With forces the samples' pass is the longer (119 ms against the search's 35 on TC1),
+    // and the whole search on a second worker takes 0.76x the time. Held until both end.
+    let wanted = if machine.dynamics.is_some() || parts.len() > 1 {
+        2
+    } else {
+        1
+    };
+    let share = limits.workers.take(wanted);
+    let beside = if share.count >= 2 { parts.pop() } else { None };
+    parts.iter_mut().for_each(|(b, _)| b.begin(tr));
+    let beside = std::thread::scope(|s| {
+        let beside = beside.map(|(b, mut sink)| {
+            s.spawn(move || b.run(tr, &limits.budget, &mut sink).map(|b| (b, sink)))
+        });
+        let sampled = sample_pass(inputs, ws, forces, series, &mut parts);
+        let beside = beside.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        sampled.and(beside.transpose())
+    })?;
     drop(share);
+    for (b, sink) in &mut parts {
+        b.end(tr, sink);
+    }
+    let mut parts = parts.into_iter().chain(beside);
+    let (mut whole, mut found) = parts.next().expect("a search has a part");
+    for (b, sink) in parts {
+        whole = whole.join(b, &mut found, sink);
+    }
     ws.sink.take_in(found);
-    Ok(findings)
+    Ok(whole.finish())
+}
+
+/// Below this many samples a kinematic check searches in one part: a second worker's start
+/// would cost more than it saves.
+const SPLIT_MIN_SAMPLES: usize = 2048;
+
+/// The share of the steps in the first part of a kinematic check's search, the one the
+/// samples' pass feeds: the other part on a second worker evaluates its own kinematics too,
+/// and the two take about as long.
+const FED_SHARE: f64 = 1.0 / 3.0;
+
+/// A kinematic check's search is always split; tests turn it off (on their thread) to
+/// compare with one part.
+#[cfg(not(test))]
+mod split {
+    pub fn on() -> bool {
+        true
+    }
+}
+
+#[cfg(test)]
+mod split {
+    use std::cell::Cell;
+
+    thread_local! {
+        static SPLIT: Cell<bool> = const { Cell::new(true) };
+    }
+
+    pub fn on() -> bool {
+        SPLIT.with(Cell::get)
+    }
+
+    /// Split or not the searches of checks started on this thread.
+    pub fn set(on: bool) {
+        SPLIT.with(|s| s.set(on));
+    }
+}
+
+/// The search between samples in parts of the steps, each with its own sink (or why there
+/// is no search): two for a kinematic check of `SPLIT_MIN_SAMPLES` or more, one otherwise.
+/// The parts depend on the check alone, never on the workers free, so that the report does
+/// not either.
+fn search_parts<'a>(
+    machine: &'a Machine,
+    tr: &'a Trajectory,
+    options: &CheckOptions,
+    unit: AngleUnit,
+    limits: &RunLimits,
+    tube: Option<&'a tube::Tube>,
+) -> std::result::Result<Vec<(between::Between<'a>, Sink)>, between::Findings> {
+    let kinematic = machine.dynamics.is_none();
+    let fractions: &[f64] = if split::on() && kinematic && tr.len() >= SPLIT_MIN_SAMPLES {
+        &[FED_SHARE]
+    } else {
+        &[]
+    };
+    let starts = between::Between::part_starts(tr.len(), fractions);
+    let ends = starts.iter().skip(1).copied().chain([usize::MAX]);
+    starts
+        .iter()
+        .zip(ends)
+        .map(|(&first, last)| {
+            let b = searcher(machine, tr, options, unit, limits, tube)?;
+            Ok((b.part(first, last), Sink::new(options.max_violations)))
+        })
+        .collect()
 }
 
 /// What one check reads.
@@ -424,7 +488,7 @@ fn sample_pass(
     ws: &mut CheckWorkspace,
     mut forces: Option<&mut forces::ForceMonitors>,
     series: &mut Option<Series>,
-    mut search: Option<(&mut between::Between, &mut Sink)>,
+    search: &mut [(between::Between, Sink)],
 ) -> Result<()> {
     let model: &Platform = &machine.platform;
     let ask = Ask::all(if options.feasibility {
@@ -468,7 +532,7 @@ fn sample_pass(
             push_series(s, t, ws, forces.as_deref(), solved, kappa);
         }
         // Last: the search keeps this sample's kinematics and leaves an earlier one's.
-        if let Some((b, found)) = search.as_mut() {
+        for (b, found) in search.iter_mut() {
             b.visit(tr, i, &mut ws.state.kin, &limits.budget, found)?;
         }
     }

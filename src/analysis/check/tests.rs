@@ -944,3 +944,61 @@ fn the_search_beside_the_samples_gives_the_same_report() {
     assert!(capped.violations_truncated, "{}", capped.violation_count);
     assert_eq!(format!("{capped:?}"), format!("{:?}", on(2, 3)));
 }
+
+/// A kinematic check searches in two parts (the first fed by the samples' pass, the second
+/// on a second worker when one is free): one worker or two give the same report to the bit,
+/// and so does one search over every step (no part's evaluations run out here). Heave at the
+/// sample rate: every sample at mid-stroke, every step's crest past both stroke ends, so one
+/// interval found between samples spans the split; and a crest on the split at 1 kHz, found
+/// at samples and between them; each with a cap that lists fewer intervals than there are.
+#[test]
+fn a_kinematic_check_in_two_parts_is_one_check() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    // 2101 samples at 0.2 Hz: 0.3 m + 0.45 m cresting at the split (step 704, t = 3520 s),
+    // within at every sample; 0.1 m at 0.2 Hz, zero at each sample, takes every step's
+    // crest past the stroke's end for some minutes around the split.
+    let mut aliased = heave(0.1, 0.4 * std::f64::consts::PI, 10500.0);
+    if let Some(a) = aliased.analytic.as_mut() {
+        a.sample_rate_hz = 0.2;
+        let heave = a.heave.as_mut().unwrap();
+        heave.offset = 0.3;
+        heave.sinusoids.push(Sinusoid {
+            amplitude: 0.45,
+            frequency_hz: None,
+            omega_rad_s: Some(0.5 * std::f64::consts::PI / 3520.0),
+            phase: 0.0,
+        });
+    }
+    // 5001 samples: the second part starts at step 1664, t = 1.664 s; this crests within it.
+    let on_the_split = heave(0.8, 0.5 * std::f64::consts::PI / 1.6645, 5.0);
+    for input in [aliased, on_the_split] {
+        let long = TrajectoryLimits {
+            max_duration_s: 20_000.0,
+            ..Default::default()
+        };
+        let tr = Trajectory::from_input(&input, model, &long).unwrap();
+        assert!(tr.len() >= super::SPLIT_MIN_SAMPLES, "{}", tr.len());
+        let on = |n: usize, max_violations: usize, parts: bool| {
+            let options = CheckOptions {
+                max_violations,
+                ..CheckOptions::default()
+            };
+            let limits = RunLimits {
+                workers: crate::ground::workers::Workers::fixed(n),
+                ..Default::default()
+            };
+            super::split::set(parts);
+            let r = run(model, &tr, &options, AngleUnit::Deg, &limits).unwrap();
+            super::split::set(true);
+            format!("{r:?}")
+        };
+        let one = on(1, 1000, true);
+        assert!(one.contains("between_samples: true"), "{one}");
+        assert_eq!(one, on(2, 1000, true));
+        assert_eq!(one, on(1, 1000, false));
+        let capped = on(1, 3, true);
+        assert!(capped.contains("violations_truncated: true"), "{capped}");
+        assert_eq!(capped, on(2, 3, true));
+        assert_eq!(capped, on(1, 3, false));
+    }
+}

@@ -97,6 +97,18 @@ pub(in crate::analysis::check) struct LegKindStats {
 }
 
 impl LegKindStats {
+    /// These findings followed by `later`'s, the steps right after: as if one search had
+    /// made both (the worst the earlier on a tie).
+    pub(super) fn then(&mut self, later: &LegKindStats) {
+        self.refined_steps += later.refined_steps;
+        self.undecided_steps += later.undecided_steps;
+        if let Some(w) = later.worst
+            && self.worst.is_none_or(|s| !(w.2 <= s.2))
+        {
+            self.worst = Some(w);
+        }
+    }
+
     pub(super) fn undecided(&mut self, leg: usize, t: f64, bound: f64) {
         self.undecided_steps += 1;
         if self.worst.is_none_or(|w| !(bound <= w.2)) {

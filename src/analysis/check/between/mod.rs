@@ -99,6 +99,10 @@ pub(super) struct Between<'a> {
     decided: Vec<bool>,
     /// Whether blocks are tried at all (off: every step on its own, as a test compares).
     block_tier: bool,
+    /// The samples this search covers, first and last (`part`): the whole trajectory, or
+    /// a part of it whose steps another search covers before or after.
+    first: usize,
+    last: usize,
 }
 
 impl<'a> Between<'a> {
@@ -138,14 +142,49 @@ impl<'a> Between<'a> {
             filled: 0,
             decided: vec![false; model.legs.len()],
             block_tier: tier::on(),
+            first: 0,
+            last: usize::MAX,
         }
+    }
+
+    /// The same search over samples `first..=last` only (`first` on a block's boundary, a
+    /// multiple of `BLOCK_STEPS`, so that its blocks are those of the whole), for `join`.
+    pub fn part(mut self, first: usize, last: usize) -> Self {
+        debug_assert_eq!(first % BLOCK_STEPS, 0);
+        (self.first, self.last) = (first, last);
+        self
+    }
+
+    /// Where parts of `n` samples begin: at every multiple of `BLOCK_STEPS` nearest each
+    /// of `fractions` of the steps (increasing, in (0, 1)), the first at 0.
+    pub fn part_starts(n: usize, fractions: &[f64]) -> Vec<usize> {
+        let steps = n.saturating_sub(1);
+        let mut starts = vec![0];
+        for f in fractions {
+            let k = ((f * steps as f64 / BLOCK_STEPS as f64).round() as usize) * BLOCK_STEPS;
+            if k > *starts.last().unwrap_or(&0) && k < steps {
+                starts.push(k);
+            }
+        }
+        starts
+    }
+
+    /// The last sample of this part of `tr`.
+    fn last_of(&self, tr: &Trajectory) -> usize {
+        self.last.min(tr.len().saturating_sub(1))
+    }
+
+    /// Its steps, and whether they end the trajectory (so that its intervals close).
+    fn span(&self, tr: &Trajectory) -> (usize, bool) {
+        let last = self.last_of(tr);
+        (last.saturating_sub(self.first), last + 1 >= tr.len())
     }
 
     /// Search every step of `tr`; violations found go to `sink`.
     pub fn run(mut self, tr: &Trajectory, budget: &Budget, sink: &mut Sink) -> Result<Self> {
         self.begin(tr);
         let mut cur = KinematicsData::new(self.model);
-        for i in 0..tr.len() {
+        for i in self.first..=self.last_of(tr) {
             self.states(tr, i, &mut cur);
             self.visit(tr, i, &mut cur, budget, sink)?;
         }
@@ -155,14 +194,17 @@ impl<'a> Between<'a> {
 
     /// Before the first `visit`: the evaluations the search may spend.
     pub fn begin(&mut self, tr: &Trajectory) {
-        self.evals_left = EVALS_PER_STEP_AND_LEG * tr.len() * self.model.legs.len();
-        self.singularity.begin(EVALS_PER_STEP_AND_LEG * tr.len());
+        let samples = self.span(tr).0 + 1;
+        self.evals_left = EVALS_PER_STEP_AND_LEG * samples * self.model.legs.len();
+        self.singularity.begin(EVALS_PER_STEP_AND_LEG * samples);
     }
 
-    /// Sample `i`'s kinematics with the scaled Jacobian's rows (samples in order, from 0):
-    /// the steps up to it are searched a block at a time. The samples' own pass feeds its
-    /// states here, so that one worker evaluates each sample once. `kin` is kept (swapped,
-    /// not copied): it comes back holding an earlier sample's, for the caller to overwrite.
+    /// Sample `i`'s kinematics with the scaled Jacobian's rows (samples in order, from the
+    /// part's first; others are passed over): the steps up to it are searched a block at a
+    /// time. The samples' own pass feeds its states here, so that one worker evaluates each
+    /// sample once. `kin` is kept (swapped, not copied): it comes back holding an earlier
+    /// sample's, for the caller to overwrite; only a part's last sample, which the next
+    /// part starts from, is copied.
     pub fn visit(
         &mut self,
         tr: &Trajectory,
@@ -171,13 +213,23 @@ impl<'a> Between<'a> {
         budget: &Budget,
         sink: &mut Sink,
     ) -> Result<()> {
-        if let Some(k) = i.checked_sub(1)
-            && k % BUDGET_STRIDE == 0
+        let last = self.last_of(tr);
+        if i < self.first || i > last {
+            return Ok(());
+        }
+        // Every part's steps, and one more for the whole's last sample: `tr.len()` in all.
+        let (steps, ends) = self.span(tr);
+        if let Some(r) = (i - self.first).checked_sub(1)
+            && r % BUDGET_STRIDE == 0
         {
             budget.check()?;
-            budget.advance(BUDGET_STRIDE.min(tr.len() - k) as u64);
+            budget.advance(BUDGET_STRIDE.min(steps + usize::from(ends) - r) as u64);
         }
-        std::mem::swap(&mut self.ring[self.filled], kin);
+        if i == last && !ends {
+            self.ring[self.filled].clone_from(kin);
+        } else {
+            std::mem::swap(&mut self.ring[self.filled], kin);
+        }
         self.filled += 1;
         if self.filled == self.ring.len() {
             self.flush(tr, i, sink);
@@ -185,16 +237,50 @@ impl<'a> Between<'a> {
         Ok(())
     }
 
-    /// After the last `visit`: the steps still held are searched, and the intervals still
-    /// open are closed.
+    /// After the last `visit`: the steps still held are searched, and, where the part
+    /// ends the trajectory, the intervals still open are closed (an earlier part's are
+    /// left open for `join`).
     pub fn end(&mut self, tr: &Trajectory, sink: &mut Sink) {
-        if let Some(last) = tr.len().checked_sub(1) {
-            self.flush(tr, last, sink);
+        if tr.is_empty() {
+            return;
         }
+        self.flush(tr, self.last_of(tr), sink);
+        if self.span(tr).1 {
+            for m in &mut self.monitors {
+                m.close(sink);
+            }
+            self.singularity.tracker.close(sink);
+        }
+    }
+
+    /// This search, ended, followed by `later`, the part right after it (ended, its
+    /// violations in `later_sink`): what one search over both parts would hold, its sink
+    /// `sink` (see `Tracker::join`) with `later_sink` taken in. The counts and the worst
+    /// undecided bounds add up as one search's would; the evaluations each part could spend
+    /// were its own.
+    pub fn join(mut self, later: Between<'a>, sink: &mut Sink, mut later_sink: Sink) -> Self {
+        for (a, b) in self.monitors.iter_mut().zip(later.monitors) {
+            for (ta, tb) in a.trackers().zip(b.into_trackers()) {
+                ta.join(tb, sink, &mut later_sink);
+            }
+        }
+        let (s, l) = (&mut self.singularity, later.singularity);
+        s.tracker.join(l.tracker, sink, &mut later_sink);
+        s.stats.then(&l.stats);
+        for (a, b) in self.stats.iter_mut().zip(later.stats.iter()) {
+            a.then(b);
+        }
+        sink.take_in(later_sink);
+        self.last = later.last;
+        self
+    }
+
+    /// After a part's first step: the intervals open began there (`Tracker::mark_head`).
+    fn mark_heads(&mut self) {
         for m in &mut self.monitors {
-            m.close(sink);
+            m.trackers().for_each(|t| t.mark_head());
         }
-        self.singularity.tracker.close(sink);
+        self.singularity.tracker.mark_head();
     }
 
     /// The kinematics at sample i, with the scaled Jacobian's rows.
@@ -236,6 +322,9 @@ impl<'a> Between<'a> {
         s.block(self.model, k0, states, (h, &mb), &self.arms, self.tube, on);
         for (j, w) in states.windows(2).enumerate() {
             self.step(tr, k0 + j, (&w[0], &w[1]), &mb, j == 0, sink);
+            if j == 0 && k0 == self.first && k0 > 0 {
+                self.mark_heads();
+            }
         }
     }
 
