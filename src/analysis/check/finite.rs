@@ -105,6 +105,21 @@ impl NonFiniteMonitor {
         self.open = any;
     }
 
+    /// After a later part's first sample: the intervals open began there.
+    pub fn mark_heads(&mut self) {
+        self.legs.iter_mut().for_each(Tracker::mark_head);
+        self.pose.mark_head();
+    }
+
+    /// Join `later`, this monitor over the samples right after (`Tracker::join`).
+    pub fn join(&mut self, later: NonFiniteMonitor, sink: &mut Sink, later_sink: &mut Sink) {
+        let trackers = later.legs.into_iter().chain([later.pose]);
+        for (a, b) in self.legs.iter_mut().chain([&mut self.pose]).zip(trackers) {
+            a.join(b, sink, later_sink);
+        }
+        self.open = later.open;
+    }
+
     pub fn close(&mut self, sink: &mut Sink) {
         for tr in self.legs.iter_mut().chain(std::iter::once(&mut self.pose)) {
             tr.close(sink);

@@ -64,6 +64,27 @@ impl Default for LegStats {
 }
 
 impl LegStats {
+    /// These extremes followed by `later`'s, of the samples right after: what `update`
+    /// over both would keep (the earlier on a tie).
+    pub fn then(&mut self, later: &LegStats) {
+        let lower = |a: &mut (f64, f64), b: (f64, f64)| {
+            if b.0 < a.0 {
+                *a = b;
+            }
+        };
+        let higher = |a: &mut (f64, f64), b: (f64, f64)| {
+            if b.0 > a.0 {
+                *a = b;
+            }
+        };
+        lower(&mut self.stroke_min, later.stroke_min);
+        higher(&mut self.stroke_max, later.stroke_max);
+        higher(&mut self.speed, later.speed);
+        higher(&mut self.accel, later.accel);
+        lower(&mut self.cos_base, later.cos_base);
+        lower(&mut self.cos_platform, later.cos_platform);
+    }
+
     #[inline]
     fn update(&mut self, s: &LegState, stroke: f64, t: f64) {
         let (speed, accel) = (s.rate.abs(), s.acceleration.abs());
@@ -150,6 +171,13 @@ impl LegMonitors {
         ]
         .into_iter()
         .flatten()
+    }
+
+    /// Join `later`, this leg's monitors over the steps right after (`Tracker::join`).
+    pub(super) fn join(&mut self, later: LegMonitors, sink: &mut Sink, later_sink: &mut Sink) {
+        for (a, b) in self.trackers().zip(later.into_trackers()) {
+            a.join(b, sink, later_sink);
+        }
     }
 
     /// Its trackers, in the order of `trackers`.

@@ -282,6 +282,54 @@ impl CheckWorkspace {
         conditioning::ratio(sigma.0, sigma.1)
     }
 
+    /// After a later part's first sample: the intervals open began there
+    /// (`Tracker::mark_head`).
+    fn mark_heads(&mut self) {
+        for lm in &mut self.legs {
+            lm.trackers().for_each(|t| t.mark_head());
+        }
+        self.singularity.mark_head();
+        self.finite.mark_heads();
+    }
+
+    /// This workspace, its part of the samples checked, followed by `later`'s, the part
+    /// right after it: what one pass over both would hold. The intervals join as one
+    /// tracker's (`Tracker::join`, in the order a sample steps them: legs, condition number,
+    /// non-finite), the extremes as one pass keeps them (the earlier on a tie), the
+    /// condition number's exact evaluations add up. Each part screened its condition
+    /// numbers against its own running maximum, so a joined check may evaluate more of them
+    /// exactly than one pass; the maximum is exact either way.
+    fn join(&mut self, later: CheckWorkspace) {
+        let CheckWorkspace {
+            cond,
+            legs,
+            stats,
+            singularity,
+            finite,
+            mut sink,
+            kappa_max,
+            tube,
+            ..
+        } = later;
+        for (a, b) in self.legs.iter_mut().zip(legs) {
+            a.join(b, &mut self.sink, &mut sink);
+        }
+        self.singularity
+            .join(singularity, &mut self.sink, &mut sink);
+        self.finite.join(finite, &mut self.sink, &mut sink);
+        self.sink.take_in(sink);
+        for (a, b) in self.stats.iter_mut().zip(&stats) {
+            a.then(b);
+        }
+        if kappa_max.0 > self.kappa_max.0 {
+            self.kappa_max = kappa_max;
+        }
+        self.cond.exact_evaluations += cond.exact_evaluations;
+        if let (Some(a), Some(b)) = (self.tube.as_mut(), tube.as_ref()) {
+            a.then(b);
+        }
+    }
+
     /// Close every open interval.
     fn close(&mut self) {
         for lm in &mut self.legs {
@@ -344,11 +392,13 @@ pub fn run(
 /// Both passes over the samples, the check at each and the search between them, into `ws`
 /// (the search's findings returned). The search is fed each sample's kinematics by the
 /// samples' pass, so one worker evaluates every sample once. A kinematic check of many
-/// samples searches in two parts of its steps (`search_parts`), and with forces in one; when
-/// a second CPU worker is free, the last part runs on it, beside the samples, evaluating
-/// its kinematics itself. Each part writes its own sink, and they are joined in time order
-/// (`Between::join`: what one search would hold) and taken in after the samples' intervals
-/// closed: the report is the same, bit for bit, on one worker or two.
+/// samples runs in two parts of its samples (`part_starts`), each its own workspace and
+/// search, the second on a second CPU worker when one is free; with a series, only the
+/// search is in parts, the second evaluating its own kinematics beside the samples; with
+/// forces, the whole search does so. The parts are joined in time order
+/// (`CheckWorkspace::join`, `Between::join`: what one pass would hold) and the search's
+/// intervals taken in after the samples': the report is the same, bit for bit, on one
+/// worker or two.
 fn passes(
     inputs: Inputs,
     unit: AngleUnit,
@@ -363,51 +413,121 @@ fn passes(
         limits,
     } = inputs;
     let tube = ws.tube.as_ref().map(|t| t.tube.clone());
-    let mut parts = match search_parts(machine, tr, options, unit, limits, tube.as_ref()) {
-        Err(not_searched) => {
-            sample_pass(inputs, ws, forces, series, &mut [])?;
-            return Ok(not_searched);
-        }
-        Ok(parts) => parts,
-    };
+    let starts = part_starts(machine, tr, series.is_some());
+    let (mut search, not_searched) =
+        match search_parts(machine, tr, options, unit, limits, tube.as_ref(), &starts) {
+            Ok(parts) => (parts, None),
+            Err(why) => (Vec::new(), Some(why)),
+        };
+    let (first, mut lanes) = later_parts(inputs, unit, series.is_some(), &starts, &mut search)?;
     // With forces the samples' pass is the longer (119 ms against the search's 35 on TC1),
     // and the whole search on a second worker takes 0.76x the time. Held until both end.
-    let wanted = if machine.dynamics.is_some() || parts.len() > 1 {
+    let forces_beside = machine.dynamics.is_some() && !search.is_empty();
+    let wanted = if forces_beside || !lanes.is_empty() || search.len() > 1 {
         2
     } else {
         1
     };
     let share = limits.workers.take(wanted);
-    let beside = if share.count >= 2 { parts.pop() } else { None };
-    parts.iter_mut().for_each(|(b, _)| b.begin(tr));
-    let beside = std::thread::scope(|s| {
-        let beside = beside.map(|(b, mut sink)| {
+    let two = share.count >= 2;
+    let beside_search = if two && lanes.is_empty() {
+        search.pop()
+    } else {
+        None
+    };
+    let beside_lane = if two { lanes.pop() } else { None };
+    let (done, beside_lane, beside_search) = std::thread::scope(|s| {
+        let lane = beside_lane.map(|(samples, mut lws, mut parts)| {
+            s.spawn(move || {
+                sample_part(inputs, &mut lws, None, &mut None, &mut parts, samples)
+                    .map(|()| (lws, parts))
+            })
+        });
+        let alone = beside_search.map(|(b, mut sink)| {
             s.spawn(move || b.run(tr, &limits.budget, &mut sink).map(|b| (b, sink)))
         });
-        let sampled = sample_pass(inputs, ws, forces, series, &mut parts);
-        let beside = beside.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
-        sampled.and(beside.transpose())
+        let sampled = sample_part(inputs, ws, forces, series, &mut search, first);
+        // On one worker, the later parts of the samples one after the other.
+        let done: Result<Vec<_>> = lanes
+            .into_iter()
+            .map(|(samples, mut lws, mut parts)| {
+                sample_part(inputs, &mut lws, None, &mut None, &mut parts, samples)
+                    .map(|()| (lws, parts))
+            })
+            .collect();
+        fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+        }
+        let lane: Option<Result<_>> = lane.map(joined);
+        let alone: Option<Result<_>> = alone.map(joined);
+        sampled?;
+        Ok::<_, crate::ground::error::Error>((done?, lane.transpose()?, alone.transpose()?))
     })?;
     drop(share);
-    for (b, sink) in &mut parts {
-        b.end(tr, sink);
+    for (lws, parts) in done.into_iter().chain(beside_lane) {
+        ws.join(lws);
+        search.extend(parts);
     }
-    let mut parts = parts.into_iter().chain(beside);
-    let (mut whole, mut found) = parts.next().expect("a search has a part");
+    search.extend(beside_search);
+    Ok(join_search(ws, search).unwrap_or_else(|| not_searched.expect("not searched")))
+}
+
+/// A later part of the samples: its samples, its workspace and its search's part.
+type Lane<'a> = (
+    std::ops::Range<usize>,
+    CheckWorkspace,
+    Vec<(between::Between<'a>, Sink)>,
+);
+
+/// The first part's samples, and the later parts (`part_starts`) where a kinematic check
+/// without a series splits its samples, each taking its own part of the `search`.
+fn later_parts<'a>(
+    Inputs {
+        machine,
+        tr,
+        options,
+        ..
+    }: Inputs,
+    unit: AngleUnit,
+    series: bool,
+    starts: &[usize],
+    search: &mut Vec<(between::Between<'a>, Sink)>,
+) -> Result<(std::ops::Range<usize>, Vec<Lane<'a>>)> {
+    if machine.dynamics.is_some() || series || starts.len() < 2 {
+        return Ok((0..tr.len(), Vec::new()));
+    }
+    let mut later = search.split_off(search.len().min(1)).into_iter();
+    let mut lanes = Vec::new();
+    for (j, &s) in starts.iter().enumerate().skip(1) {
+        let samples = s..starts.get(j + 1).copied().unwrap_or(tr.len());
+        let ws = CheckWorkspace::new(machine, options, unit)?;
+        lanes.push((samples, ws, later.next().into_iter().collect()));
+    }
+    Ok((0..starts[1], lanes))
+}
+
+/// The search's parts joined in time order (`Between::join`) and their intervals taken
+/// into `ws` after the samples' (None without a search).
+fn join_search(
+    ws: &mut CheckWorkspace,
+    search: Vec<(between::Between, Sink)>,
+) -> Option<between::Findings> {
+    let mut parts = search.into_iter();
+    let (mut whole, mut found) = parts.next()?;
     for (b, sink) in parts {
         whole = whole.join(b, &mut found, sink);
     }
     ws.sink.take_in(found);
-    Ok(whole.finish())
+    Some(whole.finish())
 }
 
 /// Below this many samples a kinematic check searches in one part: a second worker's start
 /// would cost more than it saves.
 const SPLIT_MIN_SAMPLES: usize = 2048;
 
-/// The share of the steps in the first part of a kinematic check's search, the one the
-/// samples' pass feeds: the other part on a second worker evaluates its own kinematics too,
-/// and the two take about as long.
+/// With a series, the share of the steps in the first part of a kinematic check's search,
+/// the one the samples' pass feeds: the other part on a second worker evaluates its own
+/// kinematics too.
 const FED_SHARE: f64 = 1.0 / 3.0;
 
 /// A kinematic check's search is always split; tests turn it off (on their thread) to
@@ -437,10 +557,26 @@ mod split {
     }
 }
 
-/// The search between samples in parts of the steps, each with its own sink (or why there
-/// is no search): two for a kinematic check of `SPLIT_MIN_SAMPLES` or more, one otherwise.
-/// The parts depend on the check alone, never on the workers free, so that the report does
-/// not either.
+/// Where the parts of a check begin (the first at 0): two halves for a kinematic check of
+/// `SPLIT_MIN_SAMPLES` or more, its samples and its search each in two; with a series, kept
+/// in sample order, only the search in two, its first `FED_SHARE` fed by the samples. One
+/// part otherwise. They depend on the check alone, never on the workers free, so that the
+/// report does not either.
+fn part_starts(machine: &Machine, tr: &Trajectory, series: bool) -> Vec<usize> {
+    let kinematic = machine.dynamics.is_none();
+    let fractions: &[f64] = match (
+        split::on() && kinematic && tr.len() >= SPLIT_MIN_SAMPLES,
+        series,
+    ) {
+        (false, _) => &[],
+        (true, false) => &[0.5],
+        (true, true) => &[FED_SHARE],
+    };
+    between::Between::part_starts(tr.len(), fractions)
+}
+
+/// The search between samples in parts of the steps from each of `starts`, each with its
+/// own sink (or why there is no search).
 fn search_parts<'a>(
     machine: &'a Machine,
     tr: &'a Trajectory,
@@ -448,14 +584,8 @@ fn search_parts<'a>(
     unit: AngleUnit,
     limits: &RunLimits,
     tube: Option<&'a tube::Tube>,
+    starts: &[usize],
 ) -> std::result::Result<Vec<(between::Between<'a>, Sink)>, between::Findings> {
-    let kinematic = machine.dynamics.is_none();
-    let fractions: &[f64] = if split::on() && kinematic && tr.len() >= SPLIT_MIN_SAMPLES {
-        &[FED_SHARE]
-    } else {
-        &[]
-    };
-    let starts = between::Between::part_starts(tr.len(), fractions);
     let ends = starts.iter().skip(1).copied().chain([usize::MAX]);
     starts
         .iter()
@@ -476,30 +606,37 @@ struct Inputs<'a> {
     limits: &'a RunLimits,
 }
 
-/// The check at every sample: the state, the leg monitors, the start, the condition number
-/// and the forces, into `ws` (its intervals closed at the end, the forces' left open).
-fn sample_pass(
-    Inputs {
-        machine,
-        tr,
-        options,
-        limits,
-    }: Inputs,
+/// The check at every sample of `samples`: the state, the leg monitors, the start, the
+/// condition number and the forces, into `ws`, each sample's kinematics fed to the `search`
+/// parts that cover it (begun and ended here), and the next part's first sample to them as
+/// well. Its intervals are closed where `samples` ends the trajectory (an earlier part's
+/// are left open for `CheckWorkspace::join`), the forces' left open.
+fn sample_part(
+    inputs: Inputs,
     ws: &mut CheckWorkspace,
     mut forces: Option<&mut forces::ForceMonitors>,
     series: &mut Option<Series>,
     search: &mut [(between::Between, Sink)],
+    samples: std::ops::Range<usize>,
 ) -> Result<()> {
+    let Inputs {
+        machine,
+        tr,
+        options,
+        limits,
+    } = inputs;
     let model: &Platform = &machine.platform;
     let ask = Ask::all(if options.feasibility {
         Distribution::Optimum
     } else {
         Distribution::LeastSquares
     });
-    for i in 0..tr.len() {
-        if i % BUDGET_STRIDE == 0 {
+    search.iter_mut().for_each(|(b, _)| b.begin(tr));
+    let first = samples.start;
+    for i in samples.clone() {
+        if (i - first).is_multiple_of(BUDGET_STRIDE) {
             limits.budget.check()?;
-            if i > 0 {
+            if i > first {
                 limits.budget.advance(BUDGET_STRIDE as u64);
             }
         }
@@ -528,6 +665,9 @@ fn sample_pass(
             None => false,
         };
         ws.finite.end_sample(t, &mut ws.sink);
+        if i == first && first > 0 {
+            ws.mark_heads();
+        }
         if let Some(s) = series.as_mut().filter(|_| wants_series) {
             push_series(s, t, ws, forces.as_deref(), solved, kappa);
         }
@@ -536,10 +676,43 @@ fn sample_pass(
             b.visit(tr, i, &mut ws.state.kin, &limits.budget, found)?;
         }
     }
-    // The samples since the last stride, so that done reaches what was announced.
-    let counted = tr.len().saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
-    limits.budget.advance((tr.len() - counted) as u64);
-    ws.close();
+    end_part(inputs, ws, search, samples)
+}
+
+/// The end of a part of the samples: the budget's count for the samples since the last
+/// stride (so that done reaches what was announced), the next part's first sample to the
+/// search (its kinematics, for the search alone, where the part's steps end), the search
+/// ended, and the intervals closed where `samples` ends the trajectory.
+fn end_part(
+    Inputs {
+        machine,
+        tr,
+        limits,
+        ..
+    }: Inputs,
+    ws: &mut CheckWorkspace,
+    search: &mut [(between::Between, Sink)],
+    samples: std::ops::Range<usize>,
+) -> Result<()> {
+    let model: &Platform = &machine.platform;
+    let n = samples.len();
+    let counted = n.saturating_sub(1) / BUDGET_STRIDE * BUDGET_STRIDE;
+    limits.budget.advance((n - counted) as u64);
+    if samples.end < tr.len() && !search.is_empty() {
+        let i = samples.end;
+        let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
+        kinematics::inverse(model, &m, &mut ws.state.kin);
+        kinematics::scaled_rows(model, &m, &mut ws.state.kin);
+        for (b, found) in search.iter_mut() {
+            b.visit(tr, i, &mut ws.state.kin, &limits.budget, found)?;
+        }
+    }
+    for (b, found) in search.iter_mut() {
+        b.end(tr, found);
+    }
+    if samples.end == tr.len() {
+        ws.close();
+    }
     Ok(())
 }
 

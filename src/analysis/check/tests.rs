@@ -945,18 +945,21 @@ fn the_search_beside_the_samples_gives_the_same_report() {
     assert_eq!(format!("{capped:?}"), format!("{:?}", on(2, 3)));
 }
 
-/// A kinematic check searches in two parts (the first fed by the samples' pass, the second
-/// on a second worker when one is free): one worker or two give the same report to the bit,
-/// and so does one search over every step (no part's evaluations run out here). Heave at the
-/// sample rate: every sample at mid-stroke, every step's crest past both stroke ends, so one
-/// interval found between samples spans the split; and a crest on the split at 1 kHz, found
-/// at samples and between them; each with a cap that lists fewer intervals than there are.
+/// A kinematic check runs in two halves of its samples, each with its own search (the
+/// second on a second worker when one is free; with a series, only the search in two parts,
+/// the second evaluating its own kinematics): one worker or two give the same report to the
+/// bit, and so does one pass over every sample (no part's evaluations run out here), with
+/// and without a tube. Heave at the sample rate: every sample at mid-stroke, every step's
+/// crest past the stroke's end, so one interval found only between samples spans the split;
+/// and a crest on the split at 1 kHz, caught at samples across it and between them; each
+/// with a cap that lists fewer intervals than there are.
 #[test]
 fn a_kinematic_check_in_two_parts_is_one_check() {
     let model = presets::get("hexapod-6x3").unwrap();
-    // 2101 samples at 0.2 Hz: 0.3 m + 0.45 m cresting at the split (step 704, t = 3520 s),
-    // within at every sample; 0.1 m at 0.2 Hz, zero at each sample, takes every step's
-    // crest past the stroke's end for some minutes around the split.
+    let machine = Machine::kinematic(std::borrow::Cow::Borrowed(model));
+    // 2101 samples at 0.2 Hz, split at step 1056 (t = 5280 s): 0.3 m + 0.45 m cresting
+    // there, within at every sample; 0.1 m at 0.2 Hz, zero at each sample, takes every
+    // step's crest past the stroke's end for some minutes around the split.
     let mut aliased = heave(0.1, 0.4 * std::f64::consts::PI, 10500.0);
     if let Some(a) = aliased.analytic.as_mut() {
         a.sample_rate_hz = 0.2;
@@ -965,40 +968,66 @@ fn a_kinematic_check_in_two_parts_is_one_check() {
         heave.sinusoids.push(Sinusoid {
             amplitude: 0.45,
             frequency_hz: None,
-            omega_rad_s: Some(0.5 * std::f64::consts::PI / 3520.0),
+            omega_rad_s: Some(0.5 * std::f64::consts::PI / 5280.0),
             phase: 0.0,
         });
     }
-    // 5001 samples: the second part starts at step 1664, t = 1.664 s; this crests within it.
-    let on_the_split = heave(0.8, 0.5 * std::f64::consts::PI / 1.6645, 5.0);
-    for input in [aliased, on_the_split] {
-        let long = TrajectoryLimits {
-            max_duration_s: 20_000.0,
-            ..Default::default()
-        };
+    // 5001 samples, split at step 2496, t = 2.496 s: this crests within that step.
+    let on_the_split = heave(0.8, 0.5 * std::f64::consts::PI / 2.4965, 5.0);
+    let long = TrajectoryLimits {
+        max_duration_s: 20_000.0,
+        ..Default::default()
+    };
+    for (input, split) in [(aliased, 1056), (on_the_split, 2496)] {
         let tr = Trajectory::from_input(&input, model, &long).unwrap();
-        assert!(tr.len() >= super::SPLIT_MIN_SAMPLES, "{}", tr.len());
-        let on = |n: usize, max_violations: usize, parts: bool| {
-            let options = CheckOptions {
-                max_violations,
-                ..CheckOptions::default()
-            };
+        assert_eq!(super::part_starts(&machine, &tr, false), [0, split]);
+        let on = |n: usize, options: &CheckOptions, parts: bool| {
             let limits = RunLimits {
                 workers: crate::ground::workers::Workers::fixed(n),
                 ..Default::default()
             };
             super::split::set(parts);
-            let r = run(model, &tr, &options, AngleUnit::Deg, &limits).unwrap();
+            let r = super::run(&machine, &tr, options, AngleUnit::Deg, &limits).unwrap();
             super::split::set(true);
+            r
+        };
+        // Each part screens the condition number against its own running maximum, so it
+        // may evaluate more samples exactly; the maximum is the same within the screen's
+        // slack (here the split's first sample is evaluated and is the largest), and so is
+        // the tube's bound on it.
+        let but_the_condition = |mut r: CheckReport, of: &CheckReport| {
+            let (a, b) = (
+                r.singularity.max_condition_number,
+                of.singularity.max_condition_number,
+            );
+            assert!((a - b).abs() <= conditioning::MAX_SLACK * b, "{a} {b}");
+            r.singularity = of.singularity.clone();
+            if let (Some(t), Some(u)) = (r.tube.as_mut(), of.tube.as_ref()) {
+                let (a, b) = (t.condition.unwrap().in_tube, u.condition.unwrap().in_tube);
+                assert!((a - b).abs() <= conditioning::MAX_SLACK * b, "{a} {b}");
+                t.condition = u.condition;
+            }
             format!("{r:?}")
         };
-        let one = on(1, 1000, true);
-        assert!(one.contains("between_samples: true"), "{one}");
-        assert_eq!(one, on(2, 1000, true));
-        assert_eq!(one, on(1, 1000, false));
-        let capped = on(1, 3, true);
-        assert!(capped.contains("violations_truncated: true"), "{capped}");
-        assert_eq!(capped, on(2, 3, true));
-        assert_eq!(capped, on(1, 3, false));
+        let capped = CheckOptions {
+            max_violations: 3,
+            ..CheckOptions::default()
+        };
+        let series = CheckOptions {
+            series_every: Some(7),
+            ..CheckOptions::default()
+        };
+        for options in [CheckOptions::default(), capped, with_tube(0.002), series] {
+            let one = on(1, &options, true);
+            let text = format!("{one:?}");
+            if options.max_violations == 3 {
+                assert!(one.violations_truncated, "{text}");
+            } else {
+                assert!(text.contains("between_samples: true"), "{text}");
+            }
+            assert_eq!(text, format!("{:?}", on(2, &options, true)));
+            let whole = on(1, &options, false);
+            assert_eq!(but_the_condition(one, &whole), format!("{whole:?}"));
+        }
     }
 }

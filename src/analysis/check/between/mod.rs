@@ -192,11 +192,13 @@ impl<'a> Between<'a> {
         Ok(self)
     }
 
-    /// Before the first `visit`: the evaluations the search may spend.
+    /// Before the first `visit`: the evaluations the search may spend. A part may spend
+    /// what the whole search may: at each of its steps it has at least what one search over
+    /// every step would have left there, so it decides at least as much; on one worker the
+    /// parts of a search may take up to twice its evaluations.
     pub fn begin(&mut self, tr: &Trajectory) {
-        let samples = self.span(tr).0 + 1;
-        self.evals_left = EVALS_PER_STEP_AND_LEG * samples * self.model.legs.len();
-        self.singularity.begin(EVALS_PER_STEP_AND_LEG * samples);
+        self.evals_left = EVALS_PER_STEP_AND_LEG * tr.len() * self.model.legs.len();
+        self.singularity.begin(EVALS_PER_STEP_AND_LEG * tr.len());
     }
 
     /// Sample `i`'s kinematics with the scaled Jacobian's rows (samples in order, from the

@@ -103,6 +103,21 @@ impl TubeCheck {
         }
     }
 
+    /// These notes followed by `later`'s, of the samples right after: what noting both
+    /// would keep (the earlier on a tie).
+    pub fn then(&mut self, later: &TubeCheck) {
+        for (a, b) in self.least.iter_mut().zip(&later.least) {
+            for (slot, &l) in a.iter_mut().zip(b) {
+                if l.0 < slot.0 {
+                    *slot = l;
+                }
+            }
+        }
+        if let Some(c) = later.condition {
+            self.note_condition(c.in_tube, c.commanded, c.time_s);
+        }
+    }
+
     /// Note leg `i`'s `score` of limit `j` at `t` (see `Least`).
     #[inline]
     pub fn note(&mut self, i: usize, j: usize, score: f64, x: f64, t: f64) {
