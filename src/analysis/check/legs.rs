@@ -173,6 +173,11 @@ impl LegMonitors {
         .flatten()
     }
 
+    /// After a later part's first step: the intervals open began there (`Tracker::mark_head`).
+    pub(super) fn mark_heads(&mut self) {
+        self.trackers().for_each(|t| t.mark_head());
+    }
+
     /// Join `later`, this leg's monitors over the steps right after (`Tracker::join`).
     pub(super) fn join(&mut self, later: LegMonitors, sink: &mut Sink, later_sink: &mut Sink) {
         for (a, b) in self.trackers().zip(later.into_trackers()) {

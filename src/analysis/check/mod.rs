@@ -285,9 +285,7 @@ impl CheckWorkspace {
     /// After a later part's first sample: the intervals open began there
     /// (`Tracker::mark_head`).
     fn mark_heads(&mut self) {
-        for lm in &mut self.legs {
-            lm.trackers().for_each(|t| t.mark_head());
-        }
+        self.legs.iter_mut().for_each(LegMonitors::mark_heads);
         self.singularity.mark_head();
         self.finite.mark_heads();
     }

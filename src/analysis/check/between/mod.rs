@@ -262,9 +262,7 @@ impl<'a> Between<'a> {
     /// were its own.
     pub fn join(mut self, later: Between<'a>, sink: &mut Sink, mut later_sink: Sink) -> Self {
         for (a, b) in self.monitors.iter_mut().zip(later.monitors) {
-            for (ta, tb) in a.trackers().zip(b.into_trackers()) {
-                ta.join(tb, sink, &mut later_sink);
-            }
+            a.join(b, sink, &mut later_sink);
         }
         let (s, l) = (&mut self.singularity, later.singularity);
         s.tracker.join(l.tracker, sink, &mut later_sink);
@@ -279,9 +277,7 @@ impl<'a> Between<'a> {
 
     /// After a part's first step: the intervals open began there (`Tracker::mark_head`).
     fn mark_heads(&mut self) {
-        for m in &mut self.monitors {
-            m.trackers().for_each(|t| t.mark_head());
-        }
+        self.monitors.iter_mut().for_each(LegMonitors::mark_heads);
         self.singularity.tracker.mark_head();
     }
 
