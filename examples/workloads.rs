@@ -6,7 +6,9 @@
 //!     valgrind --tool=callgrind --callgrind-out-file=/dev/null \
 //!         target/release/examples/workloads check
 //!
-//! Workloads: `check` (TC1, 60 s at 1 kHz, on the 6x3: kinematics), `forces` (the same with
+//! Workloads: `check` (TC1, 60 s at 1 kHz, on the 6x3: kinematics), `tube` (the same in the
+//! README's 3 mm / 0.05 deg tracking tube), `build` and `build_three_point` (TC1 as 60 001
+//! sampled rows made into a trajectory, smooth or three-point), `forces` (the same with
 //! the top assembly, least-squares forces), `feasible` (with the capacities enforced),
 //! `envelope` (the 6x3 datasheet table with its payload), `envelope_full` (with the chart
 //! and polygons), `scan` (the default workspace scan); all on one worker.
@@ -14,23 +16,44 @@
 use hexguard::service::requests::{self, CallContext, CheckRequest, EnvelopeRequest, ScanRequest};
 use serde_json::{Value, json};
 
+#[path = "../benches/support/tc1.rs"]
+mod tc1;
+
 fn tc1() -> Value {
     let text =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/tc1.json")).unwrap();
     serde_json::from_str(&text).unwrap()
 }
 
-fn check(payload: Option<&str>, feasibility: bool) -> usize {
+fn check(payload: Option<&str>, feasibility: bool, tube: bool) -> usize {
     let mut body = json!({"platform": "hexapod-6x3", "trajectory": tc1(),
         "options": {"advice": false, "tipover": false, "feasibility": feasibility}});
     if let Some(p) = payload {
         body["dynamics"] = json!({"payload": p});
+    }
+    if tube {
+        body["options"]["tracking_error"] = json!({"position_m": 0.003, "angle_deg": 0.05});
     }
     let req: CheckRequest = serde_json::from_value(body).unwrap();
     requests::check(&req, &CallContext::default())
         .unwrap()
         .check
         .samples
+}
+
+/// TC1 as 60 001 sampled rows turned into a trajectory, with the default smooth derivatives
+/// or three-point differences (the rows' own making, from the analytic TC1, counts too).
+fn build(three_point: bool) -> usize {
+    let model = hexguard::model::presets::get("hexapod-6x3").unwrap();
+    let (json, _) = tc1::bodies(&tc1::rows());
+    let mut req: CheckRequest = serde_json::from_str(&json).unwrap();
+    if three_point {
+        req.trajectory.derivatives.method = hexguard::description::DerivativeMethod::ThreePoint;
+    }
+    let limits = hexguard::trajectory::TrajectoryLimits::default();
+    hexguard::trajectory::Trajectory::from_input(&req.trajectory, model, &limits)
+        .unwrap()
+        .len()
 }
 
 fn envelope(full: bool) -> usize {
@@ -59,15 +82,19 @@ fn scan() -> usize {
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
     let n = match which.as_str() {
-        "check" => check(None, false),
-        "forces" => check(Some("6x3-top-assembly"), false),
-        "feasible" => check(Some("6x3-top-assembly"), true),
+        "check" => check(None, false, false),
+        "tube" => check(None, false, true),
+        "forces" => check(Some("6x3-top-assembly"), false, false),
+        "feasible" => check(Some("6x3-top-assembly"), true, false),
+        "build" => build(false),
+        "build_three_point" => build(true),
         "envelope" => envelope(false),
         "envelope_full" => envelope(true),
         "scan" => scan(),
         other => {
             eprintln!(
-                "unknown workload '{other}': check, forces, feasible, envelope, envelope_full, scan"
+                "unknown workload '{other}': check, tube, forces, feasible, build, \
+                 build_three_point, envelope, envelope_full, scan"
             );
             std::process::exit(2);
         }

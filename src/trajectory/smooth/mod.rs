@@ -80,6 +80,43 @@ struct Weights {
     /// (the leverage: the residual there has variance sigma^2 (1 - leverage)).
     value: Vec<f64>,
     leverage: f64,
+    /// The window's basis, kept while consecutive samples share the window (at the ends,
+    /// where it is shifted inwards).
+    basis: Basis,
+}
+
+/// phi(tau) = [1, tau, tau^2, tau^3, tau^4].
+fn monomials(x: f64) -> SVector<f64, TERMS> {
+    SVector::from_fn(|r, _| x.powi(r as i32))
+}
+
+/// One window's monomials phi(tau_k) at its samples and the factored Gram matrix
+/// G = Phi^T Phi, tau = (t - mid) / half.
+#[derive(Debug, Clone, Default)]
+struct Basis {
+    window: Option<(usize, usize)>,
+    mid: f64,
+    half: f64,
+    phis: Vec<SVector<f64, TERMS>>,
+    /// None when G cannot be factored (times too close for their magnitude).
+    chol: Option<nalgebra::Cholesky<f64, nalgebra::Const<TERMS>>>,
+}
+
+impl Basis {
+    fn build(&mut self, t: &[f64], start: usize, len: usize) {
+        let times = &t[start..start + len];
+        let (a, b) = (times[0], times[len - 1]);
+        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+        self.phis.clear();
+        self.phis
+            .extend(times.iter().map(|&tk| monomials((tk - mid) / half)));
+        let mut g = SMatrix::<f64, TERMS, TERMS>::zeros();
+        for p in &self.phis {
+            g += p * p.transpose();
+        }
+        (self.window, self.mid, self.half) = (Some((start, len)), mid, half);
+        self.chol = g.cholesky();
+    }
 }
 
 impl Weights {
@@ -89,18 +126,14 @@ impl Weights {
     /// v_d the d-th tau-derivative of phi(tau) at tau_c: the weights are Phi G^-1 v_d /
     /// half^d and their 2-norm is sqrt(v_d^T G^-1 v_d) / half^d.
     fn fit(&mut self, t: &[f64], start: usize, len: usize, tc: f64) -> bool {
-        let times = &t[start..start + len];
-        let (a, b) = (times[0], times[len - 1]);
-        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        let phi = |x: f64| -> SVector<f64, TERMS> { SVector::from_fn(|r, _| x.powi(r as i32)) };
-        let mut g = SMatrix::<f64, TERMS, TERMS>::zeros();
-        for &tk in times {
-            let p = phi((tk - mid) / half);
-            g += p * p.transpose();
+        if self.basis.window != Some((start, len)) {
+            self.basis.build(t, start, len);
         }
-        let Some(chol) = g.cholesky() else {
+        let basis = &self.basis;
+        let Some(chol) = &basis.chol else {
             return false;
         };
+        let (mid, half, phis) = (basis.mid, basis.half, &basis.phis);
         let x = (tc - mid) / half;
         // d/dtau and d2/dtau2 of tau^r at x (0 where the power runs out, never 0 * inf).
         let v1 = SVector::<f64, TERMS>::from_fn(|r, _| match r {
@@ -112,21 +145,16 @@ impl Weights {
             _ => (r * (r - 1)) as f64 * x.powi(r as i32 - 2),
         });
         self.start = start;
-        let z0 = chol.solve(&phi(x));
+        let z0 = chol.solve(&monomials(x));
         self.value.clear();
-        self.value
-            .extend(times.iter().map(|&tk| z0.dot(&phi((tk - mid) / half))));
-        self.leverage = phi(x).dot(&z0);
+        self.value.extend(phis.iter().map(|p| z0.dot(p)));
+        self.leverage = monomials(x).dot(&z0);
         for (d, v) in [v1, v2].iter().enumerate() {
             let z = chol.solve(v);
             let scale = half.powi(d as i32 + 1).recip();
             let w = &mut self.d[d];
             w.clear();
-            w.extend(
-                times
-                    .iter()
-                    .map(|&tk| z.dot(&phi((tk - mid) / half)) * scale),
-            );
+            w.extend(phis.iter().map(|p| z.dot(p) * scale));
             self.l1[d] = w.iter().map(|c| c.abs()).sum();
             self.l2[d] = v.dot(&z).max(0.0).sqrt() * scale;
         }
@@ -257,7 +285,7 @@ impl<'a> Levels<'a> {
         if let Some(s) = self.sliding(x, i, j) {
             let (first, second) = (Output::First as usize, Output::Second as usize);
             return Some(Estimate {
-                d: [s.get(Output::First), s.get(Output::Second)],
+                d: s.derivatives(),
                 l1: [s.l1[first], s.l1[second]],
                 l2: [s.l2[first], s.l2[second]],
                 width_s: t[i + s.m] - t[i - s.m],
@@ -660,18 +688,29 @@ mod tests {
     }
 
     /// The estimate at a sample is the same, bit for bit, whether the moments slid there
-    /// from the sample before or were summed afresh for it: where a caller starts does not
-    /// change the answer.
+    /// from the sample before or were summed afresh for it, and whether an end's window
+    /// basis was kept from the sample before or built for it: where a caller starts does
+    /// not change the answer.
     #[test]
     fn sliding_estimates_do_not_depend_on_where_they_start() {
         let (t, x) = console_like(3001);
-        let mut sequential = Levels::new(&t, 20.0);
-        let all: Vec<Estimate> = (0..t.len())
-            .map(|i| sequential.estimate(&x, i, 2).unwrap())
-            .collect();
-        for i in [281, 300, 562, 1000, 1799, 2719] {
-            let e = Levels::new(&t, 20.0).estimate(&x, i, 2).unwrap();
-            assert_eq!(e.d, all[i].d, "sample {i}");
+        for j in 0..LEVELS {
+            let mut sequential = Levels::new(&t, 20.0);
+            let m = sequential.interior[j].as_ref().unwrap().m;
+            let all: Vec<Estimate> = (0..t.len())
+                .map(|i| sequential.estimate(&x, i, j).unwrap())
+                .collect();
+            // The anchors (m, then every 2m) and the samples either side of them, and the
+            // ends' own fits (one window for each end's first m samples, its basis kept).
+            let near = [m, 2 * m, 4 * m]
+                .into_iter()
+                .flat_map(|a| [a - 1, a, a + 1]);
+            let n = t.len();
+            let ends = [0, 1, m / 2, n - m, n - 2, n - 1];
+            for i in near.chain(ends).chain([300, 1000, 1799, 2719]) {
+                let e = Levels::new(&t, 20.0).estimate(&x, i, j).unwrap();
+                assert_eq!(e.d, all[i].d, "level {j} sample {i}");
+            }
         }
     }
 

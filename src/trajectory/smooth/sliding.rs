@@ -52,9 +52,11 @@ pub(super) struct Sliding {
     pub l2: [f64; 3],
     /// G^-1_00: the weight the fit gives its centre sample (the leverage).
     pub leverage: f64,
-    /// The sample the moments are for, their anchor and reference, the moments.
+    /// The sample the moments are for, their anchor and the next one, their reference, the
+    /// moments.
     at: Option<usize>,
     anchor: usize,
+    next_anchor: usize,
     reference: Coords,
     moments: [Coords; TERMS],
 }
@@ -106,6 +108,7 @@ impl Sliding {
             leverage: ginv[(0, 0)],
             at: None,
             anchor: 0,
+            next_anchor: 0,
             reference: [0.0; 6],
             moments: [[0.0; 6]; TERMS],
         })
@@ -122,14 +125,16 @@ impl Sliding {
         if self.at == Some(i) {
             return;
         }
-        let anchor = (i - i % (ANCHOR_EVERY * self.m)).max(self.m);
-        if i == anchor || self.at != Some(i - 1) {
-            self.sum(x, anchor);
-            for s in anchor + 1..=i {
-                self.step(x, s);
-            }
-        } else {
+        // One step on from the sample before, unless i is an anchor (`next_anchor`, the one
+        // after the moments' own: the sequential path takes no division).
+        if self.at == Some(i - 1) && i != self.next_anchor {
             self.step(x, i);
+            return;
+        }
+        let anchor = (i - i % (ANCHOR_EVERY * self.m)).max(self.m);
+        self.sum(x, anchor);
+        for s in anchor + 1..=i {
+            self.step(x, s);
         }
     }
 
@@ -153,6 +158,8 @@ impl Sliding {
             }
         }
         (self.at, self.anchor) = (Some(a), a);
+        let every = ANCHOR_EVERY * self.m;
+        self.next_anchor = (a / every + 1) * every;
     }
 
     /// The window at `i` from the one at `i - 1`: sample i + m enters, i - 1 - m leaves.
@@ -162,14 +169,35 @@ impl Sliding {
         // Offsets from the anchor of the sample entering and of the one leaving.
         let e = (i + m - self.anchor) as f64;
         let l = e - (2 * m + 1) as f64;
+        let din: Coords = std::array::from_fn(|k| inn[k] - r[k]);
+        let dout: Coords = std::array::from_fn(|k| out[k] - r[k]);
         let (mut pe, mut pl) = (1.0, 1.0);
         for moment in &mut self.moments {
             for k in 0..6 {
-                moment[k] += pe * (inn[k] - r[k]) - pl * (out[k] - r[k]);
+                moment[k] += pe * din[k] - pl * dout[k];
             }
             (pe, pl) = (pe * e, pl * l);
         }
         self.at = Some(i);
+    }
+
+    /// `get` of the first and second derivatives at once: each moment loaded once.
+    #[inline]
+    pub(super) fn derivatives(&self) -> [Coords; 2] {
+        let s = self.at.map_or(0, |i| i - self.anchor);
+        let rows = &self.table[s];
+        let (r1, r2) = (
+            &rows[Output::First as usize],
+            &rows[Output::Second as usize],
+        );
+        let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
+        for ((c1, c2), moment) in r1.iter().zip(r2).zip(&self.moments) {
+            for k in 0..6 {
+                a[k] += c1 * moment[k];
+                b[k] += c2 * moment[k];
+            }
+        }
+        [a, b]
     }
 
     /// The fit's `output` of the six channels at the sample the window is at.
