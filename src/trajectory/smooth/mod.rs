@@ -91,7 +91,8 @@ fn monomials(x: f64) -> SVector<f64, TERMS> {
 }
 
 /// One window's monomials phi(tau_k) at its samples and the factored Gram matrix
-/// G = Phi^T Phi, tau = (t - mid) / half.
+/// G = Phi^T Phi, tau = (t - mid) / half. Keyed by the window's samples alone: its
+/// `Weights` serve one grid (a `Levels`' own).
 #[derive(Debug, Clone, Default)]
 struct Basis {
     window: Option<(usize, usize)>,

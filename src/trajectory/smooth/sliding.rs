@@ -13,9 +13,9 @@
 //! on where a caller's range starts. The reference r is the anchor's sample: the sums then
 //! scale with how far the motion moves within a window, not with its offset.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
 
-use super::TERMS;
+use super::{TERMS, monomials};
 use crate::ground::pose::Coords;
 
 /// C(p, q).
@@ -65,11 +65,10 @@ impl Sliding {
     /// The fit of half-width `m` samples on a grid of step `step_s`; None when its Gram
     /// matrix cannot be factored.
     pub(super) fn new(m: usize, step_s: f64) -> Option<Self> {
-        let phi = |x: f64| -> SVector<f64, TERMS> { SVector::from_fn(|r, _| x.powi(r as i32)) };
         let mf = m as f64;
         let mut g = SMatrix::<f64, TERMS, TERMS>::zeros();
         for j in -(m as i64)..=m as i64 {
-            let p = phi(j as f64 / mf);
+            let p = monomials(j as f64 / mf);
             g += p * p.transpose();
         }
         let ginv = g.cholesky()?.inverse();
