@@ -362,7 +362,16 @@ impl Tracker {
     }
 
     /// Close the open interval, if any (at a gap or at the end of the trajectory).
+    #[inline(always)]
     pub fn close(&mut self, sink: &mut Sink) {
+        // Most calls find nothing open: test before moving the interval out.
+        if self.open.is_some() {
+            self.close_open(sink);
+        }
+    }
+
+    #[inline(never)]
+    fn close_open(&mut self, sink: &mut Sink) {
         let Some(o) = self.open.take() else { return };
         sink.total += 1;
         self.closed += 1;

@@ -225,9 +225,19 @@ impl LegMonitors {
         }
     }
 
-    /// Close every open interval (at the end of the trajectory).
+    /// Close every open interval (at the end of the trajectory, or at a sample within every
+    /// limit), in the order `feed` steps them; written out, as the tube's screen calls it at
+    /// most samples.
+    #[inline(always)]
     pub fn close(&mut self, sink: &mut Sink) {
-        for tr in self.trackers() {
+        self.stroke_min.close(sink);
+        self.stroke_max.close(sink);
+        self.speed.close(sink);
+        self.accel.close(sink);
+        for tr in [&mut self.base_angle, &mut self.platform_angle]
+            .into_iter()
+            .flatten()
+        {
             tr.close(sink);
         }
     }
@@ -259,25 +269,41 @@ pub(super) fn step(
         st.update(s, e.stroke_m, t);
         match tube.as_deref_mut() {
             None => feed(lm, s, &e, &Allowance::ZERO, t, sink),
-            Some(tc) => {
-                let a = tc.tube.at(i, s);
-                let cos = tube::widened_cosines(s, &a);
-                let w = tube::widen_with(leg, &e, &a, cos);
-                feed(lm, s, &w, &a, t, sink);
-                for (j, &kind) in LEG_KINDS[..4].iter().enumerate() {
-                    let excess = kind_excess(kind, &w, s).1;
-                    tc.note(i, j, -excess, a.of(kind), t);
-                }
-                let angles = [
-                    (4, &leg.base_joint, s.cos_base, cos[0]),
-                    (5, &leg.platform_joint, s.cos_platform, cos[1]),
-                ];
-                for (j, joint, commanded, widened) in angles {
-                    if joint.max_angle_rad.is_some() {
-                        tc.note(i, j, widened, commanded, t);
-                    }
-                }
-            }
+            Some(tc) if tc.settles(i, s, &e) => lm.close(sink),
+            Some(tc) => step_in_tube(tc, i, leg, s, &e, lm, t, sink),
+        }
+    }
+}
+
+/// Leg `i`'s monitors fed the worst motion in the tube, and the tube's notes of the least
+/// margins, where the screen did not settle the leg.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn step_in_tube(
+    tc: &mut TubeCheck,
+    i: usize,
+    leg: &Leg,
+    s: &LegState,
+    e: &LegExcess,
+    lm: &mut LegMonitors,
+    t: f64,
+    sink: &mut Sink,
+) {
+    let a = tc.tube.at(i, s);
+    let cos = tube::widened_cosines(s, &a);
+    let w = tube::widen_with(leg, e, &a, cos);
+    feed(lm, s, &w, &a, t, sink);
+    for (j, &kind) in LEG_KINDS[..4].iter().enumerate() {
+        let excess = kind_excess(kind, &w, s).1;
+        tc.note(i, j, -excess, a.of(kind), t);
+    }
+    let angles = [
+        (4, &leg.base_joint, s.cos_base, cos[0]),
+        (5, &leg.platform_joint, s.cos_platform, cos[1]),
+    ];
+    for (j, joint, commanded, widened) in angles {
+        if joint.max_angle_rad.is_some() {
+            tc.note(i, j, widened, commanded, t);
         }
     }
 }

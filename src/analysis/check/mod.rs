@@ -223,11 +223,8 @@ impl CheckWorkspace {
     /// maximum (or a series wants it), a rigorous bound elsewhere.
     #[inline]
     fn condition(&mut self, model: &Platform, t: f64, exact: bool) -> f64 {
-        let legs = &self.state.kin.legs;
-        let tube = self.tube.as_ref();
-        let shift = tube.map(|tc| tc.tube.row_shift(&model.actuated, |i| legs[i].length));
-        if let Some(shift) = shift {
-            return self.condition_in_tube(model, t, exact, shift);
+        if self.tube.is_some() {
+            return self.condition_in_tube(model, t, exact);
         }
         let threshold = if exact {
             0.0
@@ -243,26 +240,46 @@ impl CheckWorkspace {
         kappa
     }
 
-    /// `condition` in a tube whose poses' Jacobians lie within `shift` of this sample's: the
-    /// singularity limit watched on their bound, (sigma_max + D) / (sigma_min - D) (see
+    /// `condition` in a tube whose poses' Jacobians lie within a shift D of this sample's:
+    /// the singularity limit watched on their bound, (sigma_max + D) / (sigma_min - D) (see
     /// `Tube::row_shift`), the commanded value returned and its maximum kept as without a
-    /// tube. Exact where either may reach its threshold, a Weyl bound elsewhere.
-    fn condition_in_tube(&mut self, model: &Platform, t: f64, exact: bool, shift: f64) -> f64 {
+    /// tube. Exact where either may reach its threshold, a Weyl bound elsewhere. The bound
+    /// grows with D, so a Weyl bound that passes with the shift at the legs' floors
+    /// (`Tube::floor_shift`) passes with this sample's own, which is then not computed: the
+    /// watched bound is below the limit either way, and a monitor fed a value below its
+    /// limit only closes what is open.
+    fn condition_in_tube(&mut self, model: &Platform, t: f64, exact: bool) -> f64 {
         let limit = model.singularity_limit;
         let slack = 1.0 + conditioning::MAX_SLACK;
-        let wide = |s: (f64, f64)| conditioning::ratio(s.0 - shift, s.1 + shift);
-        let widest = self.tube.as_ref().map_or(0.0, |tc| tc.widest_condition());
+        let tube = self.tube.as_ref();
+        let widest = (tube.map_or(0.0, |tc| tc.widest_condition()) * slack).min(limit);
         let commanded_threshold = if exact {
             0.0
         } else {
             (self.kappa_max.0 * slack).min(limit)
         };
+        let legs = &self.state.kin.legs;
+        let floor_shift =
+            tube.and_then(|tc| tc.tube.floor_shift(&model.actuated, |i| legs[i].length));
         let rows = &self.state.kin.rows;
-        let bounds = self.cond.weyl_bounds(rows).filter(|&s| {
-            wide(s) < (widest * slack).min(limit)
+        let weyl = self.cond.weyl_bounds(rows);
+        let passes = |s: (f64, f64), shift: f64| {
+            conditioning::ratio(s.0 - shift, s.1 + shift) < widest
                 && conditioning::ratio(s.0, s.1) < commanded_threshold
+        };
+        if let (Some(s), Some(d)) = (weyl, floor_shift)
+            && passes(s, d)
+        {
+            let in_tube = conditioning::ratio(s.0 - d, s.1 + d);
+            self.singularity
+                .step(t, in_tube, in_tube - limit, &mut self.sink);
+            return conditioning::ratio(s.0, s.1);
+        }
+        let shift = tube.map_or(0.0, |tc| {
+            tc.tube.row_shift(&model.actuated, |i| legs[i].length)
         });
-        let sigma = match bounds {
+        let wide = |s: (f64, f64)| conditioning::ratio(s.0 - shift, s.1 + shift);
+        let sigma = match weyl.filter(|&s| passes(s, shift)) {
             Some(s) => s,
             None => {
                 let s = self.cond.exact_extremes(rows);
@@ -642,6 +659,9 @@ fn sample_part(
         let m = model.motion(&tr.q[i], &tr.qd[i], &tr.qdd[i]);
         ws.state.set_time(machine, t);
         let solved = state::evaluate(machine, &m, ask, &mut ws.state).is_ok();
+        if let Some(tc) = ws.tube.as_mut() {
+            tc.set_motion(&m);
+        }
         legs::step(
             model,
             &ws.state.kin.legs,

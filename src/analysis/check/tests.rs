@@ -1031,3 +1031,68 @@ fn a_kinematic_check_in_two_parts_is_one_check() {
         }
     }
 }
+
+/// One sinusoid of `amplitude` (m or deg) at `omega` (rad/s).
+fn sinusoid(amplitude: f64, omega: f64, phase: f64) -> Option<DofMotion> {
+    Some(DofMotion {
+        offset: 0.0,
+        sinusoids: vec![Sinusoid {
+            amplitude,
+            frequency_hz: None,
+            omega_rad_s: Some(omega),
+            phase,
+        }],
+    })
+}
+
+/// The tube's screen at the samples (`tube::screen`) spares most legs the exact allowance
+/// and changes no report, to the bit: tubes from narrow to wide (some failing on joint
+/// angles, strokes and the condition number), motions in every axis, on presets of each
+/// mobility and size.
+#[test]
+fn the_tubes_screen_changes_no_report() {
+    let mut every_axis = heave(0.25, 2.0, 8.0);
+    if let Some(a) = every_axis.analytic.as_mut() {
+        (a.surge, a.sway) = (sinusoid(0.2, 1.3, 0.4), sinusoid(0.15, 0.7, 1.1));
+        (a.roll, a.pitch) = (sinusoid(8.0, 0.9, 0.2), sinusoid(6.0, 1.7, 2.0));
+        a.yaw = sinusoid(12.0, 0.5, 0.9);
+    }
+    let mut pitching = heave(0.0, 1.0, 6.0);
+    if let Some(a) = pitching.analytic.as_mut() {
+        (a.heave, a.pitch) = (None, sinusoid(5.0, 2.0, 0.0));
+    }
+    let tube = |p: f64, a: f64, v: f64, acc: f64| CheckOptions {
+        tracking_error: Some(tube::TrackingError {
+            position_m: Some(p),
+            angle_deg: Some(a),
+            velocity_m_s: Some(v),
+            acceleration_m_s2: Some(acc),
+        }),
+        ..CheckOptions::default()
+    };
+    let tubes = [
+        tube(0.003, 0.05, 0.0, 0.0),
+        tube(0.01, 0.5, 0.02, 0.5),
+        tube(0.08, 4.0, 0.3, 5.0),
+    ];
+    let cases = [
+        ("hexapod-6x3", heave(0.8, 1.0, 4.0 * std::f64::consts::PI)),
+        ("hexapod-6x3", every_axis.clone()),
+        ("flight-simulator", every_axis.clone()),
+        ("wood-pneumatic-0.4", every_axis),
+        ("two-dof-universal", pitching),
+    ];
+    let _switch = tube::SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    let mut failing = 0;
+    for (preset, input) in &cases {
+        for options in &tubes {
+            let screened = check(preset, input, options);
+            tube::EXACT_ONLY.store(true, std::sync::atomic::Ordering::Relaxed);
+            let exact = check(preset, input, options);
+            tube::EXACT_ONLY.store(false, std::sync::atomic::Ordering::Relaxed);
+            assert_eq!(screened, exact, "{preset} {options:?}");
+            failing += usize::from(screened.verdict == Verdict::Fail);
+        }
+    }
+    assert!(failing >= 3, "the cases pass and fail: {failing} fail");
+}

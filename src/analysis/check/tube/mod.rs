@@ -33,7 +33,6 @@ pub struct TrackingError {
 /// A validated tracking error in SI units, with each leg's arm.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tube {
-    position_m: f64,
     angle_rad: f64,
     /// e_theta as a `Turn`.
     angle_turn: Turn,
@@ -41,6 +40,14 @@ pub struct Tube {
     acceleration_m_s2: f64,
     /// Per leg, the platform joint's distance from the point the pose moves (m).
     arms_m: Vec<f64>,
+    /// Per leg, delta_i = e_p + e_theta |r_i|: how far the platform joint may be from its
+    /// commanded place (m), the leg length's allowance.
+    deltas_m: Vec<f64>,
+    /// Per leg, its floor: the usable stroke's retracted end plus delta_i (m). A leg whose
+    /// widened retracted excess is at most 0 is at least that long.
+    floors_m: Vec<f64>,
+    /// `row_shift` with every actuated leg at its floor (0 for no tube).
+    floor_shift: f64,
     /// The form of the scaled Jacobian's rows, for `row_term`.
     rows: RowForm,
     /// 1 / L_c, the scaled Jacobian's rotational scale (1/m).
@@ -126,8 +133,13 @@ impl Tube {
     pub fn new(te: &TrackingError, model: &Platform) -> Result<Self> {
         te.validate("options.tracking_error")?;
         let angle_rad = te.angle_deg.unwrap_or(0.0).to_radians();
-        Ok(Self {
-            position_m: te.position_m.unwrap_or(0.0),
+        let position_m = te.position_m.unwrap_or(0.0);
+        let arms_m = arms(model);
+        let deltas_m: Vec<f64> = arms_m.iter().map(|a| position_m + angle_rad * a).collect();
+        let floors_m = (model.legs.iter().zip(&deltas_m))
+            .map(|(l, d)| l.min_length_m + l.usable_stroke_m().0 + d)
+            .collect();
+        let mut tube = Self {
             angle_rad,
             angle_turn: if angle_rad == 0.0 {
                 Turn::NONE
@@ -136,10 +148,31 @@ impl Tube {
             },
             velocity_m_s: te.velocity_m_s.unwrap_or(0.0),
             acceleration_m_s2: te.acceleration_m_s2.unwrap_or(0.0),
-            arms_m: arms(model),
+            deltas_m,
+            floors_m,
+            floor_shift: 0.0,
+            arms_m,
             rows: RowForm::of(&model.mobility),
             inv_lc: 1.0 / model.characteristic_length_m,
-        })
+        };
+        tube.floor_shift = tube.row_shift(&model.actuated, |i| tube.floors_m[i]);
+        Ok(tube)
+    }
+
+    /// `row_shift` at the floors' lengths where every actuated leg is at least as long as its
+    /// floor (each leg's term falls as it lengthens, so that bounds the shift at
+    /// `length(i)`), else None.
+    #[inline]
+    pub(super) fn floor_shift(
+        &self,
+        actuated: &[usize],
+        length: impl Fn(usize) -> f64,
+    ) -> Option<f64> {
+        let mut reach = true;
+        for &i in actuated {
+            reach &= length(i) >= self.floors_m[i];
+        }
+        reach.then_some(self.floor_shift)
     }
 
     /// Per leg, the platform joint's distance from the point the pose moves (m): `arms`.
@@ -168,8 +201,7 @@ impl Tube {
     /// most e_theta, |c| <= |w| / L_c: ((e_theta (1 + turning) + |du|) |w| / L_c)^2.
     #[inline]
     pub(super) fn row_term(&self, i: usize, l_m: f64) -> f64 {
-        let arm = self.arms_m[i];
-        let delta = self.position_m + self.angle_rad * arm;
+        let (arm, delta) = (self.arms_m[i], self.deltas_m[i]);
         if delta == 0.0 {
             return 0.0;
         }
@@ -208,7 +240,7 @@ impl Tube {
         accel: f64,
         normal: f64,
     ) -> Allowance {
-        let delta = self.position_m + self.angle_rad * self.arms_m[i];
+        let delta = self.deltas_m[i];
         if !(length_m > delta) {
             // The tube reaches the base joint: nothing is bounded (fail closed).
             return Allowance::UNBOUNDED;
@@ -254,6 +286,7 @@ impl Tube {
     }
 
     /// The allowance of leg `i` at state `s`.
+    #[inline(always)]
     pub(super) fn at(&self, i: usize, s: &LegState) -> Allowance {
         let v2 = s.joint_velocity.norm_squared();
         let normal = (v2 - s.rate * s.rate).max(0.0).sqrt();
@@ -358,9 +391,12 @@ pub(super) fn widen_cos(cos: f64, turn: Turn) -> f64 {
 }
 
 mod report;
+mod screen;
 
 pub(in crate::analysis::check) use report::TubeCheck;
 pub use report::{TubeCondition, TubeReport, TubeUse};
+#[cfg(test)]
+pub(in crate::analysis::check) use screen::{EXACT_ONLY, SWITCH};
 
 #[cfg(test)]
 mod tests;

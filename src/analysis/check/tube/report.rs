@@ -5,9 +5,12 @@ use utoipa::ToSchema;
 
 use super::super::intervals::ViolationKind;
 use super::super::legs::{LEG_KINDS, LegMonitors};
+use super::screen::{self, LegFloors, SampleBound, Screen};
 use super::{TrackingError, Tube};
 use crate::ground::error::Result;
+use crate::ground::pose::Motion;
 use crate::model::Platform;
+use crate::model::kinematics::{LegExcess, LegState};
 
 /// How much of one limit's margin the tube used, where it left the least (at the samples).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -73,17 +76,95 @@ pub(in crate::analysis::check) struct TubeCheck {
     /// The largest bound on the condition number over the tube so far.
     pub condition: Option<TubeCondition>,
     limit: f64,
+    /// Per leg, the screen's floors from `least` (`floor`).
+    floors: Vec<LegFloors>,
+    /// Per leg, the cosines of its joints' angle limits (minus infinity for none).
+    angle_cos: Vec<[f64; 2]>,
+    /// The screen at the samples, where its premises hold (`screen`).
+    screen: Option<Screen>,
+    /// Its bound at the sample the legs are stepped at (`set_motion`).
+    sample: Option<SampleBound>,
 }
 
 impl TubeCheck {
     pub fn new(input: &TrackingError, model: &Platform) -> Result<Self> {
-        Ok(Self {
-            tube: Tube::new(input, model)?,
+        let tube = Tube::new(input, model)?;
+        let limit_cos = |j: &crate::model::Joint| {
+            j.max_angle_rad
+                .map_or(f64::NEG_INFINITY, |_| j.max_angle_cos)
+        };
+        let floors = (tube.deltas_m.iter())
+            .map(|&delta_m| LegFloors {
+                excess: [0.0; 4],
+                cos: [0.0; 2],
+                delta_m,
+            })
+            .collect();
+        let mut tc = Self {
+            screen: Screen::new(&tube, model),
+            tube,
             input: *input,
             least: vec![[(f64::INFINITY, 0.0, 0.0); 6]; model.legs.len()],
+            floors,
+            angle_cos: (model.legs.iter())
+                .map(|l| [limit_cos(&l.base_joint), limit_cos(&l.platform_joint)])
+                .collect(),
             condition: None,
             limit: model.singularity_limit,
-        })
+            sample: None,
+        };
+        tc.refresh_floors();
+        Ok(tc)
+    }
+
+    /// The screen's floor of leg `i`'s limit `j` from its least score (see `Least`): a
+    /// widened excess must stay at most 0 and at most minus the least margin; a widened
+    /// cosine at least the limit's and the least noted, with 1e-12 for rounding
+    /// (`screen::cos_stays_above`). A joint without a limit has no monitor and no note:
+    /// every cosine passes.
+    fn floor(&self, i: usize, j: usize) -> f64 {
+        let least = self.least[i][j].0;
+        match j {
+            0..4 => (-least).min(0.0),
+            _ if self.angle_cos[i][j - 4] == f64::NEG_INFINITY => f64::NEG_INFINITY,
+            _ => self.angle_cos[i][j - 4].max(least) + 1e-12,
+        }
+    }
+
+    fn refresh_floors(&mut self) {
+        for i in 0..self.least.len() {
+            for j in 0..6 {
+                self.refresh_floor(i, j);
+            }
+        }
+    }
+
+    fn refresh_floor(&mut self, i: usize, j: usize) {
+        let floor = self.floor(i, j);
+        let f = &mut self.floors[i];
+        match j {
+            0..4 => f.excess[j] = floor,
+            _ => f.cos[j - 4] = floor,
+        }
+    }
+
+    /// The legs stepped next are those of a sample moving as `m`.
+    #[inline]
+    pub fn set_motion(&mut self, m: &Motion) {
+        self.sample = self
+            .screen
+            .as_ref()
+            .filter(|_| screen::screening())
+            .map(|sc| sc.at(m));
+    }
+
+    /// Whether leg `i` at state `s` (commanded excesses `e`) of the sample given to
+    /// `set_motion` is settled: its exact allowance could change no monitor and no note.
+    #[inline]
+    pub fn settles(&self, i: usize, s: &LegState, e: &LegExcess) -> bool {
+        self.sample
+            .as_ref()
+            .is_some_and(|b| screen::settles(b, s, e, &self.floors[i]))
     }
 
     /// The largest bound over the tube so far (0 before the first).
@@ -116,6 +197,7 @@ impl TubeCheck {
         if let Some(c) = later.condition {
             self.note_condition(c.in_tube, c.commanded, c.time_s);
         }
+        self.refresh_floors();
     }
 
     /// Note leg `i`'s `score` of limit `j` at `t` (see `Least`).
@@ -124,6 +206,7 @@ impl TubeCheck {
         let slot = &mut self.least[i][j];
         if score < slot.0 {
             *slot = (score, x, t);
+            self.refresh_floor(i, j);
         }
     }
 }

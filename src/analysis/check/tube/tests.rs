@@ -230,3 +230,127 @@ fn a_pivots_rows_shift_by_the_tube() {
     let wide = Tube::new(&te(80.0), model).unwrap();
     assert!(wide.row_shift(&model.actuated, |_| 0.05).is_infinite());
 }
+
+/// The screen's bound is above `Tube::at` in every term it bounds, for a leg as long as its
+/// floor: rate and acceleration allowances at least as large, and no widened joint-angle
+/// cosine below a floor that `cos_stays_above` lets pass. States from every preset, slow
+/// and fast, in tubes from none to wide.
+fn screen_holds(preset: &str, q: [f64; 6], qd: [f64; 6], qdd: [f64; 6], te: TrackingError) {
+    let model = presets::get(preset).unwrap();
+    let tube = Tube::new(&te, model).unwrap();
+    let Some(screen) = screen::Screen::new(&tube, model) else {
+        return;
+    };
+    let m = model.motion(&q, &qd, &qdd);
+    let b = screen.at(&m);
+    for (i, leg) in model.legs.iter().enumerate() {
+        let s = leg_state(leg, &m);
+        if s.length < tube.floors_m[i] {
+            continue;
+        }
+        let a = tube.at(i, &s);
+        assert!(b.rate_m_s >= a.rate_m_s, "{preset} leg {i} rate");
+        assert!(
+            b.acceleration_m_s2 >= a.acceleration_m_s2,
+            "{preset} leg {i}: {} < {}",
+            b.acceleration_m_s2,
+            a.acceleration_m_s2
+        );
+        let widened = widened_cosines(&s, &a);
+        for (k, cos) in [s.cos_base, s.cos_platform].into_iter().enumerate() {
+            let just_above = widened[k] + 4.0 * f64::EPSILON;
+            assert!(
+                !screen::cos_stays_above(cos, b.turn_sin2[k], b.keep[k], just_above),
+                "{preset} leg {i} joint {k}: {cos} widened to {}",
+                widened[k]
+            );
+        }
+    }
+}
+
+fn tracking_errors() -> impl Strategy<Value = TrackingError> {
+    (0.0..0.2f64, 0.0..10.0f64, 0.0..0.5f64, 0.0..5.0f64).prop_map(|(p, a, v, acc)| TrackingError {
+        position_m: Some(p),
+        angle_deg: Some(a),
+        velocity_m_s: Some(v),
+        acceleration_m_s2: Some(acc),
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+    #[test]
+    fn the_screens_bound_is_above_the_allowance(
+        preset in prop::sample::select(presets::NAMES.to_vec()),
+        q in coords([0.1, 0.1, 0.1, 0.2, 0.2, 0.2]),
+        qd in coords([1.5, 1.5, 1.0, 1.0, 1.0, 1.0]),
+        qdd in coords([5.0, 5.0, 5.0, 3.0, 3.0, 3.0]),
+        te in tracking_errors(),
+    ) {
+        screen_holds(preset, around_neutral(preset, q), qd, qdd, te);
+    }
+
+    /// At the floors' lengths and longer, the rows' shift is at most the floors' shift.
+    #[test]
+    fn the_floors_shift_bounds_the_rows_shift(
+        preset in prop::sample::select(presets::NAMES.to_vec()),
+        q in coords([0.1, 0.1, 0.1, 0.2, 0.2, 0.2]),
+        te in tracking_errors(),
+    ) {
+        let model = presets::get(preset).unwrap();
+        let tube = Tube::new(&te, model).unwrap();
+        let m = model.motion(&around_neutral(preset, q), &[0.0; 6], &[0.0; 6]);
+        let lengths: Vec<f64> = model.legs.iter().map(|l| leg_state(l, &m).length).collect();
+        let shift = tube.row_shift(&model.actuated, |i| lengths[i]);
+        match tube.floor_shift(&model.actuated, |i| lengths[i]) {
+            Some(d) => prop_assert!(d >= shift, "{d} < {shift}"),
+            None => prop_assert!(model.actuated.iter().any(|&i| lengths[i] < tube.floors_m[i])),
+        }
+    }
+}
+
+/// The screen settles a leg well within every limit once the least margins noted are
+/// smaller than its own, and never before anything is noted, nor a leg whose bound reaches
+/// a limit.
+#[test]
+fn the_screen_settles_legs_only_behind_the_least_margins() {
+    let _switch = SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    let model = presets::get("hexapod-6x3").unwrap();
+    let te = TrackingError {
+        position_m: Some(0.003),
+        angle_deg: Some(0.05),
+        ..Default::default()
+    };
+    let mut tc = TubeCheck::new(&te, model).unwrap();
+    let rest = [0.0; 6];
+    let m = model.motion(&model.neutral, &rest, &rest);
+    let (leg, s) = (&model.legs[0], leg_state(&model.legs[0], &m));
+    let e = crate::model::kinematics::leg_excess(leg, &s);
+    tc.set_motion(&m);
+    assert!(!tc.settles(0, &s, &e));
+    for j in 0..6 {
+        tc.note(0, j, f64::NEG_INFINITY, 0.0, 0.0);
+    }
+    assert!(tc.settles(0, &s, &e));
+    let delta = 0.003 + 0.05f64.to_radians() * tc.tube.arms_m()[0];
+    let beyond = crate::model::kinematics::LegExcess {
+        extended_m: -delta / 2.0,
+        ..e
+    };
+    assert!(!tc.settles(0, &s, &beyond));
+}
+
+/// A turn of sine at most s moves a cosine by about s sin(phi): `cos_stays_above` lets a
+/// floor a little below that pass, and none above it; nor an angle past 90 deg, nor NaN.
+#[test]
+fn a_turned_cosine_stays_above_what_its_bound_says() {
+    let above = |c: f64, s: f64, floor: f64| screen::cos_stays_above(c, s * s, 1.0 - s * s, floor);
+    let (phi, s) = (0.6f64, 0.01f64);
+    let turned = (phi + s.asin()).cos();
+    assert!(above(phi.cos(), s, turned - 1e-4));
+    assert!(!above(phi.cos(), s, turned + 1e-12));
+    assert!(above(1.0, 0.0, 1.0 - 1e-9));
+    assert!(!above(-0.1, 0.0, -1.0));
+    assert!(!above(f64::NAN, s, -2.0));
+    assert!(above(0.5, s, f64::NEG_INFINITY));
+}
