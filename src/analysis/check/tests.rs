@@ -17,15 +17,7 @@ fn heave(amplitude_m: f64, omega: f64, duration_s: f64) -> TrajectoryInput {
         pitch: None,
         yaw: None,
     };
-    a.heave = Some(DofMotion {
-        offset: 0.0,
-        sinusoids: vec![Sinusoid {
-            amplitude: amplitude_m,
-            frequency_hz: None,
-            omega_rad_s: Some(omega),
-            phase: 0.0,
-        }],
-    });
+    a.heave = sinusoid(amplitude_m, omega, 0.0);
     // A test signal: the motion is already going at t = 0 (start_step has its own test).
     TrajectoryInput {
         continues_motion: true,

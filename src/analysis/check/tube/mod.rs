@@ -47,7 +47,7 @@ pub struct Tube {
     /// widened retracted excess is at most 0 is at least that long.
     floors_m: Vec<f64>,
     /// `row_shift` with every actuated leg at its floor (0 for no tube).
-    floor_shift: f64,
+    shift_at_floors: f64,
     /// The form of the scaled Jacobian's rows, for `row_term`.
     rows: RowForm,
     /// 1 / L_c, the scaled Jacobian's rotational scale (1/m).
@@ -150,12 +150,12 @@ impl Tube {
             acceleration_m_s2: te.acceleration_m_s2.unwrap_or(0.0),
             deltas_m,
             floors_m,
-            floor_shift: 0.0,
+            shift_at_floors: 0.0,
             arms_m,
             rows: RowForm::of(&model.mobility),
             inv_lc: 1.0 / model.characteristic_length_m,
         };
-        tube.floor_shift = tube.row_shift(&model.actuated, |i| tube.floors_m[i]);
+        tube.shift_at_floors = tube.row_shift(&model.actuated, |i| tube.floors_m[i]);
         Ok(tube)
     }
 
@@ -172,7 +172,7 @@ impl Tube {
         for &i in actuated {
             reach &= length(i) >= self.floors_m[i];
         }
-        reach.then_some(self.floor_shift)
+        reach.then_some(self.shift_at_floors)
     }
 
     /// Per leg, the platform joint's distance from the point the pose moves (m): `arms`.

@@ -89,10 +89,6 @@ pub(in crate::analysis::check) struct TubeCheck {
 impl TubeCheck {
     pub fn new(input: &TrackingError, model: &Platform) -> Result<Self> {
         let tube = Tube::new(input, model)?;
-        let limit_cos = |j: &crate::model::Joint| {
-            j.max_angle_rad
-                .map_or(f64::NEG_INFINITY, |_| j.max_angle_cos)
-        };
         let floors = (tube.deltas_m.iter())
             .map(|&delta_m| LegFloors {
                 excess: [0.0; 4],
@@ -107,7 +103,7 @@ impl TubeCheck {
             least: vec![[(f64::INFINITY, 0.0, 0.0); 6]; model.legs.len()],
             floors,
             angle_cos: (model.legs.iter())
-                .map(|l| [limit_cos(&l.base_joint), limit_cos(&l.platform_joint)])
+                .map(|l| [l.base_joint.max_angle_cos, l.platform_joint.max_angle_cos])
                 .collect(),
             condition: None,
             limit: model.singularity_limit,

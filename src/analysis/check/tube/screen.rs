@@ -10,17 +10,18 @@ use crate::ground::pose::Motion;
 use crate::model::Platform;
 use crate::model::kinematics::{LegExcess, LegState};
 
-/// The constants of the bound, for legs at least `floor_m` long each (the usable stroke's
-/// retracted end plus delta_i: a leg whose widened retracted excess is at most 0 reaches
-/// it). Over the legs: sin = max delta_i / floor_i bounds delta_i / l, the leg axis's turn,
+/// The constants of the bound, for legs at least their floors long (`Tube::floors_m`: the
+/// usable stroke's retracted end plus delta_i; a leg whose widened retracted excess is at
+/// most 0 reaches it). Over the legs: sin = max delta_i / floor_i bounds delta_i / l, the leg axis's turn,
 /// and du = 2 sin the unit vector's move (`Tube::allowance`).
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct Screen {
     du: f64,
     sin: f64,
     /// The squares of sin and of the bound on the sine of the platform joint's turn,
-    /// asin(delta_i / l) + e_theta (< 90 deg).
+    /// asin(delta_i / l) + e_theta (< 90 deg), and 1 minus them, for `cos_stays_above`.
     sin2: [f64; 2],
+    keep: [f64; 2],
     /// max (1 + 2 sin_i) / floor_i: above 1 / (l - delta_i) for sin_i <= 1/2 (1/m).
     k: f64,
     /// max |p_i|: the platform joints' farthest distance from P's origin (m).
@@ -64,6 +65,7 @@ impl Screen {
             du: 2.0 * sin,
             sin,
             sin2: [sin * sin, sin_platform * sin_platform],
+            keep: [1.0 - sin * sin, 1.0 - sin_platform * sin_platform],
             k,
             reach_m,
             velocity_m_s: tube.velocity_m_s,
@@ -93,7 +95,7 @@ impl Screen {
             rate_m_s: (self.du * (speed + ev) + ev) * ROUNDING,
             acceleration_m_s2: (self.du * (accel + ea) + ea + turning) * ROUNDING,
             turn_sin2: self.sin2,
-            keep: self.sin2.map(|s2| 1.0 - s2),
+            keep: self.keep,
         }
     }
 }
