@@ -626,6 +626,30 @@ async fn dynamics_endpoint_and_check_with_payload() {
     assert!(
         body["dynamics"]["legs"][0]["max_push_n"].as_f64().unwrap() > 14000.0 * 9.8 / 6.0 * 0.9
     );
+    // In a tube of 0.5 m/s^2 of joint acceleration the actuators' push and pull are widened
+    // over its accelerations: the push limit gives up some of its margin, and the answer
+    // says which limits were widened in part and which not at all.
+    let mut tubed = req.clone();
+    tubed["options"] = json!({"tracking_error": {"acceleration_m_s2": 0.5}});
+    let (st, _, t) = post(&s, "/v1/check", &tubed.to_string()).await;
+    assert_eq!(st, 200, "{t}");
+    assert_eq!(
+        t["tube"]["partly_widened"],
+        json!(["force_push", "force_pull"]),
+        "{t}"
+    );
+    assert_eq!(
+        t["tube"]["commanded_only"],
+        json!(["force_distribution"]),
+        "{t}"
+    );
+    let limits = t["tube"]["limits"].as_array().unwrap();
+    let push = limits.iter().find(|u| u["kind"] == "force_push").unwrap();
+    assert_eq!(push["unit"], "N", "{push}");
+    let allowance = push["allowance"].as_f64().unwrap();
+    assert!(allowance > 14000.0 * 0.5 / 6.0, "{push}");
+    let margin = |k: &str| push[k].as_f64().unwrap();
+    assert!((margin("margin_commanded") - allowance - margin("margin_in_tube")).abs() < 1e-6);
     let mut weak = req.clone();
     weak["platform"] =
         serde_json::to_value(hexguard::model::presets::description("flight-simulator").unwrap())

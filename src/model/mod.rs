@@ -168,6 +168,29 @@ impl Friction {
     pub fn force(&self, rate: f64) -> f64 {
         self.coulomb_n * (rate / self.smoothing_m_s).tanh() + self.viscous_n_s_m * rate
     }
+
+    /// How far the force may rise above `force(rate)` and fall below it for rates within
+    /// `by` (m/s, >= 0) of `rate` (N, both >= 0): the force rises with the rate (both
+    /// coefficients >= 0), so the range's ends bound it. Exactly 0 for `by` = 0; an
+    /// unbounded `by` gives the Coulomb term's reach and, with a viscous term, infinity.
+    pub fn spread(&self, rate: f64, by: f64) -> (f64, f64) {
+        if by == 0.0 {
+            return (0.0, 0.0);
+        }
+        let coulomb = |r: f64| self.coulomb_n * (r / self.smoothing_m_s).tanh();
+        let viscous = if self.viscous_n_s_m == 0.0 {
+            0.0
+        } else {
+            self.viscous_n_s_m * by
+        };
+        let c = coulomb(rate);
+        // Slack for the rounding of the forces these differences stand for.
+        let slack = 4.0 * f64::EPSILON * (self.coulomb_n + self.viscous_n_s_m * (rate.abs() + by));
+        (
+            coulomb(rate + by) - c + viscous + slack,
+            c - coulomb(rate - by) + viscous + slack,
+        )
+    }
 }
 
 /// One validated leg. Lengths are between joint centres.
@@ -224,6 +247,24 @@ impl Leg {
         } else {
             Some((push, pull))
         }
+    }
+
+    /// The least push and pull capacity (N) at any rate within `by` (m/s, >= 0) of `rate`:
+    /// `capacity_at`'s least over |rate| in [|rate| - by, |rate| + by] (at least 0), the
+    /// piecewise-linear curve's least at the range's ends or a corner inside. The same as
+    /// `capacity_at(rate)` for `by` = 0.
+    pub(crate) fn least_capacity(&self, rate: f64, by: f64) -> Option<(f64, f64)> {
+        let (push, pull) = self.capacity_n()?;
+        if !self.speed_dependent() {
+            return Some((push, pull));
+        }
+        let curve = &self.actuator.speed_curve;
+        let (lo, hi) = ((rate.abs() - by).max(0.0), rate.abs() + by);
+        let corners = curve.iter().filter(|p| p[0] > lo && p[0] < hi);
+        let cap = corners.fold(curve_at(curve, lo).min(curve_at(curve, hi)), |c, p| {
+            c.min(p[1])
+        });
+        Some((push.min(cap), pull.min(cap)))
     }
 
     /// Whether the capacity depends on speed.

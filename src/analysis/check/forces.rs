@@ -8,6 +8,8 @@ use utoipa::ToSchema;
 use super::feasible::{FeasibilityMonitor, FeasibilitySummary, HingeMonitor, HingeSummary};
 use super::finite::NonFiniteMonitor;
 use super::intervals::{MonitorInfo, Quantity, Sink, Tracker, ViolationKind};
+use super::tube::{Tube, TubeUse, forces::ForceTube};
+use crate::ground::pose::Motion;
 use crate::model::kinematics::KinematicsData;
 use crate::model::{Hydraulic, Platform, Supply};
 use crate::physics::dynamics::hydraulics::Accumulators;
@@ -196,6 +198,8 @@ pub(super) struct ForceMonitors<'a> {
     feasibility: Option<FeasibilityMonitor>,
     hinges: Option<HingeMonitor<'a>>,
     feet: Option<HingeMonitor<'a>>,
+    /// The push and pull limits widened by the tolerance tube, when the check has one.
+    tube: Option<ForceTube>,
 }
 
 /// A force-capacity monitor of leg `i` at `limit` (N; the capacity at the peak when it
@@ -233,6 +237,7 @@ impl<'a> ForceMonitors<'a> {
         machine: &'a Machine,
         dm: &'a DynamicsModel,
         feasibility: bool,
+        tube: Option<&Tube>,
     ) -> Self {
         let caps: Vec<_> = model
             .legs
@@ -263,7 +268,22 @@ impl<'a> ForceMonitors<'a> {
                 .feet
                 .as_ref()
                 .map(|h| HingeMonitor::new(h, ViolationKind::BaseSupports)),
+            tube: tube.map(|t| ForceTube::new(t, model, dm)),
         }
+    }
+
+    /// With a tube: this sample's widening of the push and pull limits, from its evaluated
+    /// state of motion `m` (`solved`: its forces exist).
+    #[inline]
+    pub(crate) fn widen(&mut self, model: &Platform, m: &Motion, state: &StateData, solved: bool) {
+        if let Some(ft) = self.tube.as_mut().filter(|_| solved) {
+            ft.set_state(model, self.dm, m, state);
+        }
+    }
+
+    /// With a tube: per force limit, where it left the least margin.
+    pub(crate) fn tube_uses(&self, model: &Platform) -> Option<Vec<TubeUse>> {
+        self.tube.as_ref().map(|ft| ft.uses(model))
     }
 
     /// This sample's payload hinges and base feet: least resting normal reaction (N) and
@@ -308,7 +328,7 @@ impl<'a> ForceMonitors<'a> {
         {
             finite.pose(Quantity::SupportReaction);
         }
-        self.step_legs(state, data, t, sink, finite);
+        self.step_legs(model, state, data, t, sink, finite);
         for (g, &p) in self.gas.iter_mut().zip(&data.gas_pressure) {
             if !p.is_finite() {
                 finite.pose(Quantity::GasPressure);
@@ -327,6 +347,7 @@ impl<'a> ForceMonitors<'a> {
     #[inline]
     fn step_legs(
         &mut self,
+        model: &Platform,
         state: &StateData,
         data: &DynamicsData,
         t: f64,
@@ -345,6 +366,20 @@ impl<'a> ForceMonitors<'a> {
                 pk[1] = (-f, t);
             }
             let cap = state.capacity[i];
+            if let Some(ft) = self.tube.as_mut() {
+                let rate = state.kin.legs[i].rate;
+                let mut step = |tr: &mut Option<Tracker>, j: usize, cap: (f64, f64)| {
+                    let Some(tr) = tr else { return };
+                    let w = ft.worst(&model.legs[i], i, f, rate, cap)[j];
+                    ft.note(i, j, &w, t);
+                    tr.step(t, w.value, w.value - w.limit, sink);
+                };
+                let cap = (cap.or_else(|| model.legs[i].capacity_n()))
+                    .unwrap_or((f64::INFINITY, f64::INFINITY));
+                step(&mut self.push[i], 0, cap);
+                step(&mut self.pull[i], 1, cap);
+                continue;
+            }
             if let Some(tr) = &mut self.push[i] {
                 let lim = cap.map_or(tr.info.limit, |c| c.0);
                 tr.step(t, f, f - lim, sink);

@@ -373,10 +373,10 @@ pub fn run(
     let model: &Platform = &machine.platform;
     let mut series = plan_series(machine, tr, options, limits)?;
     let mut ws = CheckWorkspace::new(machine, options, unit)?;
-    let mut forces = machine
-        .dynamics
-        .as_ref()
-        .map(|dm| forces::ForceMonitors::new(model, machine, dm, options.feasibility));
+    let mut forces = machine.dynamics.as_ref().map(|dm| {
+        let tube = ws.tube.as_ref().map(|t| &t.tube);
+        forces::ForceMonitors::new(model, machine, dm, options.feasibility, tube)
+    });
     // The search between samples counts as a second pass over the samples.
     let pass_count = 1 + u64::from(options.between_samples);
     limits.budget.announce(pass_count * tr.len() as u64);
@@ -392,7 +392,8 @@ pub fn run(
         f.summary(model)
     });
     let coverage = coverage(machine, options, &ws, findings);
-    let tube = tube_report(machine, options, &mut ws);
+    let force_uses = forces.as_ref().and_then(|f| f.tube_uses(model));
+    let tube = tube_report(machine, options, &mut ws, force_uses);
     Ok(report::build(
         model,
         tr,
@@ -679,7 +680,10 @@ fn sample_part(
         let wants_series = series.as_ref().is_some_and(|s| s.wants(i));
         let kappa = ws.condition(model, t, wants_series && options.series_exact_condition);
         let solved = match forces.as_deref_mut() {
-            Some(f) => f.step(model, &ws.state, solved, t, &mut ws.sink, &mut ws.finite),
+            Some(f) => {
+                f.widen(model, &m, &ws.state, solved);
+                f.step(model, &ws.state, solved, t, &mut ws.sink, &mut ws.finite)
+            }
             None => false,
         };
         ws.finite.end_sample(t, &mut ws.sink);
@@ -816,19 +820,25 @@ fn coverage(
     between::Coverage::assemble(&ws.legs, ws.singularity.count() > 0, findings, &only)
 }
 
-/// What the tube took of each margin; the quantities it does not widen.
+/// What the tube took of each margin (the force limits' `force_uses` among them, when the
+/// check has forces); the quantities it widens in part, and those it does not widen.
 fn tube_report(
     machine: &Machine,
     options: &CheckOptions,
     ws: &mut CheckWorkspace,
+    force_uses: Option<Vec<tube::TubeUse>>,
 ) -> Option<tube::TubeReport> {
     let t = ws.tube.take()?;
     let mut commanded_only = Vec::new();
     if t.condition.is_none() {
         commanded_only.push(ViolationKind::Singularity);
     }
-    commanded_only.extend(force_kinds(machine, options));
-    Some(t.report(&ws.legs, commanded_only))
+    let (partly, rest): (Vec<_>, Vec<_>) =
+        force_kinds(machine, options).partition(|k| tube::forces::FORCE_KINDS.contains(k));
+    commanded_only.extend(rest);
+    let mut report = t.report(&ws.legs, commanded_only, partly);
+    report.limits.extend(force_uses.unwrap_or_default());
+    Some(report)
 }
 
 /// The force limits a check of `machine` watches (none without dynamics).

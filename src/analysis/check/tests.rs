@@ -45,6 +45,16 @@ fn check(preset: &str, input: &TrajectoryInput, options: &CheckOptions) -> Check
 
 /// The check with dynamics: `body` as the payload, standard gravity, default options.
 fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::model::Body) -> CheckReport {
+    run_loaded_with(model, tr, body, &CheckOptions::default())
+}
+
+/// `run_loaded` with `options`.
+fn run_loaded_with(
+    model: &Platform,
+    tr: &Trajectory,
+    body: &crate::model::Body,
+    options: &CheckOptions,
+) -> CheckReport {
     let dm = crate::physics::dynamics::DynamicsModel::new(
         model,
         Some(body),
@@ -55,7 +65,7 @@ fn run_loaded(model: &Platform, tr: &Trajectory, body: &crate::model::Body) -> C
     super::run(
         &Machine::of(model, dm).unwrap(),
         tr,
-        &CheckOptions::default(),
+        options,
         AngleUnit::Deg,
         &RunLimits::default(),
     )
@@ -1087,4 +1097,77 @@ fn the_tubes_screen_changes_no_report() {
         }
     }
     assert!(failing >= 3, "the cases pass and fail: {failing} fail");
+}
+
+/// With forces, the tube widens each actuated leg's push and pull over its accelerations: a
+/// tube of no width changes no force result, to the bit; one whose allowance takes half the
+/// least force margin passes with that half left, and one that takes one and a half of it
+/// fails on a force limit; the report lists the force limits as widened in part.
+#[test]
+fn the_tube_widens_the_forces_over_its_accelerations() {
+    let model = presets::get("hexapod-6x3").unwrap();
+    let tr = Trajectory::from_input(&heave(0.05, 1.0, 3.0), model, &TrajectoryLimits::default())
+        .unwrap();
+    // The report's top assembly (the 6x3-top-assembly payload preset).
+    let body = crate::model::Body {
+        mass_kg: 33_870.0,
+        com: nalgebra::Vector3::new(0.0, 0.0, -1.8175),
+        inertia: nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
+            3.6773e6, 3.6748e6, 5.5416e6,
+        )),
+    };
+    let accel = |ea: f64| CheckOptions {
+        tracking_error: Some(tube::TrackingError {
+            acceleration_m_s2: Some(ea),
+            ..Default::default()
+        }),
+        ..CheckOptions::default()
+    };
+    let plain = run_loaded_with(model, &tr, &body, &CheckOptions::default());
+    assert_eq!(plain.verdict, Verdict::Pass, "{}", plain.summary);
+    let none = run_loaded_with(model, &tr, &body, &accel(0.0));
+    assert_eq!(none.verdict, plain.verdict);
+    assert_eq!(none.violations, plain.violations);
+    assert_eq!(none.dynamics, plain.dynamics);
+    let force_use = |r: &CheckReport| {
+        let t = r.tube.as_ref().unwrap();
+        assert!(
+            t.partly_widened.contains(&ViolationKind::ForcePush),
+            "{t:?}"
+        );
+        assert!(
+            !t.commanded_only.contains(&ViolationKind::ForcePull),
+            "{t:?}"
+        );
+        (t.limits.iter())
+            .filter(|u| matches!(u.kind, ViolationKind::ForcePush | ViolationKind::ForcePull))
+            .min_by(|a, b| a.margin_in_tube.total_cmp(&b.margin_in_tube))
+            .cloned()
+            .unwrap()
+    };
+    let u0 = force_use(&none);
+    assert_eq!(u0.allowance, 0.0);
+    // Every leg pushes all along: the least push margin is the summary's.
+    let mut push = none.tube.as_ref().unwrap().limits.iter();
+    let push = push.find(|u| u.kind == ViolationKind::ForcePush).unwrap();
+    let legs = plain.dynamics.as_ref().unwrap().legs.iter();
+    let least_push = legs
+        .filter_map(|l| l.margin_push_n)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(push.margin_commanded, least_push);
+    // The allowance grows in proportion to e_a: find the e_a that takes the whole margin.
+    let probe = force_use(&run_loaded_with(model, &tr, &body, &accel(0.1)));
+    assert!(probe.allowance > 0.0, "{probe:?}");
+    let whole = 0.1 * probe.margin_commanded / probe.allowance;
+    let half = run_loaded_with(model, &tr, &body, &accel(0.5 * whole));
+    let u = force_use(&half);
+    assert_eq!(half.verdict, Verdict::Pass, "{}", half.summary);
+    assert!(u.margin_in_tube > 0.0 && u.share.unwrap() <= 0.51, "{u:?}");
+    assert_eq!(u.margin_in_tube, u.margin_commanded - u.allowance);
+    let over = run_loaded_with(model, &tr, &body, &accel(1.5 * whole));
+    assert_eq!(over.verdict, Verdict::Fail, "{}", over.summary);
+    assert!(force_use(&over).margin_in_tube < 0.0);
+    let forces = (over.violations.iter())
+        .filter(|v| matches!(v.kind, ViolationKind::ForcePush | ViolationKind::ForcePull));
+    assert!(forces.count() > 0, "{:?}", over.violations);
 }

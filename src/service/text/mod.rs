@@ -356,6 +356,14 @@ fn tube(s: &mut String, t: &crate::analysis::check::tube::TubeReport) {
             c.time_s
         );
     }
+    let partly: Vec<&str> = t.partly_widened.iter().map(|k| k.label()).collect();
+    if !partly.is_empty() {
+        let _ = writeln!(
+            s,
+            "  over the tube's accelerations and rates, at the commanded pose and velocity: {}",
+            partly.join(", ")
+        );
+    }
     let only: Vec<&str> = t.commanded_only.iter().map(|k| k.label()).collect();
     if !only.is_empty() {
         let _ = writeln!(s, "  on the commanded motion only: {}", only.join(", "));

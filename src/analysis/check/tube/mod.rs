@@ -390,6 +390,7 @@ pub(super) fn widen_cos(cos: f64, turn: Turn) -> f64 {
     c * turn.cos - (1.0 - c * c).max(0.0).sqrt() * turn.sin
 }
 
+pub(in crate::analysis::check) mod forces;
 mod report;
 mod screen;
 

@@ -58,6 +58,10 @@ pub struct TubeReport {
     /// The condition number in the tube.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub condition: Option<TubeCondition>,
+    /// Quantities the tube widens for part of the tracking error: the force limits, widened
+    /// over every acceleration in the tube and each leg's rate range (its friction and
+    /// force-speed curve), but taken at the commanded pose and velocity otherwise.
+    pub partly_widened: Vec<ViolationKind>,
     /// Quantities the tube does not widen: checked on the commanded motion only.
     pub commanded_only: Vec<ViolationKind>,
 }
@@ -214,6 +218,7 @@ impl TubeCheck {
         &self,
         monitors: &[LegMonitors],
         commanded_only: Vec<ViolationKind>,
+        partly_widened: Vec<ViolationKind>,
     ) -> TubeReport {
         let mut limits = Vec::new();
         for (j, &kind) in LEG_KINDS.iter().enumerate() {
@@ -252,6 +257,7 @@ impl TubeCheck {
             tracking_error: self.input,
             limits,
             condition: self.condition,
+            partly_widened,
             commanded_only,
         }
     }
