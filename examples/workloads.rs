@@ -9,7 +9,8 @@
 //! Workloads: `check` (TC1, 60 s at 1 kHz, on the 6x3: kinematics), `tube` (the same in the
 //! README's 3 mm / 0.05 deg tracking tube), `build` and `build_three_point` (TC1 as 60 001
 //! sampled rows made into a trajectory, smooth or three-point), `forces` (the same with
-//! the top assembly, least-squares forces), `feasible` (with the capacities enforced),
+//! the top assembly, least-squares forces), `forces_tube` (those in the README's tube with
+//! 0.1 m/s^2 of joint acceleration, which widens the forces too), `feasible` (with the capacities enforced),
 //! `envelope` (the 6x3 datasheet table with its payload), `envelope_full` (with the chart
 //! and polygons), `scan` (the default workspace scan); all on one worker.
 
@@ -25,20 +26,30 @@ fn tc1() -> Value {
     serde_json::from_str(&text).unwrap()
 }
 
-fn check(payload: Option<&str>, feasibility: bool, tube: bool) -> usize {
+fn check(payload: Option<&str>, feasibility: bool, tube: Option<Value>) -> usize {
     let mut body = json!({"platform": "hexapod-6x3", "trajectory": tc1(),
         "options": {"advice": false, "tipover": false, "feasibility": feasibility}});
     if let Some(p) = payload {
         body["dynamics"] = json!({"payload": p});
     }
-    if tube {
-        body["options"]["tracking_error"] = json!({"position_m": 0.003, "angle_deg": 0.05});
+    if let Some(te) = tube {
+        body["options"]["tracking_error"] = te;
     }
     let req: CheckRequest = serde_json::from_value(body).unwrap();
     requests::check(&req, &CallContext::default())
         .unwrap()
         .check
         .samples
+}
+
+/// The README's tracking tube: 3 mm and 0.05 deg.
+fn readme_tube() -> Value {
+    json!({"position_m": 0.003, "angle_deg": 0.05})
+}
+
+/// The README's tube with 0.1 m/s^2 of joint acceleration, which widens the forces too.
+fn accel_tube() -> Value {
+    json!({"position_m": 0.003, "angle_deg": 0.05, "acceleration_m_s2": 0.1})
 }
 
 /// TC1 as 60 001 sampled rows turned into a trajectory, with the default smooth derivatives
@@ -82,10 +93,11 @@ fn scan() -> usize {
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
     let n = match which.as_str() {
-        "check" => check(None, false, false),
-        "tube" => check(None, false, true),
-        "forces" => check(Some("6x3-top-assembly"), false, false),
-        "feasible" => check(Some("6x3-top-assembly"), true, false),
+        "check" => check(None, false, None),
+        "tube" => check(None, false, Some(readme_tube())),
+        "forces" => check(Some("6x3-top-assembly"), false, None),
+        "forces_tube" => check(Some("6x3-top-assembly"), false, Some(accel_tube())),
+        "feasible" => check(Some("6x3-top-assembly"), true, None),
         "build" => build(false),
         "build_three_point" => build(true),
         "envelope" => envelope(false),
@@ -93,7 +105,7 @@ fn main() {
         "scan" => scan(),
         other => {
             eprintln!(
-                "unknown workload '{other}': check, tube, forces, feasible, build, \
+                "unknown workload '{other}': check, tube, forces, forces_tube, feasible, build, \
                  build_three_point, envelope, envelope_full, scan"
             );
             std::process::exit(2);

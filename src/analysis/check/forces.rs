@@ -367,17 +367,19 @@ impl<'a> ForceMonitors<'a> {
             }
             let cap = state.capacity[i];
             if let Some(ft) = self.tube.as_mut() {
-                let rate = state.kin.legs[i].rate;
-                let mut step = |tr: &mut Option<Tracker>, j: usize, cap: (f64, f64)| {
-                    let Some(tr) = tr else { return };
-                    let w = ft.worst(&model.legs[i], i, f, rate, cap)[j];
-                    ft.note(i, j, &w, t);
-                    tr.step(t, w.value, w.value - w.limit, sink);
+                let Some(cap) = cap.or_else(|| model.legs[i].capacity_n()) else {
+                    continue;
                 };
-                let cap = (cap.or_else(|| model.legs[i].capacity_n()))
-                    .unwrap_or((f64::INFINITY, f64::INFINITY));
-                step(&mut self.push[i], 0, cap);
-                step(&mut self.pull[i], 1, cap);
+                let rate = state.kin.legs[i].rate;
+                let worst = ft.worst(&model.legs[i], i, f, rate, cap);
+                for (j, tr) in [&mut self.push[i], &mut self.pull[i]]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let Some(tr) = tr else { continue };
+                    ft.note(i, j, &worst[j], t);
+                    tr.step(t, worst[j].value, worst[j].value - worst[j].limit, sink);
+                }
                 continue;
             }
             if let Some(tr) = &mut self.push[i] {
